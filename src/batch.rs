@@ -1,0 +1,264 @@
+//! Batches of estimates in parallel, and their summary.
+
+use std::time::Instant;
+
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rayon::prelude::*;
+
+use crate::error::ParamError;
+use crate::estimator::{Estimator, Problem, Workspace};
+
+/// Estimates per random stream. Fixed, so that the streams, and hence the
+/// results, do not depend on how many threads share the work.
+const CHUNK: usize = 64;
+
+/// The summary of a batch of N independent estimates.
+///
+/// # Example
+///
+/// ```
+/// use ris::{problems::book::Book, Estimator, Ris};
+///
+/// let summary = Ris::new(8, 1)?.run(&Book::new(), 1000, 3)?;
+/// assert_eq!((summary.estimates, summary.candidates, summary.draws), (1000, 8, 1));
+/// assert_eq!(summary.candidates_drawn, 8000);
+/// assert!(summary.variance.unwrap() > 0.0);
+/// # Ok::<(), ris::ParamError>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct Summary {
+    /// The mean of the N estimates: the batch's estimate of `∫ f`.
+    pub mean: f64,
+    /// The sample variance of one estimate (divisor N − 1); `None` for
+    /// N = 1, where it is undefined.
+    pub variance: Option<f64>,
+    /// The standard error of the mean, `√(variance / N)`; `None` for N = 1.
+    pub std_error: Option<f64>,
+    /// N, the number of estimates.
+    pub estimates: usize,
+    /// M, the candidates per estimate.
+    pub candidates: usize,
+    /// K, the draws per estimate.
+    pub draws: usize,
+    /// N · M, the candidates drawn in all.
+    pub candidates_drawn: u64,
+    /// Candidates with an invalid resampling weight, counted as weight 0.
+    pub invalid: u64,
+    /// Candidates with `g = 0` but `f ≠ 0` (only counted when the estimator
+    /// checks its support).
+    pub support_violations: u64,
+    /// Wall-clock seconds for the whole batch.
+    pub seconds: f64,
+}
+
+impl Summary {
+    /// Nanoseconds of wall time per candidate drawn.
+    pub fn ns_per_candidate(&self) -> f64 {
+        self.seconds * 1e9 / self.candidates_drawn as f64
+    }
+
+    /// `|mean − exact| / std_error`, the error in standard errors; `None`
+    /// when the standard error is undefined or zero.
+    pub fn deviation(&self, exact: f64) -> Option<f64> {
+        self.std_error
+            .filter(|&s| s > 0.0)
+            .map(|s| (self.mean - exact).abs() / s)
+    }
+}
+
+/// Running moments of a chunk of estimates (Welford), merged in a fixed
+/// order (Chan et al.) so the result is the same on any thread count.
+#[derive(Debug, Clone, Copy, Default)]
+struct Moments {
+    count: f64,
+    mean: f64,
+    /// Σ (x − mean)².
+    squares: f64,
+    invalid: u64,
+    violations: u64,
+}
+
+impl Moments {
+    fn add(&mut self, x: f64) {
+        self.count += 1.0;
+        let delta = x - self.mean;
+        self.mean += delta / self.count;
+        self.squares += delta * (x - self.mean);
+    }
+
+    fn merge(self, other: Moments) -> Moments {
+        let count = self.count + other.count;
+        let delta = other.mean - self.mean;
+        Moments {
+            count,
+            mean: self.mean + delta * other.count / count,
+            squares: self.squares + other.squares + delta * delta * self.count * other.count / count,
+            invalid: self.invalid + other.invalid,
+            violations: self.violations + other.violations,
+        }
+    }
+}
+
+/// Runs `estimates` independent estimates in parallel with rayon and
+/// summarises them.
+///
+/// The estimates are cut into fixed chunks of 64; chunk `c` draws from the
+/// stream `Xoshiro256PlusPlus::seed_from_u64(seed)` advanced by `c` calls of
+/// `jump()` (2¹²⁸ steps each, so the streams never overlap), and estimate
+/// `i` is the `(i mod 64)`-th estimate of chunk `i / 64`. The chunks'
+/// moments are merged in chunk order. For a given seed the summary, but for
+/// `seconds`, is therefore bit-identical whatever the thread count.
+///
+/// # Errors
+///
+/// [`ParamError::ZeroEstimates`] when `estimates` is 0.
+///
+/// # Example
+///
+/// ```
+/// use ris::{batch::run, problems::book::Book, Ris};
+///
+/// let a = run(&Ris::new(4, 2)?, &Book::new(), 500, 9)?;
+/// let b = run(&Ris::new(4, 2)?, &Book::new(), 500, 9)?;
+/// assert_eq!(a.mean.to_bits(), b.mean.to_bits());
+/// # Ok::<(), ris::ParamError>(())
+/// ```
+pub fn run<E, P>(estimator: &E, problem: &P, estimates: usize, seed: u64) -> Result<Summary, ParamError>
+where
+    E: Estimator + Sync,
+    P: Problem + Sync,
+    P::Sample: Send,
+{
+    if estimates == 0 {
+        return Err(ParamError::ZeroEstimates);
+    }
+    let start = Instant::now();
+    let chunks = estimates.div_ceil(CHUNK);
+    let mut stream = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let streams: Vec<_> = (0..chunks)
+        .map(|_| {
+            let this = stream.clone();
+            stream.jump();
+            this
+        })
+        .collect();
+    let moments: Vec<Moments> = streams
+        .into_par_iter()
+        .enumerate()
+        .map(|(c, mut rng)| {
+            let mut workspace = Workspace::new();
+            let mut moments = Moments::default();
+            let len = CHUNK.min(estimates - c * CHUNK);
+            for _ in 0..len {
+                let e = estimator.estimate(problem, &mut workspace, &mut rng);
+                moments.add(e.value);
+                moments.invalid += e.invalid;
+                moments.violations += e.support_violations;
+            }
+            moments
+        })
+        .collect();
+    let total = moments
+        .into_iter()
+        .reduce(Moments::merge)
+        .expect("at least one chunk");
+    let seconds = start.elapsed().as_secs_f64();
+    let variance = (estimates > 1).then(|| total.squares / (total.count - 1.0));
+    Ok(Summary {
+        mean: total.mean,
+        variance,
+        std_error: variance.map(|v| (v / total.count).sqrt()),
+        estimates,
+        candidates: estimator.candidates(),
+        draws: estimator.draws(),
+        candidates_drawn: (estimates as u64).saturating_mul(estimator.candidates() as u64),
+        invalid: total.invalid,
+        support_violations: total.violations,
+        seconds,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problems::book::Book;
+    use crate::{ImportanceSampling, Resampler, Ris};
+
+    fn on_threads(threads: usize, f: impl FnOnce() -> Summary + Send) -> Summary {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(f)
+    }
+
+    fn bits(s: &Summary) -> (u64, u64, u64) {
+        (
+            s.mean.to_bits(),
+            s.variance.unwrap().to_bits(),
+            s.std_error.unwrap().to_bits(),
+        )
+    }
+
+    #[test]
+    fn bit_identical_on_one_and_two_threads() {
+        for resampler in [Resampler::Reservoir, Resampler::CdfScan] {
+            for draws in [1, 4] {
+                let ris = Ris::new(16, draws).unwrap().with_resampler(resampler);
+                let one = on_threads(1, || run(&ris, &Book::new(), 1000, 42).unwrap());
+                let two = on_threads(2, || run(&ris, &Book::new(), 1000, 42).unwrap());
+                assert_eq!(bits(&one), bits(&two));
+                assert_eq!(one.invalid, two.invalid);
+            }
+        }
+    }
+
+    #[test]
+    fn seeds_change_the_result() {
+        let ris = Ris::new(4, 1).unwrap();
+        let a = run(&ris, &Book::new(), 200, 1).unwrap();
+        let b = run(&ris, &Book::new(), 200, 2).unwrap();
+        assert_ne!(a.mean, b.mean);
+    }
+
+    #[test]
+    fn zero_estimates_is_an_error() {
+        assert_eq!(
+            run(&ImportanceSampling, &Book::new(), 0, 1),
+            Err(ParamError::ZeroEstimates)
+        );
+    }
+
+    #[test]
+    fn one_estimate_has_no_variance() {
+        let s = run(&Ris::new(3, 1).unwrap(), &Book::new(), 1, 1).unwrap();
+        assert_eq!((s.variance, s.std_error, s.deviation(0.0)), (None, None, None));
+        assert!(s.mean.is_finite());
+    }
+
+    #[test]
+    fn moments_match_two_pass_formulas() {
+        let xs: Vec<f64> = (0..200).map(|i| ((i * 37) % 101) as f64 / 7.0).collect();
+        let mut left = Moments::default();
+        let mut right = Moments::default();
+        xs[..77].iter().for_each(|&x| left.add(x));
+        xs[77..].iter().for_each(|&x| right.add(x));
+        let m = left.merge(right);
+        let mean = xs.iter().sum::<f64>() / 200.0;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / 199.0;
+        assert!((m.mean - mean).abs() < 1e-12);
+        assert!((m.squares / 199.0 - var).abs() < 1e-10);
+    }
+
+    #[test]
+    fn summary_accounts_for_the_work() {
+        let s = run(&Ris::new(10, 2).unwrap(), &Book::new(), 130, 5).unwrap();
+        assert_eq!((s.estimates, s.candidates, s.draws), (130, 10, 2));
+        assert_eq!(s.candidates_drawn, 1300);
+        assert!(s.seconds > 0.0 && s.ns_per_candidate() > 0.0);
+        assert_eq!(s.invalid, 0);
+        assert!(s.deviation(Book::EXACT).unwrap() < 6.0);
+    }
+}

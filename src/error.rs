@@ -1,0 +1,164 @@
+//! The crate's error types.
+
+use core::fmt;
+
+/// Why a resampling weight was rejected.
+///
+/// Resampling weights must be finite and non-negative. `-0.0` is a valid
+/// zero. The infallible `push` methods treat every rejected weight as weight
+/// 0 and count it in `invalid()`; the `try_*` methods and the table
+/// constructors return this error instead.
+///
+/// # Example
+///
+/// ```
+/// use ris::WeightError;
+///
+/// assert_eq!(WeightError::check(2.0), Ok(2.0));
+/// assert_eq!(WeightError::check(-0.0), Ok(-0.0));
+/// assert_eq!(WeightError::check(f64::NAN), Err(WeightError::NotANumber));
+/// assert_eq!(WeightError::check(-1.0), Err(WeightError::Negative));
+/// assert_eq!(WeightError::check(f64::INFINITY), Err(WeightError::Infinite));
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum WeightError {
+    /// A weight was NaN.
+    NotANumber,
+    /// A weight was negative (below `-0.0`).
+    Negative,
+    /// A weight was `+inf`.
+    Infinite,
+    /// A table was built from a list with no positive weight (including an
+    /// empty list), so there is nothing to sample.
+    NoPositiveWeight,
+}
+
+impl WeightError {
+    /// Returns `w` if it is a valid weight, else the reason it is not.
+    ///
+    /// # Errors
+    ///
+    /// [`NotANumber`](Self::NotANumber), [`Negative`](Self::Negative) or
+    /// [`Infinite`](Self::Infinite), after the first that applies.
+    #[inline]
+    pub fn check(w: f64) -> Result<f64, WeightError> {
+        // `!(w >= 0.0)` is true for NaN as well as for negative numbers, so a
+        // single compare guards the common path; the cause is sorted out only
+        // when it fails.
+        if !(w >= 0.0) {
+            Err(if w.is_nan() {
+                WeightError::NotANumber
+            } else {
+                WeightError::Negative
+            })
+        } else if w == f64::INFINITY {
+            Err(WeightError::Infinite)
+        } else {
+            Ok(w)
+        }
+    }
+}
+
+/// Whether `w` is a valid weight: finite and `>= 0`.
+#[inline]
+pub(crate) fn is_valid_weight(w: f64) -> bool {
+    // `w >= 0.0` is false for NaN; `w < inf` then rejects +inf.
+    w >= 0.0 && w < f64::INFINITY
+}
+
+impl fmt::Display for WeightError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            WeightError::NotANumber => "weight is NaN",
+            WeightError::Negative => "weight is negative",
+            WeightError::Infinite => "weight is infinite",
+            WeightError::NoPositiveWeight => "no weight is positive",
+        })
+    }
+}
+
+impl std::error::Error for WeightError {}
+
+/// Why an estimator's parameters were rejected.
+///
+/// # Example
+///
+/// ```
+/// use ris::{ParamError, Ris};
+///
+/// assert_eq!(Ris::new(0, 1).unwrap_err(), ParamError::ZeroCandidates);
+/// assert_eq!(Ris::new(8, 0).unwrap_err(), ParamError::ZeroDraws);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum ParamError {
+    /// M, the number of candidates per estimate, was 0.
+    ZeroCandidates,
+    /// K, the number of draws per candidate set, was 0.
+    ZeroDraws,
+    /// N, the number of estimates in a batch, was 0.
+    ZeroEstimates,
+}
+
+impl fmt::Display for ParamError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            ParamError::ZeroCandidates => "the number of candidates M must be at least 1",
+            ParamError::ZeroDraws => "the number of draws K must be at least 1",
+            ParamError::ZeroEstimates => "the number of estimates N must be at least 1",
+        })
+    }
+}
+
+impl std::error::Error for ParamError {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn check_sorts_every_cause() {
+        assert_eq!(WeightError::check(0.0), Ok(0.0));
+        assert_eq!(WeightError::check(f64::MAX), Ok(f64::MAX));
+        assert_eq!(WeightError::check(5e-324), Ok(5e-324));
+        assert!(WeightError::check(-0.0).unwrap().is_sign_negative());
+        assert_eq!(WeightError::check(-f64::NAN), Err(WeightError::NotANumber));
+        assert_eq!(WeightError::check(-5e-324), Err(WeightError::Negative));
+        assert_eq!(
+            WeightError::check(f64::NEG_INFINITY),
+            Err(WeightError::Negative)
+        );
+        assert_eq!(
+            WeightError::check(f64::INFINITY),
+            Err(WeightError::Infinite)
+        );
+    }
+
+    #[test]
+    fn is_valid_matches_check() {
+        for w in [0.0, -0.0, 1.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 5e-324] {
+            assert_eq!(is_valid_weight(w), WeightError::check(w).is_ok(), "{w}");
+        }
+    }
+
+    #[test]
+    fn messages_are_one_line() {
+        for e in [
+            WeightError::NotANumber,
+            WeightError::Negative,
+            WeightError::Infinite,
+            WeightError::NoPositiveWeight,
+        ] {
+            let s = e.to_string();
+            assert!(!s.is_empty() && !s.contains('\n'));
+        }
+        for e in [
+            ParamError::ZeroCandidates,
+            ParamError::ZeroDraws,
+            ParamError::ZeroEstimates,
+        ] {
+            assert!(e.to_string().contains("at least 1"));
+        }
+    }
+}

@@ -1,0 +1,590 @@
+//! The RIS estimator and what it asks of a problem.
+
+use rand::Rng;
+
+use crate::cdf::scan_below;
+use crate::error::ParamError;
+use crate::multi::{Draws, Slot};
+use crate::reservoir::Reservoir;
+use crate::uniform::closed_open;
+
+/// A candidate drawn from a source: the sample with its density `p(x)`.
+///
+/// Like pbrt's samplers, every draw carries the probability density with
+/// which it was drawn, in the same measure as the integral.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Candidate<T> {
+    /// The candidate x.
+    pub sample: T,
+    /// Its source density p(x), which must be positive.
+    pub pdf: f64,
+}
+
+/// What an estimator needs from a scene or integrand: a source to draw
+/// candidates from, a cheap target `g`, and the integrand `f`.
+///
+/// The estimator evaluates [`target`](Self::target) once per candidate, and
+/// [`integrand`](Self::integrand) only on the K selected samples, so the
+/// integrand's expensive parts (visibility, in a renderer) are never paid
+/// per candidate.
+///
+/// # Example
+///
+/// ```
+/// use rand::{Rng, RngExt};
+/// use ris::{Candidate, Problem};
+///
+/// /// ∫₀¹ 3x² dx = 1, with a uniform source and target g(x) = x.
+/// struct Cubic;
+///
+/// impl Problem for Cubic {
+///     type Sample = f64;
+///     fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> Candidate<f64> {
+///         Candidate { sample: rng.random::<f64>(), pdf: 1.0 }
+///     }
+///     fn target(&self, x: &f64) -> f64 {
+///         *x
+///     }
+///     fn integrand(&self, x: &f64) -> f64 {
+///         3.0 * x * x
+///     }
+/// }
+/// # let _ = Cubic;
+/// ```
+pub trait Problem {
+    /// A candidate's type.
+    type Sample: Clone;
+
+    /// Draws a candidate from the source, with its density `p(x) > 0`.
+    fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> Candidate<Self::Sample>;
+
+    /// The target `g(x) ≥ 0`, an unnormalised density close to `|f|`. RIS is
+    /// unbiased where `g > 0` wherever `f ≠ 0`.
+    fn target(&self, sample: &Self::Sample) -> f64;
+
+    /// The integrand `f(x)`.
+    fn integrand(&self, sample: &Self::Sample) -> f64;
+}
+
+/// How RIS picks its samples among the candidates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Resampler {
+    /// Stream the candidates through a [`Reservoir`] (K = 1) or K reservoir
+    /// slots: O(K) memory.
+    #[default]
+    Reservoir,
+    /// Store the M candidates and scan their CDF once per draw, the book's
+    /// method ([`cdf::scan`](crate::cdf::scan)): O(M) memory.
+    CdfScan,
+}
+
+/// The outcome of one estimate.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Estimate {
+    /// The estimate of `∫ f`.
+    pub value: f64,
+    /// Candidates whose resampling weight was NaN, negative or infinite (a
+    /// target that is NaN or negative, or a density that is not positive);
+    /// they count as weight 0.
+    pub invalid: u64,
+    /// Candidates where `g = 0` but `f ≠ 0`, when
+    /// [`Ris::check_support`] is on; otherwise 0.
+    pub support_violations: u64,
+}
+
+/// Reusable buffers, so that repeated estimates do not allocate.
+///
+/// Only the CDF resampler (which stores the candidates) and the reservoir
+/// with K > 1 (which keeps K slots) use it; it grows to its largest use
+/// and stays there.
+///
+/// # Example
+///
+/// ```
+/// # use rand::SeedableRng;
+/// use ris::{problems::book::Book, Estimator, Ris, Workspace};
+///
+/// let ris = Ris::new(16, 4)?;
+/// let mut workspace = Workspace::new();
+/// let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+/// for _ in 0..10 {
+///     let estimate = ris.estimate(&Book::new(), &mut workspace, &mut rng);
+///     assert!(estimate.value > 0.0);
+/// }
+/// # Ok::<(), ris::ParamError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct Workspace<T> {
+    slots: Vec<Slot<(T, f64)>>,
+    stored: Vec<(T, f64)>,
+    weights: Vec<f64>,
+}
+
+impl<T> Default for Workspace<T> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<T> Workspace<T> {
+    /// Empty buffers; nothing is allocated until first use.
+    pub const fn new() -> Self {
+        Workspace {
+            slots: Vec::new(),
+            stored: Vec::new(),
+            weights: Vec::new(),
+        }
+    }
+}
+
+/// An estimator of `∫ f` from a [`Problem`].
+pub trait Estimator {
+    /// M, the candidates drawn per estimate.
+    fn candidates(&self) -> usize;
+
+    /// K, the integrand evaluations per estimate.
+    fn draws(&self) -> usize;
+
+    /// One estimate of `∫ f`.
+    fn estimate<P, R>(&self, problem: &P, workspace: &mut Workspace<P::Sample>, rng: &mut R) -> Estimate
+    where
+        P: Problem,
+        R: Rng + ?Sized;
+
+    /// N estimates in parallel, summarised; see [`run`](crate::batch::run).
+    ///
+    /// # Errors
+    ///
+    /// [`ParamError::ZeroEstimates`] when `estimates` is 0.
+    fn run<P>(&self, problem: &P, estimates: usize, seed: u64) -> Result<crate::Summary, ParamError>
+    where
+        Self: Sized + Sync,
+        P: Problem + Sync,
+        P::Sample: Send,
+    {
+        crate::batch::run(self, problem, estimates, seed)
+    }
+}
+
+/// Plain importance sampling: `f(x) / p(x)` for one candidate from the
+/// source. RIS with M = 1 has the same law.
+///
+/// # Algorithm
+///
+/// The importance-sampling estimator `f(X)/p(X)`, `X ~ p`, unbiased where
+/// `p > 0` wherever `f ≠ 0`.
+///
+/// # Performance
+///
+/// One draw, one integrand evaluation, and no memory per estimate.
+///
+/// # Example
+///
+/// ```
+/// # use rand::SeedableRng;
+/// use ris::{problems::book::Book, Estimator, ImportanceSampling};
+///
+/// let summary = ImportanceSampling.run(&Book::new(), 10_000, 1)?;
+/// assert!((summary.mean - Book::EXACT).abs() < 5.0 * summary.std_error.unwrap());
+/// # Ok::<(), ris::ParamError>(())
+/// ```
+///
+/// # Errors
+///
+/// A density that is not positive and finite gives the value 0 and counts
+/// in [`Estimate::invalid`].
+///
+/// # Panics
+///
+/// Never, unless the problem does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ImportanceSampling;
+
+impl Estimator for ImportanceSampling {
+    fn candidates(&self) -> usize {
+        1
+    }
+
+    fn draws(&self) -> usize {
+        1
+    }
+
+    fn estimate<P, R>(&self, problem: &P, _: &mut Workspace<P::Sample>, rng: &mut R) -> Estimate
+    where
+        P: Problem,
+        R: Rng + ?Sized,
+    {
+        let candidate = problem.draw(rng);
+        // `p > 0` is false for NaN too.
+        if candidate.pdf > 0.0 && candidate.pdf < f64::INFINITY {
+            Estimate {
+                value: problem.integrand(&candidate.sample) / candidate.pdf,
+                ..Estimate::default()
+            }
+        } else {
+            Estimate {
+                invalid: 1,
+                ..Estimate::default()
+            }
+        }
+    }
+}
+
+/// Resampled importance sampling: M candidates, K resampled draws, and the
+/// estimate `(1/K) Σ_k f(y_k) · W_k`.
+///
+/// # Algorithm
+///
+/// Talbot et al. (2005): draw `x₁ … x_M ~ p`, weigh each by
+/// `w_j = g(x_j)/p(x_j)`, pick `y` with probability `w_j / Σw`, and estimate
+/// `f(y)/g(y) · (1/M) Σw`, which is `f(y) · W` with the contribution weight
+/// `W = Σw / (M · g(y))` (Bitterli et al. 2020). It is unbiased wherever
+/// `g > 0` covers `f ≠ 0`. With K draws, the K samples are drawn
+/// independently, with replacement, from the same candidates, and their
+/// estimates averaged (the book's §2.5).
+///
+/// The selection is made by a [`Reservoir`] (K = 1) or K reservoir slots as
+/// in [`MultiReservoir`](crate::MultiReservoir), in one pass and O(K)
+/// memory; or, for comparison, by [`Resampler::CdfScan`], which stores the
+/// candidates and scans their CDF.
+///
+/// # Performance
+///
+/// Per estimate: M draws and target evaluations, K integrand evaluations,
+/// and about `K ln M` random numbers for the reservoir (K for the CDF scan,
+/// which reads the M weights again per draw). Repeated estimates reuse a
+/// [`Workspace`] and do not allocate.
+///
+/// # Example
+///
+/// ```
+/// use ris::{problems::book::Book, Estimator, Ris};
+///
+/// let summary = Ris::new(32, 1)?.run(&Book::new(), 20_000, 7)?;
+/// let sigma = summary.std_error.unwrap();
+/// assert!((summary.mean - Book::EXACT).abs() < 4.0 * sigma);
+/// # Ok::<(), ris::ParamError>(())
+/// ```
+///
+/// # Errors
+///
+/// [`Ris::new`] rejects M = 0 or K = 0 with a [`ParamError`]. A candidate
+/// whose target is NaN or negative, or whose density is not positive,
+/// counts as weight 0 and in [`Estimate::invalid`]; an estimate with no
+/// positive weight is exactly 0.
+///
+/// # Panics
+///
+/// Never, unless the problem does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Ris {
+    candidates: usize,
+    draws: usize,
+    resampler: Resampler,
+    check_support: bool,
+}
+
+impl Ris {
+    /// RIS with `candidates` (M) candidates and `draws` (K) draws per
+    /// estimate, resampled by reservoir.
+    ///
+    /// # Errors
+    ///
+    /// [`ParamError::ZeroCandidates`] or [`ParamError::ZeroDraws`].
+    pub fn new(candidates: usize, draws: usize) -> Result<Ris, ParamError> {
+        if candidates == 0 {
+            return Err(ParamError::ZeroCandidates);
+        }
+        if draws == 0 {
+            return Err(ParamError::ZeroDraws);
+        }
+        Ok(Ris {
+            candidates,
+            draws,
+            resampler: Resampler::Reservoir,
+            check_support: false,
+        })
+    }
+
+    /// The same estimator with another resampler.
+    pub fn with_resampler(self, resampler: Resampler) -> Ris {
+        Ris { resampler, ..self }
+    }
+
+    /// The resampler in use.
+    pub fn resampler(&self) -> Resampler {
+        self.resampler
+    }
+
+    /// Counts the candidates where `g = 0` but `f ≠ 0`, where RIS is biased.
+    ///
+    /// This costs one integrand evaluation per candidate, so it is off by
+    /// default; use it to validate a target, not in production.
+    pub fn check_support(self, check: bool) -> Ris {
+        Ris {
+            check_support: check,
+            ..self
+        }
+    }
+
+    /// Draws one candidate and returns it with its target and weight,
+    /// counting support violations.
+    #[inline]
+    fn candidate<P: Problem, R: Rng + ?Sized>(
+        &self,
+        problem: &P,
+        violations: &mut u64,
+        rng: &mut R,
+    ) -> (P::Sample, f64, f64) {
+        let Candidate { sample, pdf } = problem.draw(rng);
+        let target = problem.target(&sample);
+        if self.check_support && !(target > 0.0) && problem.integrand(&sample) != 0.0 {
+            *violations += 1;
+        }
+        (sample, target, resampling_weight(target, pdf))
+    }
+}
+
+/// `w = g/p`, or NaN (an invalid weight) when `g` is NaN or negative or `p`
+/// is not positive: a weight must never be made valid by two wrong signs.
+#[inline]
+fn resampling_weight(target: f64, pdf: f64) -> f64 {
+    if target >= 0.0 && pdf > 0.0 {
+        target / pdf
+    } else {
+        f64::NAN
+    }
+}
+
+impl Estimator for Ris {
+    fn candidates(&self) -> usize {
+        self.candidates
+    }
+
+    fn draws(&self) -> usize {
+        self.draws
+    }
+
+    fn estimate<P, R>(&self, problem: &P, workspace: &mut Workspace<P::Sample>, rng: &mut R) -> Estimate
+    where
+        P: Problem,
+        R: Rng + ?Sized,
+    {
+        let mut violations = 0;
+        let (value, invalid) = match (self.resampler, self.draws) {
+            (Resampler::Reservoir, 1) => {
+                let mut reservoir = Reservoir::new();
+                for _ in 0..self.candidates {
+                    let (sample, target, weight) = self.candidate(problem, &mut violations, rng);
+                    reservoir.push((sample, target), weight, rng);
+                }
+                let value = match reservoir.sample() {
+                    Some((y, g)) => problem.integrand(y) * reservoir.contribution_weight(*g),
+                    None => 0.0,
+                };
+                (value, reservoir.invalid())
+            }
+            (Resampler::Reservoir, draws) => {
+                let mut slots = core::mem::take(&mut workspace.slots);
+                slots.clear();
+                slots.resize_with(draws, || Slot::EMPTY);
+                let mut state = Draws::with_slots(slots);
+                for _ in 0..self.candidates {
+                    let (sample, target, weight) = self.candidate(problem, &mut violations, rng);
+                    state.push_with(|| (sample, target), weight, rng);
+                }
+                let mut sum = 0.0;
+                for slot in &state.slots {
+                    if let Some((y, g)) = &slot.sample {
+                        sum += problem.integrand(y) * state.contribution_weight(*g);
+                    }
+                }
+                workspace.slots = state.slots;
+                (sum / draws as f64, state.invalid)
+            }
+            (Resampler::CdfScan, draws) => {
+                let Workspace {
+                    stored, weights, ..
+                } = workspace;
+                stored.clear();
+                weights.clear();
+                let (mut total, mut invalid) = (0.0, 0);
+                for _ in 0..self.candidates {
+                    let (sample, target, mut weight) = self.candidate(problem, &mut violations, rng);
+                    if !crate::error::is_valid_weight(weight) {
+                        invalid += 1;
+                        weight = 0.0;
+                    }
+                    total += weight;
+                    stored.push((sample, target));
+                    weights.push(weight);
+                }
+                let mut sum = 0.0;
+                for _ in 0..draws {
+                    if let Some(i) = scan_below(weights, total, closed_open(rng)) {
+                        let (y, g) = &stored[i];
+                        sum += problem.integrand(y) * total / (self.candidates as f64 * g);
+                    }
+                }
+                (sum / draws as f64, invalid)
+            }
+        };
+        Estimate {
+            value,
+            invalid,
+            support_violations: violations,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    /// A source over {0, 1, 2, 3} with scripted targets and integrand.
+    struct Table {
+        pdf: [f64; 4],
+        target: [f64; 4],
+        integrand: [f64; 4],
+    }
+
+    impl Problem for Table {
+        type Sample = usize;
+        fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> Candidate<usize> {
+            let i = (rng.next_u64() % 4) as usize;
+            Candidate {
+                sample: i,
+                pdf: self.pdf[i],
+            }
+        }
+        fn target(&self, i: &usize) -> f64 {
+            self.target[*i]
+        }
+        fn integrand(&self, i: &usize) -> f64 {
+            self.integrand[*i]
+        }
+    }
+
+    fn rng() -> Xoshiro256PlusPlus {
+        Xoshiro256PlusPlus::seed_from_u64(11)
+    }
+
+    #[test]
+    fn new_rejects_zero() {
+        assert_eq!(Ris::new(0, 1), Err(ParamError::ZeroCandidates));
+        assert_eq!(Ris::new(1, 0), Err(ParamError::ZeroDraws));
+        let ris = Ris::new(3, 2).unwrap();
+        assert_eq!((ris.candidates(), ris.draws()), (3, 2));
+        assert_eq!(ris.resampler(), Resampler::Reservoir);
+        assert_eq!(
+            ris.with_resampler(Resampler::CdfScan).resampler(),
+            Resampler::CdfScan
+        );
+    }
+
+    #[test]
+    fn resampling_weight_rejects_wrong_signs() {
+        assert_eq!(resampling_weight(1.0, 0.5), 2.0);
+        assert_eq!(resampling_weight(0.0, 0.5), 0.0);
+        assert!(resampling_weight(-1.0, -1.0).is_nan());
+        assert!(resampling_weight(f64::NAN, 1.0).is_nan());
+        assert!(resampling_weight(1.0, 0.0).is_nan());
+        assert!(resampling_weight(0.0, 0.0).is_nan());
+    }
+
+    #[test]
+    fn target_proportional_to_integrand_is_exact() {
+        // g = f makes f(y)·W = Σw/M whatever y is: the estimate is the mean
+        // weight, for every resampler and K.
+        let problem = Table {
+            pdf: [0.25; 4],
+            target: [1.0, 2.0, 3.0, 4.0],
+            integrand: [1.0, 2.0, 3.0, 4.0],
+        };
+        for resampler in [Resampler::Reservoir, Resampler::CdfScan] {
+            for draws in [1, 3] {
+                let ris = Ris::new(5, draws).unwrap().with_resampler(resampler);
+                let mut ws = Workspace::new();
+                let mut rng = rng();
+                let e = ris.estimate(&problem, &mut ws, &mut rng);
+                assert!(e.value > 0.0 && e.value <= 16.0, "{e:?}");
+                assert_eq!(e.invalid, 0);
+            }
+        }
+    }
+
+    #[test]
+    fn invalid_targets_and_pdfs_are_counted() {
+        let problem = Table {
+            pdf: [0.25, 0.0, 0.25, 0.25],
+            target: [f64::NAN, 1.0, -1.0, 0.0],
+            integrand: [1.0; 4],
+        };
+        for resampler in [Resampler::Reservoir, Resampler::CdfScan] {
+            for draws in [1, 2] {
+                let ris = Ris::new(40, draws).unwrap().with_resampler(resampler);
+                let e = ris.estimate(&problem, &mut Workspace::new(), &mut rng());
+                // Every candidate is invalid but those of index 3 (weight 0):
+                // no positive weight, so the estimate is exactly 0.
+                assert_eq!(e.value, 0.0);
+                assert!(e.invalid > 20 && e.invalid < 40, "{e:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn support_violations_are_counted_only_when_asked() {
+        let problem = Table {
+            pdf: [0.25; 4],
+            target: [1.0, 1.0, 0.0, 1.0],
+            integrand: [1.0; 4],
+        };
+        let ris = Ris::new(100, 1).unwrap();
+        let e = ris.estimate(&problem, &mut Workspace::new(), &mut rng());
+        assert_eq!(e.support_violations, 0);
+        let e = ris
+            .check_support(true)
+            .estimate(&problem, &mut Workspace::new(), &mut rng());
+        assert!(e.support_violations > 0);
+    }
+
+    #[test]
+    fn importance_sampling_is_f_over_p() {
+        let problem = Table {
+            pdf: [0.5, 0.0, 0.25, 0.25],
+            target: [1.0; 4],
+            integrand: [3.0; 4],
+        };
+        let mut rng = rng();
+        for _ in 0..100 {
+            let e = ImportanceSampling.estimate(&problem, &mut Workspace::new(), &mut rng);
+            assert!(
+                [(6.0, 0), (12.0, 0), (0.0, 1)].contains(&(e.value, e.invalid)),
+                "{e:?}"
+            );
+        }
+        assert_eq!((ImportanceSampling.candidates(), ImportanceSampling.draws()), (1, 1));
+    }
+
+    #[test]
+    fn workspace_is_reused() {
+        let problem = Table {
+            pdf: [0.25; 4],
+            target: [1.0; 4],
+            integrand: [1.0; 4],
+        };
+        let mut ws = Workspace::new();
+        let mut rng = rng();
+        Ris::new(8, 3)
+            .unwrap()
+            .estimate(&problem, &mut ws, &mut rng);
+        let slots = ws.slots.as_ptr();
+        Ris::new(8, 3)
+            .unwrap()
+            .estimate(&problem, &mut ws, &mut rng);
+        assert_eq!(ws.slots.as_ptr(), slots);
+        assert_eq!(ws.slots.len(), 3);
+    }
+}

@@ -1,0 +1,59 @@
+//! Streaming resampled importance sampling (RIS) on weighted reservoirs.
+//!
+//! RIS estimates `I = ∫ f` from M candidates `x_j` drawn from an
+//! easy-to-sample source density `p`. Each candidate gets the weight
+//! `w_j = g(x_j)/p(x_j)`, where `g` is an unnormalised target close to `f`;
+//! one sample `y` is picked with probability `w_j / Σw`, and
+//! `f(y) · W` with `W = Σw / (M · g(y))` estimates `I` without bias wherever
+//! `g > 0` covers `f ≠ 0` (Talbot et al. 2005). With M = 1 it is plain
+//! importance sampling.
+//!
+//! The textbook implementation stores the M candidates and scans their CDF.
+//! This crate streams them through a weighted reservoir instead:
+//!
+//! - [`Reservoir`]: one draw, O(1) memory, one random number per
+//!   acceptance (about `ln M`), mergeable across streams;
+//! - [`MultiReservoir`]: K independent draws with replacement from one pass;
+//! - [`cdf`]: the classic resamplers it is measured against;
+//! - [`Ris`] and [`ImportanceSampling`]: estimators over a [`Problem`], run
+//!   in parallel batches by [`batch::run`] with bit-identical results on
+//!   any thread count;
+//! - [`problems`]: integrals with known values.
+//!
+//! # Example
+//!
+//! ```
+//! use rand::{RngExt, SeedableRng};
+//! use rand_xoshiro::Xoshiro256PlusPlus;
+//! use ris::Reservoir;
+//!
+//! // Estimate ∫₀² x² sin x dx with p(x) = x/2, g(x) = x sin x, M = 32.
+//! let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+//! let mut reservoir = Reservoir::new();
+//! for _ in 0..32 {
+//!     let x = 2.0 * rng.random::<f64>().sqrt();
+//!     let (p, g) = (x / 2.0, x * x.sin());
+//!     reservoir.push((x, g), g / p, &mut rng);
+//! }
+//! let &(y, g) = reservoir.sample().unwrap();
+//! let estimate = y * y * y.sin() * reservoir.contribution_weight(g);
+//! assert!(estimate > 0.0 && estimate < 8.0);
+//! ```
+
+#![forbid(unsafe_code)]
+#![warn(missing_docs, missing_debug_implementations)]
+
+pub mod batch;
+pub mod cdf;
+mod error;
+mod estimator;
+mod multi;
+pub mod problems;
+mod reservoir;
+mod uniform;
+
+pub use batch::Summary;
+pub use error::{ParamError, WeightError};
+pub use estimator::{Candidate, Estimate, Estimator, ImportanceSampling, Problem, Resampler, Ris, Workspace};
+pub use multi::MultiReservoir;
+pub use reservoir::Reservoir;

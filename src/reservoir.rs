@@ -1,0 +1,511 @@
+//! One weighted draw from a stream: the single-sample reservoir.
+
+use rand::Rng;
+
+use crate::error::{WeightError, is_valid_weight};
+use crate::uniform::open_closed;
+
+/// One weighted draw from a stream of candidates, in O(1) memory.
+///
+/// After candidates `x₁ … x_M` with weights `w₁ … w_M` have been pushed, the
+/// selected sample is `x_i` with probability `w_i / Σw`, exactly as if the
+/// whole stream had been stored and resampled by its CDF. Together with the
+/// weight sum and the candidate count, this is everything resampled
+/// importance sampling needs: [`contribution_weight`](Self::contribution_weight)
+/// gives the unbiased contribution weight `W = Σw / (M · g(y))`.
+///
+/// # Algorithm
+///
+/// Weighted reservoir sampling (Chao 1982) keeps the `i`-th candidate with
+/// probability `w_i / S_i`, where `S_i = w₁ + … + w_i` is the running sum.
+/// The telescoping product `(w_i/S_i) · Π_{j>i} (1 − w_j/S_j) = w_i / S_M`
+/// gives the law `w_i / Σw`.
+///
+/// Chao's rule flips one coin per candidate. This type draws one uniform per
+/// *acceptance* instead, in the manner of the jumps of Efraimidis & Spirakis
+/// (2006): after accepting at running sum `S`, it draws `u ∈ (0, 1]` and
+/// accepts next the first candidate whose running sum exceeds `S / u`. Both
+/// rules have the same law, because the chance that Chao's rule accepts
+/// nothing between running sums `S_a` and `S_b` is
+/// `Π (1 − w_j/S_j) = Π S_{j−1}/S_j = S_a / S_b`, and that is
+/// `P(u ≤ S_a / S_b) = P(S_b ≤ S_a / u)`. Given that the next acceptance is
+/// at candidate `j`, both rules pick it with the same conditional
+/// probability, so the two processes are equal in law.
+///
+/// The uniform has 53 random bits and is never 0, so any acceptance
+/// probability down to 2⁻⁵³ is honoured exactly.
+///
+/// [`merge`](Self::merge) combines two reservoirs over disjoint streams
+/// (Bitterli et al. 2020, Alg. 4 with the other reservoir's weight sum as
+/// its weight).
+///
+/// # Performance
+///
+/// - `push` costs one validity check, one add and one compare; an
+///   acceptance adds a clone-free move, a division and one random `u64`.
+/// - The expected number of acceptances, hence of random numbers, is about
+///   `ln M` for `M` candidates of comparable weight (`Σ_i w_i / S_i`).
+/// - Memory is the sample plus six machine words, independent of `M`.
+///   Nothing allocates.
+///
+/// # Example
+///
+/// ```
+/// use rand::SeedableRng;
+/// use rand_xoshiro::Xoshiro256PlusPlus;
+/// use ris::Reservoir;
+///
+/// let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+/// let mut reservoir = Reservoir::new();
+/// for (x, w) in [("a", 1.0), ("b", 0.0), ("c", 3.0)] {
+///     reservoir.push(x, w, &mut rng);
+/// }
+/// // "a" has probability 1/4 and "c" 3/4; "b" is never selected.
+/// assert!(matches!(reservoir.sample(), Some(&"a") | Some(&"c")));
+/// assert_eq!(reservoir.weight_sum(), 4.0);
+/// assert_eq!(reservoir.candidates(), 3);
+/// // With the target g at the sample, W = Σw / (M · g(y)).
+/// let g = if reservoir.sample() == Some(&"a") { 1.0 } else { 3.0 };
+/// assert_eq!(reservoir.contribution_weight(g), 4.0 / (3.0 * g));
+/// ```
+///
+/// # Errors
+///
+/// [`try_push`](Self::try_push) returns a [`WeightError`] for a NaN,
+/// negative or infinite weight and leaves the reservoir unchanged.
+/// [`push`](Self::push) instead treats such a weight as 0, counts it in
+/// [`invalid`](Self::invalid) and in [`candidates`](Self::candidates), and
+/// never selects it: dropping the candidate from `M` would bias the
+/// estimate, and counting it keeps the problem visible.
+///
+/// # Panics
+///
+/// Never.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reservoir<T> {
+    sample: Option<T>,
+    /// The weight of the selected sample.
+    sample_weight: f64,
+    /// Σw over every candidate pushed (invalid ones count as 0).
+    weight_sum: f64,
+    /// The next candidate is accepted when the running sum exceeds this.
+    threshold: f64,
+    candidates: u64,
+    invalid: u64,
+}
+
+impl<T> Default for Reservoir<T> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<T> Reservoir<T> {
+    /// An empty reservoir: no sample, weight sum 0, no candidates.
+    pub const fn new() -> Self {
+        Reservoir {
+            sample: None,
+            sample_weight: 0.0,
+            weight_sum: 0.0,
+            // The first positive weight makes the running sum exceed 0: it is
+            // accepted with probability w/S = 1.
+            threshold: 0.0,
+            candidates: 0,
+            invalid: 0,
+        }
+    }
+
+    /// Offers `sample` with resampling weight `weight`; returns true when it
+    /// became the selected sample.
+    ///
+    /// A NaN, negative or infinite weight counts as weight 0 and in
+    /// [`invalid`](Self::invalid).
+    #[inline]
+    pub fn push<R: Rng + ?Sized>(&mut self, sample: T, weight: f64, rng: &mut R) -> bool {
+        self.push_with(|| sample, weight, rng)
+    }
+
+    /// Like [`push`](Self::push), but builds the sample only if it is
+    /// selected: `make` runs once per acceptance and never for a rejected
+    /// candidate.
+    ///
+    /// ```
+    /// # use rand::SeedableRng;
+    /// # let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+    /// let mut reservoir = ris::Reservoir::new();
+    /// let mut built = 0;
+    /// for i in 0..100 {
+    ///     reservoir.push_with(|| { built += 1; vec![i; 16] }, 1.0, &mut rng);
+    /// }
+    /// assert!(built >= 1 && built < 100);
+    /// ```
+    #[inline]
+    pub fn push_with<F, R>(&mut self, make: F, weight: f64, rng: &mut R) -> bool
+    where
+        F: FnOnce() -> T,
+        R: Rng + ?Sized,
+    {
+        self.candidates += 1;
+        if !is_valid_weight(weight) {
+            self.invalid += 1;
+            return false;
+        }
+        self.weight_sum += weight;
+        // A zero weight leaves the sum unchanged and can never exceed the
+        // threshold, which is at least the sum.
+        if self.weight_sum > self.threshold {
+            self.accept(make(), weight, rng);
+            true
+        } else {
+            false
+        }
+    }
+
+    /// Like [`push`](Self::push), but rejects an invalid weight.
+    ///
+    /// # Errors
+    ///
+    /// Returns the [`WeightError`] for a NaN, negative or infinite weight,
+    /// and leaves the reservoir exactly as it was, counts included.
+    pub fn try_push<R: Rng + ?Sized>(
+        &mut self,
+        sample: T,
+        weight: f64,
+        rng: &mut R,
+    ) -> Result<bool, WeightError> {
+        WeightError::check(weight)?;
+        Ok(self.push(sample, weight, rng))
+    }
+
+    #[cold]
+    fn accept<R: Rng + ?Sized>(&mut self, sample: T, weight: f64, rng: &mut R) {
+        self.sample = Some(sample);
+        self.sample_weight = weight;
+        // S / u with u ∈ (0, 1]: the next acceptance comes after the running
+        // sum passes S/u, which happens by S_b with probability S/S_b.
+        self.threshold = self.weight_sum / open_closed(rng);
+    }
+
+    /// Merges `other`, a reservoir over a disjoint stream, into this one.
+    ///
+    /// The result has the law of one reservoir over both streams: it keeps
+    /// `other`'s sample with probability `Σw_other / (Σw_self + Σw_other)`,
+    /// adds the candidate and invalid counts, and draws a fresh threshold.
+    /// It draws two random numbers when the merged weight sum is positive.
+    ///
+    /// ```
+    /// # use rand::SeedableRng;
+    /// # let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(2);
+    /// let (mut left, mut right) = (ris::Reservoir::new(), ris::Reservoir::new());
+    /// left.push(1, 1.0, &mut rng);
+    /// right.push(2, 3.0, &mut rng);
+    /// right.push(3, f64::NAN, &mut rng);
+    /// left.merge(right, &mut rng);
+    /// assert_eq!((left.candidates(), left.invalid(), left.weight_sum()), (3, 1, 4.0));
+    /// ```
+    pub fn merge<R: Rng + ?Sized>(&mut self, other: Reservoir<T>, rng: &mut R) {
+        self.candidates += other.candidates;
+        self.invalid += other.invalid;
+        let total = self.weight_sum + other.weight_sum;
+        if total > 0.0 {
+            // P(u·total ≤ Σw_other) = Σw_other/total for u ∈ (0, 1]; an
+            // empty `other` (Σw = 0) is never taken, an empty `self` always.
+            if open_closed(rng) * total <= other.weight_sum {
+                self.sample = other.sample;
+                self.sample_weight = other.sample_weight;
+            }
+            self.weight_sum = total;
+            self.threshold = total / open_closed(rng);
+        }
+    }
+
+    /// The selected sample, or `None` if no candidate had a positive weight.
+    #[inline]
+    pub fn sample(&self) -> Option<&T> {
+        self.sample.as_ref()
+    }
+
+    /// Consumes the reservoir and returns its selected sample.
+    #[inline]
+    pub fn into_sample(self) -> Option<T> {
+        self.sample
+    }
+
+    /// Σw, the sum of all valid weights pushed (invalid weights count as 0).
+    #[inline]
+    pub fn weight_sum(&self) -> f64 {
+        self.weight_sum
+    }
+
+    /// M, the number of candidates pushed, invalid ones included.
+    #[inline]
+    pub fn candidates(&self) -> u64 {
+        self.candidates
+    }
+
+    /// How many of the candidates had a NaN, negative or infinite weight.
+    #[inline]
+    pub fn invalid(&self) -> u64 {
+        self.invalid
+    }
+
+    /// `w_y / Σw`, the probability with which the selected sample was chosen
+    /// among the candidates, or 0 when there is no sample.
+    pub fn sample_probability(&self) -> f64 {
+        if self.sample.is_some() {
+            self.sample_weight / self.weight_sum
+        } else {
+            0.0
+        }
+    }
+
+    /// The unbiased contribution weight `W = Σw / (M · g(y))`, given the
+    /// target `g(y)` at the selected sample.
+    ///
+    /// `f(y) · W` is the RIS estimate of `∫ f`. It is 0 when there is no
+    /// sample or when `target_at_sample` is not positive (or NaN).
+    pub fn contribution_weight(&self, target_at_sample: f64) -> f64 {
+        if self.sample.is_none() || !(target_at_sample > 0.0) {
+            return 0.0;
+        }
+        self.weight_sum / (self.candidates as f64 * target_at_sample)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    fn rng() -> Xoshiro256PlusPlus {
+        Xoshiro256PlusPlus::seed_from_u64(0x5eed)
+    }
+
+    #[test]
+    fn size_is_independent_of_the_stream() {
+        assert!(core::mem::size_of::<Reservoir<f64>>() <= 96);
+    }
+
+    #[test]
+    fn new_and_default_are_empty() {
+        const EMPTY: Reservoir<u8> = Reservoir::new();
+        for r in [EMPTY, Reservoir::default()] {
+            assert_eq!(r.sample(), None);
+            assert_eq!(r.weight_sum(), 0.0);
+            assert_eq!(r.candidates(), 0);
+            assert_eq!(r.invalid(), 0);
+            assert_eq!(r.sample_probability(), 0.0);
+            assert_eq!(r.contribution_weight(1.0), 0.0);
+            assert_eq!(r.into_sample(), None);
+        }
+    }
+
+    #[test]
+    fn first_positive_weight_is_always_taken() {
+        let mut rng = rng();
+        let mut r = Reservoir::new();
+        assert!(!r.push(0, 0.0, &mut rng));
+        assert!(r.push(1, 1e-300, &mut rng));
+        assert_eq!(r.sample(), Some(&1));
+        assert_eq!(r.sample_probability(), 1.0);
+    }
+
+    #[test]
+    fn push_reports_acceptance() {
+        let mut rng = rng();
+        let mut r = Reservoir::new();
+        for i in 0..1000 {
+            let taken = r.push(i, 1.0, &mut rng);
+            assert_eq!(taken, r.sample() == Some(&i));
+        }
+        assert_eq!(r.candidates(), 1000);
+        assert_eq!(r.weight_sum(), 1000.0);
+        assert_eq!(r.sample_probability(), 1e-3);
+    }
+
+    #[test]
+    fn invalid_weights_count_as_zero() {
+        let mut rng = rng();
+        let mut r = Reservoir::new();
+        for (i, w) in [f64::NAN, -1.0, f64::INFINITY, f64::NEG_INFINITY, -0.0, 0.0]
+            .into_iter()
+            .enumerate()
+        {
+            assert!(!r.push(i, w, &mut rng));
+        }
+        assert_eq!(r.sample(), None);
+        assert_eq!(r.candidates(), 6);
+        assert_eq!(r.invalid(), 4);
+        assert_eq!(r.weight_sum(), 0.0);
+        assert!(r.push(9, 2.0, &mut rng));
+        assert_eq!(r.weight_sum(), 2.0);
+        // M counts the invalid candidates: W = 2 / (7 · 1).
+        assert_eq!(r.contribution_weight(1.0), 2.0 / 7.0);
+    }
+
+    #[test]
+    fn try_push_leaves_state_unchanged_on_error() {
+        let mut rng = rng();
+        let mut r = Reservoir::new();
+        r.push(1, 2.0, &mut rng);
+        r.push(2, f64::NAN, &mut rng);
+        let before = r.clone();
+        let rng_before = rng.clone();
+        assert_eq!(r.try_push(3, f64::NAN, &mut rng), Err(WeightError::NotANumber));
+        assert_eq!(r.try_push(3, -2.0, &mut rng), Err(WeightError::Negative));
+        assert_eq!(r.try_push(3, f64::INFINITY, &mut rng), Err(WeightError::Infinite));
+        assert_eq!(r, before);
+        assert_eq!(rng, rng_before, "no random number is drawn on error");
+        assert!(r.try_push(4, 0.0, &mut rng).is_ok());
+        assert_eq!(r.candidates(), 3);
+    }
+
+    #[test]
+    fn push_with_builds_only_accepted_samples() {
+        let mut rng = rng();
+        let mut r = Reservoir::new();
+        let (mut built, mut accepted) = (0, 0);
+        for i in 0..10_000 {
+            let w = if i % 3 == 0 { 0.0 } else { 1.0 };
+            if r.push_with(
+                || {
+                    built += 1;
+                    i
+                },
+                w,
+                &mut rng,
+            ) {
+                accepted += 1;
+            }
+        }
+        assert_eq!(built, accepted);
+        // About ln(6667) ≈ 8.8 acceptances, far below one per candidate.
+        assert!(accepted < 60, "{accepted}");
+    }
+
+    #[test]
+    fn merge_adds_counts_and_sums() {
+        let mut rng = rng();
+        let mut a = Reservoir::new();
+        let mut b = Reservoir::new();
+        a.push('a', 1.0, &mut rng);
+        a.push('x', -1.0, &mut rng);
+        b.push('b', 2.0, &mut rng);
+        b.push('y', f64::NAN, &mut rng);
+        b.push('z', f64::INFINITY, &mut rng);
+        a.merge(b, &mut rng);
+        assert_eq!(a.candidates(), 5);
+        assert_eq!(a.invalid(), 3);
+        assert_eq!(a.weight_sum(), 3.0);
+        let p = a.sample_probability();
+        match a.sample() {
+            Some('a') => assert_eq!(p, 1.0 / 3.0),
+            Some('b') => assert_eq!(p, 2.0 / 3.0),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn merge_with_empty_sides() {
+        let mut rng = rng();
+        let mut a: Reservoir<u8> = Reservoir::new();
+        a.merge(Reservoir::new(), &mut rng);
+        assert_eq!(a.sample(), None);
+        let mut b = Reservoir::new();
+        b.push(5, 1.0, &mut rng);
+        a.merge(b.clone(), &mut rng);
+        assert_eq!(a.sample(), Some(&5));
+        b.merge(Reservoir::new(), &mut rng);
+        assert_eq!(b.sample(), Some(&5));
+        assert_eq!(b.weight_sum(), 1.0);
+    }
+
+    #[test]
+    fn merge_law_matches_weight_sums() {
+        // Σw 1 against 3: the right side is kept with probability 3/4. Over
+        // n = 40 000 merges the count has sd √(n·3/16) ≈ 86.6; 6 sd bounds a
+        // false alarm at 2e-9.
+        let mut rng = rng();
+        let n = 40_000;
+        let mut right = 0;
+        for _ in 0..n {
+            let mut a = Reservoir::new();
+            let mut b = Reservoir::new();
+            a.push(false, 1.0, &mut rng);
+            b.push(true, 3.0, &mut rng);
+            a.merge(b, &mut rng);
+            right += usize::from(*a.sample().unwrap());
+        }
+        let expected = 0.75 * n as f64;
+        assert!((right as f64 - expected).abs() < 6.0 * 86.6, "{right}");
+    }
+
+    #[test]
+    fn merged_reservoir_keeps_streaming_correctly() {
+        // After a merge the fresh threshold must still give the law w/Σw to
+        // later candidates: push one candidate of weight 2 after merging two
+        // of weight 1; it is selected with probability 1/2 (sd of the count
+        // √(n/4) = 100 over n = 40 000; 6 sd bounds a false alarm at 2e-9).
+        let mut rng = rng();
+        let n = 40_000;
+        let mut last = 0;
+        for _ in 0..n {
+            let mut a = Reservoir::new();
+            let mut b = Reservoir::new();
+            a.push(0, 1.0, &mut rng);
+            b.push(1, 1.0, &mut rng);
+            a.merge(b, &mut rng);
+            a.push(2, 2.0, &mut rng);
+            last += usize::from(a.sample() == Some(&2));
+        }
+        assert!((last as f64 - 0.5 * n as f64).abs() < 600.0, "{last}");
+    }
+
+    #[test]
+    fn contribution_weight_rules() {
+        let mut rng = rng();
+        let mut r = Reservoir::new();
+        r.push(0.5, 2.0, &mut rng);
+        r.push(0.7, 0.0, &mut rng);
+        assert_eq!(r.contribution_weight(4.0), 2.0 / (2.0 * 4.0));
+        assert_eq!(r.contribution_weight(0.0), 0.0);
+        assert_eq!(r.contribution_weight(-1.0), 0.0);
+        assert_eq!(r.contribution_weight(f64::NAN), 0.0);
+    }
+
+    #[test]
+    fn into_sample_returns_the_selection() {
+        let mut rng = rng();
+        let mut r = Reservoir::new();
+        r.push(String::from("only"), 1.0, &mut rng);
+        assert_eq!(r.into_sample().as_deref(), Some("only"));
+    }
+
+    #[test]
+    fn one_random_number_per_acceptance() {
+        struct Counting(Xoshiro256PlusPlus, u32);
+        impl rand::TryRng for Counting {
+            type Error = core::convert::Infallible;
+            fn try_next_u32(&mut self) -> Result<u32, Self::Error> {
+                self.1 += 1;
+                Ok(self.0.next_u32())
+            }
+            fn try_next_u64(&mut self) -> Result<u64, Self::Error> {
+                self.1 += 1;
+                Ok(self.0.next_u64())
+            }
+            fn try_fill_bytes(&mut self, dst: &mut [u8]) -> Result<(), Self::Error> {
+                self.0.fill_bytes(dst);
+                Ok(())
+            }
+        }
+        let mut rng = Counting(rng(), 0);
+        let mut r = Reservoir::new();
+        let mut accepted = 0;
+        for i in 0..100_000 {
+            accepted += u32::from(r.push(i, 1.0, &mut rng));
+        }
+        assert_eq!(rng.1, accepted);
+    }
+}
