@@ -9,9 +9,11 @@ use rayon::prelude::*;
 use crate::error::ParamError;
 use crate::estimator::{Estimator, Problem, Workspace};
 
-/// Estimates per random stream. Fixed, so that the streams, and hence the
-/// results, do not depend on how many threads share the work.
-const CHUNK: usize = 64;
+/// Candidates per random stream, about. A chunk's size depends only on M,
+/// never on the thread count, so the streams, and hence the results, do
+/// not depend on how many threads share the work; and it is large enough
+/// that a stream's `jump()` (256 steps of the generator) costs little.
+const CHUNK_CANDIDATES: usize = 1 << 14;
 
 /// The summary of a batch of N independent estimates.
 ///
@@ -94,7 +96,9 @@ impl Moments {
         Moments {
             count,
             mean: self.mean + delta * other.count / count,
-            squares: self.squares + other.squares + delta * delta * self.count * other.count / count,
+            squares: self.squares
+                + other.squares
+                + delta * delta * self.count * other.count / count,
             invalid: self.invalid + other.invalid,
             violations: self.violations + other.violations,
         }
@@ -104,12 +108,13 @@ impl Moments {
 /// Runs `estimates` independent estimates in parallel with rayon and
 /// summarises them.
 ///
-/// The estimates are cut into fixed chunks of 64; chunk `c` draws from the
-/// stream `Xoshiro256PlusPlus::seed_from_u64(seed)` advanced by `c` calls of
-/// `jump()` (2¹²⁸ steps each, so the streams never overlap), and estimate
-/// `i` is the `(i mod 64)`-th estimate of chunk `i / 64`. The chunks'
-/// moments are merged in chunk order. For a given seed the summary, but for
-/// `seconds`, is therefore bit-identical whatever the thread count.
+/// The estimates are cut into chunks of `C = max(1, ⌊2¹⁴ / M⌋)` estimates;
+/// chunk `c` draws from the stream `Xoshiro256PlusPlus::seed_from_u64(seed)`
+/// advanced by `c` calls of `jump()` (2¹²⁸ steps each, so the streams never
+/// overlap), and estimate `i` is the `(i mod C)`-th estimate of chunk
+/// `i / C`. The chunks' moments are merged in chunk order. For a given
+/// seed, estimator and N, the summary, but for `seconds`, is therefore
+/// bit-identical whatever the thread count.
 ///
 /// # Errors
 ///
@@ -125,7 +130,12 @@ impl Moments {
 /// assert_eq!(a.mean.to_bits(), b.mean.to_bits());
 /// # Ok::<(), ris::ParamError>(())
 /// ```
-pub fn run<E, P>(estimator: &E, problem: &P, estimates: usize, seed: u64) -> Result<Summary, ParamError>
+pub fn run<E, P>(
+    estimator: &E,
+    problem: &P,
+    estimates: usize,
+    seed: u64,
+) -> Result<Summary, ParamError>
 where
     E: Estimator + Sync,
     P: Problem + Sync,
@@ -135,7 +145,8 @@ where
         return Err(ParamError::ZeroEstimates);
     }
     let start = Instant::now();
-    let chunks = estimates.div_ceil(CHUNK);
+    let chunk = (CHUNK_CANDIDATES / estimator.candidates().max(1)).max(1);
+    let chunks = estimates.div_ceil(chunk);
     let mut stream = Xoshiro256PlusPlus::seed_from_u64(seed);
     let streams: Vec<_> = (0..chunks)
         .map(|_| {
@@ -150,7 +161,7 @@ where
         .map(|(c, mut rng)| {
             let mut workspace = Workspace::new();
             let mut moments = Moments::default();
-            let len = CHUNK.min(estimates - c * CHUNK);
+            let len = chunk.min(estimates - c * chunk);
             for _ in 0..len {
                 let e = estimator.estimate(problem, &mut workspace, &mut rng);
                 moments.add(e.value);
@@ -234,7 +245,10 @@ mod tests {
     #[test]
     fn one_estimate_has_no_variance() {
         let s = run(&Ris::new(3, 1).unwrap(), &Book::new(), 1, 1).unwrap();
-        assert_eq!((s.variance, s.std_error, s.deviation(0.0)), (None, None, None));
+        assert_eq!(
+            (s.variance, s.std_error, s.deviation(0.0)),
+            (None, None, None)
+        );
         assert!(s.mean.is_finite());
     }
 

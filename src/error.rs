@@ -63,8 +63,8 @@ impl WeightError {
 /// Whether `w` is a valid weight: finite and `>= 0`.
 #[inline]
 pub(crate) fn is_valid_weight(w: f64) -> bool {
-    // `w >= 0.0` is false for NaN; `w < inf` then rejects +inf.
-    w >= 0.0 && w < f64::INFINITY
+    // [0, inf) holds -0.0 and excludes NaN, negatives and +inf.
+    (0.0..f64::INFINITY).contains(&w)
 }
 
 impl fmt::Display for WeightError {
@@ -137,7 +137,16 @@ mod tests {
 
     #[test]
     fn is_valid_matches_check() {
-        for w in [0.0, -0.0, 1.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 5e-324] {
+        for w in [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            5e-324,
+        ] {
             assert_eq!(is_valid_weight(w), WeightError::check(w).is_ok(), "{w}");
         }
     }

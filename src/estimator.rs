@@ -146,7 +146,12 @@ pub trait Estimator {
     fn draws(&self) -> usize;
 
     /// One estimate of `∫ f`.
-    fn estimate<P, R>(&self, problem: &P, workspace: &mut Workspace<P::Sample>, rng: &mut R) -> Estimate
+    fn estimate<P, R>(
+        &self,
+        problem: &P,
+        workspace: &mut Workspace<P::Sample>,
+        rng: &mut R,
+    ) -> Estimate
     where
         P: Problem,
         R: Rng + ?Sized;
@@ -365,7 +370,12 @@ impl Estimator for Ris {
         self.draws
     }
 
-    fn estimate<P, R>(&self, problem: &P, workspace: &mut Workspace<P::Sample>, rng: &mut R) -> Estimate
+    fn estimate<P, R>(
+        &self,
+        problem: &P,
+        workspace: &mut Workspace<P::Sample>,
+        rng: &mut R,
+    ) -> Estimate
     where
         P: Problem,
         R: Rng + ?Sized,
@@ -410,7 +420,8 @@ impl Estimator for Ris {
                 weights.clear();
                 let (mut total, mut invalid) = (0.0, 0);
                 for _ in 0..self.candidates {
-                    let (sample, target, mut weight) = self.candidate(problem, &mut violations, rng);
+                    let (sample, target, mut weight) =
+                        self.candidate(problem, &mut violations, rng);
                     if !crate::error::is_valid_weight(weight) {
                         invalid += 1;
                         weight = 0.0;
@@ -565,7 +576,10 @@ mod tests {
                 "{e:?}"
             );
         }
-        assert_eq!((ImportanceSampling.candidates(), ImportanceSampling.draws()), (1, 1));
+        assert_eq!(
+            (ImportanceSampling.candidates(), ImportanceSampling.draws()),
+            (1, 1)
+        );
     }
 
     #[test]

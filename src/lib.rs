@@ -42,6 +42,9 @@
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs, missing_debug_implementations)]
+// `!(w >= 0.0)` and `!(g > 0.0)` are deliberate: unlike `w < 0.0`, they are
+// true for NaN, so one compare rejects NaN with the other bad values.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod batch;
 pub mod cdf;
@@ -54,6 +57,13 @@ mod uniform;
 
 pub use batch::Summary;
 pub use error::{ParamError, WeightError};
-pub use estimator::{Candidate, Estimate, Estimator, ImportanceSampling, Problem, Resampler, Ris, Workspace};
+pub use estimator::{
+    Candidate, Estimate, Estimator, ImportanceSampling, Problem, Resampler, Ris, Workspace,
+};
 pub use multi::MultiReservoir;
 pub use reservoir::Reservoir;
+
+/// The README's examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeExamples;

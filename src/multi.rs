@@ -72,8 +72,9 @@ pub(crate) fn merge_into<T, R: Rng + ?Sized>(
     let mut smallest = f64::INFINITY;
     for (slot, theirs) in slots.iter_mut().zip(other) {
         // Each slot independently keeps the other side's draw with
-        // probability Σw_other / total, as a single reservoir's merge does.
-        if open_closed(rng) * total <= other_sum {
+        // probability Σw_other / total, as a single reservoir's merge does
+        // (compared as a ratio, which cannot underflow for subnormal sums).
+        if open_closed(rng) <= other_sum / total {
             slot.sample = theirs.sample;
             slot.weight = theirs.weight;
         }
@@ -137,7 +138,13 @@ impl<S> Draws<S> {
         self.candidates += other.candidates;
         self.invalid += other.invalid;
         let total = self.weight_sum + other.weight_sum;
-        self.threshold = merge_into(self.slots.as_mut(), other.slots, other.weight_sum, total, rng);
+        self.threshold = merge_into(
+            self.slots.as_mut(),
+            other.slots,
+            other.weight_sum,
+            total,
+            rng,
+        );
         self.weight_sum = total;
     }
 
@@ -385,7 +392,10 @@ mod tests {
     fn invalid_weights_count_as_zero() {
         let mut rng = rng();
         let mut r = MultiReservoir::<usize, 2>::new();
-        for (i, w) in [f64::NAN, -3.0, f64::INFINITY, -0.0].into_iter().enumerate() {
+        for (i, w) in [f64::NAN, -3.0, f64::INFINITY, -0.0]
+            .into_iter()
+            .enumerate()
+        {
             assert!(!r.push(i, w, &mut rng));
         }
         assert_eq!(r.samples().count(), 0);
@@ -402,8 +412,14 @@ mod tests {
         r.push(1, 1.0, &mut rng);
         let before = r.clone();
         assert_eq!(r.try_push(2, -1.0, &mut rng), Err(WeightError::Negative));
-        assert_eq!(r.try_push(2, f64::NAN, &mut rng), Err(WeightError::NotANumber));
-        assert_eq!(r.try_push(2, f64::INFINITY, &mut rng), Err(WeightError::Infinite));
+        assert_eq!(
+            r.try_push(2, f64::NAN, &mut rng),
+            Err(WeightError::NotANumber)
+        );
+        assert_eq!(
+            r.try_push(2, f64::INFINITY, &mut rng),
+            Err(WeightError::Infinite)
+        );
         assert_eq!(r, before);
         assert_eq!(r.try_push(2, 1.0, &mut rng).map(|_| ()), Ok(()));
     }
@@ -444,7 +460,10 @@ mod tests {
             let s: Vec<_> = r.samples().copied().collect();
             agree += usize::from(s[0] == s[1]);
         }
-        assert!((agree as f64 - n as f64 / 2.0).abs() < 6.0 * 70.7, "{agree}");
+        assert!(
+            (agree as f64 - n as f64 / 2.0).abs() < 6.0 * 70.7,
+            "{agree}"
+        );
     }
 
     #[test]
@@ -476,6 +495,17 @@ mod tests {
         let mut empty = MultiReservoir::<u8, 2>::new();
         empty.merge(MultiReservoir::new(), &mut rng);
         assert_eq!(empty.samples().count(), 0);
+    }
+
+    #[test]
+    fn merging_empty_keeps_subnormal_samples() {
+        let mut rng = rng();
+        let mut r = MultiReservoir::<u8, 4>::new();
+        r.push(1, f64::from_bits(9), &mut rng);
+        for _ in 0..10_000 {
+            r.merge(MultiReservoir::new(), &mut rng);
+            assert_eq!(r.samples().count(), 4);
+        }
     }
 
     #[test]

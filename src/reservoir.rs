@@ -208,9 +208,11 @@ impl<T> Reservoir<T> {
         self.invalid += other.invalid;
         let total = self.weight_sum + other.weight_sum;
         if total > 0.0 {
-            // P(u·total ≤ Σw_other) = Σw_other/total for u ∈ (0, 1]; an
-            // empty `other` (Σw = 0) is never taken, an empty `self` always.
-            if open_closed(rng) * total <= other.weight_sum {
+            // P(u ≤ Σw_other/total) = Σw_other/total for u ∈ (0, 1]: an
+            // empty `other` (ratio 0) is never taken, an empty `self` (ratio
+            // 1) always. The ratio, unlike u·total, cannot underflow to 0
+            // when the sums are subnormal.
+            if open_closed(rng) <= other.weight_sum / total {
                 self.sample = other.sample;
                 self.sample_weight = other.sample_weight;
             }
@@ -352,9 +354,15 @@ mod tests {
         r.push(2, f64::NAN, &mut rng);
         let before = r.clone();
         let rng_before = rng.clone();
-        assert_eq!(r.try_push(3, f64::NAN, &mut rng), Err(WeightError::NotANumber));
+        assert_eq!(
+            r.try_push(3, f64::NAN, &mut rng),
+            Err(WeightError::NotANumber)
+        );
         assert_eq!(r.try_push(3, -2.0, &mut rng), Err(WeightError::Negative));
-        assert_eq!(r.try_push(3, f64::INFINITY, &mut rng), Err(WeightError::Infinite));
+        assert_eq!(
+            r.try_push(3, f64::INFINITY, &mut rng),
+            Err(WeightError::Infinite)
+        );
         assert_eq!(r, before);
         assert_eq!(rng, rng_before, "no random number is drawn on error");
         assert!(r.try_push(4, 0.0, &mut rng).is_ok());
@@ -460,6 +468,22 @@ mod tests {
             last += usize::from(a.sample() == Some(&2));
         }
         assert!((last as f64 - 0.5 * n as f64).abs() < 600.0, "{last}");
+    }
+
+    #[test]
+    fn merging_empty_keeps_a_subnormal_sample() {
+        // Found by the `reservoir_ops` fuzzer: with Σw = 9 · 2⁻¹⁰⁷⁴, u·Σw
+        // could round to 0 ≤ 0 and replace the sample by the empty side's.
+        let mut rng = rng();
+        let mut r = Reservoir::new();
+        r.push(1, f64::from_bits(9), &mut rng);
+        for _ in 0..10_000 {
+            r.merge(Reservoir::new(), &mut rng);
+            assert_eq!(r.sample(), Some(&1));
+        }
+        let mut empty = Reservoir::new();
+        empty.merge(r, &mut rng);
+        assert_eq!(empty.sample(), Some(&1));
     }
 
     #[test]

@@ -174,7 +174,10 @@ mod tests {
         assert_eq!(AliasTable::new(&[0.0]), Err(WeightError::NoPositiveWeight));
         assert_eq!(AliasTable::new(&[f64::NAN]), Err(WeightError::NotANumber));
         assert_eq!(AliasTable::new(&[1.0, -2.0]), Err(WeightError::Negative));
-        assert_eq!(AliasTable::new(&[f64::INFINITY]), Err(WeightError::Infinite));
+        assert_eq!(
+            AliasTable::new(&[f64::INFINITY]),
+            Err(WeightError::Infinite)
+        );
     }
 
     #[test]

@@ -107,7 +107,11 @@ mod tests {
             for _ in 0..10_000 {
                 let Candidate { sample: x, pdf } = book.draw(&mut rng);
                 assert!(x > 0.0 && x <= 2.0);
-                let expected = if source == Source::Linear { x / 2.0 } else { 0.5 };
+                let expected = if source == Source::Linear {
+                    x / 2.0
+                } else {
+                    0.5
+                };
                 assert_eq!(pdf, expected);
                 assert!(book.target(&x) > 0.0);
                 let f = book.integrand(&x);

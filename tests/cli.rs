@@ -1,0 +1,153 @@
+//! The `ris` binary: its main job, its JSON, and its handling of bad flags.
+
+#![cfg(feature = "cli")]
+
+use std::process::{Command, Output};
+
+fn ris(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ris"))
+        .args(args)
+        .output()
+        .expect("the ris binary runs")
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let out = ris(args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(text.trim().lines().count(), 1, "exactly one JSON object");
+    serde_json::from_str(&text).expect("valid JSON")
+}
+
+/// Every row of the default `ris book` agrees with the exact integral within
+/// 4 standard errors. Per row the false-alarm rate of a 4σ bound is 6.3e-5
+/// (normal two-sided tail), 3.8e-4 over the six rows; the seed is fixed, so
+/// the outcome is deterministic.
+#[test]
+fn book_rows_agree_with_the_exact_value() {
+    let report = json(&["book", "--json"]);
+    assert_eq!(report["problem"], "book");
+    let exact = report["exact"].as_f64().unwrap();
+    assert!((exact - (-2.0 * 2f64.cos() + 4.0 * 2f64.sin() - 2.0)).abs() < 1e-15);
+    let rows = report["rows"].as_array().unwrap();
+    let methods: Vec<_> = rows.iter().map(|r| r["method"].as_str().unwrap()).collect();
+    assert_eq!(
+        methods,
+        [
+            "uniform",
+            "importance",
+            "ris-cdf",
+            "ris-reservoir",
+            "ris-cdf-k",
+            "ris-reservoir-k"
+        ]
+    );
+    for row in rows {
+        let mean = row["mean"].as_f64().unwrap();
+        let sigma = row["std_error"].as_f64().unwrap();
+        assert!(sigma > 0.0);
+        assert!((mean - exact).abs() < 4.0 * sigma, "{row}");
+        assert!(row["seconds"].as_f64().unwrap() > 0.0);
+        assert!(row["ns_per_candidate"].as_f64().unwrap() > 0.0);
+    }
+    let field = |i: usize, key: &str| rows[i][key].as_u64().unwrap();
+    assert_eq!(
+        (
+            field(0, "candidates"),
+            field(0, "estimates"),
+            field(0, "draws")
+        ),
+        (1, 1_000_000, 1)
+    );
+    assert_eq!(
+        (
+            field(3, "candidates"),
+            field(3, "estimates"),
+            field(3, "draws")
+        ),
+        (100, 100_000, 1)
+    );
+    assert_eq!(
+        (
+            field(5, "candidates"),
+            field(5, "estimates"),
+            field(5, "draws")
+        ),
+        (100, 100_000, 10)
+    );
+}
+
+#[test]
+fn book_flags_shape_the_rows() {
+    let report = json(&[
+        "book", "--m", "7", "--n", "50", "--draws", "3", "--seed", "9", "--json",
+    ]);
+    for row in report["rows"].as_array().unwrap().iter().skip(2) {
+        assert_eq!(row["candidates"], 7);
+        assert_eq!(row["estimates"], 50);
+    }
+    assert_eq!(report["rows"][5]["draws"], 3);
+    assert_eq!(report["rows"][0]["estimates"], 500);
+    // The seed decides the result.
+    let again = json(&[
+        "book", "--m", "7", "--n", "50", "--draws", "3", "--seed", "9", "--json",
+    ]);
+    assert_eq!(report["rows"][3]["mean"], again["rows"][3]["mean"]);
+}
+
+#[test]
+fn book_with_one_estimate_reports_no_standard_error() {
+    let report = json(&["book", "--n", "1", "--json"]);
+    assert!(report["rows"][3]["std_error"].is_null());
+    let out = ris(&["book", "--n", "1"]);
+    assert!(out.status.success());
+    assert!(!String::from_utf8_lossy(&out.stdout).contains("NaN"));
+}
+
+#[test]
+fn book_table_names_every_method() {
+    let out = ris(&["book", "--n", "100"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    for method in [
+        "uniform",
+        "importance",
+        "ris-cdf",
+        "ris-reservoir",
+        "ris-cdf-k",
+        "ris-reservoir-k",
+    ] {
+        assert!(text.lines().any(|l| l.starts_with(method)), "{method}");
+    }
+    assert!(text.contains("2.4694834"));
+}
+
+#[test]
+fn bad_flags_give_one_line_and_status_2() {
+    let cases: &[(&[&str], &str)] = &[
+        (&["book", "--m", "0"], "--m"),
+        (&["book", "--m", "-3"], "--m"),
+        (&["book", "--m", "1e400"], "--m"),
+        (&["book", "--m", "x"], "--m"),
+        (&["book", "--n", "0"], "--n"),
+        (&["book", "--draws", "-1"], "--draws"),
+        (&["book", "--seed", "x"], "--seed"),
+        (&["book", "--seed", "-1"], "--seed"),
+        (&["book", "--unknown"], "--unknown"),
+        (&["book", "--n"], "--n"),
+        (&["nonsense"], "nonsense"),
+    ];
+    for (args, flag) in cases {
+        let out = ris(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let stderr = String::from_utf8(out.stderr).unwrap();
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
+        assert!(stderr.contains(flag), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        assert!(out.stdout.is_empty(), "{args:?}");
+    }
+}
