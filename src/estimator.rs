@@ -12,6 +12,17 @@ use crate::uniform::closed_open;
 ///
 /// Like pbrt's samplers, every draw carries the probability density with
 /// which it was drawn, in the same measure as the integral.
+///
+/// # Example
+///
+/// ```
+/// use rand::SeedableRng;
+/// use ris::{problems::book::Book, Candidate, Problem};
+///
+/// let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+/// let Candidate { sample: x, pdf } = Book::new().draw(&mut rng);
+/// assert_eq!(pdf, x / 2.0);
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Candidate<T> {
     /// The candidate x.
@@ -67,6 +78,21 @@ pub trait Problem {
 }
 
 /// How RIS picks its samples among the candidates.
+///
+/// Both have the same law; they differ in memory and speed.
+///
+/// # Example
+///
+/// ```
+/// use ris::{problems::book::Book, Estimator, Resampler, Ris};
+///
+/// let ris = Ris::new(16, 1)?;
+/// let by_reservoir = ris.run(&Book::new(), 2000, 1)?;
+/// let by_scan = ris.with_resampler(Resampler::CdfScan).run(&Book::new(), 2000, 1)?;
+/// let sigma = by_reservoir.std_error.unwrap().hypot(by_scan.std_error.unwrap());
+/// assert!((by_reservoir.mean - by_scan.mean).abs() < 5.0 * sigma);
+/// # Ok::<(), ris::ParamError>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Resampler {
     /// Stream the candidates through a [`Reservoir`] (K = 1) or K reservoir
@@ -79,6 +105,19 @@ pub enum Resampler {
 }
 
 /// The outcome of one estimate.
+///
+/// # Example
+///
+/// ```
+/// use rand::SeedableRng;
+/// use ris::{problems::book::Book, Estimator, Ris, Workspace};
+///
+/// let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+/// let estimate = Ris::new(8, 1)?.estimate(&Book::new(), &mut Workspace::new(), &mut rng);
+/// assert!(estimate.value > 0.0);
+/// assert_eq!((estimate.invalid, estimate.support_violations), (0, 0));
+/// # Ok::<(), ris::ParamError>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Estimate {
     /// The estimate of `∫ f`.
@@ -138,6 +177,22 @@ impl<T> Workspace<T> {
 }
 
 /// An estimator of `∫ f` from a [`Problem`].
+///
+/// [`estimate`](Self::estimate) makes one estimate; [`run`](Self::run)
+/// makes N in parallel and summarises them.
+///
+/// # Example
+///
+/// ```
+/// use ris::{problems::book::Book, Estimator, ImportanceSampling, Ris};
+///
+/// fn error_in_sigmas(e: &(impl Estimator + Sync)) -> f64 {
+///     let s = e.run(&Book::new(), 10_000, 2).unwrap();
+///     s.deviation(Book::EXACT).unwrap()
+/// }
+/// assert!(error_in_sigmas(&ImportanceSampling) < 5.0);
+/// assert!(error_in_sigmas(&Ris::new(8, 2).unwrap()) < 5.0);
+/// ```
 pub trait Estimator {
     /// M, the candidates drawn per estimate.
     fn candidates(&self) -> usize;

@@ -6,6 +6,17 @@ use crate::estimator::{Candidate, Problem};
 use crate::uniform::open_closed;
 
 /// Which source a [`Book`] problem draws its candidates from.
+///
+/// # Example
+///
+/// ```
+/// use rand::SeedableRng;
+/// use ris::problems::book::{Book, Source};
+/// use ris::Problem;
+///
+/// let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+/// assert_eq!(Book::with_source(Source::Uniform).draw(&mut rng).pdf, 0.5);
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Source {
     /// `p(x) = x/2` on (0, 2], drawn as `x = 2√u`.
