@@ -1,0 +1,303 @@
+//! Shared helpers of the statistical tests: chi-square tests with cell
+//! pooling, weight-vector strategies, and a scripted random source.
+
+#![allow(dead_code)]
+
+use core::convert::Infallible;
+
+use proptest::prelude::*;
+use proptest::test_runner::{Config, RngSeed};
+use rand::TryRng;
+
+/// The false-alarm rate of one chi-square test. Each test file states the
+/// number of tests it runs, so that the Bonferroni bound on a false alarm
+/// anywhere is that number times this.
+pub const ALPHA: f64 = 1e-6;
+
+/// Proptest settings: a fixed seed, so every run tests the same cases.
+pub fn config(cases: u32) -> Config {
+    Config {
+        cases,
+        rng_seed: RngSeed::Fixed(0x5249_5321),
+        ..Config::default()
+    }
+}
+
+/// `ln Γ(x)` for `x > 0` (Lanczos, g = 7, nine terms; relative error about
+/// 1e-15).
+pub fn ln_gamma(x: f64) -> f64 {
+    const COEFFICIENTS: [f64; 9] = [
+        0.999_999_999_999_809_9,
+        676.520_368_121_885_1,
+        -1_259.139_216_722_402_8,
+        771.323_428_777_653_1,
+        -176.615_029_162_140_6,
+        12.507_343_278_686_905,
+        -0.138_571_095_265_720_12,
+        9.984_369_578_019_572e-6,
+        1.505_632_735_149_311_6e-7,
+    ];
+    if x < 0.5 {
+        // Reflection: Γ(x)Γ(1 − x) = π / sin(πx).
+        return (std::f64::consts::PI / (std::f64::consts::PI * x).sin()).ln() - ln_gamma(1.0 - x);
+    }
+    let x = x - 1.0;
+    let t = x + 7.5;
+    let mut sum = COEFFICIENTS[0];
+    for (i, &c) in COEFFICIENTS.iter().enumerate().skip(1) {
+        sum += c / (x + i as f64);
+    }
+    0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + sum.ln()
+}
+
+/// The regularised upper incomplete gamma function `Q(a, x)`: a series for
+/// `x < a + 1`, Lentz's continued fraction otherwise (Numerical Recipes
+/// §6.2).
+pub fn gamma_q(a: f64, x: f64) -> f64 {
+    if x <= 0.0 {
+        return 1.0;
+    }
+    let log_prefactor = a * x.ln() - x - ln_gamma(a);
+    if x < a + 1.0 {
+        let (mut term, mut sum, mut n) = (1.0 / a, 1.0 / a, a);
+        for _ in 0..10_000 {
+            n += 1.0;
+            term *= x / n;
+            sum += term;
+            if term.abs() < sum.abs() * 1e-17 {
+                break;
+            }
+        }
+        1.0 - sum * log_prefactor.exp()
+    } else {
+        let tiny = 1e-300;
+        let mut b = x + 1.0 - a;
+        let mut c = 1.0 / tiny;
+        let mut d = 1.0 / b;
+        let mut h = d;
+        for i in 1..10_000 {
+            let an = -(i as f64) * (i as f64 - a);
+            b += 2.0;
+            d = an * d + b;
+            if d.abs() < tiny {
+                d = tiny;
+            }
+            c = b + an / c;
+            if c.abs() < tiny {
+                c = tiny;
+            }
+            d = 1.0 / d;
+            let delta = d * c;
+            h *= delta;
+            if (delta - 1.0).abs() < 1e-16 {
+                break;
+            }
+        }
+        log_prefactor.exp() * h
+    }
+}
+
+/// `P(χ²_df ≥ statistic)`.
+pub fn chi_square_p_value(statistic: f64, df: usize) -> f64 {
+    gamma_q(df as f64 / 2.0, statistic / 2.0)
+}
+
+/// Cells of a chi-square test: indices grouped so that each group's
+/// expected count is at least 5. Cells with expected count below 5 are
+/// pooled into one; a pool still below 5 joins the smallest full cell.
+/// Cells of expected count 0 are left out (they must be observed 0, which
+/// callers check separately).
+pub fn pool(expected: &[f64]) -> Vec<Vec<usize>> {
+    let mut cells: Vec<Vec<usize>> = Vec::new();
+    let mut small = Vec::new();
+    let mut small_sum = 0.0;
+    for (i, &e) in expected.iter().enumerate() {
+        if e >= 5.0 {
+            cells.push(vec![i]);
+        } else if e > 0.0 {
+            small.push(i);
+            small_sum += e;
+        }
+    }
+    if !small.is_empty() {
+        if small_sum >= 5.0 || cells.is_empty() {
+            cells.push(small);
+        } else {
+            let smallest = (0..cells.len())
+                .min_by(|&a, &b| expected[cells[a][0]].total_cmp(&expected[cells[b][0]]))
+                .expect("cells is not empty");
+            cells[smallest].extend(small);
+        }
+    }
+    cells
+}
+
+/// The p-value of a chi-square goodness-of-fit test of `observed` counts
+/// against probabilities `probabilities` (which sum to 1), with pooled
+/// cells; 1 when fewer than two cells remain (nothing to test).
+pub fn goodness_of_fit(observed: &[u64], probabilities: &[f64]) -> f64 {
+    let trials: u64 = observed.iter().sum();
+    let expected: Vec<f64> = probabilities.iter().map(|p| p * trials as f64).collect();
+    let cells = pool(&expected);
+    if cells.len() < 2 {
+        return 1.0;
+    }
+    let statistic: f64 = cells
+        .iter()
+        .map(|cell| {
+            let o: u64 = cell.iter().map(|&i| observed[i]).sum();
+            let e: f64 = cell.iter().map(|&i| expected[i]).sum();
+            (o as f64 - e).powi(2) / e
+        })
+        .sum();
+    chi_square_p_value(statistic, cells.len() - 1)
+}
+
+/// The p-value of a two-sample chi-square test that `a` and `b`, counts
+/// over the same cells from the same number of trials, come from one law;
+/// cells pooled by the expected counts under `probabilities`.
+pub fn two_sample(a: &[u64], b: &[u64], probabilities: &[f64]) -> f64 {
+    let trials: u64 = a.iter().sum();
+    assert_eq!(trials, b.iter().sum::<u64>());
+    let expected: Vec<f64> = probabilities.iter().map(|p| p * trials as f64).collect();
+    let cells = pool(&expected);
+    if cells.len() < 2 {
+        return 1.0;
+    }
+    // With equal sample sizes, Σ (a − b)² / (a + b) is χ² with cells − 1
+    // degrees of freedom.
+    let statistic: f64 = cells
+        .iter()
+        .map(|cell| {
+            let x: u64 = cell.iter().map(|&i| a[i]).sum();
+            let y: u64 = cell.iter().map(|&i| b[i]).sum();
+            if x + y == 0 {
+                0.0
+            } else {
+                (x as f64 - y as f64).powi(2) / (x + y) as f64
+            }
+        })
+        .sum();
+    chi_square_p_value(statistic, cells.len() - 1)
+}
+
+/// `w_i / Σw`, computed without overflow for any finite weights.
+pub fn probabilities(weights: &[f64]) -> Vec<f64> {
+    let largest = weights.iter().copied().fold(0.0, f64::max);
+    if largest == 0.0 {
+        return vec![0.0; weights.len()];
+    }
+    // Scale by a power of two near the largest weight: exact, and the sum
+    // of at most 64 weights at most 1 is then far from overflow.
+    let scale = 2f64.powi(-(largest.log2().ceil() as i32));
+    let scaled: Vec<f64> = weights.iter().map(|w| w * scale).collect();
+    let total: f64 = scaled.iter().sum();
+    scaled.iter().map(|w| w / total).collect()
+}
+
+/// A positive weight of any magnitude from 1e-300 to 1e301.
+fn magnitude() -> impl Strategy<Value = f64> {
+    (-300i32..=300, 1.0f64..10.0).prop_map(|(e, m)| m * 10f64.powi(e))
+}
+
+/// One weight: any magnitude, zeros, subnormals, and ordinary values.
+fn element() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        4 => magnitude(),
+        2 => Just(0.0),
+        1 => Just(5e-324),
+        1 => Just(1e-310),
+        2 => 0.5f64..2.0,
+    ]
+}
+
+/// Weight vectors of length 1 to `max_len`: mixed magnitudes, exact ties,
+/// one dominant weight, and increasing or decreasing runs, with zeros
+/// interleaved or not.
+pub fn weights(max_len: usize) -> impl Strategy<Value = Vec<f64>> {
+    let mixed = proptest::collection::vec(element(), 1..=max_len);
+    let ties = (element(), 1..=max_len).prop_map(|(w, n)| vec![w; n]);
+    let dominant = (proptest::collection::vec(element(), 0..max_len), any::<prop::sample::Index>())
+        .prop_map(|(mut v, at)| {
+            // 10¹² times the largest other weight, kept below 1e301.
+            let largest = v.iter().copied().fold(1e-300, f64::max);
+            let at = at.index(v.len() + 1);
+            v.insert(at, (largest * 1e12).min(1e301));
+            v
+        });
+    let run = (magnitude(), 1.0f64..1e6, 1..=max_len, any::<bool>()).prop_map(|(start, ratio, n, up)| {
+        // A geometric run from `start` by `ratio^(1/n)` per step, kept finite.
+        let step = ratio.powf(1.0 / n as f64);
+        let mut v: Vec<f64> = (0..n)
+            .map(|i| (start * step.powi(i as i32)).min(1e301))
+            .collect();
+        if !up {
+            v.reverse();
+        }
+        v
+    });
+    (prop_oneof![mixed, ties, dominant, run], any::<bool>()).prop_map(move |(v, interleave)| {
+        if interleave {
+            v.into_iter().flat_map(|w| [w, 0.0]).take(max_len).collect()
+        } else {
+            v
+        }
+    })
+}
+
+/// A deterministic seed from a weight vector, so each case draws its own
+/// random numbers, the same on every run.
+pub fn seed_of(weights: &[f64]) -> u64 {
+    // FNV-1a over the bit patterns.
+    weights.iter().fold(0xcbf2_9ce4_8422_2325, |h, w| {
+        (h ^ w.to_bits()).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+/// A random source that returns scripted words, cycling when it runs out.
+#[derive(Debug, Clone)]
+pub struct Scripted {
+    words: Vec<u64>,
+    next: usize,
+}
+
+impl Scripted {
+    /// A source that returns `words` in order, forever.
+    pub fn new(words: Vec<u64>) -> Scripted {
+        assert!(!words.is_empty());
+        Scripted { words, next: 0 }
+    }
+
+    /// How many words have been drawn.
+    pub fn drawn(&self) -> usize {
+        self.next
+    }
+}
+
+impl TryRng for Scripted {
+    type Error = Infallible;
+
+    fn try_next_u32(&mut self) -> Result<u32, Infallible> {
+        self.try_next_u64().map(|w| w as u32)
+    }
+
+    fn try_next_u64(&mut self) -> Result<u64, Infallible> {
+        let word = self.words[self.next % self.words.len()];
+        self.next += 1;
+        Ok(word)
+    }
+
+    fn try_fill_bytes(&mut self, dst: &mut [u8]) -> Result<(), Infallible> {
+        for chunk in dst.chunks_mut(8) {
+            let word = self.try_next_u64()?.to_le_bytes();
+            chunk.copy_from_slice(&word[..chunk.len()]);
+        }
+        Ok(())
+    }
+}
+
+/// The uniform in (0, 1] that the reservoirs make of one word:
+/// `(⌊word / 2¹¹⌋ + 1) · 2⁻⁵³`.
+pub fn open_closed(word: u64) -> f64 {
+    ((word >> 11) + 1) as f64 / (1u64 << 53) as f64
+}
