@@ -39,7 +39,11 @@ fn frequencies(weights: &[f64], mut select: impl FnMut() -> Option<usize>) -> Ve
     for _ in 0..TRIALS {
         match select() {
             Some(i) => {
-                assert!(weights[i] > 0.0, "selected index {i} of weight {}", weights[i]);
+                assert!(
+                    weights[i] > 0.0,
+                    "selected index {i} of weight {}",
+                    weights[i]
+                );
                 counts[i] += 1;
             }
             None => assert!(!any_positive, "no selection despite a positive weight"),
@@ -61,7 +65,10 @@ fn assert_fits(name: &str, counts: &[u64], weights: &[f64]) {
         return;
     }
     let p = goodness_of_fit(counts, &probabilities(weights));
-    assert!(p >= ALPHA, "{name}: chi-square p = {p:e} for weights {weights:?}, counts {counts:?}");
+    assert!(
+        p >= ALPHA,
+        "{name}: chi-square p = {p:e} for weights {weights:?}, counts {counts:?}"
+    );
 }
 
 proptest! {
@@ -145,7 +152,7 @@ proptest! {
         let mut script = words.iter().cycle();
         let (mut sum, mut threshold, mut selected, mut drawn) = (0.0, 0.0, None, 0);
         for (i, &w) in weights.iter().enumerate() {
-            if !(w >= 0.0 && w < f64::INFINITY) {
+            if !(0.0..f64::INFINITY).contains(&w) {
                 continue;
             }
             sum += w;
@@ -333,7 +340,11 @@ proptest! {
 #[test]
 fn chi_square_helpers_match_tables() {
     // Upper 5% points of χ²: 3.841 (1 df), 18.307 (10 df), 124.342 (100 df).
-    for (x, df) in [(3.841_458_820_694_124, 1), (18.307_038_053_275_146, 10), (124.342_113_404_148_23, 100)] {
+    for (x, df) in [
+        (3.841_458_820_694_124, 1),
+        (18.307_038_053_275_146, 10),
+        (124.342_113_404_148_23, 100),
+    ] {
         let p = common::chi_square_p_value(x, df);
         assert!((p - 0.05).abs() < 1e-9, "df {df}: {p}");
     }

@@ -217,7 +217,10 @@ fn element() -> impl Strategy<Value = f64> {
 pub fn weights(max_len: usize) -> impl Strategy<Value = Vec<f64>> {
     let mixed = proptest::collection::vec(element(), 1..=max_len);
     let ties = (element(), 1..=max_len).prop_map(|(w, n)| vec![w; n]);
-    let dominant = (proptest::collection::vec(element(), 0..max_len), any::<prop::sample::Index>())
+    let dominant = (
+        proptest::collection::vec(element(), 0..max_len),
+        any::<prop::sample::Index>(),
+    )
         .prop_map(|(mut v, at)| {
             // 10¹² times the largest other weight, kept below 1e301.
             let largest = v.iter().copied().fold(1e-300, f64::max);
@@ -225,17 +228,18 @@ pub fn weights(max_len: usize) -> impl Strategy<Value = Vec<f64>> {
             v.insert(at, (largest * 1e12).min(1e301));
             v
         });
-    let run = (magnitude(), 1.0f64..1e6, 1..=max_len, any::<bool>()).prop_map(|(start, ratio, n, up)| {
-        // A geometric run from `start` by `ratio^(1/n)` per step, kept finite.
-        let step = ratio.powf(1.0 / n as f64);
-        let mut v: Vec<f64> = (0..n)
-            .map(|i| (start * step.powi(i as i32)).min(1e301))
-            .collect();
-        if !up {
-            v.reverse();
-        }
-        v
-    });
+    let run =
+        (magnitude(), 1.0f64..1e6, 1..=max_len, any::<bool>()).prop_map(|(start, ratio, n, up)| {
+            // A geometric run from `start` by `ratio^(1/n)` per step, kept finite.
+            let step = ratio.powf(1.0 / n as f64);
+            let mut v: Vec<f64> = (0..n)
+                .map(|i| (start * step.powi(i as i32)).min(1e301))
+                .collect();
+            if !up {
+                v.reverse();
+            }
+            v
+        });
     (prop_oneof![mixed, ties, dominant, run], any::<bool>()).prop_map(move |(v, interleave)| {
         if interleave {
             v.into_iter().flat_map(|w| [w, 0.0]).take(max_len).collect()

@@ -5,6 +5,8 @@
 
 mod args;
 mod book;
+mod figure;
+mod output;
 
 use std::process::ExitCode;
 
@@ -22,6 +24,8 @@ struct Cli {
 enum Command {
     /// Reproduce the book's chapter-2 table for ∫₀² x² sin x dx.
     Book(book::Args),
+    /// Plot how the law of the resampled Y moves from p to g as M grows.
+    Figure(figure::Args),
 }
 
 fn main() -> ExitCode {
@@ -31,12 +35,15 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Book(args) => book::run(&args),
+        Command::Figure(args) => figure::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        // Every failure left is one of the flags' (an unwritable --out, a
+        // count too large): a usage error, status 2 like clap's own.
         Err(message) => {
             eprintln!("error: {message}");
-            ExitCode::FAILURE
+            ExitCode::from(2)
         }
     }
 }
