@@ -50,9 +50,11 @@ pub mod batch;
 pub mod cdf;
 mod error;
 mod estimator;
+mod float;
 mod multi;
 pub mod problems;
 mod reservoir;
+mod sum;
 mod uniform;
 
 pub use batch::Summary;

@@ -3,85 +3,45 @@
 use rand::Rng;
 
 use crate::error::{WeightError, is_valid_weight};
+use crate::float::product_exceeds;
+use crate::reservoir::{bound, contribution_weight, probability};
+use crate::sum::{LIMIT, WeightSum};
 use crate::uniform::open_closed;
 
-/// One draw of a multi-draw reservoir: its sample, the sample's weight and
-/// the running sum at which the slot accepts next.
+/// One draw of a multi-draw reservoir: its sample, the sample's weight, and
+/// the scaled running sum and uniform of its last acceptance.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Slot<T> {
     pub(crate) sample: Option<T>,
     pub(crate) weight: f64,
-    pub(crate) threshold: f64,
+    accepted_sum: f64,
+    u: f64,
+    /// At most S/u: a running sum below it cannot be accepted here.
+    bound: f64,
 }
 
 impl<T> Slot<T> {
     pub(crate) const EMPTY: Slot<T> = Slot {
         sample: None,
         weight: 0.0,
-        threshold: 0.0,
+        accepted_sum: 0.0,
+        u: 1.0,
+        bound: 0.0,
     };
-}
 
-/// Offers a candidate to every slot whose threshold the running sum `sum`
-/// has passed; returns the new smallest threshold.
-///
-/// The sample is built once and cloned into all accepting slots but the
-/// last, which takes it by move.
-#[cold]
-pub(crate) fn accept_into<T: Clone, R: Rng + ?Sized>(
-    slots: &mut [Slot<T>],
-    sum: f64,
-    weight: f64,
-    sample: T,
-    rng: &mut R,
-) -> f64 {
-    let last = slots
-        .iter()
-        .rposition(|slot| sum > slot.threshold)
-        .expect("the caller checked that the smallest threshold was passed");
-    let mut sample = Some(sample);
-    let mut smallest = f64::INFINITY;
-    for (k, slot) in slots.iter_mut().enumerate() {
-        if sum > slot.threshold {
-            slot.sample = if k == last {
-                sample.take()
-            } else {
-                sample.clone()
-            };
-            slot.weight = weight;
-            // Each slot is its own reservoir: S/u with its own u ∈ (0, 1].
-            slot.threshold = sum / open_closed(rng);
-        }
-        smallest = smallest.min(slot.threshold);
+    /// Whether running sum `running` is accepted: a cheap compare first,
+    /// then the exact `running · u > S`.
+    #[inline]
+    fn accepts(&self, running: f64) -> bool {
+        running > self.bound && product_exceeds(running, self.u, self.accepted_sum)
     }
-    smallest
-}
 
-/// Merges `other`'s slots into `slots`, slot by slot; returns the new
-/// smallest threshold. `total` is the merged weight sum.
-pub(crate) fn merge_into<T, R: Rng + ?Sized>(
-    slots: &mut [Slot<T>],
-    other: impl IntoIterator<Item = Slot<T>>,
-    other_sum: f64,
-    total: f64,
-    rng: &mut R,
-) -> f64 {
-    if !(total > 0.0) {
-        return 0.0;
+    /// Records an acceptance at `running` with a fresh uniform.
+    fn restart<R: Rng + ?Sized>(&mut self, running: f64, rng: &mut R) {
+        self.accepted_sum = running;
+        self.u = open_closed(rng);
+        self.bound = bound(running, self.u);
     }
-    let mut smallest = f64::INFINITY;
-    for (slot, theirs) in slots.iter_mut().zip(other) {
-        // Each slot independently keeps the other side's draw with
-        // probability Σw_other / total, as a single reservoir's merge does
-        // (compared as a ratio, which cannot underflow for subnormal sums).
-        if open_closed(rng) <= other_sum / total {
-            slot.sample = theirs.sample;
-            slot.weight = theirs.weight;
-        }
-        slot.threshold = total / open_closed(rng);
-        smallest = smallest.min(slot.threshold);
-    }
-    smallest
 }
 
 /// The state of K reservoirs that share one stream, over any slot storage:
@@ -90,9 +50,9 @@ pub(crate) fn merge_into<T, R: Rng + ?Sized>(
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Draws<S> {
     pub(crate) slots: S,
-    pub(crate) weight_sum: f64,
-    /// The smallest of the slots' thresholds.
-    pub(crate) threshold: f64,
+    pub(crate) sum: WeightSum,
+    /// The smallest of the slots' bounds (and at most LIMIT).
+    bound: f64,
     pub(crate) candidates: u64,
     pub(crate) invalid: u64,
 }
@@ -101,8 +61,8 @@ impl<S> Draws<S> {
     pub(crate) const fn with_slots(slots: S) -> Self {
         Draws {
             slots,
-            weight_sum: 0.0,
-            threshold: 0.0,
+            sum: WeightSum::ZERO,
+            bound: 0.0,
             candidates: 0,
             invalid: 0,
         }
@@ -121,13 +81,68 @@ impl<S> Draws<S> {
             self.invalid += 1;
             return false;
         }
-        self.weight_sum += weight;
-        if self.weight_sum > self.threshold {
-            self.threshold = accept_into(self.slots.as_mut(), self.weight_sum, weight, make(), rng);
-            true
-        } else {
-            false
+        let next = self.sum.plus(weight * self.sum.scale());
+        // One compare against the smallest bound, whatever K is.
+        if next.scaled() > self.bound {
+            return self.cross(make, weight, rng);
         }
+        self.sum = next;
+        false
+    }
+
+    /// A push past the smallest bound: rescale if needed, then offer the
+    /// candidate to every slot, deciding each acceptance exactly. The
+    /// sample is built once and cloned into all accepting slots but the
+    /// last, which takes it by move.
+    #[cold]
+    fn cross<T, F, R>(&mut self, make: F, weight: f64, rng: &mut R) -> bool
+    where
+        S: AsMut<[Slot<T>]>,
+        T: Clone,
+        F: FnOnce() -> T,
+        R: Rng + ?Sized,
+    {
+        let mut next = self.sum.plus(weight * self.sum.scale());
+        while next.scaled() > LIMIT {
+            self.rescale();
+            next = self.sum.plus(weight * self.sum.scale());
+        }
+        self.sum = next;
+        let running = next.scaled();
+        let slots = self.slots.as_mut();
+        let last = slots.iter().rposition(|slot| slot.accepts(running));
+        let mut sample = last.map(|_| make());
+        let mut smallest = LIMIT;
+        for (k, slot) in slots.iter_mut().enumerate() {
+            if Some(k) <= last && slot.accepts(running) {
+                slot.sample = if Some(k) == last {
+                    sample.take()
+                } else {
+                    sample.clone()
+                };
+                slot.weight = weight;
+                // Each slot is its own reservoir, with its own u ∈ (0, 1].
+                slot.restart(running, rng);
+            }
+            smallest = smallest.min(slot.bound);
+        }
+        self.bound = smallest;
+        last.is_some()
+    }
+
+    /// Divides the scaled sums by 2⁶⁴, exactly.
+    fn rescale<T>(&mut self)
+    where
+        S: AsMut<[Slot<T>]>,
+    {
+        let factor = self.sum.rescale();
+        let mut smallest = LIMIT;
+        for slot in self.slots.as_mut() {
+            slot.accepted_sum *= factor;
+            slot.bound = bound(slot.accepted_sum, slot.u);
+            smallest = smallest.min(slot.bound);
+        }
+        self.bound = smallest;
     }
 
     pub(crate) fn merge<T, R>(&mut self, other: Draws<S>, rng: &mut R)
@@ -137,23 +152,35 @@ impl<S> Draws<S> {
     {
         self.candidates += other.candidates;
         self.invalid += other.invalid;
-        let total = self.weight_sum + other.weight_sum;
-        self.threshold = merge_into(
-            self.slots.as_mut(),
-            other.slots,
-            other.weight_sum,
-            total,
-            rng,
-        );
-        self.weight_sum = total;
+        let factor = self.sum.absorb(other.sum);
+        let theirs = self.sum.scaled_in(&other.sum);
+        let total = self.sum.scaled();
+        let mut smallest = LIMIT;
+        for (slot, their) in self.slots.as_mut().iter_mut().zip(other.slots) {
+            slot.accepted_sum *= factor;
+            slot.bound = bound(slot.accepted_sum, slot.u);
+            if total > 0.0 {
+                // Each slot independently keeps the other side's draw when
+                // u·total ≤ Σw_other, exactly, as a single reservoir does.
+                if !product_exceeds(open_closed(rng), total, theirs) {
+                    slot.sample = their.sample;
+                    slot.weight = their.weight;
+                }
+                slot.restart(total, rng);
+            }
+            smallest = smallest.min(slot.bound);
+        }
+        self.bound = smallest;
     }
 
     /// `W = Σw / (M · g(y))`, or 0 without samples or a positive target.
     pub(crate) fn contribution_weight(&self, target_at_sample: f64) -> f64 {
-        if !(self.weight_sum > 0.0) || !(target_at_sample > 0.0) {
-            return 0.0;
-        }
-        self.weight_sum / (self.candidates as f64 * target_at_sample)
+        contribution_weight(&self.sum, self.candidates, target_at_sample)
+    }
+
+    /// `w / Σw` for a weight as pushed.
+    pub(crate) fn probability(&self, weight: f64) -> f64 {
+        probability(weight, &self.sum)
     }
 }
 
@@ -315,10 +342,17 @@ impl<T: Clone, const K: usize> MultiReservoir<T, K> {
         }))
     }
 
-    /// Σw, the sum of all valid weights pushed.
+    /// Σw, the sum of all valid weights pushed: `+inf` only when the true
+    /// sum exceeds `f64::MAX` (see [`log_weight_sum`](Self::log_weight_sum)).
     #[inline]
     pub fn weight_sum(&self) -> f64 {
-        self.draws.weight_sum
+        self.draws.sum.value()
+    }
+
+    /// `ln Σw`, finite whenever some weight was positive, even when Σw
+    /// exceeds `f64::MAX`; `-inf` when no weight was positive.
+    pub fn log_weight_sum(&self) -> f64 {
+        self.draws.sum.ln()
     }
 
     /// M, the number of candidates pushed, invalid ones included.
@@ -341,7 +375,7 @@ impl<T: Clone, const K: usize> MultiReservoir<T, K> {
     pub fn sample_probability(&self, slot: usize) -> f64 {
         let slot = &self.draws.slots[slot];
         if slot.sample.is_some() {
-            slot.weight / self.draws.weight_sum
+            self.draws.probability(slot.weight)
         } else {
             0.0
         }

@@ -3,6 +3,8 @@
 use rand::Rng;
 
 use crate::error::{WeightError, is_valid_weight};
+use crate::float::{frexp, ldexp, product_exceeds};
+use crate::sum::{LIMIT, WeightSum};
 use crate::uniform::open_closed;
 
 /// One weighted draw from a stream of candidates, in O(1) memory.
@@ -84,12 +86,17 @@ use crate::uniform::open_closed;
 #[derive(Debug, Clone, PartialEq)]
 pub struct Reservoir<T> {
     sample: Option<T>,
-    /// The weight of the selected sample.
+    /// The weight of the selected sample, as pushed (not scaled).
     sample_weight: f64,
-    /// Σw over every candidate pushed (invalid ones count as 0).
-    weight_sum: f64,
-    /// The next candidate is accepted when the running sum exceeds this.
-    threshold: f64,
+    /// Σw over every candidate pushed (invalid ones count as 0), scaled.
+    sum: WeightSum,
+    /// The scaled running sum S at the last acceptance, and the uniform u
+    /// drawn then: the next candidate is accepted when its running sum s
+    /// has s·u > S exactly.
+    accepted_sum: f64,
+    u: f64,
+    /// A value at most min(S/u, LIMIT): below it, a push needs no check.
+    bound: f64,
     candidates: u64,
     invalid: u64,
 }
@@ -106,10 +113,12 @@ impl<T> Reservoir<T> {
         Reservoir {
             sample: None,
             sample_weight: 0.0,
-            weight_sum: 0.0,
-            // The first positive weight makes the running sum exceed 0: it is
-            // accepted with probability w/S = 1.
-            threshold: 0.0,
+            sum: WeightSum::ZERO,
+            // S = 0 and u = 1: the first positive weight has s·1 > 0, so it
+            // is accepted with probability w/S = 1.
+            accepted_sum: 0.0,
+            u: 1.0,
+            bound: 0.0,
             candidates: 0,
             invalid: 0,
         }
@@ -150,15 +159,58 @@ impl<T> Reservoir<T> {
             self.invalid += 1;
             return false;
         }
-        self.weight_sum += weight;
-        // A zero weight leaves the sum unchanged and can never exceed the
-        // threshold, which is at least the sum.
-        if self.weight_sum > self.threshold {
-            self.accept(make(), weight, rng);
+        let next = self.sum.plus(weight * self.sum.scale());
+        // The bound is at most both S/u and LIMIT, so below it nothing can
+        // be accepted and nothing needs rescaling. A zero weight leaves the
+        // sum unchanged and never passes it.
+        if next.scaled() > self.bound {
+            return self.cross(make, weight, rng);
+        }
+        self.sum = next;
+        false
+    }
+
+    /// A push whose running sum passed the bound: rescale if needed, then
+    /// decide the acceptance exactly.
+    #[cold]
+    fn cross<F, R>(&mut self, make: F, weight: f64, rng: &mut R) -> bool
+    where
+        F: FnOnce() -> T,
+        R: Rng + ?Sized,
+    {
+        let mut next = self.sum.plus(weight * self.sum.scale());
+        while next.scaled() > LIMIT {
+            self.rescale();
+            next = self.sum.plus(weight * self.sum.scale());
+        }
+        self.sum = next;
+        let running = next.scaled();
+        if product_exceeds(running, self.u, self.accepted_sum) {
+            self.sample = Some(make());
+            self.sample_weight = weight;
+            self.accept_at(running, rng);
             true
         } else {
+            self.bound = bound(self.accepted_sum, self.u);
             false
         }
+    }
+
+    /// Records an acceptance at scaled running sum `running` and draws the
+    /// uniform for the next one: one random number.
+    fn accept_at<R: Rng + ?Sized>(&mut self, running: f64, rng: &mut R) {
+        // The next acceptance comes when s·u > S: by running sum S_b with
+        // probability P(u ≤ S/S_b) = S/S_b.
+        self.accepted_sum = running;
+        self.u = open_closed(rng);
+        self.bound = bound(running, self.u);
+    }
+
+    /// Divides the scaled sums by 2⁶⁴, exactly.
+    fn rescale(&mut self) {
+        let factor = self.sum.rescale();
+        self.accepted_sum *= factor;
+        self.bound = bound(self.accepted_sum, self.u);
     }
 
     /// Like [`push`](Self::push), but rejects an invalid weight.
@@ -175,15 +227,6 @@ impl<T> Reservoir<T> {
     ) -> Result<bool, WeightError> {
         WeightError::check(weight)?;
         Ok(self.push(sample, weight, rng))
-    }
-
-    #[cold]
-    fn accept<R: Rng + ?Sized>(&mut self, sample: T, weight: f64, rng: &mut R) {
-        self.sample = Some(sample);
-        self.sample_weight = weight;
-        // S / u with u ∈ (0, 1]: the next acceptance comes after the running
-        // sum passes S/u, which happens by S_b with probability S/S_b.
-        self.threshold = self.weight_sum / open_closed(rng);
     }
 
     /// Merges `other`, a reservoir over a disjoint stream, into this one.
@@ -206,18 +249,19 @@ impl<T> Reservoir<T> {
     pub fn merge<R: Rng + ?Sized>(&mut self, other: Reservoir<T>, rng: &mut R) {
         self.candidates += other.candidates;
         self.invalid += other.invalid;
-        let total = self.weight_sum + other.weight_sum;
+        let factor = self.sum.absorb(other.sum);
+        self.accepted_sum *= factor;
+        let theirs = self.sum.scaled_in(&other.sum);
+        let total = self.sum.scaled();
         if total > 0.0 {
-            // P(u ≤ Σw_other/total) = Σw_other/total for u ∈ (0, 1]: an
-            // empty `other` (ratio 0) is never taken, an empty `self` (ratio
-            // 1) always. The ratio, unlike u·total, cannot underflow to 0
-            // when the sums are subnormal.
-            if open_closed(rng) <= other.weight_sum / total {
+            // Keep the other side's sample when u·total ≤ Σw_other, exactly:
+            // probability Σw_other/total. An empty `other` is never taken
+            // (u·total > 0), an empty `self` always.
+            if !product_exceeds(open_closed(rng), total, theirs) {
                 self.sample = other.sample;
                 self.sample_weight = other.sample_weight;
             }
-            self.weight_sum = total;
-            self.threshold = total / open_closed(rng);
+            self.accept_at(total, rng);
         }
     }
 
@@ -234,9 +278,31 @@ impl<T> Reservoir<T> {
     }
 
     /// Σw, the sum of all valid weights pushed (invalid weights count as 0).
+    ///
+    /// The sum is kept scaled by a power of two, so it never overflows
+    /// internally; this is `+inf` only when the true sum exceeds
+    /// `f64::MAX`. [`log_weight_sum`](Self::log_weight_sum) reads it in any
+    /// case.
     #[inline]
     pub fn weight_sum(&self) -> f64 {
-        self.weight_sum
+        self.sum.value()
+    }
+
+    /// `ln Σw`, finite whenever some weight was positive, even when Σw
+    /// exceeds `f64::MAX`; `-inf` when no weight was positive.
+    ///
+    /// ```
+    /// # use rand::SeedableRng;
+    /// # let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+    /// let mut r = ris::Reservoir::new();
+    /// for i in 0..4 {
+    ///     r.push(i, f64::MAX, &mut rng);
+    /// }
+    /// assert_eq!(r.weight_sum(), f64::INFINITY);
+    /// assert!((r.log_weight_sum() - (f64::MAX.ln() + 4f64.ln())).abs() < 1e-12);
+    /// ```
+    pub fn log_weight_sum(&self) -> f64 {
+        self.sum.ln()
     }
 
     /// M, the number of candidates pushed, invalid ones included.
@@ -255,7 +321,7 @@ impl<T> Reservoir<T> {
     /// among the candidates, or 0 when there is no sample.
     pub fn sample_probability(&self) -> f64 {
         if self.sample.is_some() {
-            self.sample_weight / self.weight_sum
+            probability(self.sample_weight, &self.sum)
         } else {
             0.0
         }
@@ -267,11 +333,42 @@ impl<T> Reservoir<T> {
     /// `f(y) · W` is the RIS estimate of `∫ f`. It is 0 when there is no
     /// sample or when `target_at_sample` is not positive (or NaN).
     pub fn contribution_weight(&self, target_at_sample: f64) -> f64 {
-        if self.sample.is_none() || !(target_at_sample > 0.0) {
+        if self.sample.is_none() {
             return 0.0;
         }
-        self.weight_sum / (self.candidates as f64 * target_at_sample)
+        contribution_weight(&self.sum, self.candidates, target_at_sample)
     }
+}
+
+/// The lowest scaled running sum that might be accepted after an acceptance
+/// at `accepted_sum` with uniform `u`: one step below fl(S/u), so at most
+/// the exact S/u, and at most [`LIMIT`], where the sum must be rescaled.
+#[inline]
+pub(crate) fn bound(accepted_sum: f64, u: f64) -> f64 {
+    if accepted_sum == 0.0 {
+        0.0
+    } else {
+        (accepted_sum / u).next_down().min(LIMIT)
+    }
+}
+
+/// `w / Σw` for a weight `w` as pushed and a scaled sum.
+pub(crate) fn probability(weight: f64, sum: &WeightSum) -> f64 {
+    // w·scale may lose a weight below 2⁻¹⁰⁰⁰ of the sum: its probability
+    // is 0 in f64 anyway.
+    (weight * sum.scale() / sum.scaled()).min(1.0)
+}
+
+/// `W = Σw / (M · g)`, exact to a few ulps and finite whenever the true
+/// value is, however large Σw or small g; 0 when g is not positive.
+pub(crate) fn contribution_weight(sum: &WeightSum, candidates: u64, target: f64) -> f64 {
+    if !(target > 0.0) || target == f64::INFINITY || sum.scaled() == 0.0 {
+        return 0.0;
+    }
+    let (sm, se) = frexp(sum.scaled());
+    let (gm, ge) = frexp(target);
+    let (mm, me) = frexp(candidates as f64);
+    ldexp(sm / (gm * mm), se + sum.exponent() - ge - me)
 }
 
 #[cfg(test)]

@@ -132,8 +132,8 @@ proptest! {
 
     /// Coupling: for any weights (invalid ones included) and any scripted
     /// uniforms, `Reservoir` selects exactly the index that the jump rule
-    /// "accept at the first running sum > S/u" selects, drawing one word
-    /// per acceptance.
+    /// "accept at the first running sum > S/u" selects, in exact arithmetic
+    /// on the compensated running sums, drawing one word per acceptance.
     #[test]
     fn reservoir_is_the_jump_rule(
         weights in proptest::collection::vec(
@@ -148,20 +148,26 @@ proptest! {
         ),
         words in proptest::collection::vec(any::<u64>(), 1..64),
     ) {
-        // The reference: ten lines of the rule as the docs state it.
+        // The reference: the rule as the docs state it, with Neumaier's
+        // compensated running sum and an exact s·u > S in integers.
         let mut script = words.iter().cycle();
-        let (mut sum, mut threshold, mut selected, mut drawn) = (0.0, 0.0, None, 0);
+        let (mut hi, mut lo, mut accepted, mut u) = (0.0f64, 0.0f64, 0.0, 1.0);
+        let (mut selected, mut drawn) = (None, 0);
         for (i, &w) in weights.iter().enumerate() {
             if !(0.0..f64::INFINITY).contains(&w) {
                 continue;
             }
-            sum += w;
-            if sum > threshold {
+            let t = hi + w;
+            lo += if hi >= w { (hi - t) + w } else { (w - t) + hi };
+            hi = t;
+            if common::exact_product_exceeds(hi + lo, u, accepted) {
                 selected = Some(i);
-                threshold = sum / open_closed(*script.next().unwrap());
+                accepted = hi + lo;
+                u = open_closed(*script.next().unwrap());
                 drawn += 1;
             }
         }
+        let sum = hi + lo;
         let mut rng = Scripted::new(words.clone());
         let mut r = Reservoir::new();
         for (i, &w) in weights.iter().enumerate() {

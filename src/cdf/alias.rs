@@ -69,7 +69,8 @@ impl AliasTable {
         for &w in weights {
             WeightError::check(w)?;
         }
-        let (scale, total) = safe_scale(weights);
+        let scale = safe_scale(weights, weights.iter().sum());
+        let total: f64 = weights.iter().map(|&w| w * scale).sum();
         if !(total > 0.0) {
             return Err(WeightError::NoPositiveWeight);
         }

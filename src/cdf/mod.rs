@@ -13,6 +13,7 @@ pub use alias::AliasTable;
 pub use table::Cdf;
 
 use crate::error::is_valid_weight;
+use crate::float::ldexp;
 
 /// The book's CDF resampling: the first index whose running sum exceeds
 /// `u · Σw`, or `None` when no weight is positive.
@@ -61,15 +62,29 @@ pub fn scan(weights: &[f64], u: f64) -> Option<usize> {
     scan_below(weights, total, u)
 }
 
-/// The scan of [`scan`] given `Σw` already summed in slice order.
+/// The scan of [`scan`] given `Σw` already summed in slice order (invalid
+/// weights as 0).
 pub(crate) fn scan_below(weights: &[f64], total: f64, u: f64) -> Option<usize> {
     if !(total > 0.0) {
         return None;
     }
-    let target = scaled_target(u, total);
+    if (TINY..=f64::MAX).contains(&total) {
+        return first_above(weights, 1.0, scaled_target(u, total));
+    }
+    // Σw overflowed, or is so small that u·Σw would round to the subnormal
+    // grid: redo both passes scaled by an exact power of two.
+    let scale = safe_scale(weights, total);
+    let total: f64 = weights.iter().map(|&w| valid_or_zero(w) * scale).sum();
+    first_above(weights, scale, scaled_target(u, total))
+}
+
+/// The first index whose running sum of `scale`-scaled weights exceeds
+/// `target`, or the last positive index.
+#[inline]
+fn first_above(weights: &[f64], scale: f64, target: f64) -> Option<usize> {
     let mut running = 0.0;
     for (i, &w) in weights.iter().enumerate() {
-        running += valid_or_zero(w);
+        running += valid_or_zero(w) * scale;
         if running > target {
             return Some(i);
         }
@@ -95,21 +110,28 @@ pub(crate) fn valid_or_zero(w: f64) -> f64 {
     if is_valid_weight(w) { w } else { 0.0 }
 }
 
-/// A power of two `s` such that `Σ s·w_i` cannot overflow, and the sum of
-/// the weights scaled by it.
+/// Totals below this are scaled up: `u · Σw` then keeps all 53 bits of `u`.
+const TINY: f64 = f64::from_bits((1023 - 960) << 52);
+
+/// A power of two `s` such that `Σ s·w_i` neither overflows nor loses the
+/// precision of `u · Σw` to the subnormal range, given the plain sum
+/// `total` of the valid weights.
 ///
-/// `s` is 1 unless the plain sum overflows. Then `s = 2⁻ᵏ` with `2ᵏ ≥ n`
-/// makes every partial sum at most `n · f64::MAX / 2ᵏ ≤ f64::MAX`; scaling
-/// by a power of two is exact down to the subnormal range, where the
-/// weights it rounds are below 2⁻¹⁰⁷⁴ of the largest.
-pub(crate) fn safe_scale(weights: &[f64]) -> (f64, f64) {
-    let total: f64 = weights.iter().sum();
-    if total.is_finite() {
-        return (1.0, total);
+/// - `total` finite and at least 2⁻⁹⁶⁰: `s = 1`.
+/// - `total` infinite: `s = 2⁻ᵏ` with `2ᵏ ≥ n`, so every partial sum is at
+///   most `n · f64::MAX / 2ᵏ ≤ f64::MAX`. Weights below 2⁻¹⁰⁷⁴⁺ᵏ round
+///   away; against a sum above `f64::MAX` their probability is 0 in `f64`.
+/// - `total` below 2⁻⁹⁶⁰: `s = 2¹⁰⁰⁰`, exact, and the scaled sum is below
+///   2⁴⁰.
+pub(crate) fn safe_scale(weights: &[f64], total: f64) -> f64 {
+    if total.is_infinite() {
+        let k = usize::BITS - (weights.len().max(2) - 1).leading_zeros();
+        ldexp(1.0, -(k as i32))
+    } else if total < TINY {
+        ldexp(1.0, 1000)
+    } else {
+        1.0
     }
-    let k = usize::BITS - (weights.len().max(2) - 1).leading_zeros();
-    let scale = 0.5f64.powi(k as i32);
-    (scale, weights.iter().map(|&w| w * scale).sum())
 }
 
 #[cfg(test)]
@@ -156,12 +178,24 @@ mod tests {
 
     #[test]
     fn safe_scale_only_when_needed() {
-        assert_eq!(safe_scale(&[1.0, 2.0]), (1.0, 3.0));
-        let (s, total) = safe_scale(&[f64::MAX; 4]);
-        assert_eq!(s, 0.25);
-        assert_eq!(total, f64::MAX);
-        let (s, total) = safe_scale(&[f64::MAX; 3]);
-        assert_eq!(s, 0.25);
-        assert!(total.is_finite());
+        assert_eq!(safe_scale(&[1.0, 2.0], 3.0), 1.0);
+        assert_eq!(safe_scale(&[f64::MAX; 4], f64::INFINITY), 0.25);
+        assert_eq!(safe_scale(&[f64::MAX; 3], f64::INFINITY), 0.25);
+        assert_eq!(safe_scale(&[5e-324; 8], 4e-323), ldexp(1.0, 1000));
+    }
+
+    #[test]
+    fn scan_is_exact_for_subnormal_and_huge_weights() {
+        // Eight weights of 5e-324: u·Σw unscaled would round to whole units
+        // of 5e-324 and give index 0 probability 1/16 instead of 1/8.
+        let w = [5e-324; 8];
+        assert_eq!(scan(&w, 0.0624), Some(0));
+        assert_eq!(scan(&w, 0.1249), Some(0));
+        assert_eq!(scan(&w, 0.1251), Some(1));
+        assert_eq!(scan(&[5e-324, 0.0], 0.9), Some(0));
+        let w = [f64::MAX, f64::MAX, f64::MAX / 2.0];
+        assert_eq!(scan(&w, 0.39), Some(0));
+        assert_eq!(scan(&w, 0.41), Some(1));
+        assert_eq!(scan(&w, 0.81), Some(2));
     }
 }

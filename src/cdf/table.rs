@@ -63,7 +63,7 @@ impl Cdf {
             WeightError::check(w)?;
         }
         let last_positive = last_positive(weights).ok_or(WeightError::NoPositiveWeight)?;
-        let (scale, _) = safe_scale(weights);
+        let scale = safe_scale(weights, weights.iter().sum());
         let mut running = 0.0;
         let cumulative = weights
             .iter()

@@ -305,3 +305,42 @@ impl TryRng for Scripted {
 pub fn open_closed(word: u64) -> f64 {
     ((word >> 11) + 1) as f64 / (1u64 << 53) as f64
 }
+
+/// `(m, e)` with `x = m · 2^e` and `m` a 53-bit integer, for finite `x ≥ 0`.
+fn integer_parts(x: f64) -> (u128, i32) {
+    let bits = x.to_bits();
+    let exponent = ((bits >> 52) & 0x7ff) as i32;
+    let fraction = (bits & ((1 << 52) - 1)) as u128;
+    if exponent == 0 {
+        (fraction, -1074)
+    } else {
+        (fraction | 1 << 52, exponent - 1075)
+    }
+}
+
+/// Whether `a · b > c` in exact arithmetic, for finite `a, b, c ≥ 0`, by
+/// 128-bit integers: an independent reference for the library's compare.
+pub fn exact_product_exceeds(a: f64, b: f64, c: f64) -> bool {
+    let (ma, ea) = integer_parts(a);
+    let (mb, eb) = integer_parts(b);
+    let (mc, ec) = integer_parts(c);
+    let (left, right) = (ma * mb, mc);
+    if left == 0 || right == 0 {
+        return left > right;
+    }
+    // left·2^(ea+eb) > right·2^ec: shift the one with the larger exponent
+    // left, unless that overflows, in which case it is the larger.
+    let shift = (ea + eb) - ec;
+    let bits = |x: u128| 128 - x.leading_zeros() as i32;
+    if shift >= 0 {
+        if bits(left) + shift > 127 {
+            return true;
+        }
+        (left << shift) > right
+    } else {
+        if bits(right) - shift > 127 {
+            return false;
+        }
+        left > (right << -shift)
+    }
+}

@@ -1,0 +1,196 @@
+//! Exact power-of-two arithmetic on `f64`, and an exact product compare.
+//!
+//! The samplers keep their sums scaled by a power of two so that they never
+//! overflow, and decide acceptances by exact comparisons, so that no
+//! rounding of `S / u` biases a selection.
+
+/// 2^k for `k` in −1022..=1023, built from its bits.
+#[inline]
+fn power_of_two(k: i32) -> f64 {
+    debug_assert!((-1022..=1023).contains(&k));
+    f64::from_bits(((1023 + k) as u64) << 52)
+}
+
+/// `x · 2^k`, correctly rounded, for any `k` (musl's `scalbn`): the
+/// intermediate products stay exact, and only the last one rounds.
+pub(crate) fn ldexp(x: f64, k: i32) -> f64 {
+    let (mut y, mut k) = (x, k);
+    if k > 1023 {
+        y *= power_of_two(1023);
+        k -= 1023;
+        if k > 1023 {
+            y *= power_of_two(1023);
+            k -= 1023;
+            k = k.min(1023);
+        }
+    } else if k < -1022 {
+        // 2^(−1022 + 53) keeps y normal, so this step is exact.
+        y *= power_of_two(-1022 + 53);
+        k += 1022 - 53;
+        if k < -1022 {
+            y *= power_of_two(-1022 + 53);
+            k += 1022 - 53;
+            k = k.max(-1022);
+        }
+    }
+    y * power_of_two(k)
+}
+
+/// `(m, e)` with `x = m · 2^e` and `m` in [0.5, 1), for finite `x > 0`;
+/// subnormals included. `(0, 0)` for 0.
+pub(crate) fn frexp(x: f64) -> (f64, i32) {
+    if x == 0.0 || !x.is_finite() {
+        return (x, 0);
+    }
+    let (x, offset) = if x < f64::MIN_POSITIVE {
+        // Make a subnormal normal; exact.
+        (x * power_of_two(64), -64)
+    } else {
+        (x, 0)
+    };
+    let bits = x.to_bits();
+    let exponent = ((bits >> 52) & 0x7ff) as i32 - 1022;
+    let mantissa = f64::from_bits((bits & !(0x7ff << 52)) | (1022 << 52));
+    (mantissa, exponent + offset)
+}
+
+/// Whether `a · b > c` exactly, for finite `a, b, c ≥ 0`.
+///
+/// Exact whatever the magnitudes: the operands are split into mantissas in
+/// [0.5, 1) and exponents, so the product of the mantissas never underflows
+/// and Dekker's (1971) two-product gives it exactly as `p + e`.
+pub(crate) fn product_exceeds(a: f64, b: f64, c: f64) -> bool {
+    if a == 0.0 || b == 0.0 {
+        return false;
+    }
+    if c == 0.0 {
+        return true;
+    }
+    // Fast path: in the normal range fl(a·b) = a·b(1 + δ), |δ| ≤ 2⁻⁵³, so a
+    // margin of 2⁻⁵¹ either side of c decides the order of the exact values.
+    let p = a * b;
+    if p >= f64::MIN_POSITIVE {
+        if p > c * (1.0 + f64::EPSILON / 2.0) {
+            return true;
+        }
+        if p < c * (1.0 - f64::EPSILON / 2.0) {
+            return false;
+        }
+    }
+    let (ma, ea) = frexp(a);
+    let (mb, eb) = frexp(b);
+    let (mc, ec) = frexp(c);
+    // a·b > c ⟺ ma·mb > mc·2^d, with ma·mb in [1/4, 1) and mc in [1/2, 1).
+    let d = ec - ea - eb;
+    if d > 1 {
+        false
+    } else if d < -2 {
+        true
+    } else {
+        let c = ldexp(mc, d);
+        let (p, e) = two_product(ma, mb);
+        if p > 2.0 * c || c > 2.0 * p {
+            // Far apart: |e| ≤ ulp(p)/2 cannot change the order.
+            p > c
+        } else {
+            // Within a factor 2, p − c is exact (Sterbenz), and so is the
+            // compare of p − c with −e.
+            p - c > -e
+        }
+    }
+}
+
+/// `(p, e)` with `p = fl(a·b)` and `a·b = p + e` exactly, for `a, b` in
+/// [0.5, 1) (Dekker 1971, Veltkamp's split; no underflow in this range).
+fn two_product(a: f64, b: f64) -> (f64, f64) {
+    const SPLIT: f64 = 134_217_729.0; // 2²⁷ + 1
+    let split = |x: f64| {
+        let t = SPLIT * x;
+        let high = t - (t - x);
+        (high, x - high)
+    };
+    let p = a * b;
+    let (ah, al) = split(a);
+    let (bh, bl) = split(b);
+    let e = ((ah * bh - p) + ah * bl + al * bh) + al * bl;
+    (p, e)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ldexp_covers_the_whole_range() {
+        assert_eq!(ldexp(1.0, 0), 1.0);
+        assert_eq!(ldexp(1.0, -1074), 5e-324);
+        assert_eq!(ldexp(1.0, -1075), 0.0);
+        assert_eq!(ldexp(1.5, -1074), 1e-323, "ties round to even");
+        assert_eq!(
+            ldexp(f64::MAX, -2000).to_bits(),
+            ldexp(ldexp(f64::MAX, -1000), -1000).to_bits()
+        );
+        assert_eq!(ldexp(0.5, 1024), 2f64.powi(1023));
+        assert_eq!(ldexp(1.0, 1024), f64::INFINITY);
+        assert_eq!(ldexp(5e-324, 2000), ldexp(1.0, 2000 - 1074));
+        assert_eq!(ldexp(f64::MAX, -1024), 1.0 - f64::EPSILON / 2.0);
+        assert_eq!(ldexp(3.0, -1075), 1e-323, "1.5 units round to 2");
+    }
+
+    #[test]
+    fn frexp_splits_every_magnitude() {
+        for x in [
+            1.0,
+            0.75,
+            3.0,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            5e-324,
+            1e-310,
+            1e300,
+        ] {
+            let (m, e) = frexp(x);
+            assert!((0.5..1.0).contains(&m), "{x}: {m}");
+            assert_eq!(ldexp(m, e), x);
+        }
+        assert_eq!(frexp(0.0), (0.0, 0));
+        assert_eq!(frexp(5e-324).1, -1073);
+    }
+
+    #[test]
+    fn product_exceeds_is_exact() {
+        assert!(product_exceeds(3.0, 0.5, 1.0));
+        assert!(!product_exceeds(2.0, 0.5, 1.0), "equal is not greater");
+        assert!(!product_exceeds(0.0, 1.0, 0.0));
+        assert!(product_exceeds(5e-324, 1.0, 0.0));
+        // Products far below the subnormal range still compare exactly.
+        assert!(product_exceeds(9.0 * 5e-324, 2f64.powi(-53), 0.0));
+        assert!(!product_exceeds(4e-323, 2f64.powi(-53), 4e-323));
+        assert!(product_exceeds(1e300, 1e300, f64::MAX));
+        // One ulp either side of the boundary s·u = S.
+        let s = 1.0 + 2f64.powi(-40);
+        let u = 1.0 - 2f64.powi(-40) + 2f64.powi(-53);
+        // s·u = 1 + 2⁻⁵³ − 2⁻⁸⁰ + 2⁻⁹³ > 1, though fl(1/u) = s.
+        assert!(product_exceeds(s, u, 1.0));
+        assert_eq!(1.0 / u, s);
+        assert!(!product_exceeds(s, 1.0 - 2f64.powi(-40), 1.0));
+    }
+
+    #[test]
+    fn two_product_is_exact() {
+        // (1 + 2⁻³⁰)(1 − 2⁻³⁰) = 1 − 2⁻⁶⁰: p rounds to 1, e keeps −2⁻⁶⁰.
+        let (a, b) = (0.5 + 2f64.powi(-31), 1.0 - 2f64.powi(-30));
+        let (p, e) = two_product(a, b);
+        assert_eq!(p, 0.5);
+        assert_eq!(e, -2f64.powi(-61));
+        for (a, b) in [
+            (0.75, 0.75),
+            (0.999_999_999_9, 0.5),
+            (0.618_033_988_749_894_9, core::f64::consts::FRAC_1_SQRT_2),
+        ] {
+            let (p, e) = two_product(a, b);
+            assert_eq!(p, a * b);
+            assert_eq!(e, a.mul_add(b, -p), "fma gives the exact error too");
+        }
+    }
+}

@@ -1,0 +1,198 @@
+//! The running weight sum: compensated, and scaled so it cannot overflow.
+
+use crate::float::{frexp, ldexp};
+
+/// The largest scaled sum kept before rescaling: 2⁹⁶⁰. A threshold `S / u`
+/// with `u ≥ 2⁻⁵³` is then at most 2¹⁰¹³, and adding any finite weight
+/// cannot overflow.
+pub(crate) const LIMIT: f64 = f64::from_bits((1023 + 960) << 52);
+
+/// The factor of one rescaling step, 2⁻⁶⁴.
+const STEP: f64 = f64::from_bits((1023 - 64) << 52);
+
+/// A sum of non-negative weights, `(hi + lo) · 2^exponent`.
+///
+/// # Algorithm
+///
+/// Neumaier's (1974) compensated summation keeps the rounding error of each
+/// addition in `lo`: adding `w` to `hi` gives `t = fl(hi + w)`, and the lost
+/// part `(max − t) + min` of the pair is exact, so one weight of 1 followed
+/// by 10⁷ weights of 1e-16 sums to 1 + 1e-9 where plain addition keeps 1.
+///
+/// The sum is stored scaled by `scale = 2^−exponent`: weights are
+/// multiplied by `scale` (exact), and when the scaled sum would pass
+/// [`LIMIT`] the owner rescales by 2⁻⁶⁴ (exact), with its thresholds. The
+/// true sum may exceed `f64::MAX`; only reading it as one `f64` overflows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct WeightSum {
+    hi: f64,
+    lo: f64,
+    scale: f64,
+}
+
+impl WeightSum {
+    pub(crate) const ZERO: WeightSum = WeightSum {
+        hi: 0.0,
+        lo: 0.0,
+        scale: 1.0,
+    };
+
+    /// The factor weights are multiplied by before they are added.
+    #[inline]
+    pub(crate) fn scale(&self) -> f64 {
+        self.scale
+    }
+
+    /// The sum with `scaled` (a weight times [`scale`](Self::scale)) added,
+    /// not yet stored.
+    #[inline]
+    pub(crate) fn plus(&self, scaled: f64) -> WeightSum {
+        let t = self.hi + scaled;
+        // Neumaier: the rounding error of hi + w, exact for the larger minus
+        // the sum plus the smaller.
+        let (big, small) = if self.hi >= scaled {
+            (self.hi, scaled)
+        } else {
+            (scaled, self.hi)
+        };
+        WeightSum {
+            hi: t,
+            lo: self.lo + ((big - t) + small),
+            scale: self.scale,
+        }
+    }
+
+    /// The scaled sum `hi + lo`.
+    #[inline]
+    pub(crate) fn scaled(&self) -> f64 {
+        self.hi + self.lo
+    }
+
+    /// The power of two the scaled sum is multiplied by.
+    pub(crate) fn exponent(&self) -> i32 {
+        -(frexp(self.scale).1 - 1)
+    }
+
+    /// The sum as one `f64`: `+inf` only when it exceeds `f64::MAX`.
+    pub(crate) fn value(&self) -> f64 {
+        ldexp(self.scaled(), self.exponent())
+    }
+
+    /// The natural logarithm of the sum, finite even when the sum is not
+    /// representable; `-inf` for an empty sum.
+    pub(crate) fn ln(&self) -> f64 {
+        self.scaled().ln() + f64::from(self.exponent()) * core::f64::consts::LN_2
+    }
+
+    /// Divides the scaled sum by 2⁶⁴ (exact) and returns the factor, 2⁻⁶⁴,
+    /// by which the owner must scale its thresholds too.
+    pub(crate) fn rescale(&mut self) -> f64 {
+        self.hi *= STEP;
+        self.lo *= STEP;
+        self.scale *= STEP;
+        STEP
+    }
+
+    /// `x · 2^(from − to)`: a value scaled for exponent `from` rescaled
+    /// for exponent `to`.
+    pub(crate) fn convert(x: f64, from: i32, to: i32) -> f64 {
+        ldexp(x, from - to)
+    }
+
+    /// Adds `other`, rescaling whichever has the smaller exponent; returns
+    /// the factor applied to `self`'s own scaled values (1 when none).
+    pub(crate) fn absorb(&mut self, other: WeightSum) -> f64 {
+        let (mine, theirs) = (self.exponent(), other.exponent());
+        let mut factor = 1.0;
+        if theirs > mine {
+            factor = ldexp(1.0, mine - theirs);
+            self.hi *= factor;
+            self.lo *= factor;
+            self.scale = other.scale;
+        }
+        let to = self.exponent();
+        let hi = Self::convert(other.hi, theirs, to);
+        let lo = Self::convert(other.lo, theirs, to);
+        *self = self.plus(hi);
+        self.lo += lo;
+        while self.scaled() > LIMIT {
+            factor *= self.rescale();
+        }
+        factor
+    }
+
+    /// The scaled sum of `other`, expressed in `self`'s scale.
+    pub(crate) fn scaled_in(&self, other: &WeightSum) -> f64 {
+        Self::convert(other.scaled(), other.exponent(), self.exponent())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sum_of(weights: impl IntoIterator<Item = f64>) -> WeightSum {
+        let mut s = WeightSum::ZERO;
+        for w in weights {
+            let mut next = s.plus(w * s.scale());
+            while next.scaled() > LIMIT {
+                s.rescale();
+                next = s.plus(w * s.scale());
+            }
+            s = next;
+        }
+        s
+    }
+
+    #[test]
+    fn compensation_keeps_tiny_addends() {
+        let weights = core::iter::once(1.0).chain(core::iter::repeat_n(1e-16, 10_000_000));
+        let s = sum_of(weights);
+        assert!(
+            (s.value() - (1.0 + 1e-9)).abs() < 1e-12 * (1.0 + 1e-9),
+            "{}",
+            s.value()
+        );
+        let naive: f64 = core::iter::once(1.0)
+            .chain(core::iter::repeat_n(1e-16, 10_000_000))
+            .sum();
+        assert_eq!(naive, 1.0, "plain addition loses every 1e-16");
+    }
+
+    #[test]
+    fn huge_sums_do_not_overflow() {
+        let s = sum_of([f64::MAX; 4]);
+        assert_eq!(s.value(), f64::INFINITY, "the true sum exceeds f64::MAX");
+        assert!((s.ln() - (f64::MAX.ln() + 4f64.ln())).abs() < 1e-12);
+        assert!(s.scaled().is_finite() && s.scaled() <= LIMIT);
+        let s = sum_of([f64::MAX / 4.0; 3]);
+        assert_eq!(s.value(), 0.75 * f64::MAX);
+        assert!(s.exponent() > 0);
+    }
+
+    #[test]
+    fn exponent_tracks_the_scale() {
+        let mut s = WeightSum::ZERO;
+        assert_eq!(s.exponent(), 0);
+        assert_eq!(s.ln(), f64::NEG_INFINITY);
+        s.rescale();
+        assert_eq!(s.exponent(), 64);
+        s.rescale();
+        assert_eq!(s.exponent(), 128);
+    }
+
+    #[test]
+    fn absorb_aligns_scales() {
+        let mut small = sum_of([1.0, 2.0]);
+        let big = sum_of([f64::MAX, f64::MAX]);
+        let factor = small.absorb(big);
+        assert!(factor < 1.0);
+        assert!((small.ln() - (f64::MAX.ln() + 2f64.ln())).abs() < 1e-12);
+        let mut big = sum_of([f64::MAX, f64::MAX]);
+        assert_eq!(big.absorb(sum_of([3.0])), 1.0);
+        let mut a = sum_of([1.5]);
+        a.absorb(sum_of([2.5]));
+        assert_eq!(a.value(), 4.0);
+        assert_eq!(a.scaled_in(&sum_of([7.0])), 7.0);
+    }
+}
