@@ -200,17 +200,18 @@ impl<S> Draws<S> {
 /// Every slot runs the jump rule of [`Reservoir`](crate::Reservoir)
 /// (Chao 1982, with the threshold jumps of Efraimidis & Spirakis 2006): a
 /// slot that accepted at running sum `S` accepts next when the running sum
-/// exceeds `S / u_k`, with its own `u_k ∈ (0, 1]`. The slots share the
-/// running sum, and the type keeps the smallest threshold, so a candidate
-/// that no slot takes costs a single compare.
+/// exceeds `S / u_k` (decided exactly), with its own `u_k ∈ (0, 1]`. The
+/// slots share the compensated, power-of-two-scaled running sum, and the
+/// type keeps the smallest threshold, so a candidate that no slot takes
+/// costs a single compare.
 ///
 /// # Performance
 ///
-/// - `push` costs one validity check, one add and one compare against the
-///   smallest threshold, whatever K is.
+/// - `push` costs one validity check, one multiply, a compensated add and
+///   one compare against the smallest threshold, whatever K is.
 /// - An acceptance costs O(K) compares, one random `u64` per accepting slot
 ///   and one clone per accepting slot but the last; about `K ln M` in all.
-/// - Memory is K samples plus 2K + 4 machine words. Nothing allocates.
+/// - Memory is K samples plus 4K + 6 machine words. Nothing allocates.
 ///
 /// # Example
 ///

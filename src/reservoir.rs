@@ -34,8 +34,17 @@ use crate::uniform::open_closed;
 /// at candidate `j`, both rules pick it with the same conditional
 /// probability, so the two processes are equal in law.
 ///
-/// The uniform has 53 random bits and is never 0, so any acceptance
-/// probability down to 2⁻⁵³ is honoured exactly.
+/// The uniform is `u = (⌊x / 2¹¹⌋ + 1) · 2⁻⁵³` for one `x = next_u64()`:
+/// 53 random bits, never 0, so any acceptance probability down to 2⁻⁵³ is
+/// honoured. The acceptance `s > S/u` is decided exactly, as `s·u > S`
+/// with an exact product, so no rounding of `S/u` moves it.
+///
+/// The running sum is compensated (Neumaier 1974), so a long stream of
+/// small weights after a large one is not lost, and kept scaled by a power
+/// of two, so that weights near `f64::MAX` neither overflow it nor bias the
+/// selection: [`weight_sum`](Self::weight_sum) is `+inf` only when the true
+/// sum exceeds `f64::MAX`, and [`log_weight_sum`](Self::log_weight_sum)
+/// reads it in any case.
 ///
 /// [`merge`](Self::merge) combines two reservoirs over disjoint streams
 /// (Bitterli et al. 2020, Alg. 4 with the other reservoir's weight sum as
@@ -43,11 +52,12 @@ use crate::uniform::open_closed;
 ///
 /// # Performance
 ///
-/// - `push` costs one validity check, one add and one compare; an
-///   acceptance adds a clone-free move, a division and one random `u64`.
+/// - `push` costs one validity check, one multiply, a compensated add (four
+///   flops) and one compare. An acceptance adds an exact product compare, a
+///   division and one random `u64`.
 /// - The expected number of acceptances, hence of random numbers, is about
 ///   `ln M` for `M` candidates of comparable weight (`Σ_i w_i / S_i`).
-/// - Memory is the sample plus six machine words, independent of `M`.
+/// - Memory is the sample plus nine machine words, independent of `M`.
 ///   Nothing allocates.
 ///
 /// # Example

@@ -140,6 +140,12 @@ fn bad_flags_give_one_line_and_status_2() {
         (&["book", "--unknown"], "--unknown"),
         (&["book", "--n"], "--n"),
         (&["nonsense"], "nonsense"),
+        (&["figure", "--trials", "0"], "--trials"),
+        (&["figure", "--trials", "-3"], "--trials"),
+        (&["figure", "--trials", "1e400"], "--trials"),
+        (&["figure", "--seed", "x"], "--seed"),
+        (&["figure", "--bogus"], "--bogus"),
+        (&["figure", "--out"], "--out"),
     ];
     for (args, flag) in cases {
         let out = ris(args);
