@@ -32,6 +32,24 @@ fn chao_coin<R: Rng>(weights: &[f64], rng: &mut R) -> Option<usize> {
     selected
 }
 
+/// The jump rule with a plain running sum and a rounded threshold S/u:
+/// what `Reservoir` would cost without compensation, scaling and exact
+/// compares.
+fn plain_jump<R: Rng>(weights: &[f64], rng: &mut R) -> Option<usize> {
+    let (mut sum, mut threshold, mut selected) = (0.0, 0.0, None);
+    for (i, &w) in weights.iter().enumerate() {
+        if !(0.0..f64::INFINITY).contains(&w) {
+            continue;
+        }
+        sum += w;
+        if sum > threshold {
+            selected = Some(i);
+            threshold = sum / (1.0 - rng.random::<f64>());
+        }
+    }
+    selected
+}
+
 fn multi<const K: usize>(weights: &[f64], rng: &mut Xoshiro256PlusPlus) -> usize {
     let mut r = MultiReservoir::<usize, K>::new();
     for (i, &w) in weights.iter().enumerate() {
@@ -67,6 +85,9 @@ fn resample(c: &mut Criterion) {
         });
         group.bench_with_input(BenchmarkId::new("chao-coin", m), &w, |b, w| {
             b.iter(|| chao_coin(black_box(w), &mut rng))
+        });
+        group.bench_with_input(BenchmarkId::new("plain-jump", m), &w, |b, w| {
+            b.iter(|| plain_jump(black_box(w), &mut rng))
         });
         group.bench_with_input(BenchmarkId::new("reservoir", m), &w, |b, w| {
             b.iter(|| {
