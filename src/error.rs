@@ -60,11 +60,15 @@ impl WeightError {
     }
 }
 
-/// Whether `w` is a valid weight: finite and `>= 0`.
+/// Whether `w` is a valid weight: finite and `>= 0`, `-0.0` included.
 #[inline]
 pub(crate) fn is_valid_weight(w: f64) -> bool {
-    // [0, inf) holds -0.0 and excludes NaN, negatives and +inf.
-    (0.0..f64::INFINITY).contains(&w)
+    // Adding +0.0 turns −0.0 into +0.0 and leaves everything else as it
+    // is; then the valid weights are exactly the bit patterns of +0.0 up
+    // to f64::MAX, below those of +inf, while NaN and the negatives (sign
+    // bit set) lie above. One integer compare, where two float compares
+    // are rewritten by the compiler into a longer class test.
+    (w + 0.0).to_bits() < f64::INFINITY.to_bits()
 }
 
 impl fmt::Display for WeightError {

@@ -5,7 +5,7 @@ use rand::Rng;
 use crate::error::{WeightError, is_valid_weight};
 use crate::float::product_exceeds;
 use crate::reservoir::{bound, contribution_weight, probability};
-use crate::sum::{LIMIT, WeightSum};
+use crate::sum::{BLOCK, LIMIT, WeightSum, block_sum};
 use crate::uniform::open_closed;
 
 /// One draw of a multi-draw reservoir: its sample, the sample's weight, and
@@ -42,6 +42,53 @@ impl<T> Slot<T> {
         self.u = open_closed(rng);
         self.bound = bound(running, self.u);
     }
+}
+
+/// A push past the smallest bound: rescales if needed, then offers the
+/// candidate to every slot, deciding each acceptance exactly. The sample is
+/// built once and cloned into all accepting slots but the last, which takes
+/// it by move. Returns the new sum, the new smallest bound and whether any
+/// slot accepted.
+#[cold]
+fn cross<T, F, R>(
+    slots: &mut [Slot<T>],
+    mut sum: WeightSum,
+    make: F,
+    weight: f64,
+    rng: &mut R,
+) -> (WeightSum, f64, bool)
+where
+    T: Clone,
+    F: FnOnce() -> T,
+    R: Rng + ?Sized,
+{
+    let mut next = sum.plus(weight * sum.scale());
+    while next.scaled() > LIMIT {
+        let factor = sum.rescale();
+        for slot in slots.iter_mut() {
+            slot.accepted_sum *= factor;
+            slot.bound = bound(slot.accepted_sum, slot.u);
+        }
+        next = sum.plus(weight * sum.scale());
+    }
+    let running = next.scaled();
+    let last = slots.iter().rposition(|slot| slot.accepts(running));
+    let mut sample = last.map(|_| make());
+    let mut smallest = LIMIT;
+    for (k, slot) in slots.iter_mut().enumerate() {
+        if Some(k) <= last && slot.accepts(running) {
+            slot.sample = if Some(k) == last {
+                sample.take()
+            } else {
+                sample.clone()
+            };
+            slot.weight = weight;
+            // Each slot is its own reservoir, with its own u ∈ (0, 1].
+            slot.restart(running, rng);
+        }
+        smallest = smallest.min(slot.bound);
+    }
+    (next, smallest, last.is_some())
 }
 
 /// The state of K reservoirs that share one stream, over any slot storage:
@@ -84,65 +131,49 @@ impl<S> Draws<S> {
         let next = self.sum.plus(weight * self.sum.scale());
         // One compare against the smallest bound, whatever K is.
         if next.scaled() > self.bound {
-            return self.cross(make, weight, rng);
+            // The sum and bound go by value and only the slots by
+            // reference, so the hot fields can stay in registers.
+            let (sum, bound, accepted) = cross(self.slots.as_mut(), self.sum, make, weight, rng);
+            self.sum = sum;
+            self.bound = bound;
+            return accepted;
         }
         self.sum = next;
         false
     }
 
-    /// A push past the smallest bound: rescale if needed, then offer the
-    /// candidate to every slot, deciding each acceptance exactly. The
-    /// sample is built once and cloned into all accepting slots but the
-    /// last, which takes it by move.
-    #[cold]
-    fn cross<T, F, R>(&mut self, make: F, weight: f64, rng: &mut R) -> bool
+    /// Pushes every weight of `weights` in order, building the sample of
+    /// index `i` by `make(i)` whenever some slot accepts it; whole blocks
+    /// that cannot reach the smallest bound are summed at once and skipped,
+    /// as in [`Reservoir::extend_with`](crate::Reservoir::extend_with).
+    pub(crate) fn extend_with<T, F, R>(&mut self, weights: &[f64], mut make: F, rng: &mut R) -> bool
     where
         S: AsMut<[Slot<T>]>,
         T: Clone,
-        F: FnOnce() -> T,
+        F: FnMut(usize) -> T,
         R: Rng + ?Sized,
     {
-        let mut next = self.sum.plus(weight * self.sum.scale());
-        while next.scaled() > LIMIT {
-            self.rescale();
-            next = self.sum.plus(weight * self.sum.scale());
-        }
-        self.sum = next;
-        let running = next.scaled();
-        let slots = self.slots.as_mut();
-        let last = slots.iter().rposition(|slot| slot.accepts(running));
-        let mut sample = last.map(|_| make());
-        let mut smallest = LIMIT;
-        for (k, slot) in slots.iter_mut().enumerate() {
-            if Some(k) <= last && slot.accepts(running) {
-                slot.sample = if Some(k) == last {
-                    sample.take()
-                } else {
-                    sample.clone()
-                };
-                slot.weight = weight;
-                // Each slot is its own reservoir, with its own u ∈ (0, 1].
-                slot.restart(running, rng);
+        let mut any = false;
+        let blocks = weights.chunks_exact(BLOCK);
+        let start = weights.len() - blocks.remainder().len();
+        for (b, block) in blocks.enumerate() {
+            let block: &[f64; BLOCK] = block.try_into().expect("chunks_exact gives whole blocks");
+            let total = block_sum(block);
+            let next = self.sum.plus(total * self.sum.scale());
+            // NaN (an invalid weight) and +inf fail `< inf`: weight by weight.
+            if total < f64::INFINITY && !(next.scaled() > self.bound) {
+                self.sum = next;
+                self.candidates += BLOCK as u64;
+                continue;
             }
-            smallest = smallest.min(slot.bound);
+            for (j, &w) in block.iter().enumerate() {
+                any |= self.push_with(|| make(b * BLOCK + j), w, rng);
+            }
         }
-        self.bound = smallest;
-        last.is_some()
-    }
-
-    /// Divides the scaled sums by 2⁶⁴, exactly.
-    fn rescale<T>(&mut self)
-    where
-        S: AsMut<[Slot<T>]>,
-    {
-        let factor = self.sum.rescale();
-        let mut smallest = LIMIT;
-        for slot in self.slots.as_mut() {
-            slot.accepted_sum *= factor;
-            slot.bound = bound(slot.accepted_sum, slot.u);
-            smallest = smallest.min(slot.bound);
+        for (j, &w) in weights[start..].iter().enumerate() {
+            any |= self.push_with(|| make(start + j), w, rng);
         }
-        self.bound = smallest;
+        any
     }
 
     pub(crate) fn merge<T, R>(&mut self, other: Draws<S>, rng: &mut R)
@@ -284,6 +315,42 @@ impl<T: Clone, const K: usize> MultiReservoir<T, K> {
         R: Rng + ?Sized,
     {
         self.draws.push_with(make, weight, rng)
+    }
+
+    /// Pushes `samples[i]` with weight `weights[i]` for every `i`, in order,
+    /// cloning the selected ones; returns whether any slot selected one.
+    ///
+    /// Blocks of 16 weights that cannot reach the smallest threshold are
+    /// summed at once and skipped, as in
+    /// [`Reservoir::extend`](crate::Reservoir::extend): use it whenever a
+    /// batch of weights is in memory.
+    ///
+    /// ```
+    /// # use rand::SeedableRng;
+    /// # let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+    /// let weights = vec![1.0; 1000];
+    /// let samples: Vec<usize> = (0..1000).collect();
+    /// let mut draws = ris::MultiReservoir::<usize, 8>::new();
+    /// draws.extend(&samples, &weights, &mut rng);
+    /// assert_eq!((draws.candidates(), draws.samples().count()), (1000, 8));
+    /// ```
+    ///
+    /// # Panics
+    ///
+    /// When `samples` and `weights` differ in length.
+    pub fn extend<R: Rng + ?Sized>(&mut self, samples: &[T], weights: &[f64], rng: &mut R) -> bool {
+        assert_eq!(samples.len(), weights.len(), "one weight per sample");
+        self.draws.extend_with(weights, |i| samples[i].clone(), rng)
+    }
+
+    /// Like [`extend`](Self::extend), but builds the sample of index `i`
+    /// by `make(i)`, once per push that some slot accepts.
+    pub fn extend_with<F, R>(&mut self, weights: &[f64], make: F, rng: &mut R) -> bool
+    where
+        F: FnMut(usize) -> T,
+        R: Rng + ?Sized,
+    {
+        self.draws.extend_with(weights, make, rng)
     }
 
     /// Like [`push`](Self::push), but rejects an invalid weight.

@@ -4,7 +4,7 @@ use rand::Rng;
 
 use crate::error::{WeightError, is_valid_weight};
 use crate::float::{frexp, ldexp, product_exceeds};
-use crate::sum::{LIMIT, WeightSum};
+use crate::sum::{BLOCK, LIMIT, WeightSum, block_sum};
 use crate::uniform::open_closed;
 
 /// One weighted draw from a stream of candidates, in O(1) memory.
@@ -98,15 +98,8 @@ pub struct Reservoir<T> {
     sample: Option<T>,
     /// The weight of the selected sample, as pushed (not scaled).
     sample_weight: f64,
-    /// Σw over every candidate pushed (invalid ones count as 0), scaled.
-    sum: WeightSum,
-    /// The scaled running sum S at the last acceptance, and the uniform u
-    /// drawn then: the next candidate is accepted when its running sum s
-    /// has s·u > S exactly.
-    accepted_sum: f64,
-    u: f64,
-    /// A value at most min(S/u, LIMIT): below it, a push needs no check.
-    bound: f64,
+    /// The running sum and the last acceptance.
+    jump: Jump,
     candidates: u64,
     invalid: u64,
 }
@@ -123,12 +116,7 @@ impl<T> Reservoir<T> {
         Reservoir {
             sample: None,
             sample_weight: 0.0,
-            sum: WeightSum::ZERO,
-            // S = 0 and u = 1: the first positive weight has s·1 > 0, so it
-            // is accepted with probability w/S = 1.
-            accepted_sum: 0.0,
-            u: 1.0,
-            bound: 0.0,
+            jump: Jump::START,
             candidates: 0,
             invalid: 0,
         }
@@ -164,63 +152,112 @@ impl<T> Reservoir<T> {
         F: FnOnce() -> T,
         R: Rng + ?Sized,
     {
+        let accepted = self.offer(weight, rng);
+        if accepted {
+            self.sample = Some(make());
+            self.sample_weight = weight;
+        }
+        accepted
+    }
+
+    /// Counts one candidate of weight `weight` and advances the jump rule;
+    /// returns whether it is accepted. The caller stores the sample.
+    #[inline]
+    fn offer<R: Rng + ?Sized>(&mut self, weight: f64, rng: &mut R) -> bool {
         self.candidates += 1;
         if !is_valid_weight(weight) {
             self.invalid += 1;
             return false;
         }
-        let next = self.sum.plus(weight * self.sum.scale());
+        let next = self.jump.sum.plus(weight * self.jump.sum.scale());
         // The bound is at most both S/u and LIMIT, so below it nothing can
         // be accepted and nothing needs rescaling. A zero weight leaves the
         // sum unchanged and never passes it.
-        if next.scaled() > self.bound {
-            return self.cross(make, weight, rng);
+        if next.scaled() > self.jump.bound {
+            // By value: no pointer to the reservoir escapes the hot loop, so
+            // its fields can stay in registers.
+            let (jump, accepted) = self.jump.cross(weight, rng);
+            self.jump = jump;
+            return accepted;
         }
-        self.sum = next;
+        self.jump.sum = next;
         false
     }
 
-    /// A push whose running sum passed the bound: rescale if needed, then
-    /// decide the acceptance exactly.
-    #[cold]
-    fn cross<F, R>(&mut self, make: F, weight: f64, rng: &mut R) -> bool
+    /// Pushes `samples[i]` with weight `weights[i]` for every `i`, in order;
+    /// the selected one is cloned. Returns whether any was selected.
+    ///
+    /// The law is that of pushing them one by one. Whole blocks of 16
+    /// weights whose sum cannot reach the next acceptance are summed at once
+    /// (with vector instructions, and validated as a block) and skipped;
+    /// only a block that may cross is pushed weight by weight. So on long
+    /// streams this runs at about the speed of summing the weights, about
+    /// twice as fast as [`push`](Self::push) in a loop. Use it whenever the
+    /// weights of a batch of candidates are in memory; use `push` when they
+    /// are computed one at a time. The running sums of skipped blocks are
+    /// added in a different order, so the two agree in law, not bit for
+    /// bit.
+    ///
+    /// ```
+    /// # use rand::SeedableRng;
+    /// # let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+    /// let weights: Vec<f64> = (0..10_000).map(|i| (i % 7) as f64).collect();
+    /// let samples: Vec<u32> = (0..10_000).collect();
+    /// let mut reservoir = ris::Reservoir::new();
+    /// reservoir.extend(&samples, &weights, &mut rng);
+    /// assert_eq!(reservoir.candidates(), 10_000);
+    /// assert!(reservoir.sample().is_some_and(|&i| i % 7 != 0));
+    /// ```
+    ///
+    /// # Panics
+    ///
+    /// When `samples` and `weights` differ in length.
+    pub fn extend<R: Rng + ?Sized>(&mut self, samples: &[T], weights: &[f64], rng: &mut R) -> bool
     where
-        F: FnOnce() -> T,
+        T: Clone,
+    {
+        assert_eq!(samples.len(), weights.len(), "one weight per sample");
+        self.extend_with(weights, |i| samples[i].clone(), rng)
+    }
+
+    /// Like [`extend`](Self::extend), but builds only the selected sample,
+    /// by calling `make(i)` with its index in `weights`.
+    pub fn extend_with<F, R>(&mut self, weights: &[f64], mut make: F, rng: &mut R) -> bool
+    where
+        F: FnMut(usize) -> T,
         R: Rng + ?Sized,
     {
-        let mut next = self.sum.plus(weight * self.sum.scale());
-        while next.scaled() > LIMIT {
-            self.rescale();
-            next = self.sum.plus(weight * self.sum.scale());
+        let mut selected = None;
+        let blocks = weights.chunks_exact(BLOCK);
+        let tail = blocks.remainder();
+        for (b, block) in blocks.enumerate() {
+            let block: &[f64; BLOCK] = block.try_into().expect("chunks_exact gives whole blocks");
+            let total = block_sum(block);
+            let next = self.jump.sum.plus(total * self.jump.sum.scale());
+            // `total < inf` is false for NaN: a block with an invalid weight,
+            // or whose sum overflows, goes weight by weight.
+            if total < f64::INFINITY && !(next.scaled() > self.jump.bound) {
+                self.jump.sum = next;
+                self.candidates += BLOCK as u64;
+                continue;
+            }
+            for (j, &w) in block.iter().enumerate() {
+                if self.offer(w, rng) {
+                    selected = Some(b * BLOCK + j);
+                }
+            }
         }
-        self.sum = next;
-        let running = next.scaled();
-        if product_exceeds(running, self.u, self.accepted_sum) {
-            self.sample = Some(make());
-            self.sample_weight = weight;
-            self.accept_at(running, rng);
-            true
-        } else {
-            self.bound = bound(self.accepted_sum, self.u);
-            false
+        let start = weights.len() - tail.len();
+        for (j, &w) in tail.iter().enumerate() {
+            if self.offer(w, rng) {
+                selected = Some(start + j);
+            }
         }
-    }
-
-    /// Records an acceptance at scaled running sum `running` and draws the
-    /// uniform for the next one: one random number.
-    fn accept_at<R: Rng + ?Sized>(&mut self, running: f64, rng: &mut R) {
-        // The next acceptance comes when s·u > S: by running sum S_b with
-        // probability P(u ≤ S/S_b) = S/S_b.
-        self.accepted_sum = running;
-        self.u = open_closed(rng);
-        self.bound = bound(running, self.u);
-    }
-
-    /// Divides the scaled sums by 2⁶⁴, exactly.
-    fn rescale(&mut self) {
-        let factor = self.sum.rescale();
-        self.accepted_sum *= factor;
-        self.bound = bound(self.accepted_sum, self.u);
+        if let Some(i) = selected {
+            self.sample = Some(make(i));
+            self.sample_weight = weights[i];
+        }
+        selected.is_some()
     }
 
     /// Like [`push`](Self::push), but rejects an invalid weight.
@@ -259,19 +296,9 @@ impl<T> Reservoir<T> {
     pub fn merge<R: Rng + ?Sized>(&mut self, other: Reservoir<T>, rng: &mut R) {
         self.candidates += other.candidates;
         self.invalid += other.invalid;
-        let factor = self.sum.absorb(other.sum);
-        self.accepted_sum *= factor;
-        let theirs = self.sum.scaled_in(&other.sum);
-        let total = self.sum.scaled();
-        if total > 0.0 {
-            // Keep the other side's sample when u·total ≤ Σw_other, exactly:
-            // probability Σw_other/total. An empty `other` is never taken
-            // (u·total > 0), an empty `self` always.
-            if !product_exceeds(open_closed(rng), total, theirs) {
-                self.sample = other.sample;
-                self.sample_weight = other.sample_weight;
-            }
-            self.accept_at(total, rng);
+        if self.jump.merge(&other.jump.sum, rng) {
+            self.sample = other.sample;
+            self.sample_weight = other.sample_weight;
         }
     }
 
@@ -295,7 +322,7 @@ impl<T> Reservoir<T> {
     /// case.
     #[inline]
     pub fn weight_sum(&self) -> f64 {
-        self.sum.value()
+        self.jump.sum.value()
     }
 
     /// `ln Σw`, finite whenever some weight was positive, even when Σw
@@ -312,7 +339,7 @@ impl<T> Reservoir<T> {
     /// assert!((r.log_weight_sum() - (f64::MAX.ln() + 4f64.ln())).abs() < 1e-12);
     /// ```
     pub fn log_weight_sum(&self) -> f64 {
-        self.sum.ln()
+        self.jump.sum.ln()
     }
 
     /// M, the number of candidates pushed, invalid ones included.
@@ -331,7 +358,7 @@ impl<T> Reservoir<T> {
     /// among the candidates, or 0 when there is no sample.
     pub fn sample_probability(&self) -> f64 {
         if self.sample.is_some() {
-            probability(self.sample_weight, &self.sum)
+            probability(self.sample_weight, &self.jump.sum)
         } else {
             0.0
         }
@@ -346,7 +373,88 @@ impl<T> Reservoir<T> {
         if self.sample.is_none() {
             return 0.0;
         }
-        contribution_weight(&self.sum, self.candidates, target_at_sample)
+        contribution_weight(&self.jump.sum, self.candidates, target_at_sample)
+    }
+}
+
+/// The scalar state of one reservoir's jump rule: the scaled running sum,
+/// and the scaled sum S and uniform u of the last acceptance. The next
+/// candidate is accepted when its running sum s has s·u > S exactly.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Jump {
+    pub(crate) sum: WeightSum,
+    accepted_sum: f64,
+    u: f64,
+    /// At most min(S/u, LIMIT): below it, a push needs no check.
+    pub(crate) bound: f64,
+}
+
+impl Jump {
+    /// S = 0 and u = 1: the first positive weight has s·1 > 0, so it is
+    /// accepted with probability w/S = 1.
+    pub(crate) const START: Jump = Jump {
+        sum: WeightSum::ZERO,
+        accepted_sum: 0.0,
+        u: 1.0,
+        bound: 0.0,
+    };
+
+    /// Adds a valid weight whose running sum passed the bound: rescales if
+    /// needed, then decides the acceptance exactly and, on acceptance,
+    /// draws the next uniform. Returns the new state and the decision.
+    #[cold]
+    pub(crate) fn cross<R: Rng + ?Sized>(mut self, weight: f64, rng: &mut R) -> (Jump, bool) {
+        let mut next = self.sum.plus(weight * self.sum.scale());
+        while next.scaled() > LIMIT {
+            self.rescale();
+            next = self.sum.plus(weight * self.sum.scale());
+        }
+        self.sum = next;
+        let running = next.scaled();
+        let accepted = product_exceeds(running, self.u, self.accepted_sum);
+        if accepted {
+            self.restart(running, rng);
+        } else {
+            self.bound = bound(self.accepted_sum, self.u);
+        }
+        (self, accepted)
+    }
+
+    /// Records an acceptance at scaled running sum `running` and draws the
+    /// uniform for the next one: one random number.
+    pub(crate) fn restart<R: Rng + ?Sized>(&mut self, running: f64, rng: &mut R) {
+        // The next acceptance comes when s·u > S: by running sum S_b with
+        // probability P(u ≤ S/S_b) = S/S_b.
+        self.accepted_sum = running;
+        self.u = open_closed(rng);
+        self.bound = bound(running, self.u);
+    }
+
+    /// Divides the scaled sums by 2⁶⁴, exactly.
+    fn rescale(&mut self) {
+        let factor = self.sum.rescale();
+        self.accepted_sum *= factor;
+        self.bound = bound(self.accepted_sum, self.u);
+    }
+
+    /// Merges the sum of a reservoir over a disjoint stream; returns whether
+    /// its sample replaces this one's, which happens when u·total ≤
+    /// Σw_other, exactly: probability Σw_other/total. An empty other side
+    /// is never taken (u·total > 0), an empty own side always. Draws two
+    /// random numbers when the total is positive.
+    pub(crate) fn merge<R: Rng + ?Sized>(&mut self, other: &WeightSum, rng: &mut R) -> bool {
+        let factor = self.sum.absorb(*other);
+        self.accepted_sum *= factor;
+        let theirs = self.sum.scaled_in(other);
+        let total = self.sum.scaled();
+        if total > 0.0 {
+            let take = !product_exceeds(open_closed(rng), total, theirs);
+            self.restart(total, rng);
+            take
+        } else {
+            self.bound = bound(self.accepted_sum, self.u);
+            false
+        }
     }
 }
 

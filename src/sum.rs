@@ -16,8 +16,9 @@ const STEP: f64 = f64::from_bits((1023 - 64) << 52);
 ///
 /// Neumaier's (1974) compensated summation keeps the rounding error of each
 /// addition in `lo`: adding `w` to `hi` gives `t = fl(hi + w)`, and the lost
-/// part `(max − t) + min` of the pair is exact, so one weight of 1 followed
-/// by 10⁷ weights of 1e-16 sums to 1 + 1e-9 where plain addition keeps 1.
+/// part `(larger − t) + smaller` is exact and is added to `lo`. One weight of 1
+/// followed by 10⁷ weights of 1e-16 then sums to 1 + 1e-9 where plain
+/// addition keeps 1.
 ///
 /// The sum is stored scaled by `scale = 2^−exponent`: weights are
 /// multiplied by `scale` (exact), and when the scaled sum would pass
@@ -47,10 +48,11 @@ impl WeightSum {
     /// not yet stored.
     #[inline]
     pub(crate) fn plus(&self, scaled: f64) -> WeightSum {
+        // Neumaier: the rounding error of hi + w is exactly
+        // (larger − t) + smaller. Written as compares and selects (weights
+        // are never NaN here), they compile to max/min instructions.
         let t = self.hi + scaled;
-        // Neumaier: the rounding error of hi + w, exact for the larger minus
-        // the sum plus the smaller.
-        let (big, small) = if self.hi >= scaled {
+        let (big, small) = if self.hi > scaled {
             (self.hi, scaled)
         } else {
             (scaled, self.hi)
@@ -127,6 +129,36 @@ impl WeightSum {
     }
 }
 
+/// Weights per block of the slice APIs.
+pub(crate) const BLOCK: usize = 16;
+
+/// The sum of a block of weights if every one is valid, else NaN or +inf.
+///
+/// Eight independent partial sums and minima, which the compiler turns
+/// into vector instructions: about one instruction per weight. A NaN or
+/// +inf weight makes the sum NaN or +inf; a negative one makes the minimum
+/// negative (−0.0 is not below 0). The order of the additions differs from
+/// a running sum's, by rounding only.
+#[inline]
+pub(crate) fn block_sum(block: &[f64; BLOCK]) -> f64 {
+    let mut sums = [0.0; 8];
+    let mut mins = [0.0f64; 8];
+    for chunk in block.chunks_exact(8) {
+        for j in 0..8 {
+            sums[j] += chunk[j];
+            mins[j] = if chunk[j] < mins[j] {
+                chunk[j]
+            } else {
+                mins[j]
+            };
+        }
+    }
+    let total =
+        ((sums[0] + sums[1]) + (sums[2] + sums[3])) + ((sums[4] + sums[5]) + (sums[6] + sums[7]));
+    let least = mins.iter().fold(0.0f64, |m, &x| if x < m { x } else { m });
+    if least < 0.0 { f64::NAN } else { total }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -168,6 +200,20 @@ mod tests {
         let s = sum_of([f64::MAX / 4.0; 3]);
         assert_eq!(s.value(), 0.75 * f64::MAX);
         assert!(s.exponent() > 0);
+    }
+
+    #[test]
+    fn block_sum_flags_invalid_weights() {
+        let mut block = [1.0; BLOCK];
+        assert_eq!(block_sum(&block), BLOCK as f64);
+        block[3] = -0.0;
+        assert_eq!(block_sum(&block), BLOCK as f64 - 1.0);
+        for bad in [f64::NAN, f64::INFINITY, -1.0, -5e-324, f64::NEG_INFINITY] {
+            let mut b = [1.0; BLOCK];
+            b[BLOCK - 1] = bad;
+            assert!(!(block_sum(&b) < f64::INFINITY), "{bad}");
+        }
+        assert_eq!(block_sum(&[f64::MAX; BLOCK]), f64::INFINITY);
     }
 
     #[test]

@@ -7,9 +7,10 @@
 //!
 //! Statistical thresholds: each chi-square test fails at p < 1e-6
 //! (`common::ALPHA`). This file runs at most 64 cases × 8 tests (goodness of
-//! fit), 64 × 1 (two-sample), 48 × 1 (merge) and 48 × 6 (pairs) tests, 912
-//! in all, so the Bonferroni bound on any false alarm in a run is
-//! 912 × 1e-6 < 1e-3. The proptest seed is fixed, so a run is deterministic.
+//! fit), 64 × 1 (two-sample), 48 × 1 (merge), 48 × 6 (pairs) and 48 × 3
+//! (slice API) tests, 1056 in all, so the Bonferroni bound on any false
+//! alarm in a run is 1056 × 1e-6 ≈ 1e-3. The proptest seed is fixed, so a
+//! run is deterministic.
 
 mod common;
 
@@ -319,6 +320,51 @@ proptest! {
                 prop_assert!(pv >= ALPHA, "slots {:?}: p = {:e}", pairs[p], pv);
             }
         }
+    }
+
+    /// The slice API: `Reservoir::extend` and every slot of
+    /// `MultiReservoir::extend` select index i with frequency w_i/Σw over
+    /// streams long enough to skip whole blocks (the generated weights, four
+    /// times over, with invalid weights mixed in), never select a zero or
+    /// invalid weight, and count exactly as one push per weight.
+    #[test]
+    fn extend_has_the_law_of_the_weights(weights in common::weights(64), poison in any::<u64>()) {
+        let mut stream: Vec<f64> = weights.iter().cycle().take(4 * weights.len()).copied().collect();
+        // Poison a few positions (chosen by `poison`) with invalid weights.
+        let bad = [f64::NAN, -1.0, f64::INFINITY];
+        for k in 0..3 {
+            if (poison >> (8 * k)) & 1 == 1 {
+                let at = ((poison >> (8 * k + 1)) as usize) % stream.len();
+                stream[at] = bad[k];
+            }
+        }
+        let clean: Vec<f64> = stream.iter().map(|&w| if (0.0..f64::INFINITY).contains(&w) { w } else { 0.0 }).collect();
+        let invalid = stream.len() - stream.iter().filter(|w| (0.0..f64::INFINITY).contains(*w)).count();
+        let indices: Vec<usize> = (0..stream.len()).collect();
+        let mut rng = rng_for(&stream, 6);
+        let mut single = vec![0u64; stream.len()];
+        let mut slots = vec![vec![0u64; stream.len()]; 2];
+        for trial in 0..TRIALS {
+            let mut r = Reservoir::new();
+            r.extend(&indices, &stream, &mut rng);
+            let mut m = MultiReservoir::<usize, 2>::new();
+            m.extend(&indices, &stream, &mut rng);
+            if trial == 0 {
+                prop_assert_eq!((r.candidates(), r.invalid()), (stream.len() as u64, invalid as u64));
+                prop_assert_eq!((m.candidates(), m.invalid()), (stream.len() as u64, invalid as u64));
+            }
+            if let Some(&i) = r.sample() {
+                prop_assert!(clean[i] > 0.0);
+                single[i] += 1;
+            }
+            for (k, &i) in m.samples().enumerate() {
+                prop_assert!(clean[i] > 0.0);
+                slots[k][i] += 1;
+            }
+        }
+        assert_fits("Reservoir::extend", &single, &clean);
+        assert_fits("MultiReservoir::extend slot 0", &slots[0], &clean);
+        assert_fits("MultiReservoir::extend slot 1", &slots[1], &clean);
     }
 
     /// Lazy construction: `push_with` builds its sample exactly once per
