@@ -332,10 +332,10 @@ proptest! {
         let mut stream: Vec<f64> = weights.iter().cycle().take(4 * weights.len()).copied().collect();
         // Poison a few positions (chosen by `poison`) with invalid weights.
         let bad = [f64::NAN, -1.0, f64::INFINITY];
-        for k in 0..3 {
+        for (k, &b) in bad.iter().enumerate() {
             if (poison >> (8 * k)) & 1 == 1 {
                 let at = ((poison >> (8 * k + 1)) as usize) % stream.len();
-                stream[at] = bad[k];
+                stream[at] = b;
             }
         }
         let clean: Vec<f64> = stream.iter().map(|&w| if (0.0..f64::INFINITY).contains(&w) { w } else { 0.0 }).collect();
