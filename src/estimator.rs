@@ -6,6 +6,7 @@ use crate::cdf::scan_below;
 use crate::error::ParamError;
 use crate::multi::{Draws, Slot};
 use crate::reservoir::Reservoir;
+use crate::sum::BLOCK;
 use crate::uniform::closed_open;
 
 /// A candidate drawn from a source: the sample with its density `p(x)`.
@@ -405,6 +406,34 @@ impl Ris {
     }
 }
 
+impl Ris {
+    /// Draws the M candidates in blocks of [`BLOCK`] on the stack and hands
+    /// each block's weights and `(sample, target)` pairs to `resample`: the
+    /// reservoirs then skip whole blocks that cannot reach their next
+    /// acceptance, so resampling costs about a vector add per candidate.
+    #[inline]
+    fn blocks<P, R, F>(&self, problem: &P, violations: &mut u64, rng: &mut R, mut resample: F)
+    where
+        P: Problem,
+        R: Rng + ?Sized,
+        F: FnMut(&[f64], &mut [Option<(P::Sample, f64)>; BLOCK], &mut R),
+    {
+        let mut samples: [Option<(P::Sample, f64)>; BLOCK] = [const { None }; BLOCK];
+        let mut weights = [0.0; BLOCK];
+        let mut left = self.candidates;
+        while left > 0 {
+            let n = left.min(BLOCK);
+            for j in 0..n {
+                let (sample, target, weight) = self.candidate(problem, violations, rng);
+                samples[j] = Some((sample, target));
+                weights[j] = weight;
+            }
+            resample(&weights[..n], &mut samples, rng);
+            left -= n;
+        }
+    }
+}
+
 /// `w = g/p`, or NaN (an invalid weight) when `g` is NaN or negative or `p`
 /// is not positive: a weight must never be made valid by two wrong signs.
 #[inline]
@@ -439,10 +468,9 @@ impl Estimator for Ris {
         let (value, invalid) = match (self.resampler, self.draws) {
             (Resampler::Reservoir, 1) => {
                 let mut reservoir = Reservoir::new();
-                for _ in 0..self.candidates {
-                    let (sample, target, weight) = self.candidate(problem, &mut violations, rng);
-                    reservoir.push((sample, target), weight, rng);
-                }
+                self.blocks(problem, &mut violations, rng, |weights, samples, rng| {
+                    reservoir.extend_with(weights, |j| samples[j].take().expect("filled"), rng);
+                });
                 let value = match reservoir.sample() {
                     Some((y, g)) => problem.integrand(y) * reservoir.contribution_weight(*g),
                     None => 0.0,
@@ -454,10 +482,9 @@ impl Estimator for Ris {
                 slots.clear();
                 slots.resize_with(draws, || Slot::EMPTY);
                 let mut state = Draws::with_slots(slots);
-                for _ in 0..self.candidates {
-                    let (sample, target, weight) = self.candidate(problem, &mut violations, rng);
-                    state.push_with(|| (sample, target), weight, rng);
-                }
+                self.blocks(problem, &mut violations, rng, |weights, samples, rng| {
+                    state.extend_with(weights, |j| samples[j].clone().expect("filled"), rng);
+                });
                 let mut sum = 0.0;
                 for slot in &state.slots {
                     if let Some((y, g)) = &slot.sample {

@@ -162,7 +162,8 @@ impl<T> Reservoir<T> {
 
     /// Counts one candidate of weight `weight` and advances the jump rule;
     /// returns whether it is accepted. The caller stores the sample.
-    #[inline]
+    /// Always inlined: it is the whole hot loop of every push.
+    #[inline(always)]
     fn offer<R: Rng + ?Sized>(&mut self, weight: f64, rng: &mut R) -> bool {
         self.candidates += 1;
         if !is_valid_weight(weight) {
@@ -174,11 +175,7 @@ impl<T> Reservoir<T> {
         // be accepted and nothing needs rescaling. A zero weight leaves the
         // sum unchanged and never passes it.
         if next.scaled() > self.jump.bound {
-            // By value: no pointer to the reservoir escapes the hot loop, so
-            // its fields can stay in registers.
-            let (jump, accepted) = self.jump.cross(weight, rng);
-            self.jump = jump;
-            return accepted;
+            return self.jump.cross(next, weight, rng);
         }
         self.jump.sum = next;
         false
@@ -399,14 +396,20 @@ impl Jump {
         bound: 0.0,
     };
 
-    /// Adds a valid weight whose running sum passed the bound: rescales if
-    /// needed, then decides the acceptance exactly and, on acceptance,
-    /// draws the next uniform. Returns the new state and the decision.
-    #[cold]
-    pub(crate) fn cross<R: Rng + ?Sized>(mut self, weight: f64, rng: &mut R) -> (Jump, bool) {
-        let mut next = self.sum.plus(weight * self.sum.scale());
-        while next.scaled() > LIMIT {
-            self.rescale();
+    /// Takes a valid weight whose running sum `next` passed the bound:
+    /// rescales if needed, then decides the acceptance exactly and, on
+    /// acceptance, draws the next uniform. Inlined into the push loop: an
+    /// out-of-line call would force the state out of registers on every
+    /// push. Only the rare rescaling is out of line.
+    #[inline(always)]
+    pub(crate) fn cross<R: Rng + ?Sized>(
+        &mut self,
+        mut next: WeightSum,
+        weight: f64,
+        rng: &mut R,
+    ) -> bool {
+        if next.scaled() > LIMIT {
+            *self = self.rescaled_for(weight);
             next = self.sum.plus(weight * self.sum.scale());
         }
         self.sum = next;
@@ -417,7 +420,17 @@ impl Jump {
         } else {
             self.bound = bound(self.accepted_sum, self.u);
         }
-        (self, accepted)
+        accepted
+    }
+
+    /// The state rescaled by 2⁻⁶⁴ as often as adding `weight` needs.
+    #[cold]
+    #[inline(never)]
+    fn rescaled_for(mut self, weight: f64) -> Jump {
+        while self.sum.plus(weight * self.sum.scale()).scaled() > LIMIT {
+            self.rescale();
+        }
+        self
     }
 
     /// Records an acceptance at scaled running sum `running` and draws the
@@ -459,15 +472,20 @@ impl Jump {
 }
 
 /// The lowest scaled running sum that might be accepted after an acceptance
-/// at `accepted_sum` with uniform `u`: one step below fl(S/u), so at most
-/// the exact S/u, and at most [`LIMIT`], where the sum must be rescaled.
+/// at `accepted_sum` with uniform `u`: below the exact S/u, and at most
+/// [`LIMIT`], where the sum must be rescaled.
+///
+/// fl(S/u) errs by at most 2⁻⁵³ relative in the normal range, so
+/// fl(S/u)·(1 − 2⁻⁵²) lies below S/u; subtracting the smallest subnormal
+/// does the same in the subnormal range, where errors are absolute, and
+/// changes nothing above it. For S = 0 the bound is 0.
 #[inline]
 pub(crate) fn bound(accepted_sum: f64, u: f64) -> f64 {
-    if accepted_sum == 0.0 {
-        0.0
-    } else {
-        (accepted_sum / u).next_down().min(LIMIT)
-    }
+    const BELOW_ONE: f64 = 1.0 - f64::EPSILON;
+    let below = (accepted_sum / u) * BELOW_ONE - f64::from_bits(1);
+    // Compare-and-select, which compiles to max and min instructions.
+    let below = if below > 0.0 { below } else { 0.0 };
+    if below < LIMIT { below } else { LIMIT }
 }
 
 /// `w / Σw` for a weight `w` as pushed and a scaled sum.

@@ -43,8 +43,8 @@ fn allocations_in(f: impl FnOnce()) -> u64 {
     ALLOCATIONS.with(Cell::get) - before
 }
 
-/// `push`, `push_with` and `merge` of both reservoirs make no allocation,
-/// for a stream of any length.
+/// `push`, `push_with`, `merge`, `extend` and `extend_with` of both
+/// reservoirs make no allocation, for a stream of any length.
 #[test]
 fn the_counter_sees_allocations() {
     let n = allocations_in(|| drop(std::hint::black_box(vec![1u8; 3])));
@@ -70,6 +70,13 @@ fn reservoirs_never_allocate() {
         a.merge(b, &mut rng);
         multi.merge(other, &mut rng);
         assert!(a.sample().is_some() && multi.samples().count() == 8);
+        // The slice APIs too.
+        let weights = [0.5; 1000];
+        let samples = [7u64; 1000];
+        a.extend(&samples, &weights, &mut rng);
+        a.extend_with(&weights, |i| i as u64, &mut rng);
+        multi.extend(&samples, &weights, &mut rng);
+        multi.extend_with(&weights, |i| i as u64, &mut rng);
     });
     assert_eq!(n, 0);
 }

@@ -146,6 +146,9 @@ fn bad_flags_give_one_line_and_status_2() {
         (&["figure", "--seed", "x"], "--seed"),
         (&["figure", "--bogus"], "--bogus"),
         (&["figure", "--out"], "--out"),
+        (&["compare", "--repeats", "0"], "--repeats"),
+        (&["compare", "--repeats", "x"], "--repeats"),
+        (&["compare", "--bogus"], "--bogus"),
     ];
     for (args, flag) in cases {
         let out = ris(args);
@@ -155,5 +158,48 @@ fn bad_flags_give_one_line_and_status_2() {
         assert!(stderr.contains(flag), "{args:?}: {stderr}");
         assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
         assert!(out.stdout.is_empty(), "{args:?}");
+    }
+}
+
+/// `ris compare --json` prints one object with a row per method, M and K,
+/// each limit row at ratio 1 and every time positive. (A timing run, but the
+/// test asserts only the report's shape, never a speed.)
+#[test]
+fn compare_reports_every_method() {
+    let report = json(&["compare", "--repeats", "1", "--json"]);
+    let rows = report["rows"].as_array().unwrap();
+    let has = |method: &str, m: u64, k: u64| {
+        rows.iter().any(|r| r["method"] == method && r["candidates"] == m && r["draws"] == k)
+    };
+    for m in [8, 32, 128, 1024, 10_000, 1_000_000] {
+        for (method, k) in [
+            ("bare-sum", 1),
+            ("cdf-scan", 1),
+            ("cdf-table", 1),
+            ("alias-table", 1),
+            ("rand-weighted-index", 1),
+            ("chao-coin", 1),
+            ("reservoir", 1),
+            ("reservoir-extend", 1),
+            ("multi", 1),
+            ("multi", 4),
+            ("multi", 16),
+            ("cdf-scan", 4),
+            ("cdf-scan", 16),
+        ] {
+            assert!(has(method, m, k), "{method} M={m} K={k}");
+        }
+    }
+    for (m, k) in [(8, 1), (100, 1), (100, 10), (10_000, 10)] {
+        for method in ["book-bare-loop", "ris-cdf", "ris-reservoir"] {
+            assert!(has(method, m, k), "{method} M={m} K={k}");
+        }
+    }
+    for row in rows {
+        assert!(row["ns_per_candidate"].as_f64().unwrap() > 0.0, "{row}");
+        let ratio = row["ratio_to_limit"].as_f64().unwrap();
+        if row["method"] == "bare-sum" || row["method"] == "book-bare-loop" {
+            assert_eq!(ratio, 1.0);
+        }
     }
 }

@@ -5,6 +5,7 @@
 
 mod args;
 mod book;
+mod compare;
 mod figure;
 mod output;
 
@@ -26,6 +27,8 @@ enum Command {
     Book(book::Args),
     /// Plot how the law of the resampled Y moves from p to g as M grows.
     Figure(figure::Args),
+    /// Time every resampler and the estimator against their limits.
+    Compare(compare::Args),
 }
 
 fn main() -> ExitCode {
@@ -36,6 +39,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Book(args) => book::run(&args),
         Command::Figure(args) => figure::run(&args),
+        Command::Compare(args) => compare::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
