@@ -423,10 +423,10 @@ impl Ris {
         let mut left = self.candidates;
         while left > 0 {
             let n = left.min(BLOCK);
-            for j in 0..n {
-                let (sample, target, weight) = self.candidate(problem, violations, rng);
-                samples[j] = Some((sample, target));
-                weights[j] = weight;
+            for (sample, weight) in samples.iter_mut().zip(&mut weights).take(n) {
+                let (x, target, w) = self.candidate(problem, violations, rng);
+                *sample = Some((x, target));
+                *weight = w;
             }
             resample(&weights[..n], &mut samples, rng);
             left -= n;
@@ -434,15 +434,13 @@ impl Ris {
     }
 }
 
-/// `w = g/p`, or NaN (an invalid weight) when `g` is NaN or negative or `p`
-/// is not positive: a weight must never be made valid by two wrong signs.
+/// `w = g/p`, or NaN (an invalid weight) when `p` is not positive: a NaN or
+/// negative `g` already makes `g/p` invalid, and a weight must never be
+/// made valid by two wrong signs.
 #[inline]
 fn resampling_weight(target: f64, pdf: f64) -> f64 {
-    if target >= 0.0 && pdf > 0.0 {
-        target / pdf
-    } else {
-        f64::NAN
-    }
+    let weight = target / pdf;
+    if pdf > 0.0 { weight } else { f64::NAN }
 }
 
 impl Estimator for Ris {

@@ -169,7 +169,8 @@ fn compare_reports_every_method() {
     let report = json(&["compare", "--repeats", "1", "--json"]);
     let rows = report["rows"].as_array().unwrap();
     let has = |method: &str, m: u64, k: u64| {
-        rows.iter().any(|r| r["method"] == method && r["candidates"] == m && r["draws"] == k)
+        rows.iter()
+            .any(|r| r["method"] == method && r["candidates"] == m && r["draws"] == k)
     };
     for m in [8, 32, 128, 1024, 10_000, 1_000_000] {
         for (method, k) in [
