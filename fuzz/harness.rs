@@ -126,113 +126,177 @@ impl Reference {
     }
 }
 
+/// One operation; weights are raw `f64` bit patterns.
+#[derive(Debug, arbitrary::Arbitrary)]
+pub enum Op {
+    Push(u64),
+    PushWith(u64),
+    TryPush(u64),
+    /// Merge a fresh reservoir fed these weights.
+    Merge(Vec<u64>),
+}
+
+/// What the operation harness needs of a reservoir type. Samples carry
+/// their own weight, so the checks can see that it was positive.
+trait Subject: Clone + PartialEq + core::fmt::Debug {
+    fn new() -> Self;
+    fn push(&mut self, w: f64, rng: &mut rand_xoshiro::Xoshiro256PlusPlus) -> bool;
+    fn push_with(
+        &mut self,
+        make: impl FnOnce() -> f64,
+        w: f64,
+        rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
+    ) -> bool;
+    fn try_push(
+        &mut self,
+        w: f64,
+        rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
+    ) -> Result<bool, ris::WeightError>;
+    fn merge(&mut self, other: Self, rng: &mut rand_xoshiro::Xoshiro256PlusPlus);
+    /// Asserts the type's invariants against the reference.
+    fn check(&self, reference: &Reference);
+}
+
+/// Runs `ops` on a `S`, checking every invariant after every step.
+fn run_ops<S: Subject>(seed: u64, ops: Vec<Op>) {
+    use rand::SeedableRng;
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut subject = S::new();
+    let mut reference = Reference::new();
+    for op in ops {
+        match op {
+            Op::Push(bits) => {
+                let w = f64::from_bits(bits);
+                subject.push(w, &mut rng);
+                reference.see(w);
+            }
+            Op::PushWith(bits) => {
+                let w = f64::from_bits(bits);
+                let mut built = 0;
+                let accepted = subject.push_with(
+                    || {
+                        built += 1;
+                        w
+                    },
+                    w,
+                    &mut rng,
+                );
+                assert_eq!(
+                    built,
+                    u32::from(accepted),
+                    "push_with built once per acceptance"
+                );
+                reference.see(w);
+            }
+            Op::TryPush(bits) => {
+                let w = f64::from_bits(bits);
+                let before = subject.clone();
+                match subject.try_push(w, &mut rng) {
+                    Ok(_) => reference.see(w),
+                    Err(e) => {
+                        assert_eq!(Err(e), ris::WeightError::check(w));
+                        assert_eq!(subject, before, "a failed try_push changed the state");
+                    }
+                }
+            }
+            Op::Merge(list) => {
+                let mut other = S::new();
+                for bits in list {
+                    let w = f64::from_bits(bits);
+                    other.push(w, &mut rng);
+                    reference.see(w);
+                }
+                subject.merge(other, &mut rng);
+            }
+        }
+        subject.check(&reference);
+    }
+}
+
+/// Checks shared by both reservoir types: exact counts, the weight sum
+/// against the exact one, and no NaN from `contribution_weight`.
+fn check_common(
+    candidates: u64,
+    invalid: u64,
+    sum: f64,
+    log_sum: f64,
+    weight: impl Fn(f64) -> f64,
+    reference: &Reference,
+) {
+    assert_eq!(candidates, reference.candidates);
+    assert_eq!(invalid, reference.invalid);
+    check_sum(sum, log_sum, &reference.sum);
+    for g in [1.0, 5e-324, f64::MAX, 0.0, f64::NAN] {
+        assert!(!weight(g).is_nan(), "contribution_weight({g}) is NaN");
+    }
+}
+
 /// Arbitrary operation sequences on `Reservoir`.
 pub mod reservoir_ops {
-    use super::{Reference, check_sum};
-    use arbitrary::Arbitrary;
-    use rand::SeedableRng;
+    use super::{Op, Reference, Subject, check_common, run_ops};
     use rand_xoshiro::Xoshiro256PlusPlus;
     use ris::{Reservoir, WeightError};
 
-    /// One operation; weights are raw `f64` bit patterns.
-    #[derive(Debug, Arbitrary)]
-    pub enum Op {
-        Push(u64),
-        PushWith(u64),
-        TryPush(u64),
-        /// Merge a fresh reservoir fed these weights.
-        Merge(Vec<u64>),
-    }
-
-    #[derive(Debug, Arbitrary)]
+    #[derive(Debug, arbitrary::Arbitrary)]
     pub struct Input {
         pub seed: u64,
         pub ops: Vec<Op>,
     }
 
-    /// A candidate carries its weight, so the check can see it was positive.
-    type Sample = f64;
-
-    fn check(r: &Reservoir<Sample>, reference: &Reference) {
-        assert_eq!(r.candidates(), reference.candidates);
-        assert_eq!(r.invalid(), reference.invalid);
-        check_sum(r.weight_sum(), r.log_weight_sum(), &reference.sum);
-        let p = r.sample_probability();
-        assert!((0.0..=1.0).contains(&p), "sample probability {p}");
-        for g in [1.0, 5e-324, f64::MAX, 0.0, f64::NAN] {
-            assert!(!r.contribution_weight(g).is_nan());
+    impl Subject for Reservoir<f64> {
+        fn new() -> Self {
+            Reservoir::new()
         }
-        match r.sample() {
-            Some(&w) => assert!(w > 0.0, "selected a weight of {w}"),
-            None => assert!(
-                reference.sum.is_zero(),
-                "no sample despite a positive weight"
-            ),
+        fn push(&mut self, w: f64, rng: &mut Xoshiro256PlusPlus) -> bool {
+            Reservoir::push(self, w, w, rng)
+        }
+        fn push_with(
+            &mut self,
+            make: impl FnOnce() -> f64,
+            w: f64,
+            rng: &mut Xoshiro256PlusPlus,
+        ) -> bool {
+            Reservoir::push_with(self, make, w, rng)
+        }
+        fn try_push(&mut self, w: f64, rng: &mut Xoshiro256PlusPlus) -> Result<bool, WeightError> {
+            Reservoir::try_push(self, w, w, rng)
+        }
+        fn merge(&mut self, other: Self, rng: &mut Xoshiro256PlusPlus) {
+            Reservoir::merge(self, other, rng)
+        }
+        fn check(&self, reference: &Reference) {
+            check_common(
+                self.candidates(),
+                self.invalid(),
+                self.weight_sum(),
+                self.log_weight_sum(),
+                |g| self.contribution_weight(g),
+                reference,
+            );
+            let p = self.sample_probability();
+            assert!((0.0..=1.0).contains(&p), "sample probability {p}");
+            match self.sample() {
+                Some(&w) => assert!(w > 0.0, "selected a weight of {w}"),
+                None => assert!(
+                    reference.sum.is_zero(),
+                    "no sample despite a positive weight"
+                ),
+            }
         }
     }
 
     pub fn run(input: Input) {
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(input.seed);
-        let mut reservoir: Reservoir<Sample> = Reservoir::new();
-        let mut reference = Reference::new();
-        for op in input.ops {
-            match op {
-                Op::Push(bits) => {
-                    let w = f64::from_bits(bits);
-                    reservoir.push(w, w, &mut rng);
-                    reference.see(w);
-                }
-                Op::PushWith(bits) => {
-                    let w = f64::from_bits(bits);
-                    let mut built = 0;
-                    let accepted = reservoir.push_with(
-                        || {
-                            built += 1;
-                            w
-                        },
-                        w,
-                        &mut rng,
-                    );
-                    assert_eq!(built, u32::from(accepted));
-                    reference.see(w);
-                }
-                Op::TryPush(bits) => {
-                    let w = f64::from_bits(bits);
-                    let before = reservoir.clone();
-                    match reservoir.try_push(w, w, &mut rng) {
-                        Ok(_) => reference.see(w),
-                        Err(e) => {
-                            assert_eq!(Err(e), WeightError::check(w));
-                            assert_eq!(reservoir, before);
-                        }
-                    }
-                }
-                Op::Merge(list) => {
-                    let mut other = Reservoir::new();
-                    for bits in list {
-                        let w = f64::from_bits(bits);
-                        other.push(w, w, &mut rng);
-                        reference.see(w);
-                    }
-                    reservoir.merge(other, &mut rng);
-                }
-            }
-            check(&reservoir, &reference);
-        }
+        run_ops::<Reservoir<f64>>(input.seed, input.ops);
     }
 }
 
 /// The same operations on `MultiReservoir<_, 4>`.
 pub mod multi_reservoir {
-    use super::{Reference, check_sum};
-    use arbitrary::Arbitrary;
-    use rand::SeedableRng;
+    use super::{Op, Reference, Subject, check_common, run_ops};
     use rand_xoshiro::Xoshiro256PlusPlus;
     use ris::{MultiReservoir, WeightError};
 
-    pub use super::reservoir_ops::Op;
-
-    #[derive(Debug, Arbitrary)]
+    #[derive(Debug, arbitrary::Arbitrary)]
     pub struct Input {
         pub seed: u64,
         pub ops: Vec<Op>,
@@ -240,74 +304,48 @@ pub mod multi_reservoir {
 
     type Draws = MultiReservoir<f64, 4>;
 
-    fn check(r: &Draws, reference: &Reference) {
-        assert_eq!(r.candidates(), reference.candidates);
-        assert_eq!(r.invalid(), reference.invalid);
-        check_sum(r.weight_sum(), r.log_weight_sum(), &reference.sum);
-        let samples: Vec<f64> = r.samples().copied().collect();
-        if reference.sum.is_zero() {
-            assert!(samples.is_empty());
-        } else {
-            assert_eq!(samples.len(), 4);
+    impl Subject for Draws {
+        fn new() -> Self {
+            MultiReservoir::new()
         }
-        for (k, &w) in samples.iter().enumerate() {
-            assert!(w > 0.0, "slot {k} selected a weight of {w}");
-            let p = r.sample_probability(k);
-            assert!((0.0..=1.0).contains(&p), "slot {k}: probability {p}");
+        fn push(&mut self, w: f64, rng: &mut Xoshiro256PlusPlus) -> bool {
+            MultiReservoir::push(self, w, w, rng)
         }
-        for g in [1.0, 5e-324, f64::MAX, 0.0, f64::NAN] {
-            assert!(!r.contribution_weight(g).is_nan());
+        fn push_with(
+            &mut self,
+            make: impl FnOnce() -> f64,
+            w: f64,
+            rng: &mut Xoshiro256PlusPlus,
+        ) -> bool {
+            MultiReservoir::push_with(self, make, w, rng)
+        }
+        fn try_push(&mut self, w: f64, rng: &mut Xoshiro256PlusPlus) -> Result<bool, WeightError> {
+            MultiReservoir::try_push(self, w, w, rng)
+        }
+        fn merge(&mut self, other: Self, rng: &mut Xoshiro256PlusPlus) {
+            MultiReservoir::merge(self, other, rng)
+        }
+        fn check(&self, reference: &Reference) {
+            check_common(
+                self.candidates(),
+                self.invalid(),
+                self.weight_sum(),
+                self.log_weight_sum(),
+                |g| self.contribution_weight(g),
+                reference,
+            );
+            let samples: Vec<f64> = self.samples().copied().collect();
+            assert_eq!(samples.len(), if reference.sum.is_zero() { 0 } else { 4 });
+            for (k, &w) in samples.iter().enumerate() {
+                assert!(w > 0.0, "slot {k} selected a weight of {w}");
+                let p = self.sample_probability(k);
+                assert!((0.0..=1.0).contains(&p), "slot {k}: probability {p}");
+            }
         }
     }
 
     pub fn run(input: Input) {
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(input.seed);
-        let mut draws = Draws::new();
-        let mut reference = Reference::new();
-        for op in input.ops {
-            match op {
-                Op::Push(bits) => {
-                    let w = f64::from_bits(bits);
-                    draws.push(w, w, &mut rng);
-                    reference.see(w);
-                }
-                Op::PushWith(bits) => {
-                    let w = f64::from_bits(bits);
-                    let mut built = 0;
-                    let accepted = draws.push_with(
-                        || {
-                            built += 1;
-                            w
-                        },
-                        w,
-                        &mut rng,
-                    );
-                    assert_eq!(built, u32::from(accepted));
-                    reference.see(w);
-                }
-                Op::TryPush(bits) => {
-                    let w = f64::from_bits(bits);
-                    let before = draws.clone();
-                    match draws.try_push(w, w, &mut rng) {
-                        Ok(_) => reference.see(w),
-                        Err(e) => {
-                            assert_eq!(Err(e), WeightError::check(w));
-                            assert_eq!(draws, before);
-                        }
-                    }
-                }
-                Op::Merge(list) => {
-                    let mut other = Draws::new();
-                    for bits in list {
-                        let w = f64::from_bits(bits);
-                        other.push(w, w, &mut rng);
-                        reference.see(w);
-                    }
-                    draws.merge(other, &mut rng);
-                }
-            }
-            check(&draws, &reference);
-        }
+        run_ops::<Draws>(input.seed, input.ops);
     }
 }
 

@@ -70,6 +70,35 @@ impl Summary {
     }
 }
 
+/// `count` independent random streams from one seed: stream `c` is
+/// `Xoshiro256PlusPlus::seed_from_u64(seed)` advanced by `c` calls of
+/// `jump()`, 2¹²⁸ steps each, so no two streams overlap.
+///
+/// Give each parallel task its own stream, in a fixed assignment of work to
+/// streams, and the results do not depend on the number of threads.
+///
+/// # Example
+///
+/// ```
+/// use rand::Rng;
+///
+/// let mut streams = ris::batch::streams(7, 3);
+/// assert_eq!(streams.len(), 3);
+/// let first = streams[0].next_u64();
+/// assert_ne!(first, streams[1].next_u64());
+/// assert_eq!(ris::batch::streams(7, 1)[0].next_u64(), first);
+/// ```
+pub fn streams(seed: u64, count: usize) -> Vec<Xoshiro256PlusPlus> {
+    let mut stream = Xoshiro256PlusPlus::seed_from_u64(seed);
+    (0..count)
+        .map(|_| {
+            let this = stream.clone();
+            stream.jump();
+            this
+        })
+        .collect()
+}
+
 /// Running moments of a chunk of estimates (Welford), merged in a fixed
 /// order (Chan et al.) so the result is the same on any thread count.
 #[derive(Debug, Clone, Copy, Default)]
@@ -147,15 +176,7 @@ where
     let start = Instant::now();
     let chunk = (CHUNK_CANDIDATES / estimator.candidates().max(1)).max(1);
     let chunks = estimates.div_ceil(chunk);
-    let mut stream = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let streams: Vec<_> = (0..chunks)
-        .map(|_| {
-            let this = stream.clone();
-            stream.jump();
-            this
-        })
-        .collect();
-    let moments: Vec<Moments> = streams
+    let moments: Vec<Moments> = streams(seed, chunks)
         .into_par_iter()
         .enumerate()
         .map(|(c, mut rng)| {

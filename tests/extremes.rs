@@ -347,15 +347,7 @@ fn compensated_sum_keeps_small_weights() {
 /// in binary) over `trials` streams, by decile.
 fn deciles(len: usize, trials: usize, seed: u64) -> Vec<u64> {
     use rayon::prelude::*;
-    let mut stream = rng(seed);
-    let streams: Vec<_> = (0..trials)
-        .map(|_| {
-            let s = stream.clone();
-            stream.jump();
-            s
-        })
-        .collect();
-    let picks: Vec<usize> = streams
+    let picks: Vec<usize> = ris::batch::streams(seed, trials)
         .into_par_iter()
         .map(|mut rng| {
             let mut r = Reservoir::new();

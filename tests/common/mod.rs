@@ -132,23 +132,41 @@ pub fn pool(expected: &[f64]) -> Vec<Vec<usize>> {
     cells
 }
 
+/// The cells of a test with `trials` trials under `probabilities`, pooled
+/// by their expected counts, with each cell's expected count; `None` when
+/// fewer than two cells remain (nothing to test).
+fn cells_for(trials: u64, probabilities: &[f64]) -> Option<(Vec<Vec<usize>>, Vec<f64>)> {
+    let expected: Vec<f64> = probabilities.iter().map(|p| p * trials as f64).collect();
+    let cells = pool(&expected);
+    if cells.len() < 2 {
+        return None;
+    }
+    let totals = cells
+        .iter()
+        .map(|cell| cell.iter().map(|&i| expected[i]).sum())
+        .collect();
+    Some((cells, totals))
+}
+
+/// `counts` summed over each cell.
+fn pooled(cells: &[Vec<usize>], counts: &[u64]) -> Vec<u64> {
+    cells
+        .iter()
+        .map(|cell| cell.iter().map(|&i| counts[i]).sum())
+        .collect()
+}
+
 /// The p-value of a chi-square goodness-of-fit test of `observed` counts
 /// against probabilities `probabilities` (which sum to 1), with pooled
 /// cells; 1 when fewer than two cells remain (nothing to test).
 pub fn goodness_of_fit(observed: &[u64], probabilities: &[f64]) -> f64 {
-    let trials: u64 = observed.iter().sum();
-    let expected: Vec<f64> = probabilities.iter().map(|p| p * trials as f64).collect();
-    let cells = pool(&expected);
-    if cells.len() < 2 {
+    let Some((cells, expected)) = cells_for(observed.iter().sum(), probabilities) else {
         return 1.0;
-    }
-    let statistic: f64 = cells
+    };
+    let statistic: f64 = pooled(&cells, observed)
         .iter()
-        .map(|cell| {
-            let o: u64 = cell.iter().map(|&i| observed[i]).sum();
-            let e: f64 = cell.iter().map(|&i| expected[i]).sum();
-            (o as f64 - e).powi(2) / e
-        })
+        .zip(&expected)
+        .map(|(&o, &e)| (o as f64 - e).powi(2) / e)
         .sum();
     chi_square_p_value(statistic, cells.len() - 1)
 }
@@ -159,18 +177,15 @@ pub fn goodness_of_fit(observed: &[u64], probabilities: &[f64]) -> f64 {
 pub fn two_sample(a: &[u64], b: &[u64], probabilities: &[f64]) -> f64 {
     let trials: u64 = a.iter().sum();
     assert_eq!(trials, b.iter().sum::<u64>());
-    let expected: Vec<f64> = probabilities.iter().map(|p| p * trials as f64).collect();
-    let cells = pool(&expected);
-    if cells.len() < 2 {
+    let Some((cells, _)) = cells_for(trials, probabilities) else {
         return 1.0;
-    }
+    };
     // With equal sample sizes, Σ (a − b)² / (a + b) is χ² with cells − 1
     // degrees of freedom.
-    let statistic: f64 = cells
+    let statistic: f64 = pooled(&cells, a)
         .iter()
-        .map(|cell| {
-            let x: u64 = cell.iter().map(|&i| a[i]).sum();
-            let y: u64 = cell.iter().map(|&i| b[i]).sum();
+        .zip(pooled(&cells, b))
+        .map(|(&x, y)| {
             if x + y == 0 {
                 0.0
             } else {

@@ -3,8 +3,6 @@
 use std::path::PathBuf;
 
 use plotters::prelude::*;
-use rand::SeedableRng;
-use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
 use ris::problems::cos_sin4::CosSin4;
 use ris::{Candidate, Problem};
@@ -60,15 +58,7 @@ struct Report {
 fn selection_law(m: usize, trials: usize, seed: u64) -> Vec<f64> {
     let problem = CosSin4;
     let chunks = trials.div_ceil(CHUNK);
-    let mut stream = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let streams: Vec<_> = (0..chunks)
-        .map(|_| {
-            let this = stream.clone();
-            stream.jump();
-            this
-        })
-        .collect();
-    let parts: Vec<Vec<f64>> = streams
+    let parts: Vec<Vec<f64>> = ris::batch::streams(seed, chunks)
         .into_par_iter()
         .enumerate()
         .map(|(c, mut rng)| {
