@@ -170,11 +170,32 @@ where
     P: Problem + Sync,
     P::Sample: Send,
 {
+    run_with(
+        estimator.candidates(),
+        estimator.draws(),
+        estimates,
+        seed,
+        |workspace, rng| estimator.estimate(problem, workspace, rng),
+    )
+}
+
+/// [`run`] for any one-estimate function: the batch runner of every
+/// estimator in the crate.
+pub(crate) fn run_with<S, F>(
+    candidates: usize,
+    draws: usize,
+    estimates: usize,
+    seed: u64,
+    estimate: F,
+) -> Result<Summary, ParamError>
+where
+    F: Fn(&mut Workspace<S>, &mut Xoshiro256PlusPlus) -> crate::Estimate + Sync,
+{
     if estimates == 0 {
         return Err(ParamError::ZeroEstimates);
     }
     let start = Instant::now();
-    let chunk = (CHUNK_CANDIDATES / estimator.candidates().max(1)).max(1);
+    let chunk = (CHUNK_CANDIDATES / candidates.max(1)).max(1);
     let chunks = estimates.div_ceil(chunk);
     let moments: Vec<Moments> = streams(seed, chunks)
         .into_par_iter()
@@ -184,7 +205,7 @@ where
             let mut moments = Moments::default();
             let len = chunk.min(estimates - c * chunk);
             for _ in 0..len {
-                let e = estimator.estimate(problem, &mut workspace, &mut rng);
+                let e = estimate(&mut workspace, &mut rng);
                 moments.add(e.value);
                 moments.invalid += e.invalid;
                 moments.violations += e.support_violations;
@@ -203,9 +224,9 @@ where
         variance,
         std_error: variance.map(|v| (v / total.count).sqrt()),
         estimates,
-        candidates: estimator.candidates(),
-        draws: estimator.draws(),
-        candidates_drawn: (estimates as u64).saturating_mul(estimator.candidates() as u64),
+        candidates,
+        draws,
+        candidates_drawn: (estimates as u64).saturating_mul(candidates as u64),
         invalid: total.invalid,
         support_violations: total.violations,
         seconds,

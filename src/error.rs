@@ -103,6 +103,9 @@ pub enum ParamError {
     ZeroDraws,
     /// N, the number of estimates in a batch, was 0.
     ZeroEstimates,
+    /// A multiple-source estimator's number of per-source counts differs
+    /// from the problem's number of sources.
+    SourceCount,
 }
 
 impl fmt::Display for ParamError {
@@ -111,6 +114,7 @@ impl fmt::Display for ParamError {
             ParamError::ZeroCandidates => "the number of candidates M must be at least 1",
             ParamError::ZeroDraws => "the number of draws K must be at least 1",
             ParamError::ZeroEstimates => "the number of estimates N must be at least 1",
+            ParamError::SourceCount => "there must be one candidate count per source",
         })
     }
 }
@@ -173,5 +177,6 @@ mod tests {
         ] {
             assert!(e.to_string().contains("at least 1"));
         }
+        assert!(ParamError::SourceCount.to_string().contains("per source"));
     }
 }

@@ -377,6 +377,16 @@ impl Ris {
         self.resampler
     }
 
+    /// M, without naming the [`Estimator`] trait.
+    pub(crate) fn candidates_per_estimate(&self) -> usize {
+        self.candidates
+    }
+
+    /// K, without naming the [`Estimator`] trait.
+    pub(crate) fn draws_per_estimate(&self) -> usize {
+        self.draws
+    }
+
     /// Counts the candidates where `g = 0` but `f ≠ 0`, where RIS is biased.
     ///
     /// This costs one integrand evaluation per candidate, so it is off by
@@ -388,49 +398,142 @@ impl Ris {
         }
     }
 
-    /// Draws one candidate and returns it with its target and weight,
-    /// counting support violations.
-    #[inline]
-    fn candidate<P: Problem, R: Rng + ?Sized>(
+    /// One estimate from any candidate set: the resampling shared by every
+    /// RIS estimator of the crate. Returns the estimate and the number of
+    /// invalid weights.
+    pub(crate) fn resample<C, R>(
         &self,
-        problem: &P,
-        violations: &mut u64,
+        set: &mut C,
+        workspace: &mut Workspace<C::Sample>,
         rng: &mut R,
-    ) -> (P::Sample, f64, f64) {
-        let Candidate { sample, pdf } = problem.draw(rng);
-        let target = problem.target(&sample);
-        if self.check_support && !(target > 0.0) && problem.integrand(&sample) != 0.0 {
-            *violations += 1;
+    ) -> (f64, u64)
+    where
+        C: CandidateSet,
+        R: Rng + ?Sized,
+    {
+        match (self.resampler, self.draws) {
+            (Resampler::Reservoir, 1) => {
+                let mut reservoir = Reservoir::new();
+                self.blocks(set, rng, |weights, samples, rng| {
+                    reservoir.extend_with(weights, |j| samples[j].take().expect("filled"), rng);
+                });
+                let value = match reservoir.sample() {
+                    Some((y, g)) => set.integrand(y) * reservoir.contribution_weight(*g),
+                    None => 0.0,
+                };
+                (value, reservoir.invalid())
+            }
+            (Resampler::Reservoir, draws) => {
+                let mut slots = core::mem::take(&mut workspace.slots);
+                slots.clear();
+                slots.resize_with(draws, || Slot::EMPTY);
+                let mut state = Draws::with_slots(slots);
+                self.blocks(set, rng, |weights, samples, rng| {
+                    state.extend_with(weights, |j| samples[j].clone().expect("filled"), rng);
+                });
+                let mut sum = 0.0;
+                for slot in &state.slots {
+                    if let Some((y, g)) = &slot.sample {
+                        sum += set.integrand(y) * state.contribution_weight(*g);
+                    }
+                }
+                workspace.slots = state.slots;
+                (sum / draws as f64, state.invalid)
+            }
+            (Resampler::CdfScan, draws) => {
+                let Workspace {
+                    stored, weights, ..
+                } = workspace;
+                stored.clear();
+                weights.clear();
+                let (mut total, mut invalid) = (0.0, 0);
+                for j in 0..self.candidates {
+                    let (sample, target, mut weight) = set.candidate(j, rng);
+                    if !crate::error::is_valid_weight(weight) {
+                        invalid += 1;
+                        weight = 0.0;
+                    }
+                    total += weight;
+                    stored.push((sample, target));
+                    weights.push(weight);
+                }
+                let mut sum = 0.0;
+                for _ in 0..draws {
+                    if let Some(i) = scan_below(weights, total, closed_open(rng)) {
+                        let (y, g) = &stored[i];
+                        sum += set.integrand(y) * total / (self.candidates as f64 * g);
+                    }
+                }
+                (sum / draws as f64, invalid)
+            }
         }
-        (sample, target, resampling_weight(target, pdf))
     }
-}
 
-impl Ris {
     /// Draws the M candidates in blocks of [`BLOCK`] on the stack and hands
     /// each block's weights and `(sample, target)` pairs to `resample`: the
     /// reservoirs then skip whole blocks that cannot reach their next
     /// acceptance, so resampling costs about a vector add per candidate.
     #[inline]
-    fn blocks<P, R, F>(&self, problem: &P, violations: &mut u64, rng: &mut R, mut resample: F)
+    fn blocks<C, R, F>(&self, set: &mut C, rng: &mut R, mut resample: F)
     where
-        P: Problem,
+        C: CandidateSet,
         R: Rng + ?Sized,
-        F: FnMut(&[f64], &mut [Option<(P::Sample, f64)>; BLOCK], &mut R),
+        F: FnMut(&[f64], &mut [Option<(C::Sample, f64)>; BLOCK], &mut R),
     {
-        let mut samples: [Option<(P::Sample, f64)>; BLOCK] = [const { None }; BLOCK];
+        let mut samples: [Option<(C::Sample, f64)>; BLOCK] = [const { None }; BLOCK];
         let mut weights = [0.0; BLOCK];
-        let mut left = self.candidates;
-        while left > 0 {
-            let n = left.min(BLOCK);
-            for (sample, weight) in samples.iter_mut().zip(&mut weights).take(n) {
-                let (x, target, w) = self.candidate(problem, violations, rng);
+        let mut done = 0;
+        while done < self.candidates {
+            let n = (self.candidates - done).min(BLOCK);
+            for (j, (sample, weight)) in samples.iter_mut().zip(&mut weights).take(n).enumerate() {
+                let (x, target, w) = set.candidate(done + j, rng);
                 *sample = Some((x, target));
                 *weight = w;
             }
             resample(&weights[..n], &mut samples, rng);
-            left -= n;
+            done += n;
         }
+    }
+}
+
+/// The M candidates of one estimate, however they are drawn: candidate `j`
+/// with its target `g` and resampling weight `w = g / p`, where `p` is the
+/// density that makes `Σw / M` unbiased for `∫ g` (the source density for
+/// independent candidates, the mixture density for stratified or
+/// multiple-source ones).
+pub(crate) trait CandidateSet {
+    type Sample: Clone;
+
+    /// Candidate `j` of M, its target and its resampling weight.
+    fn candidate<R: Rng + ?Sized>(&mut self, j: usize, rng: &mut R) -> (Self::Sample, f64, f64);
+
+    /// The integrand at a selected sample.
+    fn integrand(&self, sample: &Self::Sample) -> f64;
+}
+
+/// Independent candidates from a problem's source, counting support
+/// violations when asked.
+struct Independent<'a, P> {
+    problem: &'a P,
+    check_support: bool,
+    violations: u64,
+}
+
+impl<P: Problem> CandidateSet for Independent<'_, P> {
+    type Sample = P::Sample;
+
+    #[inline]
+    fn candidate<R: Rng + ?Sized>(&mut self, _: usize, rng: &mut R) -> (P::Sample, f64, f64) {
+        let Candidate { sample, pdf } = self.problem.draw(rng);
+        let target = self.problem.target(&sample);
+        if self.check_support && !(target > 0.0) && self.problem.integrand(&sample) != 0.0 {
+            self.violations += 1;
+        }
+        (sample, target, resampling_weight(target, pdf))
+    }
+
+    fn integrand(&self, sample: &P::Sample) -> f64 {
+        self.problem.integrand(sample)
     }
 }
 
@@ -438,7 +541,7 @@ impl Ris {
 /// negative `g` already makes `g/p` invalid, and a weight must never be
 /// made valid by two wrong signs.
 #[inline]
-fn resampling_weight(target: f64, pdf: f64) -> f64 {
+pub(crate) fn resampling_weight(target: f64, pdf: f64) -> f64 {
     let weight = target / pdf;
     if pdf > 0.0 { weight } else { f64::NAN }
 }
@@ -462,68 +565,16 @@ impl Estimator for Ris {
         P: Problem,
         R: Rng + ?Sized,
     {
-        let mut violations = 0;
-        let (value, invalid) = match (self.resampler, self.draws) {
-            (Resampler::Reservoir, 1) => {
-                let mut reservoir = Reservoir::new();
-                self.blocks(problem, &mut violations, rng, |weights, samples, rng| {
-                    reservoir.extend_with(weights, |j| samples[j].take().expect("filled"), rng);
-                });
-                let value = match reservoir.sample() {
-                    Some((y, g)) => problem.integrand(y) * reservoir.contribution_weight(*g),
-                    None => 0.0,
-                };
-                (value, reservoir.invalid())
-            }
-            (Resampler::Reservoir, draws) => {
-                let mut slots = core::mem::take(&mut workspace.slots);
-                slots.clear();
-                slots.resize_with(draws, || Slot::EMPTY);
-                let mut state = Draws::with_slots(slots);
-                self.blocks(problem, &mut violations, rng, |weights, samples, rng| {
-                    state.extend_with(weights, |j| samples[j].clone().expect("filled"), rng);
-                });
-                let mut sum = 0.0;
-                for slot in &state.slots {
-                    if let Some((y, g)) = &slot.sample {
-                        sum += problem.integrand(y) * state.contribution_weight(*g);
-                    }
-                }
-                workspace.slots = state.slots;
-                (sum / draws as f64, state.invalid)
-            }
-            (Resampler::CdfScan, draws) => {
-                let Workspace {
-                    stored, weights, ..
-                } = workspace;
-                stored.clear();
-                weights.clear();
-                let (mut total, mut invalid) = (0.0, 0);
-                for _ in 0..self.candidates {
-                    let (sample, target, mut weight) =
-                        self.candidate(problem, &mut violations, rng);
-                    if !crate::error::is_valid_weight(weight) {
-                        invalid += 1;
-                        weight = 0.0;
-                    }
-                    total += weight;
-                    stored.push((sample, target));
-                    weights.push(weight);
-                }
-                let mut sum = 0.0;
-                for _ in 0..draws {
-                    if let Some(i) = scan_below(weights, total, closed_open(rng)) {
-                        let (y, g) = &stored[i];
-                        sum += problem.integrand(y) * total / (self.candidates as f64 * g);
-                    }
-                }
-                (sum / draws as f64, invalid)
-            }
+        let mut set = Independent {
+            problem,
+            check_support: self.check_support,
+            violations: 0,
         };
+        let (value, invalid) = self.resample(&mut set, workspace, rng);
         Estimate {
             value,
             invalid,
-            support_violations: violations,
+            support_violations: set.violations,
         }
     }
 }

@@ -18,6 +18,8 @@
 //! - [`Ris`] and [`ImportanceSampling`]: estimators over a [`Problem`], run
 //!   in parallel batches by [`batch::run`] with bit-identical results on
 //!   any thread count;
+//! - [`StratifiedRis`] and [`MisRis`]: RIS with stratified candidates and
+//!   with candidates from several sources (multiple importance sampling);
 //! - [`problems`]: integrals with known values.
 //!
 //! # Example
@@ -51,9 +53,11 @@ pub mod cdf;
 mod error;
 mod estimator;
 mod float;
+mod mis;
 mod multi;
 pub mod problems;
 mod reservoir;
+mod stratified;
 mod sum;
 mod uniform;
 
@@ -62,8 +66,10 @@ pub use error::{ParamError, WeightError};
 pub use estimator::{
     Candidate, Estimate, Estimator, ImportanceSampling, Problem, Resampler, Ris, Workspace,
 };
+pub use mis::{MisRis, MisWeights, Sources};
 pub use multi::MultiReservoir;
 pub use reservoir::Reservoir;
+pub use stratified::{Primaries, PrimarySample, PrimarySequence, StratifiedRis, VanDerCorput};
 
 /// The README's examples, compiled and run as doctests.
 #[cfg(doctest)]

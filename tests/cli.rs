@@ -146,6 +146,14 @@ fn bad_flags_give_one_line_and_status_2() {
         (&["figure", "--seed", "x"], "--seed"),
         (&["figure", "--bogus"], "--bogus"),
         (&["figure", "--out"], "--out"),
+        (&["book", "--sources", "x"], "--sources"),
+        (&["book", "--sources", "foo:3"], "--sources"),
+        (&["book", "--sources", "uniform:0"], "--sources"),
+        (&["book", "--mis", "constant"], "--sources"),
+        (
+            &["book", "--sources", "uniform:1", "--mis", "bogus"],
+            "--mis",
+        ),
         (&["compare", "--repeats", "0"], "--repeats"),
         (&["compare", "--repeats", "x"], "--repeats"),
         (&["compare", "--bogus"], "--bogus"),
@@ -202,5 +210,40 @@ fn compare_reports_every_method() {
         if row["method"] == "bare-sum" || row["method"] == "book-bare-loop" {
             assert_eq!(ratio, 1.0);
         }
+    }
+}
+
+/// `--stratified` and `--sources … --mis …` add their rows, each within 4
+/// standard errors of the exact value (6.3e-5 false alarms per row; the
+/// seed is fixed), with M the sum of the source counts.
+#[test]
+fn book_adds_stratified_and_mis_rows() {
+    for mis in ["balance", "constant"] {
+        let report = json(&[
+            "book",
+            "--stratified",
+            "--sources",
+            "uniform:4,linear:4",
+            "--mis",
+            mis,
+            "--json",
+        ]);
+        let rows = report["rows"].as_array().unwrap();
+        let methods: Vec<_> = rows.iter().map(|r| r["method"].as_str().unwrap()).collect();
+        let expected_mis = format!("ris-mis-{mis}");
+        assert_eq!(
+            &methods[6..],
+            ["ris-stratified", "ris-stratified-k", expected_mis.as_str()]
+        );
+        let exact = report["exact"].as_f64().unwrap();
+        for row in &rows[6..] {
+            let (mean, sigma) = (
+                row["mean"].as_f64().unwrap(),
+                row["std_error"].as_f64().unwrap(),
+            );
+            assert!((mean - exact).abs() < 4.0 * sigma, "{row}");
+        }
+        assert_eq!(rows[8]["candidates"], 8);
+        assert_eq!(rows[7]["draws"], 10);
     }
 }

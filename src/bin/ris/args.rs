@@ -22,11 +22,14 @@ pub fn report(err: clap::Error) -> ExitCode {
         }
         _ => {
             let text = err.render().to_string();
-            let line = text
-                .lines()
-                .find(|l| !l.trim().is_empty())
-                .unwrap_or("error: invalid arguments");
-            eprintln!("{line}");
+            let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
+            let first = lines.next().unwrap_or("error: invalid arguments");
+            // "the following required arguments were not provided:" names
+            // them on the next line; keep the message on one line.
+            match (first.ends_with(':'), lines.next()) {
+                (true, Some(next)) => eprintln!("{first} {next}"),
+                _ => eprintln!("{first}"),
+            }
             ExitCode::from(2)
         }
     }

@@ -1,7 +1,10 @@
 //! `ris book`: the book's chapter-2 table on this machine.
 
-use ris::problems::book::{Book, Source};
-use ris::{Estimator, ImportanceSampling, Resampler, Ris, Summary};
+use ris::problems::book::{Book, MultiSource, Source};
+use ris::{
+    Estimator, ImportanceSampling, MisRis, MisWeights, Primaries, Resampler, Ris, StratifiedRis,
+    Summary,
+};
 use serde::Serialize;
 
 /// Flags of `ris book`.
@@ -20,9 +23,56 @@ pub struct Args {
     /// The seed of every row's random streams.
     #[arg(long, default_value = "1", value_parser = super::args::seed, allow_negative_numbers = true)]
     seed: u64,
+    /// Add rows with stratified candidates: candidate j of M from stratum
+    /// [j/M, (j+1)/M) of the source's primary uniform.
+    #[arg(long)]
+    stratified: bool,
+    /// Add a row with candidates from several sources, as `name:count,…`
+    /// (names: uniform, linear, narrow, left), e.g. `uniform:4,linear:4`.
+    #[arg(long, value_parser = sources)]
+    sources: Option<SourceList>,
+    /// The MIS weights of the `--sources` row: `balance` or `constant`.
+    #[arg(long, value_enum, default_value = "balance", requires = "sources")]
+    mis: Mis,
     /// Print one JSON object instead of the table.
     #[arg(long)]
     json: bool,
+}
+
+/// The MIS weights named on the command line.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum Mis {
+    Balance,
+    Constant,
+}
+
+/// The sources and counts of `--sources`.
+#[derive(Debug, Clone)]
+struct SourceList(Vec<(Source, usize)>);
+
+/// Parses `name:count,name:count,…`.
+fn sources(text: &str) -> Result<SourceList, String> {
+    let list: Result<Vec<_>, String> = text
+        .split(',')
+        .map(|item| {
+            let (name, count) = item
+                .split_once(':')
+                .ok_or_else(|| format!("`{item}` is not name:count"))?;
+            let source = Source::from_name(name.trim()).ok_or_else(|| {
+                format!("unknown source `{name}` (uniform, linear, narrow or left)")
+            })?;
+            let count = count
+                .trim()
+                .parse::<usize>()
+                .map_err(|_| format!("`{count}` is not a count"))?;
+            Ok((source, count))
+        })
+        .collect();
+    let list = list?;
+    if list.iter().map(|&(_, c)| c).sum::<usize>() == 0 {
+        return Err("the counts must add up to at least 1".into());
+    }
+    Ok(SourceList(list))
 }
 
 #[derive(Debug, Serialize)]
@@ -103,6 +153,26 @@ pub fn run(args: &Args) -> Result<(), String> {
             many.run(&linear, args.n, args.seed).map_err(error)?,
         ),
     ];
+    let mut rows = rows;
+    if args.stratified {
+        let strata =
+            |ris: Ris| StratifiedRis::new(ris, Primaries::Strata).run(&linear, args.n, args.seed);
+        rows.push(row("ris-stratified", strata(one).map_err(error)?));
+        rows.push(row("ris-stratified-k", strata(many).map_err(error)?));
+    }
+    if let Some(SourceList(list)) = &args.sources {
+        let (sources, counts): (Vec<Source>, Vec<usize>) = list.iter().copied().unzip();
+        let (name, weights) = match args.mis {
+            Mis::Balance => ("ris-mis-balance", MisWeights::Balance),
+            Mis::Constant => ("ris-mis-constant", MisWeights::Constant),
+        };
+        let ris = MisRis::new(&counts, 1, weights).map_err(error)?;
+        rows.push(row(
+            name,
+            ris.run(&MultiSource::new(sources), args.n, args.seed)
+                .map_err(error)?,
+        ));
+    }
     let report = Report {
         problem: "book",
         exact: Book::EXACT,

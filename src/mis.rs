@@ -1,0 +1,328 @@
+//! RIS with candidates from several sources (multiple importance sampling).
+
+use rand::Rng;
+
+use crate::batch::{Summary, run_with};
+use crate::error::ParamError;
+use crate::estimator::{CandidateSet, Estimate, Resampler, Ris, Workspace, resampling_weight};
+
+/// A problem whose candidates come from several sources, each with a
+/// density it can evaluate at any point: light and BSDF sampling in a
+/// renderer.
+///
+/// # Example
+///
+/// ```
+/// use ris::problems::book::{MultiSource, Source};
+/// use ris::Sources;
+///
+/// let book = MultiSource::new(vec![Source::Uniform, Source::Linear]);
+/// assert_eq!(book.sources(), 2);
+/// assert_eq!(book.pdf(1, &1.0), 0.5);
+/// ```
+pub trait Sources {
+    /// A candidate's type.
+    type Sample: Clone;
+
+    /// S, the number of sources.
+    fn sources(&self) -> usize;
+
+    /// Draws a candidate from source `source` (in `0..S`).
+    fn draw_from<R: Rng + ?Sized>(&self, source: usize, rng: &mut R) -> Self::Sample;
+
+    /// The density `p_s(x)` of source `source` at `x`; 0 where it cannot
+    /// draw `x`.
+    fn pdf(&self, source: usize, sample: &Self::Sample) -> f64;
+
+    /// The target `g(x) ≥ 0`.
+    fn target(&self, sample: &Self::Sample) -> f64;
+
+    /// The integrand `f(x)`.
+    fn integrand(&self, sample: &Self::Sample) -> f64;
+}
+
+/// The resampling weights of candidates from several sources.
+///
+/// # Example
+///
+/// ```
+/// assert_eq!(ris::MisWeights::default(), ris::MisWeights::Balance);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum MisWeights {
+    /// `w = g(x) / Σ_s (M_s/M) p_s(x)`: the balance heuristic. Needs every
+    /// source's density at every candidate; unbiased as long as the
+    /// sources together cover g's support.
+    #[default]
+    Balance,
+    /// `w = g(x) / p_s(x)` for the source `s` that drew `x`: needs only that
+    /// density, but every source must cover g's support on its own.
+    Constant,
+}
+
+/// RIS over `M = M_1 + … + M_S` candidates, `M_s` from source `s`.
+///
+/// # Algorithm
+///
+/// Talbot et al. (2005) and generalized RIS (Lin et al. 2022): candidate
+/// `x_j` from source `s_j` gets the resampling weight
+/// `w_j = m_j(x_j) · g(x_j) / p_{s_j}(x_j) · M` in units where the estimate
+/// is `f(y) · Σw / (M g(y))`, with MIS weights `m_j` that sum to 1 over the
+/// candidates wherever `g > 0`:
+///
+/// - the balance heuristic `m_j(x) = p_{s_j}(x) / Σ_k p_{s_k}(x)` gives
+///   `w = g(x) / Σ_s (M_s/M) p_s(x)`, the weight of one candidate from the
+///   mixture density; the `m_j` sum to 1 wherever some source can draw `x`;
+/// - constant weights `m_j = 1/M` give `w = g(x) / p_{s_j}(x)`; they sum to
+///   1 only where every source can draw `x`, and where one cannot, its
+///   share of `∫ g` is silently lost: a bias.
+///
+/// `E[Σw/M] = Σ_s (M_s/M) ∫ g · (M m_s p_s / (M_s p_s)) = ∫ g` under either
+/// condition, which is what makes `f(y) W` unbiased.
+///
+/// # Performance
+///
+/// As [`Ris`], plus S density evaluations per candidate for the balance
+/// heuristic (one for constant weights).
+///
+/// # Example
+///
+/// ```
+/// use ris::problems::book::{Book, MultiSource, Source};
+/// use ris::{MisRis, MisWeights};
+///
+/// let book = MultiSource::new(vec![Source::Uniform, Source::Linear]);
+/// let ris = MisRis::new(&[4, 4], 1, MisWeights::Balance)?;
+/// let s = ris.run(&book, 50_000, 1)?;
+/// assert!(s.deviation(Book::EXACT).unwrap() < 4.0);
+/// # Ok::<(), ris::ParamError>(())
+/// ```
+///
+/// # Errors
+///
+/// [`MisRis::new`] rejects counts that sum to 0 and K = 0;
+/// [`run`](Self::run) rejects N = 0 and a problem whose number of sources
+/// differs from the number of counts ([`ParamError::SourceCount`]).
+///
+/// # Panics
+///
+/// [`estimate`](Self::estimate) panics when the problem's number of sources
+/// differs from the number of counts.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MisRis {
+    counts: Vec<usize>,
+    ris: Ris,
+    weights: MisWeights,
+}
+
+impl MisRis {
+    /// RIS with `counts[s]` candidates from source `s` and `draws` (K)
+    /// draws per estimate, weighted by `weights`, resampled by reservoir.
+    ///
+    /// # Errors
+    ///
+    /// [`ParamError::ZeroCandidates`] when the counts sum to 0,
+    /// [`ParamError::ZeroDraws`] when K is 0.
+    pub fn new(counts: &[usize], draws: usize, weights: MisWeights) -> Result<MisRis, ParamError> {
+        let total = counts
+            .iter()
+            .try_fold(0usize, |t, &c| t.checked_add(c))
+            .ok_or(ParamError::ZeroCandidates)?;
+        Ok(MisRis {
+            counts: counts.to_vec(),
+            ris: Ris::new(total, draws)?,
+            weights,
+        })
+    }
+
+    /// The same estimator with another resampler.
+    pub fn with_resampler(self, resampler: Resampler) -> MisRis {
+        MisRis {
+            ris: self.ris.with_resampler(resampler),
+            ..self
+        }
+    }
+
+    /// M, the candidates per estimate.
+    pub fn candidates(&self) -> usize {
+        self.ris.candidates_per_estimate()
+    }
+
+    /// The candidates per source, `M_1 … M_S`.
+    pub fn counts(&self) -> &[usize] {
+        &self.counts
+    }
+
+    /// One estimate of `∫ f`.
+    ///
+    /// # Panics
+    ///
+    /// When `problem.sources()` differs from the number of counts.
+    pub fn estimate<P, R>(
+        &self,
+        problem: &P,
+        workspace: &mut Workspace<P::Sample>,
+        rng: &mut R,
+    ) -> Estimate
+    where
+        P: Sources,
+        R: Rng + ?Sized,
+    {
+        assert_eq!(problem.sources(), self.counts.len(), "one count per source");
+        let mut set = FromSources {
+            problem,
+            counts: &self.counts,
+            candidates: self.candidates() as f64,
+            weights: self.weights,
+        };
+        let (value, invalid) = self.ris.resample(&mut set, workspace, rng);
+        Estimate {
+            value,
+            invalid,
+            support_violations: 0,
+        }
+    }
+
+    /// N estimates in parallel, summarised, bit-identical on any thread
+    /// count, as [`batch::run`](crate::batch::run).
+    ///
+    /// # Errors
+    ///
+    /// [`ParamError::ZeroEstimates`] for N = 0, [`ParamError::SourceCount`]
+    /// when the problem's number of sources differs from the counts'.
+    pub fn run<P>(&self, problem: &P, estimates: usize, seed: u64) -> Result<Summary, ParamError>
+    where
+        P: Sources + Sync,
+    {
+        if problem.sources() != self.counts.len() {
+            return Err(ParamError::SourceCount);
+        }
+        run_with(
+            self.candidates(),
+            self.ris.draws_per_estimate(),
+            estimates,
+            seed,
+            |workspace, rng| self.estimate(problem, workspace, rng),
+        )
+    }
+}
+
+/// The candidates of one estimate, `M_s` from each source in turn.
+struct FromSources<'a, P> {
+    problem: &'a P,
+    counts: &'a [usize],
+    candidates: f64,
+    weights: MisWeights,
+}
+
+impl<P: Sources> CandidateSet for FromSources<'_, P> {
+    type Sample = P::Sample;
+
+    fn candidate<R: Rng + ?Sized>(&mut self, j: usize, rng: &mut R) -> (P::Sample, f64, f64) {
+        let mut source = 0;
+        let mut end = self.counts[0];
+        while j >= end {
+            source += 1;
+            end += self.counts[source];
+        }
+        let x = self.problem.draw_from(source, rng);
+        let g = self.problem.target(&x);
+        let pdf = match self.weights {
+            MisWeights::Balance => self
+                .counts
+                .iter()
+                .enumerate()
+                .filter(|&(_, &m)| m > 0)
+                .map(|(s, &m)| m as f64 / self.candidates * self.problem.pdf(s, &x))
+                .sum(),
+            MisWeights::Constant => self.problem.pdf(source, &x),
+        };
+        (x, g, resampling_weight(g, pdf))
+    }
+
+    fn integrand(&self, sample: &P::Sample) -> f64 {
+        self.problem.integrand(sample)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problems::book::{Book, MultiSource, Source};
+
+    #[test]
+    fn new_checks_its_counts() {
+        assert_eq!(
+            MisRis::new(&[0, 0], 1, MisWeights::Balance),
+            Err(ParamError::ZeroCandidates)
+        );
+        assert_eq!(
+            MisRis::new(&[], 1, MisWeights::Balance),
+            Err(ParamError::ZeroCandidates)
+        );
+        assert_eq!(
+            MisRis::new(&[1], 0, MisWeights::Balance),
+            Err(ParamError::ZeroDraws)
+        );
+        let ris = MisRis::new(&[3, 0, 2], 2, MisWeights::Constant).unwrap();
+        assert_eq!((ris.candidates(), ris.counts()), (5, &[3, 0, 2][..]));
+    }
+
+    #[test]
+    fn run_checks_the_number_of_sources() {
+        let book = MultiSource::new(vec![Source::Uniform, Source::Linear]);
+        let ris = MisRis::new(&[4], 1, MisWeights::Balance).unwrap();
+        assert_eq!(ris.run(&book, 10, 1), Err(ParamError::SourceCount));
+        let ris = MisRis::new(&[4, 4], 1, MisWeights::Balance).unwrap();
+        assert_eq!(ris.run(&book, 0, 1), Err(ParamError::ZeroEstimates));
+    }
+
+    #[test]
+    fn candidates_come_from_their_sources() {
+        use rand::SeedableRng;
+        let book = MultiSource::new(vec![Source::Left, Source::Linear]);
+        let counts = [2, 3];
+        let mut set = FromSources {
+            problem: &book,
+            counts: &counts,
+            candidates: 5.0,
+            weights: MisWeights::Constant,
+        };
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(2);
+        for _ in 0..200 {
+            for j in 0..2 {
+                let (x, g, w) = set.candidate(j, &mut rng);
+                assert!(x <= 1.0, "candidate {j} from the left source: {x}");
+                assert!((w - g / 1.0).abs() < 1e-15);
+            }
+        }
+        set.weights = MisWeights::Balance;
+        let (x, g, w) = set.candidate(4, &mut rng);
+        let mixture = 0.4 * Source::Left.pdf(x) + 0.6 * Source::Linear.pdf(x);
+        assert!((w - g / mixture).abs() <= 1e-15 * w.abs());
+        assert_eq!(
+            set.integrand(&1.0),
+            crate::Problem::integrand(&Book::new(), &1.0)
+        );
+    }
+
+    #[test]
+    fn every_resampler_runs() {
+        let book = MultiSource::new(vec![Source::Uniform, Source::Linear]);
+        for weights in [MisWeights::Balance, MisWeights::Constant] {
+            for resampler in [Resampler::Reservoir, Resampler::CdfScan] {
+                for k in [1, 3] {
+                    let ris = MisRis::new(&[3, 5], k, weights)
+                        .unwrap()
+                        .with_resampler(resampler);
+                    let s = ris.run(&book, 4000, 2).unwrap();
+                    assert!(
+                        s.deviation(Book::EXACT).unwrap() < 5.0,
+                        "{weights:?} {resampler:?} {k}"
+                    );
+                    assert_eq!((s.candidates, s.draws), (8, k));
+                }
+            }
+        }
+    }
+}
