@@ -46,9 +46,9 @@ impl<T> Slot<T> {
 
 /// A push past the smallest bound: rescales if needed, then offers the
 /// candidate to every slot, deciding each acceptance exactly. The sample is
-/// built once and cloned into all accepting slots but the last, which takes
-/// it by move. Returns the new sum, the new smallest bound and whether any
-/// slot accepted.
+/// built once, at the first accepting slot, and cloned into every accepting
+/// slot. Returns the new sum, the new smallest bound and whether any slot
+/// accepted.
 #[cold]
 fn cross<T, F, R>(
     slots: &mut [Slot<T>],
@@ -72,23 +72,24 @@ where
         next = sum.plus(weight * sum.scale());
     }
     let running = next.scaled();
-    let last = slots.iter().rposition(|slot| slot.accepts(running));
-    let mut sample = last.map(|_| make());
+    // One pass: the sample is built at the first accepting slot and cloned
+    // into each accepting slot after it.
+    let mut make = Some(make);
+    let mut built: Option<T> = None;
     let mut smallest = LIMIT;
-    for (k, slot) in slots.iter_mut().enumerate() {
-        if Some(k) <= last && slot.accepts(running) {
-            slot.sample = if Some(k) == last {
-                sample.take()
-            } else {
-                sample.clone()
-            };
+    for slot in slots.iter_mut() {
+        if slot.accepts(running) {
+            if let Some(make) = make.take() {
+                built = Some(make());
+            }
+            slot.sample = built.clone();
             slot.weight = weight;
             // Each slot is its own reservoir, with its own u ∈ (0, 1].
             slot.restart(running, rng);
         }
         smallest = smallest.min(slot.bound);
     }
-    (next, smallest, last.is_some())
+    (next, smallest, built.is_some())
 }
 
 /// The state of K reservoirs that share one stream, over any slot storage:

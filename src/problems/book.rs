@@ -62,6 +62,7 @@ pub struct Book {
 
 impl Source {
     /// The candidate of primary uniform `u`, by inverting the source's CDF.
+    #[inline]
     pub fn candidate(self, u: f64) -> Candidate<f64> {
         let x = match self {
             Source::Linear => 2.0 * u.sqrt(),
@@ -77,6 +78,7 @@ impl Source {
     }
 
     /// The source's density at `x` (0 outside (0, 2]).
+    #[inline]
     pub fn pdf(self, x: f64) -> f64 {
         if !(x > 0.0 && x <= 2.0) {
             return 0.0;
@@ -172,6 +174,7 @@ impl Sources for MultiSource {
 impl PrimarySample for Book {
     /// `u = 0` gives x = 0, where p(x) = x/2 is 0: that candidate counts as
     /// an invalid weight. Jittered strata reach it with probability 0.
+    #[inline]
     fn draw_at<R: Rng + ?Sized>(&self, u: f64, _: &mut R) -> Candidate<f64> {
         self.source.candidate(u)
     }
@@ -197,15 +200,18 @@ impl Book {
 impl Problem for Book {
     type Sample = f64;
 
+    #[inline]
     fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> Candidate<f64> {
         // u ∈ (0, 1] keeps x > 0, where both densities are positive.
         self.source.candidate(open_closed(rng))
     }
 
+    #[inline]
     fn target(&self, x: &f64) -> f64 {
         x * x.sin()
     }
 
+    #[inline]
     fn integrand(&self, x: &f64) -> f64 {
         x * x * x.sin()
     }
