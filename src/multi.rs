@@ -612,6 +612,37 @@ mod tests {
     }
 
     #[test]
+    fn extend_counts_like_pushes() {
+        let mut rng = rng();
+        let mut weights = vec![1.0; 64];
+        weights[3] = f64::NAN;
+        weights[40] = 0.0;
+        let samples: Vec<usize> = (0..64).collect();
+        let mut r = MultiReservoir::<usize, 3>::new();
+        assert!(r.extend(&samples, &weights, &mut rng));
+        assert_eq!((r.candidates(), r.invalid(), r.weight_sum()), (64, 1, 62.0));
+        assert!(r.samples().all(|&i| i != 3 && i != 40));
+        let mut lazy = MultiReservoir::<usize, 3>::new();
+        let mut built = 0;
+        lazy.extend_with(
+            &weights,
+            |i| {
+                built += 1;
+                i
+            },
+            &mut rng,
+        );
+        assert!(built >= 1 && built < 64, "{built}");
+        assert_eq!(lazy.samples().count(), 3);
+    }
+
+    #[test]
+    #[should_panic(expected = "one weight per sample")]
+    fn extend_checks_lengths() {
+        MultiReservoir::<u8, 2>::new().extend(&[1], &[], &mut rng());
+    }
+
+    #[test]
     #[should_panic]
     fn sample_probability_checks_the_slot() {
         MultiReservoir::<u8, 2>::new().sample_probability(2);

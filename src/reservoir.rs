@@ -740,6 +740,35 @@ mod tests {
     }
 
     #[test]
+    fn extend_counts_like_pushes() {
+        let mut rng = rng();
+        let mut weights: Vec<f64> = (0..100).map(|i| (i % 5) as f64).collect();
+        weights[17] = f64::NAN;
+        weights[50] = -1.0;
+        weights[99] = f64::INFINITY;
+        let samples: Vec<usize> = (0..100).collect();
+        let mut r = Reservoir::new();
+        assert!(r.extend(&samples, &weights, &mut rng));
+        assert_eq!((r.candidates(), r.invalid()), (100, 3));
+        let valid: f64 = weights.iter().filter(|w| w.is_finite() && **w >= 0.0).sum();
+        assert_eq!(r.weight_sum(), valid);
+        let i = *r.sample().unwrap();
+        assert!(weights[i] > 0.0 && weights[i].is_finite());
+        assert_eq!(r.sample_probability(), weights[i] / valid);
+        // An empty or all-zero slice changes nothing but the counts.
+        let before = r.sample().copied();
+        assert!(!r.extend(&[], &[], &mut rng));
+        assert!(!r.extend_with(&[0.0; 40], |_| 0, &mut rng));
+        assert_eq!((r.sample().copied(), r.candidates()), (before, 140));
+    }
+
+    #[test]
+    #[should_panic(expected = "one weight per sample")]
+    fn extend_checks_lengths() {
+        Reservoir::new().extend(&[1, 2], &[1.0], &mut rng());
+    }
+
+    #[test]
     fn one_random_number_per_acceptance() {
         struct Counting(Xoshiro256PlusPlus, u32);
         impl rand::TryRng for Counting {
