@@ -632,7 +632,7 @@ mod tests {
             },
             &mut rng,
         );
-        assert!(built >= 1 && built < 64, "{built}");
+        assert!((1..64).contains(&built), "{built}");
         assert_eq!(lazy.samples().count(), 3);
     }
 
