@@ -59,6 +59,7 @@ pub mod problems;
 mod reservoir;
 mod stratified;
 mod sum;
+pub mod tune;
 mod uniform;
 
 pub use batch::Summary;

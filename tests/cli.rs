@@ -154,6 +154,16 @@ fn bad_flags_give_one_line_and_status_2() {
             &["book", "--sources", "uniform:1", "--mis", "bogus"],
             "--mis",
         ),
+        (&["tune", "--budget", "0s"], "--budget"),
+        (&["tune", "--budget", "x"], "--budget"),
+        (&["tune", "--error", "-1"], "--error"),
+        (&["tune", "--error", "0"], "--error"),
+        (&["tune", "--integrand-cost-ns", "x"], "--integrand-cost-ns"),
+        (&["tune", "--problem", "lighting"], "--problem"),
+        (
+            &["tune", "--plot", "/nonexistent-dir/tune.svg"],
+            "--out /nonexistent-dir/tune.svg",
+        ),
         (&["compare", "--repeats", "0"], "--repeats"),
         (&["compare", "--repeats", "x"], "--repeats"),
         (&["compare", "--bogus"], "--bogus"),
@@ -245,5 +255,52 @@ fn book_adds_stratified_and_mis_rows() {
         }
         assert_eq!(rows[8]["candidates"], 8);
         assert_eq!(rows[7]["draws"], 10);
+    }
+}
+
+/// `ris tune --json` prints one object with T_X, T_Y, the best (M, K) with
+/// its efficiency over importance sampling, and a row per grid point; the
+/// plot is written whole. (A timing run: only the report's shape and its
+/// internal consistency are asserted, never a speed.)
+#[test]
+fn tune_reports_its_grid_and_recommendation() {
+    let dir = std::env::temp_dir().join(format!("ris-tune-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let plot = dir.join("tune.svg");
+    let plot_arg = plot.to_str().unwrap();
+    for problem in ["book", "cos_sin4"] {
+        let report = json(&[
+            "tune",
+            "--problem",
+            problem,
+            "--budget",
+            "1s",
+            "--plot",
+            plot_arg,
+            "--json",
+        ]);
+        assert_eq!(report["problem"], problem);
+        assert!(report["t_x_ns"].as_f64().unwrap() > 0.0);
+        assert!(report["t_y_ns"].as_f64().unwrap() > 0.0);
+        let rows = report["rows"].as_array().unwrap();
+        assert!(rows.iter().any(|r| r["candidates"] == 1 && r["draws"] == 1));
+        let best = &report["best"];
+        let best_row = rows
+            .iter()
+            .find(|r| r["candidates"] == best["candidates"] && r["draws"] == best["draws"])
+            .expect("the best is a row");
+        let efficiency = |r: &serde_json::Value| r["efficiency"].as_f64().unwrap();
+        assert!(rows.iter().all(|r| efficiency(r) <= efficiency(best_row)));
+        for row in rows {
+            for key in ["variance", "ns_per_estimate", "efficiency"] {
+                let interval = row[format!("{key}_interval")].as_array().unwrap();
+                let (lo, hi) = (interval[0].as_f64().unwrap(), interval[1].as_f64().unwrap());
+                let value = row[key].as_f64().unwrap();
+                assert!(lo <= value && value <= hi, "{key}: {row}");
+            }
+            assert!(row["model_ns_per_estimate"].as_f64().unwrap() > 0.0);
+        }
+        let svg = std::fs::read_to_string(&plot).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("K = 1"));
     }
 }

@@ -2,7 +2,9 @@
 //!
 //! - [`book`]: `∫₀² x² sin x dx`, the seed book's chapter-2 integral;
 //! - [`cos_sin4`]: `g = cos θ + sin⁴ θ` with a uniform source, the book's
-//!   figure of the law of `Y` moving from `p` to `g`.
+//!   figure of the law of `Y` moving from `p` to `g`;
+//! - [`costly`]: any problem with an artificially expensive integrand.
 
 pub mod book;
 pub mod cos_sin4;
+pub mod costly;

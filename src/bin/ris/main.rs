@@ -8,6 +8,7 @@ mod book;
 mod compare;
 mod figure;
 mod output;
+mod tune;
 
 use std::process::ExitCode;
 
@@ -29,6 +30,8 @@ enum Command {
     Figure(figure::Args),
     /// Time every resampler and the estimator against their limits.
     Compare(compare::Args),
+    /// Measure the speed–accuracy trade and recommend M and K.
+    Tune(tune::Args),
 }
 
 fn main() -> ExitCode {
@@ -40,6 +43,7 @@ fn main() -> ExitCode {
         Command::Book(args) => book::run(&args),
         Command::Figure(args) => figure::run(&args),
         Command::Compare(args) => compare::run(&args),
+        Command::Tune(args) => tune::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,366 @@
+//! `ris tune`: measure the speed–accuracy trade and recommend M and K.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use plotters::prelude::*;
+use ris::problems::book::Book;
+use ris::problems::cos_sin4::CosSin4;
+use ris::problems::costly::WithIntegrandCost;
+use ris::tune::{Interval, TuneOptions, TuneReport, WallClock, tune};
+use serde::Serialize;
+
+/// The problems `ris tune` knows.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum ProblemName {
+    /// ∫₀² x² sin x dx with p(x) = x/2 and g(x) = x sin x.
+    Book,
+    /// g = cos θ + sin⁴ θ with a uniform source on [0, 2].
+    #[value(name = "cos_sin4")]
+    CosSin4,
+}
+
+/// Flags of `ris tune`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The problem to tune (the lighting scene is not part of the crate yet).
+    #[arg(long, value_enum, default_value = "book")]
+    problem: ProblemName,
+    /// The time to spend measuring, as `10s`, `500ms` or `2m`.
+    #[arg(long, default_value = "10s", value_parser = budget)]
+    budget: Duration,
+    /// The standard error ε wanted from the final estimate.
+    #[arg(long, default_value = "1e-3", value_parser = positive_float, allow_negative_numbers = true)]
+    error: f64,
+    /// Extra busy work per integrand evaluation, in nanoseconds: a stand-in
+    /// for a shadow ray.
+    #[arg(long, default_value = "0", value_parser = non_negative_float, allow_negative_numbers = true)]
+    integrand_cost_ns: f64,
+    /// The seed of every measurement.
+    #[arg(long, default_value = "1", value_parser = super::args::seed, allow_negative_numbers = true)]
+    seed: u64,
+    /// Write an SVG of efficiency against M, one curve per K.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    json: bool,
+}
+
+fn budget(text: &str) -> Result<Duration, String> {
+    let text = text.trim();
+    let (number, scale) = if let Some(n) = text.strip_suffix("ms") {
+        (n, 1e-3)
+    } else if let Some(n) = text.strip_suffix('s') {
+        (n, 1.0)
+    } else if let Some(n) = text.strip_suffix('m') {
+        (n, 60.0)
+    } else {
+        (text, 1.0)
+    };
+    match number.trim().parse::<f64>() {
+        Ok(x) if x > 0.0 && x * scale <= 86_400.0 => Ok(Duration::from_secs_f64(x * scale)),
+        _ => Err("must be a positive duration up to a day, such as 10s or 500ms".into()),
+    }
+}
+
+fn positive_float(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(x) if x > 0.0 && x.is_finite() => Ok(x),
+        _ => Err("must be a positive number".into()),
+    }
+}
+
+fn non_negative_float(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(x) if x >= 0.0 && x.is_finite() => Ok(x),
+        _ => Err("must be a number of nanoseconds, 0 or more".into()),
+    }
+}
+
+#[derive(Debug, Serialize)]
+struct Best {
+    candidates: usize,
+    draws: usize,
+    efficiency_vs_is: f64,
+    efficiency_vs_is_interval: [f64; 2],
+}
+
+#[derive(Debug, Serialize)]
+struct Row {
+    candidates: usize,
+    draws: usize,
+    variance: f64,
+    variance_interval: [f64; 2],
+    ns_per_estimate: f64,
+    ns_per_estimate_interval: [f64; 2],
+    efficiency: f64,
+    efficiency_interval: [f64; 2],
+    model_ns_per_estimate: f64,
+    estimates: usize,
+}
+
+#[derive(Debug, Serialize)]
+struct Report {
+    problem: &'static str,
+    t_x_ns: f64,
+    t_x_ns_interval: [f64; 2],
+    t_y_ns: f64,
+    t_y_ns_interval: [f64; 2],
+    overhead_ns: f64,
+    acceptance_ns: f64,
+    best: Best,
+    model_error: f64,
+    target_error: f64,
+    estimates_needed: u64,
+    predicted_seconds: f64,
+    rows: Vec<Row>,
+}
+
+fn ends(i: &Interval, scale: f64) -> [f64; 2] {
+    [i.low * scale, i.high * scale]
+}
+
+/// Runs the tuner and prints its table and recommendation.
+pub fn run(args: &Args) -> Result<(), String> {
+    // Check the plot path before spending the budget.
+    if let Some(path) = &args.plot {
+        super::output::check_writable(path)?;
+    }
+    let options = TuneOptions {
+        budget: args.budget,
+        target_error: args.error,
+        seed: args.seed,
+        ..TuneOptions::default()
+    };
+    let bar = ProgressBar::new(1);
+    bar.set_style(
+        ProgressStyle::with_template("tuning {bar:40} {pos}/{len} grid points, {elapsed}")
+            .map_err(|e| e.to_string())?,
+    );
+    let progress = |done: usize, of: usize| {
+        bar.set_length(of as u64);
+        bar.set_position(done as u64);
+    };
+    let cost = args.integrand_cost_ns;
+    let mut clock = WallClock::default();
+    let (name, report) = match args.problem {
+        ProblemName::Book => (
+            "book",
+            tune(
+                &WithIntegrandCost::calibrated(Book::new(), cost),
+                &options,
+                &mut clock,
+                progress,
+            ),
+        ),
+        ProblemName::CosSin4 => (
+            "cos_sin4",
+            tune(
+                &WithIntegrandCost::calibrated(CosSin4, cost),
+                &options,
+                &mut clock,
+                progress,
+            ),
+        ),
+    };
+    bar.finish_and_clear();
+    let report = report.map_err(|e| e.to_string())?;
+    if let Some(path) = &args.plot {
+        super::output::write_whole(path, plot(&report, name)?.as_bytes())?;
+    }
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string(&json(&report, name)).map_err(|e| e.to_string())?
+        );
+    } else {
+        print_table(&report, name, args);
+    }
+    Ok(())
+}
+
+fn json(r: &TuneReport, name: &'static str) -> Report {
+    let best = r.best_row();
+    Report {
+        problem: name,
+        t_x_ns: r.draw_seconds.value * 1e9,
+        t_x_ns_interval: ends(&r.draw_seconds, 1e9),
+        t_y_ns: r.integrand_seconds.value * 1e9,
+        t_y_ns_interval: ends(&r.integrand_seconds, 1e9),
+        overhead_ns: r.overhead_seconds * 1e9,
+        acceptance_ns: r.acceptance_seconds * 1e9,
+        best: Best {
+            candidates: best.candidates,
+            draws: best.draws,
+            efficiency_vs_is: r.efficiency_vs_is.value,
+            efficiency_vs_is_interval: ends(&r.efficiency_vs_is, 1.0),
+        },
+        model_error: r.model_error,
+        target_error: r.target_error,
+        estimates_needed: r.estimates_needed,
+        predicted_seconds: r.predicted_seconds,
+        rows: r
+            .rows
+            .iter()
+            .map(|row| Row {
+                candidates: row.candidates,
+                draws: row.draws,
+                variance: row.variance.value,
+                variance_interval: ends(&row.variance, 1.0),
+                ns_per_estimate: row.seconds.value * 1e9,
+                ns_per_estimate_interval: ends(&row.seconds, 1e9),
+                efficiency: row.efficiency.value,
+                efficiency_interval: ends(&row.efficiency, 1.0),
+                model_ns_per_estimate: row.model_seconds * 1e9,
+                estimates: row.estimates,
+            })
+            .collect(),
+    }
+}
+
+fn print_table(r: &TuneReport, name: &str, args: &Args) {
+    let ns = |i: &Interval| {
+        format!(
+            "{:.1} [{:.1}, {:.1}]",
+            i.value * 1e9,
+            i.low * 1e9,
+            i.high * 1e9
+        )
+    };
+    println!(
+        "problem {name}, integrand cost +{} ns, budget {:?}",
+        args.integrand_cost_ns, args.budget
+    );
+    println!(
+        "T_X = {} ns per candidate, T_Y = {} ns per integrand (95% intervals)",
+        ns(&r.draw_seconds),
+        ns(&r.integrand_seconds)
+    );
+    println!(
+        "{:>5} {:>3} {:>26} {:>14} {:>14} {:>30}",
+        "M", "K", "variance [95%]", "ns/estimate", "model ns", "efficiency 1/(σ²t) [95%]"
+    );
+    for row in &r.rows {
+        println!(
+            "{:>5} {:>3} {:>26} {:>14.1} {:>14.1} {:>30}",
+            row.candidates,
+            row.draws,
+            format!(
+                "{:.4} [{:.4}, {:.4}]",
+                row.variance.value, row.variance.low, row.variance.high
+            ),
+            row.seconds.value * 1e9,
+            row.model_seconds * 1e9,
+            format!(
+                "{:.3e} [{:.3e}, {:.3e}]",
+                row.efficiency.value, row.efficiency.low, row.efficiency.high
+            ),
+        );
+    }
+    let best = r.best_row();
+    let e = &r.efficiency_vs_is;
+    if best.candidates == 1 && best.draws == 1 {
+        println!("RIS does not pay here: use M = 1, K = 1 (plain importance sampling).");
+    } else {
+        println!(
+            "Use M = {}, K = {}: {:.2}× [{:.2}, {:.2}] the efficiency of importance sampling (M = K = 1).",
+            best.candidates, best.draws, e.value, e.low, e.high
+        );
+    }
+    println!(
+        "For a standard error of {:e}: N = {} estimates, about {:.2} s on one thread.",
+        r.target_error, r.estimates_needed, r.predicted_seconds
+    );
+    println!(
+        "The model t = c + M·T_X + K·T_Y + (K−1)(H_M−1)·T_A (c = {:.1} ns, T_A = {:.1} ns) is within {:.0}% of the measured t over the grid.",
+        r.overhead_seconds * 1e9,
+        r.acceptance_seconds * 1e9,
+        r.model_error * 100.0
+    );
+}
+
+/// The SVG: efficiency against M (log scale), one curve per K, and the
+/// importance-sampling level.
+fn plot(r: &TuneReport, name: &str) -> Result<String, String> {
+    let error = |e: &dyn std::fmt::Display| format!("drawing the plot: {e}");
+    let is = r
+        .rows
+        .iter()
+        .find(|row| row.candidates == 1 && row.draws == 1)
+        .map(|row| row.efficiency.value);
+    let top = r
+        .rows
+        .iter()
+        .map(|row| row.efficiency.high)
+        .fold(0.0, f64::max)
+        * 1.1;
+    let max_m = r.rows.iter().map(|row| row.candidates).max().unwrap_or(1) as f64 * 1.5;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (800, 500)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| error(&e))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("Efficiency 1/(σ² t) against M: {name}"),
+                ("sans-serif", 20),
+            )
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d((0.8f64..max_m).log_scale(), 0.0..top)
+            .map_err(|e| error(&e))?;
+        chart
+            .configure_mesh()
+            .x_desc("M (candidates per estimate)")
+            .y_desc("efficiency")
+            .draw()
+            .map_err(|e| error(&e))?;
+        let palette = [BLUE, GREEN, MAGENTA, RED, CYAN];
+        let mut draws: Vec<usize> = r.rows.iter().map(|row| row.draws).collect();
+        draws.dedup();
+        for (i, k) in draws.into_iter().enumerate() {
+            let colour = palette[i % palette.len()];
+            let points: Vec<(f64, f64)> = r
+                .rows
+                .iter()
+                .filter(|row| row.draws == k)
+                .map(|row| (row.candidates as f64, row.efficiency.value))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))
+                .map_err(|e| error(&e))?
+                .label(format!("K = {k}"))
+                .legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+            chart
+                .draw_series(
+                    points
+                        .into_iter()
+                        .map(|p| Circle::new(p, 3, colour.filled())),
+                )
+                .map_err(|e| error(&e))?;
+        }
+        if let Some(level) = is {
+            chart
+                .draw_series(LineSeries::new(
+                    [(0.8, level), (max_m, level)],
+                    BLACK.stroke_width(1),
+                ))
+                .map_err(|e| error(&e))?
+                .label("importance sampling (M = K = 1)")
+                .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| error(&e))?;
+        root.present().map_err(|e| error(&e))?;
+    }
+    Ok(svg)
+}

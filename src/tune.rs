@@ -1,0 +1,665 @@
+//! Choosing M and K: the speed–accuracy trade measured on the user's problem.
+
+use std::cell::Cell;
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use crate::error::ParamError;
+use crate::estimator::{Candidate, Estimator, Problem, Ris, Workspace};
+
+/// The work a timed section did: what a cost model charges for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Work {
+    /// Candidates drawn and weighed.
+    pub draws: u64,
+    /// Integrand evaluations.
+    pub integrands: u64,
+}
+
+/// How the tuner reads time: the wall clock, or, for tests and what-if
+/// studies, a cost model.
+pub trait Stopwatch {
+    /// Starts timing a section.
+    fn start(&mut self);
+    /// Seconds since [`start`](Self::start), for a section that did `work`.
+    fn seconds(&mut self, work: Work) -> f64;
+}
+
+/// The wall clock: `Instant` differences; the work is ignored.
+///
+/// # Example
+///
+/// ```
+/// use ris::tune::{Stopwatch, WallClock, Work};
+///
+/// let mut clock = WallClock::default();
+/// clock.start();
+/// assert!(clock.seconds(Work::default()) >= 0.0);
+/// ```
+#[derive(Debug, Clone, Copy, Default)]
+pub struct WallClock {
+    started: Option<Instant>,
+}
+
+impl Stopwatch for WallClock {
+    fn start(&mut self) {
+        self.started = Some(Instant::now());
+    }
+
+    fn seconds(&mut self, _: Work) -> f64 {
+        self.started.map_or(0.0, |s| s.elapsed().as_secs_f64())
+    }
+}
+
+/// A clock that charges `draw` seconds per candidate and `integrand`
+/// seconds per integrand evaluation: `T = draws·T_X + integrands·T_Y`
+/// exactly. It makes the tuner deterministic, and answers "what if the
+/// integrand cost 100 times more?".
+///
+/// # Example
+///
+/// ```
+/// use ris::tune::{CostModel, Stopwatch, Work};
+///
+/// let mut clock = CostModel { draw: 1e-8, integrand: 1e-6 };
+/// clock.start();
+/// assert_eq!(clock.seconds(Work { draws: 100, integrands: 1 }), 100.0 * 1e-8 + 1e-6);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CostModel {
+    /// T_X, seconds per candidate.
+    pub draw: f64,
+    /// T_Y, seconds per integrand evaluation.
+    pub integrand: f64,
+}
+
+impl Stopwatch for CostModel {
+    fn start(&mut self) {}
+
+    fn seconds(&mut self, work: Work) -> f64 {
+        work.draws as f64 * self.draw + work.integrands as f64 * self.integrand
+    }
+}
+
+/// A measured value with a 95% confidence interval.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Interval {
+    /// The point estimate.
+    pub value: f64,
+    /// The interval's lower end.
+    pub low: f64,
+    /// The interval's upper end.
+    pub high: f64,
+}
+
+impl Interval {
+    /// `value ± 1.96 · standard_error`.
+    fn normal(value: f64, standard_error: f64) -> Interval {
+        Interval {
+            value,
+            low: value - 1.96 * standard_error,
+            high: value + 1.96 * standard_error,
+        }
+    }
+}
+
+/// What to tune over, and for how long.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TuneOptions {
+    /// The time to spend measuring, about.
+    pub budget: Duration,
+    /// The standard error ε the user wants for the final estimate.
+    pub target_error: f64,
+    /// The grid of M.
+    pub candidates: Vec<usize>,
+    /// The grid of K.
+    pub draws: Vec<usize>,
+    /// The largest relative standard error accepted for a variance.
+    pub variance_precision: f64,
+    /// The seed of every measurement.
+    pub seed: u64,
+}
+
+impl Default for TuneOptions {
+    /// M ∈ {1, 2, 4, …, 1024}, K ∈ {1, 2, 4, 8}, 10 s, ε = 1e-3, variances
+    /// to 5%.
+    fn default() -> Self {
+        TuneOptions {
+            budget: Duration::from_secs(10),
+            target_error: 1e-3,
+            candidates: (0..=10).map(|k| 1 << k).collect(),
+            draws: vec![1, 2, 4, 8],
+            variance_precision: 0.05,
+            seed: 1,
+        }
+    }
+}
+
+/// One measured point of the grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TuneRow {
+    /// M.
+    pub candidates: usize,
+    /// K.
+    pub draws: usize,
+    /// σ², the per-estimate variance.
+    pub variance: Interval,
+    /// t, seconds per estimate.
+    pub seconds: Interval,
+    /// 1 / (σ² t).
+    pub efficiency: Interval,
+    /// The model's t = c + M·T_X + K·T_Y + (K − 1)·(H_M − 1)·T_A.
+    pub model_seconds: f64,
+    /// Estimates the variance was measured from.
+    pub estimates: usize,
+}
+
+/// The tuner's findings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TuneReport {
+    /// T_X, seconds to draw and weigh one candidate.
+    pub draw_seconds: Interval,
+    /// T_Y, seconds for one integrand evaluation.
+    pub integrand_seconds: Interval,
+    /// c, the per-estimate overhead of the model: `t(1, 1) − T_X − T_Y`,
+    /// or 0.
+    pub overhead_seconds: f64,
+    /// T_A, the cost of one acceptance in one of K > 1 slots.
+    pub acceptance_seconds: f64,
+    /// Every measured (M, K), in grid order.
+    pub rows: Vec<TuneRow>,
+    /// The index in `rows` of the most efficient (M, K).
+    pub best: usize,
+    /// The best efficiency over importance sampling's (M = K = 1).
+    pub efficiency_vs_is: Interval,
+    /// The largest |model t − measured t| / measured t over the grid.
+    pub model_error: f64,
+    /// ε, the standard error asked for.
+    pub target_error: f64,
+    /// N = σ²/ε² estimates at the best (M, K).
+    pub estimates_needed: u64,
+    /// N · t: the predicted seconds to reach ε.
+    pub predicted_seconds: f64,
+}
+
+impl TuneReport {
+    /// The most efficient row.
+    pub fn best_row(&self) -> &TuneRow {
+        &self.rows[self.best]
+    }
+}
+
+/// A problem that counts its candidate draws and integrand evaluations.
+struct Counting<'a, P> {
+    problem: &'a P,
+    draws: Cell<u64>,
+    integrands: Cell<u64>,
+}
+
+impl<P: Problem> Problem for Counting<'_, P> {
+    type Sample = P::Sample;
+
+    fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> Candidate<P::Sample> {
+        self.draws.set(self.draws.get() + 1);
+        self.problem.draw(rng)
+    }
+
+    fn target(&self, sample: &P::Sample) -> f64 {
+        self.problem.target(sample)
+    }
+
+    fn integrand(&self, sample: &P::Sample) -> f64 {
+        self.integrands.set(self.integrands.get() + 1);
+        self.problem.integrand(sample)
+    }
+}
+
+impl<P> Counting<'_, P> {
+    fn work(&self) -> Work {
+        Work {
+            draws: self.draws.get(),
+            integrands: self.integrands.get(),
+        }
+    }
+
+    fn reset(&self) {
+        self.draws.set(0);
+        self.integrands.set(0);
+    }
+}
+
+/// The median of a few timed repeats, with the mean's standard error for
+/// its interval: on a shared machine, a slow repeat moves the median
+/// least.
+fn mean_interval(values: &[f64]) -> Interval {
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    let half = 1.96 * (var / n).sqrt();
+    Interval {
+        value: median,
+        low: (median - half).min(median),
+        high: (median + half).max(median),
+    }
+}
+
+/// Repeats of each timing.
+const REPEATS: usize = 7;
+
+/// The M of the differential timings of T_X and T_A.
+const WIDE: usize = 256;
+
+/// The K of the differential timing of T_A.
+const DRAWS: usize = 8;
+
+/// `H_m = 1 + 1/2 + … + 1/m`, the expected acceptances of a reservoir over
+/// m equal weights.
+fn harmonic(m: usize) -> f64 {
+    (1..=m).map(|i| 1.0 / i as f64).sum()
+}
+
+/// Times `section(count)` for growing counts until one repeat takes
+/// `floor` seconds, so the clock's own cost is amortised; returns seconds
+/// per unit over [`REPEATS`] repeats.
+fn per_unit<S: Stopwatch>(
+    stopwatch: &mut S,
+    floor: f64,
+    mut section: impl FnMut(u64) -> Work,
+) -> Interval {
+    let mut count = 16;
+    loop {
+        stopwatch.start();
+        let work = section(count);
+        let seconds = stopwatch.seconds(work);
+        if seconds >= floor || count >= 1 << 26 {
+            break;
+        }
+        count *= 4;
+    }
+    let repeats: Vec<f64> = (0..REPEATS)
+        .map(|_| {
+            stopwatch.start();
+            let work = section(count);
+            stopwatch.seconds(work) / count as f64
+        })
+        .collect();
+    mean_interval(&repeats)
+}
+
+/// Measures T_X, T_Y and the efficiency 1/(σ²·t) of RIS over a grid of M
+/// and K, and recommends the most efficient (M, K).
+///
+/// # Algorithm
+///
+/// The cost model of resampled importance sampling (Talbot et al. 2005):
+/// an estimate costs `t ≈ M·T_X + K·T_Y`, where T_X draws, weighs and
+/// streams a candidate and T_Y evaluates the integrand on a selected
+/// sample, plus a per-estimate overhead `c` and, for K > 1 reservoir
+/// slots, `(K − 1)·(H_M − 1)·T_A` for their extra acceptances (`H_M` the
+/// harmonic number, about ln M); its variance `σ²(M, K)` falls with M and
+/// K. The best (M, K) maximises the
+/// efficiency `1/(σ² t)`; N = σ²/ε² estimates then reach standard error ε.
+/// T_Y is timed on batches of integrand calls; T_X as the difference of
+/// the time per estimate at M = 256 and at M = 1, per candidate, and `c` as
+/// what `t(1, 1)` leaves over, T_A from the extra time of 8 draws at
+/// M = 256 beyond their integrands; each in batches long enough to
+/// amortise the clock, seven times, taking the median. Each grid point runs estimates in rounds until its sample
+/// variance has relative standard error `√((κ̂ − 1)/n)` below
+/// `variance_precision` (κ̂ the sample kurtosis) or its share of the budget
+/// is spent; t is the mean over rounds. Along M, a K stops once the
+/// efficiency has fallen below half its best for two grid steps. All
+/// intervals are 95%: normal for means, and for the efficiency the ratio of
+/// the ends.
+///
+/// # Performance
+///
+/// About `budget` seconds, on the calling thread.
+///
+/// # Example
+///
+/// ```
+/// use ris::problems::book::Book;
+/// use ris::tune::{tune, CostModel, TuneOptions};
+///
+/// // A cheap candidate and a costly integrand: RIS pays.
+/// let mut clock = CostModel { draw: 1e-8, integrand: 1e-6 };
+/// let options = TuneOptions { budget: std::time::Duration::from_millis(200), ..TuneOptions::default() };
+/// let report = tune(&Book::new(), &options, &mut clock, |_, _| {})?;
+/// assert!(report.best_row().candidates >= 4);
+/// assert!(report.efficiency_vs_is.value > 1.0);
+/// # Ok::<(), ris::ParamError>(())
+/// ```
+///
+/// # Errors
+///
+/// [`ParamError::ZeroCandidates`] or [`ParamError::ZeroDraws`] for an
+/// empty grid or a 0 in it.
+///
+/// # Panics
+///
+/// Never, unless the problem does.
+pub fn tune<P, S>(
+    problem: &P,
+    options: &TuneOptions,
+    stopwatch: &mut S,
+    mut progress: impl FnMut(usize, usize),
+) -> Result<TuneReport, ParamError>
+where
+    P: Problem,
+    S: Stopwatch,
+{
+    if options.candidates.is_empty() || options.candidates.contains(&0) {
+        return Err(ParamError::ZeroCandidates);
+    }
+    if options.draws.is_empty() || options.draws.contains(&0) {
+        return Err(ParamError::ZeroDraws);
+    }
+    let counting = Counting {
+        problem,
+        draws: Cell::new(0),
+        integrands: Cell::new(0),
+    };
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(options.seed);
+    let floor = (options.budget.as_secs_f64() / 1000.0).clamp(1e-4, 5e-3);
+    // T_X differentially: the time per estimate at M = 256 less that at
+    // M = 1, per extra candidate, is what a candidate costs inside an
+    // estimate (draw, weigh, stream); the rest of t(1, 1) is the
+    // per-estimate overhead.
+    let mut workspace = Workspace::new();
+    let mut per_estimate = |m: usize, k: usize, stopwatch: &mut S, rng: &mut Xoshiro256PlusPlus| {
+        let ris = Ris::new(m, k).expect("m, k ≥ 1");
+        per_unit(stopwatch, floor, |n| {
+            counting.reset();
+            for _ in 0..n {
+                black_box(ris.estimate(&counting, &mut workspace, rng));
+            }
+            counting.work()
+        })
+    };
+    let single = per_estimate(1, 1, stopwatch, &mut rng);
+    let wide = per_estimate(WIDE, 1, stopwatch, &mut rng);
+    let wide_draws = per_estimate(WIDE, DRAWS, stopwatch, &mut rng);
+    let span = (WIDE - 1) as f64;
+    let draw_seconds = Interval {
+        value: (wide.value - single.value) / span,
+        low: (wide.low - single.high) / span,
+        high: (wide.high - single.low) / span,
+    };
+    let samples: Vec<P::Sample> = (0..256).map(|_| problem.draw(&mut rng).sample).collect();
+    let integrand_seconds = per_unit(stopwatch, floor, |n| {
+        counting.reset();
+        for i in 0..n {
+            black_box(counting.integrand(&samples[i as usize % samples.len()]));
+        }
+        counting.work()
+    });
+    let cells = options.candidates.len() * options.draws.len();
+    let per_cell = options.budget.as_secs_f64() * 0.9 / cells as f64;
+    // One throwaway cell first: the first measurement of a process runs
+    // slow (page faults, frequency ramp), and it would be IS's.
+    black_box(measure(
+        &counting,
+        1,
+        1,
+        per_cell / 4.0,
+        options.variance_precision,
+        stopwatch,
+        &mut rng,
+    ));
+    let mut rows = Vec::new();
+    let mut done = 0;
+    for &k in &options.draws {
+        let mut best_here = 0.0f64;
+        let mut below = 0;
+        for &m in &options.candidates {
+            done += 1;
+            progress(done, cells);
+            let row = measure(
+                &counting,
+                m,
+                k,
+                per_cell,
+                options.variance_precision,
+                stopwatch,
+                &mut rng,
+            );
+            let efficiency = row.efficiency.value;
+            rows.push(row);
+            if efficiency >= best_here {
+                best_here = efficiency;
+                below = 0;
+            } else if efficiency < 0.5 * best_here {
+                below += 1;
+                if below >= 2 {
+                    done += options.candidates.iter().filter(|&&x| x > m).count();
+                    break;
+                }
+            }
+        }
+    }
+    progress(cells, cells);
+    // The model t = c + M·T_X + K·T_Y + (K − 1)·(H_M − 1)·T_A: c is what
+    // t(1, 1) leaves over, and T_A the cost of one slot's acceptance, from
+    // the extra time of DRAWS draws at M = WIDE beyond their integrands
+    // (each of K slots accepts about H_M = 1 + 1/2 + … + 1/M times, the
+    // first of them at no extra cost).
+    let overhead_seconds = (single.value - draw_seconds.value - integrand_seconds.value).max(0.0);
+    let extra = (DRAWS - 1) as f64;
+    let acceptance_seconds = ((wide_draws.value - wide.value - extra * integrand_seconds.value)
+        / (extra * (harmonic(WIDE) - 1.0)))
+        .max(0.0);
+    for row in &mut rows {
+        row.model_seconds = overhead_seconds
+            + row.candidates as f64 * draw_seconds.value
+            + row.draws as f64 * integrand_seconds.value
+            + (row.draws - 1) as f64 * (harmonic(row.candidates) - 1.0) * acceptance_seconds;
+    }
+    let best = (0..rows.len())
+        .max_by(|&a, &b| {
+            rows[a]
+                .efficiency
+                .value
+                .total_cmp(&rows[b].efficiency.value)
+        })
+        .expect("at least one row");
+    let is = rows
+        .iter()
+        .find(|r| r.candidates == 1 && r.draws == 1)
+        .unwrap_or(&rows[0]);
+    let b = &rows[best];
+    let efficiency_vs_is = Interval {
+        value: b.efficiency.value / is.efficiency.value,
+        low: b.efficiency.low / is.efficiency.high,
+        high: b.efficiency.high / is.efficiency.low,
+    };
+    let model_error = rows
+        .iter()
+        .map(|r| (r.model_seconds - r.seconds.value).abs() / r.seconds.value)
+        .fold(0.0, f64::max);
+    let estimates_needed = (b.variance.value / options.target_error.powi(2))
+        .ceil()
+        .max(1.0) as u64;
+    let predicted_seconds = estimates_needed as f64 * b.seconds.value;
+    Ok(TuneReport {
+        draw_seconds,
+        integrand_seconds,
+        overhead_seconds,
+        acceptance_seconds,
+        best,
+        efficiency_vs_is,
+        model_error,
+        target_error: options.target_error,
+        estimates_needed,
+        predicted_seconds,
+        rows,
+    })
+}
+
+/// Measures one grid point: rounds of estimates until the variance is
+/// precise enough or the cell's time is spent.
+fn measure<P: Problem, S: Stopwatch>(
+    counting: &Counting<'_, P>,
+    m: usize,
+    k: usize,
+    budget: f64,
+    precision: f64,
+    stopwatch: &mut S,
+    rng: &mut Xoshiro256PlusPlus,
+) -> TuneRow {
+    let ris = Ris::new(m, k).expect("the grid has no zeros");
+    let mut workspace = Workspace::new();
+    let (mut n, mut mean, mut m2) = (0usize, 0.0f64, 0.0f64);
+    let mut times = Vec::new();
+    let mut spent = 0.0;
+    let mut round = 64;
+    let mut values = Vec::new();
+    // A warm-up round, not counted: caches and branch predictors settle,
+    // and its time sizes the rounds to about a millisecond each, long
+    // enough for the clock.
+    counting.reset();
+    stopwatch.start();
+    for _ in 0..round {
+        black_box(ris.estimate(counting, &mut workspace, rng));
+    }
+    let warm = stopwatch.seconds(counting.work()) / round as f64;
+    if warm > 0.0 {
+        round = ((1e-3 / warm) as usize).clamp(64, 1 << 16);
+    }
+    loop {
+        counting.reset();
+        stopwatch.start();
+        for _ in 0..round {
+            let e = ris.estimate(counting, &mut workspace, rng);
+            values.push(e.value);
+        }
+        let seconds = stopwatch.seconds(counting.work());
+        spent += seconds;
+        times.push(seconds / round as f64);
+        // Welford over the new values.
+        for &x in &values[n..] {
+            n += 1;
+            let delta = x - mean;
+            mean += delta / n as f64;
+            m2 += delta * (x - mean);
+        }
+        let variance = m2 / (n as f64 - 1.0);
+        let fourth = values.iter().map(|x| (x - mean).powi(4)).sum::<f64>() / n as f64;
+        let kurtosis = if variance > 0.0 {
+            fourth / (variance * variance)
+        } else {
+            1.0
+        };
+        let relative = ((kurtosis - 1.0).max(0.0) / n as f64).sqrt();
+        if (times.len() >= 2 && relative < precision) || spent >= budget {
+            let var = Interval::normal(variance, variance * relative);
+            let t = mean_interval(&times);
+            let efficiency = Interval {
+                value: 1.0 / (var.value * t.value),
+                low: 1.0 / (var.high * t.high.max(t.value)),
+                high: 1.0 / (var.low.max(var.value * 1e-3) * t.low.max(t.value * 1e-3)),
+            };
+            return TuneRow {
+                candidates: m,
+                draws: k,
+                variance: var,
+                seconds: t,
+                efficiency,
+                model_seconds: 0.0,
+                estimates: n,
+            };
+        }
+        round = (round * 2).min(1 << 16);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problems::book::Book;
+
+    fn quick() -> TuneOptions {
+        TuneOptions {
+            budget: Duration::from_millis(300),
+            ..TuneOptions::default()
+        }
+    }
+
+    #[test]
+    fn rejects_empty_and_zero_grids() {
+        let mut clock = CostModel {
+            draw: 1e-8,
+            integrand: 1e-8,
+        };
+        for (candidates, draws, error) in [
+            (vec![], vec![1], ParamError::ZeroCandidates),
+            (vec![0, 1], vec![1], ParamError::ZeroCandidates),
+            (vec![1], vec![], ParamError::ZeroDraws),
+            (vec![1], vec![0], ParamError::ZeroDraws),
+        ] {
+            let options = TuneOptions {
+                candidates,
+                draws,
+                ..quick()
+            };
+            assert_eq!(
+                tune(&Book::new(), &options, &mut clock, |_, _| {}),
+                Err(error)
+            );
+        }
+    }
+
+    #[test]
+    fn cost_model_timings_are_exact() {
+        let mut clock = CostModel {
+            draw: 2e-8,
+            integrand: 3e-7,
+        };
+        let report = tune(&Book::new(), &quick(), &mut clock, |_, _| {}).unwrap();
+        assert!((report.draw_seconds.value - 2e-8).abs() < 1e-20);
+        assert!((report.integrand_seconds.value - 3e-7).abs() < 1e-19);
+        for row in &report.rows {
+            let t = row.candidates as f64 * 2e-8 + row.draws as f64 * 3e-7;
+            assert!((row.seconds.value - t).abs() < 1e-12 * t, "{row:?}");
+            assert!((row.model_seconds - t).abs() < 1e-12 * t);
+        }
+        assert!(report.model_error < 1e-9);
+        let best = report.best_row();
+        assert_eq!(
+            report.estimates_needed,
+            (best.variance.value / 1e-6).ceil() as u64
+        );
+    }
+
+    #[test]
+    fn progress_reaches_the_end() {
+        let mut clock = CostModel {
+            draw: 1e-8,
+            integrand: 1e-8,
+        };
+        let mut last = (0, 0);
+        tune(&Book::new(), &quick(), &mut clock, |done, of| {
+            last = (done, of)
+        })
+        .unwrap();
+        assert_eq!(last, (44, 44));
+    }
+
+    #[test]
+    fn wall_clock_runs() {
+        let options = TuneOptions {
+            budget: Duration::from_millis(100),
+            candidates: vec![1, 4],
+            draws: vec![1],
+            ..TuneOptions::default()
+        };
+        let report = tune(&Book::new(), &options, &mut WallClock::default(), |_, _| {}).unwrap();
+        assert_eq!(report.rows.len(), 2);
+        assert!(report.draw_seconds.value > 0.0 && report.integrand_seconds.value > 0.0);
+    }
+}
