@@ -159,10 +159,27 @@ fn bad_flags_give_one_line_and_status_2() {
         (&["tune", "--error", "-1"], "--error"),
         (&["tune", "--error", "0"], "--error"),
         (&["tune", "--integrand-cost-ns", "x"], "--integrand-cost-ns"),
-        (&["tune", "--problem", "lighting"], "--problem"),
+        (&["tune", "--problem", "nowhere"], "--problem"),
         (
             &["tune", "--plot", "/nonexistent-dir/tune.svg"],
             "--out /nonexistent-dir/tune.svg",
+        ),
+        (&["render", "--size", "0x5"], "--size"),
+        (&["render", "--size", "64"], "--size"),
+        (&["render", "--draws", "3"], "--draws"),
+        (&["render", "--lights", "0"], "--lights"),
+        (&["render", "--method", "foo"], "--method"),
+        (&["render", "--m", "-1"], "--m"),
+        (&["render", "--shadow-ray-ns", "x"], "--shadow-ray-ns"),
+        (
+            &[
+                "render",
+                "--size",
+                "8x8",
+                "--out",
+                "/nonexistent-dir/out.png",
+            ],
+            "--out",
         ),
         (&["compare", "--repeats", "0"], "--repeats"),
         (&["compare", "--repeats", "x"], "--repeats"),
@@ -268,7 +285,7 @@ fn tune_reports_its_grid_and_recommendation() {
     std::fs::create_dir_all(&dir).unwrap();
     let plot = dir.join("tune.svg");
     let plot_arg = plot.to_str().unwrap();
-    for problem in ["book", "cos_sin4"] {
+    for problem in ["book", "cos_sin4", "lighting"] {
         let report = json(&[
             "tune",
             "--problem",
@@ -302,5 +319,55 @@ fn tune_reports_its_grid_and_recommendation() {
         }
         let svg = std::fs::read_to_string(&plot).unwrap();
         assert!(svg.starts_with("<svg") && svg.contains("K = 1"));
+    }
+}
+
+/// `ris render --method all --json` renders every method at equal time and
+/// at equal shadow-ray count: the equal-count rows trace exactly light
+/// sampling's rays, and every row's MSE against the exact reference is
+/// finite. It writes the images and a reference that a second run loads.
+#[test]
+fn render_all_accounts_for_shadow_rays() {
+    let dir = std::env::temp_dir().join(format!("ris-render-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("out.png");
+    let reference = dir.join("ref.png");
+    let args = [
+        "render",
+        "--method",
+        "all",
+        "--size",
+        "16x12",
+        "--lights",
+        "16",
+        "--spp",
+        "8",
+        "--m",
+        "8",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+        "--reference",
+        reference.to_str().unwrap(),
+    ];
+    for _ in 0..2 {
+        let report = json(&args);
+        assert_eq!(report["lights"], 16);
+        let rows = report["rows"].as_array().unwrap();
+        let rays: Vec<u64> = rows
+            .iter()
+            .filter(|r| r["equal"] == "rays")
+            .map(|r| r["shadow_rays"].as_u64().unwrap())
+            .collect();
+        assert_eq!(rays.len(), 4);
+        assert!(rays.iter().all(|&r| r == 16 * 12 * 8), "{rays:?}");
+        for row in rows {
+            assert!(row["mse"].as_f64().unwrap().is_finite(), "{row}");
+            assert!(row["seconds"].as_f64().unwrap() > 0.0);
+        }
+        assert!(reference.exists());
+        for method in ["is", "ris", "ris-k", "reuse"] {
+            assert!(dir.join(format!("out-{method}.png")).exists(), "{method}");
+        }
     }
 }

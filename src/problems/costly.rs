@@ -52,7 +52,7 @@ impl<P> WithIntegrandCost<P> {
 
 /// Busy work that the compiler cannot remove: `n` dependent steps.
 #[inline(never)]
-fn spin(n: u64) -> u64 {
+pub(crate) fn spin(n: u64) -> u64 {
     let mut x = black_box(0x9e37_79b9_7f4a_7c15u64);
     for _ in 0..n {
         x = black_box(x.rotate_left(7) ^ 0x5851_f42d);
@@ -61,7 +61,7 @@ fn spin(n: u64) -> u64 {
 }
 
 /// Busy-loop iterations per nanosecond, from the best of three timings.
-fn spins_per_nanosecond() -> f64 {
+pub(crate) fn spins_per_nanosecond() -> f64 {
     let n = 1 << 20;
     (0..3)
         .map(|_| {

@@ -8,6 +8,7 @@ mod book;
 mod compare;
 mod figure;
 mod output;
+mod render;
 mod tune;
 
 use std::process::ExitCode;
@@ -32,6 +33,8 @@ enum Command {
     Compare(compare::Args),
     /// Measure the speed–accuracy trade and recommend M and K.
     Tune(tune::Args),
+    /// Render direct lighting from many lights; compare RIS with light sampling.
+    Render(render::Args),
 }
 
 fn main() -> ExitCode {
@@ -44,6 +47,7 @@ fn main() -> ExitCode {
         Command::Figure(args) => figure::run(&args),
         Command::Compare(args) => compare::run(&args),
         Command::Tune(args) => tune::run(&args),
+        Command::Render(args) => render::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

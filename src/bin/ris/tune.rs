@@ -8,6 +8,7 @@ use plotters::prelude::*;
 use ris::problems::book::Book;
 use ris::problems::cos_sin4::CosSin4;
 use ris::problems::costly::WithIntegrandCost;
+use ris::problems::lighting::{Scene, ShadingPoint};
 use ris::tune::{Interval, TuneOptions, TuneReport, WallClock, tune};
 use serde::Serialize;
 
@@ -19,12 +20,15 @@ enum ProblemName {
     /// g = cos θ + sin⁴ θ with a uniform source on [0, 2].
     #[value(name = "cos_sin4")]
     CosSin4,
+    /// The centre pixel of the lighting scene (1 000 lights): candidates
+    /// are lights, the integrand traces the shadow ray.
+    Lighting,
 }
 
 /// Flags of `ris tune`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The problem to tune (the lighting scene is not part of the crate yet).
+    /// The problem to tune.
     #[arg(long, value_enum, default_value = "book")]
     problem: ProblemName,
     /// The time to spend measuring, as `10s`, `500ms` or `2m`.
@@ -164,6 +168,19 @@ pub fn run(args: &Args) -> Result<(), String> {
                 progress,
             ),
         ),
+        ProblemName::Lighting => {
+            let scene = Scene::new(1000, args.seed);
+            let point = ShadingPoint::centre(&scene, 256, 256);
+            (
+                "lighting",
+                tune(
+                    &WithIntegrandCost::calibrated(point, cost),
+                    &options,
+                    &mut clock,
+                    progress,
+                ),
+            )
+        }
     };
     bar.finish_and_clear();
     let report = report.map_err(|e| e.to_string())?;
