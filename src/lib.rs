@@ -20,7 +20,9 @@
 //!   any thread count;
 //! - [`StratifiedRis`] and [`MisRis`]: RIS with stratified candidates and
 //!   with candidates from several sources (multiple importance sampling);
-//! - [`problems`]: integrals with known values.
+//! - [`tune`]: the speed–accuracy trade of M and K, measured on a problem;
+//! - [`problems`]: integrals with known values, and a direct-lighting
+//!   scene with many lights ([`problems::lighting`]).
 //!
 //! # Example
 //!
