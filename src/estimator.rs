@@ -398,6 +398,26 @@ impl Ris {
         }
     }
 
+    /// One estimate from a candidate set, with no support check: what the
+    /// stratified and multiple-source estimators return.
+    pub(crate) fn estimate_set<C, R>(
+        &self,
+        set: &mut C,
+        workspace: &mut Workspace<C::Sample>,
+        rng: &mut R,
+    ) -> Estimate
+    where
+        C: CandidateSet,
+        R: Rng + ?Sized,
+    {
+        let (value, invalid) = self.resample(set, workspace, rng);
+        Estimate {
+            value,
+            invalid,
+            support_violations: 0,
+        }
+    }
+
     /// One estimate from any candidate set: the resampling shared by every
     /// RIS estimator of the crate. Returns the estimate and the number of
     /// invalid weights.

@@ -175,12 +175,7 @@ impl MisRis {
             candidates: self.candidates() as f64,
             weights: self.weights,
         };
-        let (value, invalid) = self.ris.resample(&mut set, workspace, rng);
-        Estimate {
-            value,
-            invalid,
-            support_violations: 0,
-        }
+        self.ris.estimate_set(&mut set, workspace, rng)
     }
 
     /// N estimates in parallel, summarised, bit-identical on any thread

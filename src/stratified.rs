@@ -160,12 +160,7 @@ impl StratifiedRis {
             candidates: self.candidates(),
             shift,
         };
-        let (value, invalid) = self.ris.resample(&mut set, workspace, rng);
-        Estimate {
-            value,
-            invalid,
-            support_violations: 0,
-        }
+        self.ris.estimate_set(&mut set, workspace, rng)
     }
 
     /// N estimates in parallel, summarised, as [`batch::run`](crate::batch::run)

@@ -372,6 +372,22 @@ impl Scene {
         }
     }
 
+    /// Offers `m` candidate lights at `x` to `push`, each with its
+    /// `(light, target)` and resampling weight g/p.
+    fn offer<R: Rng + ?Sized>(
+        &self,
+        x: Vec3,
+        m: usize,
+        rng: &mut R,
+        mut push: impl FnMut((usize, f64), f64, &mut R),
+    ) {
+        for _ in 0..m {
+            let i = self.source.sample(rng);
+            let g = self.target(x, i);
+            push((i, g), g / self.source_probability(i), rng);
+        }
+    }
+
     /// A reservoir over `m` candidate lights at `x`, with target g.
     fn candidates<R: Rng + ?Sized>(
         &self,
@@ -380,11 +396,9 @@ impl Scene {
         rng: &mut R,
     ) -> Reservoir<(usize, f64)> {
         let mut r = Reservoir::new();
-        for _ in 0..m {
-            let i = self.source.sample(rng);
-            let g = self.target(x, i);
-            r.push((i, g), g / self.source_probability(i), rng);
-        }
+        self.offer(x, m, rng, |sample, w, rng| {
+            r.push(sample, w, rng);
+        });
         r
     }
 
@@ -407,11 +421,9 @@ impl Scene {
         rng: &mut R,
     ) -> Vec3 {
         let mut r = MultiReservoir::<(usize, f64), K>::new();
-        for _ in 0..m {
-            let i = self.source.sample(rng);
-            let g = self.target(x, i);
-            r.push((i, g), g / self.source_probability(i), rng);
-        }
+        self.offer(x, m, rng, |sample, w, rng| {
+            r.push(sample, w, rng);
+        });
         let mut sum = [0.0; 3];
         for &(i, g) in r.samples() {
             if self.visible(x, i, rays) {
