@@ -87,7 +87,10 @@ where
             // Each slot is its own reservoir, with its own u ∈ (0, 1].
             slot.restart(running, rng);
         }
-        smallest = smallest.min(slot.bound);
+        // Bounds are never NaN: a plain compare, not the NaN-aware `min`.
+        if slot.bound < smallest {
+            smallest = slot.bound;
+        }
     }
     (next, smallest, built.is_some())
 }

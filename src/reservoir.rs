@@ -501,6 +501,12 @@ pub(crate) fn contribution_weight(sum: &WeightSum, candidates: u64, target: f64)
     if !(target > 0.0) || target == f64::INFINITY || sum.scaled() == 0.0 {
         return 0.0;
     }
+    // Fast path: unscaled sum and target well inside the normal range, so
+    // M·g (M < 2⁶⁴) and the quotient neither overflow nor underflow.
+    const SAFE: core::ops::RangeInclusive<f64> = 1e-250..=1e250;
+    if sum.exponent() == 0 && SAFE.contains(&sum.scaled()) && SAFE.contains(&target) {
+        return sum.scaled() / (candidates as f64 * target);
+    }
     let (sm, se) = frexp(sum.scaled());
     let (gm, ge) = frexp(target);
     let (mm, me) = frexp(candidates as f64);

@@ -71,8 +71,13 @@ impl WeightSum {
     }
 
     /// The power of two the scaled sum is multiplied by.
+    #[inline]
     pub(crate) fn exponent(&self) -> i32 {
-        -(frexp(self.scale).1 - 1)
+        if self.scale == 1.0 {
+            0
+        } else {
+            -(frexp(self.scale).1 - 1)
+        }
     }
 
     /// The sum as one `f64`: `+inf` only when it exceeds `f64::MAX`.
