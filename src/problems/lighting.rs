@@ -325,13 +325,25 @@ impl Scene {
 
     /// The exact image (every light at every pixel), for reference.
     pub fn reference(&self, width: usize, height: usize) -> Image {
-        let rows: Vec<(Vec<Vec3>, u64)> = (0..height)
+        // The seed is unused: the exact sum draws no random numbers.
+        self.per_pixel(width, height, 0, |x, rays, _| self.exact(x, rays))
+    }
+
+    /// `shade(x, rays, rng)` at every pixel's shading point (black where
+    /// the ground is not seen), in parallel over rows, row `py` drawing
+    /// from stream `py` of `seed`, with the shadow rays summed.
+    fn per_pixel<F>(&self, width: usize, height: usize, seed: u64, shade: F) -> Image
+    where
+        F: Fn(Vec3, &mut u64, &mut Xoshiro256PlusPlus) -> Vec3 + Sync,
+    {
+        let rows: Vec<(Vec<Vec3>, u64)> = crate::batch::streams(seed, height)
             .into_par_iter()
-            .map(|py| {
+            .enumerate()
+            .map(|(py, mut rng)| {
                 let mut rays = 0;
                 let row = (0..width)
                     .map(|px| match self.shading_point(px, py, width, height) {
-                        Some(x) => self.exact(x, &mut rays),
+                        Some(x) => shade(x, &mut rays, &mut rng),
                         None => [0.0; 3],
                     })
                     .collect();
@@ -455,28 +467,13 @@ impl Scene {
         if let Method::Reuse { .. } = method {
             return self.render_reuse(method, width, height, spp, seed);
         }
-        let streams = crate::batch::streams(seed, height);
-        let rows: Vec<(Vec<Vec3>, u64)> = streams
-            .into_par_iter()
-            .enumerate()
-            .map(|(py, mut rng)| {
-                let mut rays = 0;
-                let row = (0..width)
-                    .map(|px| match self.shading_point(px, py, width, height) {
-                        Some(x) => {
-                            let mut sum = [0.0; 3];
-                            for _ in 0..spp {
-                                sum = add(sum, self.estimate(x, method, &mut rays, &mut rng));
-                            }
-                            scale(sum, 1.0 / spp as f64)
-                        }
-                        None => [0.0; 3],
-                    })
-                    .collect();
-                (row, rays)
-            })
-            .collect();
-        collect(rows, width, height)
+        self.per_pixel(width, height, seed, |x, rays, rng| {
+            let mut sum = [0.0; 3];
+            for _ in 0..spp {
+                sum = add(sum, self.estimate(x, method, rays, rng));
+            }
+            scale(sum, 1.0 / spp as f64)
+        })
     }
 
     /// RIS then one pass of spatial reuse, `spp` times.

@@ -179,10 +179,7 @@ pub fn run(args: &Args) -> Result<(), String> {
         rows,
     };
     if args.json {
-        println!(
-            "{}",
-            serde_json::to_string(&report).map_err(|e| e.to_string())?
-        );
+        super::output::print_json(&report)?;
     } else {
         print_table(&report);
     }

@@ -138,10 +138,7 @@ pub fn run(args: &Args) -> Result<(), String> {
     let svg = plot(&report)?;
     super::output::write_whole(&args.out, svg.as_bytes())?;
     if args.json {
-        println!(
-            "{}",
-            serde_json::to_string(&report).map_err(|e| e.to_string())?
-        );
+        super::output::print_json(&report)?;
     } else {
         println!(
             "law of Y for g = cos θ + sin⁴ θ, uniform p on [0, 2]; {} candidate sets per M, {BINS} bins",

@@ -3,6 +3,18 @@
 use std::fs;
 use std::path::Path;
 
+use serde::Serialize;
+
+/// Prints `report` as one line of JSON: the `--json` output of every
+/// subcommand.
+pub fn print_json(report: &impl Serialize) -> Result<(), String> {
+    println!(
+        "{}",
+        serde_json::to_string(report).map_err(|e| e.to_string())?
+    );
+    Ok(())
+}
+
 /// Fails now, rather than after a long run, if `path` cannot be written:
 /// creates and removes the temporary file that [`write_whole`] would use,
 /// and leaves nothing behind.

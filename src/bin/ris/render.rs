@@ -292,10 +292,7 @@ pub fn run(args: &Args) -> Result<(), String> {
             .collect(),
     };
     if args.json {
-        println!(
-            "{}",
-            serde_json::to_string(&report).map_err(|e| e.to_string())?
-        );
+        super::output::print_json(&report)?;
     } else {
         println!(
             "{} lights, {}x{}, +{} ns per shadow ray; reference: every light at every pixel; light sampling at {} spp sets the budgets",

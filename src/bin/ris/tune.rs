@@ -188,10 +188,7 @@ pub fn run(args: &Args) -> Result<(), String> {
         super::output::write_whole(path, plot(&report, name)?.as_bytes())?;
     }
     if args.json {
-        println!(
-            "{}",
-            serde_json::to_string(&json(&report, name)).map_err(|e| e.to_string())?
-        );
+        super::output::print_json(&json(&report, name))?;
     } else {
         print_table(&report, name, args);
     }
