@@ -171,6 +171,14 @@ fn bad_flags_give_one_line_and_status_2() {
         (&["render", "--method", "foo"], "--method"),
         (&["render", "--m", "-1"], "--m"),
         (&["render", "--shadow-ray-ns", "x"], "--shadow-ray-ns"),
+        (&["render", "--light-radius", "0.3"], "--light-radius"),
+        (&["render", "--light-radius", "-0.1"], "--light-radius"),
+        (&["render", "--light-radius", "x"], "--light-radius"),
+        (
+            &["render", "--light-radius", "0.1", "--lights", "65"],
+            "--light-radius",
+        ),
+        (&["render", "--bsdf-m", "0"], "--bsdf-m"),
         (
             &[
                 "render",
@@ -370,4 +378,59 @@ fn render_all_accounts_for_shadow_rays() {
             assert!(dir.join(format!("out-{method}.png")).exists(), "{method}");
         }
     }
+}
+
+/// With spherical lights `ris render --method all` adds the MIS row (light
+/// and BSDF candidates, balance heuristic), at equal rays tracing light
+/// sampling's rays like every other row; a cached reference is refused for
+/// another scene, with one line and status 2.
+#[test]
+fn render_all_with_spherical_lights_adds_mis() {
+    let dir = std::env::temp_dir().join(format!("ris-render-mis-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("out.png");
+    let reference = dir.join("ref.png");
+    let args = |seed: &'static str| {
+        vec![
+            "render".to_string(),
+            "--method".into(),
+            "all".into(),
+            "--size".into(),
+            "16x12".into(),
+            "--lights".into(),
+            "8".into(),
+            "--light-radius".into(),
+            "0.2".into(),
+            "--spp".into(),
+            "8".into(),
+            "--m".into(),
+            "8".into(),
+            "--bsdf-m".into(),
+            "4".into(),
+            "--seed".into(),
+            seed.into(),
+            "--json".into(),
+            "--out".into(),
+            out.to_str().unwrap().into(),
+            "--reference".into(),
+            reference.to_str().unwrap().into(),
+        ]
+    };
+    let first = args("3");
+    let report = json(&first.iter().map(String::as_str).collect::<Vec<_>>());
+    assert_eq!(report["light_radius"], 0.2);
+    let rows = report["rows"].as_array().unwrap();
+    let mis: Vec<_> = rows.iter().filter(|r| r["method"] == "mis").collect();
+    assert_eq!(mis.len(), 2, "{rows:?}");
+    for row in rows.iter().filter(|r| r["equal"] == "rays") {
+        assert_eq!(row["shadow_rays"].as_u64().unwrap(), 16 * 12 * 8, "{row}");
+    }
+    assert!(rows.iter().all(|r| r["mse"].as_f64().unwrap().is_finite()));
+    assert!(dir.join("out-mis.png").exists());
+    let other = args("4");
+    let out = ris(&other.iter().map(String::as_str).collect::<Vec<_>>());
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("another scene"), "{stderr}");
 }

@@ -20,6 +20,9 @@ enum MethodName {
     RisK,
     /// RIS then spatial reuse over neighbouring pixels.
     Reuse,
+    /// RIS over light and BSDF candidates, balance heuristic (spherical
+    /// lights: --light-radius).
+    Mis,
     /// Every method, at equal time and at equal shadow-ray count.
     All,
 }
@@ -27,15 +30,23 @@ enum MethodName {
 /// Flags of `ris render`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// L, the number of point lights.
+    /// L, the number of lights.
     #[arg(long, default_value = "1000", value_parser = super::args::positive, allow_negative_numbers = true)]
     lights: usize,
+    /// Make every light a sphere of this radius (0 to 0.25; 0 for point
+    /// lights), so that BSDF candidates can hit them; at most 64 lights.
+    #[arg(long, default_value = "0", value_parser = light_radius, allow_negative_numbers = true)]
+    light_radius: f64,
     /// The estimator, or `all` to compare them.
     #[arg(long, value_enum, default_value = "ris")]
     method: MethodName,
     /// M, candidate lights per estimate.
     #[arg(long, default_value = "32", value_parser = super::args::positive, allow_negative_numbers = true)]
     m: usize,
+    /// BSDF candidates per estimate for `mis`, beside the --m light
+    /// candidates.
+    #[arg(long, default_value = "8", value_parser = super::args::positive, allow_negative_numbers = true)]
+    bsdf_m: usize,
     /// K, draws per candidate set for `ris-k`: 1, 2, 4 or 8.
     #[arg(long, default_value = "4", value_parser = draws, allow_negative_numbers = true)]
     draws: usize,
@@ -82,6 +93,18 @@ fn nanoseconds(text: &str) -> Result<f64, String> {
     }
 }
 
+fn light_radius(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(r) if (0.0..=MAX_LIGHT_RADIUS).contains(&r) => Ok(r),
+        _ => Err(format!("must be a radius from 0 to {MAX_LIGHT_RADIUS}")),
+    }
+}
+
+/// The largest --light-radius: lights stand at least 0.3 above the ground.
+const MAX_LIGHT_RADIUS: f64 = 0.25;
+/// The most spherical lights: they are intersected one by one.
+const MAX_AREA_LIGHTS: usize = 64;
+
 fn draws(text: &str) -> Result<usize, String> {
     match text.trim().parse::<usize>() {
         Ok(k @ (1 | 2 | 4 | 8)) => Ok(k),
@@ -121,6 +144,7 @@ struct Row {
 #[derive(Debug, Serialize)]
 struct Report {
     lights: usize,
+    light_radius: f64,
     rows: Vec<Row>,
 }
 
@@ -132,6 +156,11 @@ impl Args {
             MethodName::RisK => Method::RisK {
                 candidates: self.m,
                 draws: self.draws,
+            },
+            MethodName::Mis => Method::Mis {
+                light_candidates: self.m,
+                bsdf_candidates: self.bsdf_m,
+                weights: ris::MisWeights::Balance,
             },
             MethodName::Reuse | MethodName::All => Method::Reuse {
                 candidates: self.m,
@@ -149,6 +178,7 @@ fn label(name: MethodName, biased: bool) -> &'static str {
         (MethodName::Is, _) => "is",
         (MethodName::Ris, _) => "ris",
         (MethodName::RisK, _) => "ris-k",
+        (MethodName::Mis, _) => "mis",
         (MethodName::Reuse | MethodName::All, false) => "reuse",
         (MethodName::Reuse | MethodName::All, true) => "reuse-biased",
     }
@@ -172,8 +202,15 @@ pub fn run(args: &Args) -> Result<(), String> {
     if !(args.radius >= 0.0 && args.radius.is_finite()) {
         return Err("--radius must be a number of pixels, 0 or more".into());
     }
+    if args.light_radius > 0.0 && args.lights > MAX_AREA_LIGHTS {
+        return Err(format!(
+            "--light-radius needs --lights {MAX_AREA_LIGHTS} or fewer: spherical lights are intersected one by one"
+        ));
+    }
     super::output::check_writable(&args.out)?;
-    let scene = Scene::new(args.lights, args.seed).with_shadow_ray_cost(args.shadow_ray_ns);
+    let scene = Scene::new(args.lights, args.seed)
+        .with_light_radius(args.light_radius)
+        .with_shadow_ray_cost(args.shadow_ray_ns);
     if args.method != MethodName::All {
         let (image, seconds) = timed(
             &scene,
@@ -200,12 +237,16 @@ pub fn run(args: &Args) -> Result<(), String> {
         &beside(&args.out, "reference"),
         &encode_8bit(&reference, exposure)?,
     )?;
-    let names = [
+    let mut names = vec![
         MethodName::Is,
         MethodName::Ris,
         MethodName::RisK,
         MethodName::Reuse,
     ];
+    // BSDF candidates never meet a point light.
+    if scene.has_area_lights() {
+        names.push(MethodName::Mis);
+    }
     let bar = ProgressBar::new(2 * names.len() as u64);
     bar.set_style(
         ProgressStyle::with_template("rendering {bar:40} {pos}/{len}")
@@ -277,6 +318,7 @@ pub fn run(args: &Args) -> Result<(), String> {
         / (3 * reference.pixels.len()) as f64;
     let report = Report {
         lights: args.lights,
+        light_radius: args.light_radius,
         rows: rows
             .iter()
             .map(|&(name, equal, spp, seconds, shadow_rays, mse)| Row {
@@ -294,8 +336,16 @@ pub fn run(args: &Args) -> Result<(), String> {
     if args.json {
         super::output::print_json(&report)?;
     } else {
+        let (kind, reference) = if scene.has_area_lights() {
+            (
+                format!("spherical lights of radius {}", args.light_radius),
+                "exact where unoccluded, 16x16 strata per penumbra",
+            )
+        } else {
+            ("point lights".to_string(), "every light at every pixel")
+        };
         println!(
-            "{} lights, {}x{}, +{} ns per shadow ray; reference: every light at every pixel; light sampling at {} spp sets the budgets",
+            "{} {kind}, {}x{}, +{} ns per shadow ray; reference: {reference}; light sampling at {} spp sets the budgets",
             args.lights, args.size.0, args.size.1, args.shadow_ray_ns, args.spp
         );
         println!(
@@ -328,20 +378,36 @@ fn reference(scene: &Scene, args: &Args) -> Result<Image, String> {
     if let Some(path) = &args.reference
         && path.exists()
     {
-        let image = decode_16bit(path)?;
+        let (image, made_for) = decode_16bit(path)?;
         if (image.width, image.height) != (w, h) {
             return Err(format!(
                 "--reference {}: its size differs from --size",
                 path.display()
             ));
         }
+        if made_for != scene_key(args) {
+            return Err(format!(
+                "--reference {}: made for another scene ({made_for}), not {}",
+                path.display(),
+                scene_key(args)
+            ));
+        }
         return Ok(image);
     }
     let image = scene.reference(w, h);
     if let Some(path) = &args.reference {
-        super::output::write_whole(path, &encode_16bit(&image)?)?;
+        super::output::write_whole(path, &encode_16bit(&image, &scene_key(args))?)?;
     }
     Ok(image)
+}
+
+/// What a reference depends on besides its size: the lights' number,
+/// radius and placement.
+fn scene_key(args: &Args) -> String {
+    format!(
+        "lights={} light-radius={} seed={}",
+        args.lights, args.light_radius, args.seed
+    )
 }
 
 /// The exposure that maps an image's mean luminance to mid-grey.
@@ -366,9 +432,9 @@ fn encode_8bit(image: &Image, exposure: f64) -> Result<Vec<u8>, String> {
     encode(image.width, image.height, png::BitDepth::Eight, &data, None)
 }
 
-/// 16-bit linear PNG with its scale in a text chunk: a reference that can
-/// be read back to 1/65535 of its brightest pixel.
-fn encode_16bit(image: &Image) -> Result<Vec<u8>, String> {
+/// 16-bit linear PNG with its scale and its scene in text chunks: a
+/// reference that can be read back to 1/65535 of its brightest pixel.
+fn encode_16bit(image: &Image, scene: &str) -> Result<Vec<u8>, String> {
     let top = image
         .pixels
         .iter()
@@ -386,7 +452,7 @@ fn encode_16bit(image: &Image) -> Result<Vec<u8>, String> {
         image.height,
         png::BitDepth::Sixteen,
         &data,
-        Some(top),
+        Some((top, scene)),
     )
 }
 
@@ -395,16 +461,19 @@ fn encode(
     height: usize,
     depth: png::BitDepth,
     data: &[u8],
-    top: Option<f64>,
+    reference: Option<(f64, &str)>,
 ) -> Result<Vec<u8>, String> {
     let mut bytes = Vec::new();
     {
         let mut encoder = png::Encoder::new(&mut bytes, width as u32, height as u32);
         encoder.set_color(png::ColorType::Rgb);
         encoder.set_depth(depth);
-        if let Some(top) = top {
+        if let Some((top, scene)) = reference {
             encoder
                 .add_text_chunk("ris-scale".into(), format!("{top:e}"))
+                .map_err(|e| e.to_string())?;
+            encoder
+                .add_text_chunk("ris-scene".into(), scene.into())
                 .map_err(|e| e.to_string())?;
         }
         let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
@@ -413,7 +482,8 @@ fn encode(
     Ok(bytes)
 }
 
-fn decode_16bit(path: &Path) -> Result<Image, String> {
+/// A reference and the scene it was made for.
+fn decode_16bit(path: &Path) -> Result<(Image, String), String> {
     let error = |e: &dyn std::fmt::Display| format!("--reference {}: {e}", path.display());
     let file = File::open(path).map_err(|e| error(&e))?;
     let mut reader = png::Decoder::new(std::io::BufReader::new(file))
@@ -426,6 +496,13 @@ fn decode_16bit(path: &Path) -> Result<Image, String> {
         .find(|t| t.keyword == "ris-scale")
         .and_then(|t| t.text.parse().ok())
         .ok_or_else(|| error(&"not a reference written by ris render"))?;
+    let scene = reader
+        .info()
+        .uncompressed_latin1_text
+        .iter()
+        .find(|t| t.keyword == "ris-scene")
+        .map(|t| t.text.clone())
+        .ok_or_else(|| error(&"a reference without its scene: delete it to render it anew"))?;
     let (width, height) = (reader.info().width as usize, reader.info().height as usize);
     let mut data = vec![
         0;
@@ -442,10 +519,13 @@ fn decode_16bit(path: &Path) -> Result<Image, String> {
             [c(0), c(1), c(2)]
         })
         .collect();
-    Ok(Image {
-        width,
-        height,
-        pixels,
-        shadow_rays: 0,
-    })
+    Ok((
+        Image {
+            width,
+            height,
+            pixels,
+            shadow_rays: 0,
+        },
+        scene,
+    ))
 }

@@ -1,0 +1,48 @@
+//! Direct lighting from many lights: a small demonstration scene for RIS
+//! in a renderer.
+//!
+//! - [`Scene`]: a ground plane, sphere occluders and L lights, points or
+//!   small emitting spheres;
+//! - [`Method`]: how a pixel estimates its direct light (light sampling,
+//!   RIS, RIS with K draws, spatial reuse, light + BSDF candidates under
+//!   MIS), and [`Scene::render`];
+//! - [`ShadingPoint`]: one pixel's lighting as a [`Problem`](crate::Problem)
+//!   and as [`Sources`](crate::Sources), for the tuner and the estimators.
+
+mod light;
+mod point;
+mod render;
+mod scene;
+
+pub use light::{Light, LightPoint};
+pub use point::ShadingPoint;
+pub use render::Method;
+pub use scene::{Image, Scene, Sphere};
+
+/// A 3-vector: a point, a direction or an RGB colour.
+pub type Vec3 = [f64; 3];
+
+fn sub(a: Vec3, b: Vec3) -> Vec3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn dot(a: Vec3, b: Vec3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn scale(a: Vec3, s: f64) -> Vec3 {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+
+fn add(a: Vec3, b: Vec3) -> Vec3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+fn normalize(a: Vec3) -> Vec3 {
+    scale(a, 1.0 / dot(a, a).sqrt())
+}
+
+/// Rec. 709 luminance, the scalar target of RIS.
+pub fn luminance(c: Vec3) -> f64 {
+    0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
+}

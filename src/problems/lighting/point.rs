@@ -1,0 +1,141 @@
+//! One shading point of the scene as a problem for the estimators.
+
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use super::{LightPoint, Scene, Vec3, luminance};
+
+/// Strata per side of a partially occluded spherical light in
+/// [`ShadingPoint::exact`]: 4096 cells, one shading point.
+const EXACT_STRATA: usize = 64;
+
+/// One shading point of the scene as a [`Problem`](crate::Problem): the
+/// sample is a point of a light drawn by light sampling, the target its
+/// unshadowed luminance, and the integrand its luminance with visibility
+/// (the shadow ray), so that the tuner and the estimators can work on the
+/// lighting problem of a single pixel.
+///
+/// It is also [`Sources`](crate::Sources): source 0 is light sampling,
+/// source 1 BSDF sampling, whose sample is `None` when its direction meets
+/// no light (target 0), so that [`MisRis`](crate::MisRis) runs on it.
+///
+/// # Example
+///
+/// ```
+/// use ris::problems::lighting::{Scene, ShadingPoint};
+/// use ris::{Estimator, MisRis, MisWeights, Ris};
+///
+/// let scene = Scene::new(100, 1);
+/// let point = ShadingPoint::centre(&scene, 64, 64);
+/// let s = Ris::new(8, 1)?.run(&point, 20_000, 2)?;
+/// assert!(s.deviation(point.exact()).unwrap() < 5.0);
+///
+/// let scene = Scene::new(8, 1).with_light_radius(0.2);
+/// let point = ShadingPoint::centre(&scene, 64, 64);
+/// let s = MisRis::new(&[4, 4], 1, MisWeights::Balance)?.run(&point, 20_000, 2)?;
+/// assert!(s.deviation(point.exact()).unwrap() < 5.0);
+/// # Ok::<(), ris::ParamError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct ShadingPoint<'a> {
+    scene: &'a Scene,
+    point: Vec3,
+}
+
+impl<'a> ShadingPoint<'a> {
+    /// The point seen through the centre of a `width × height` image.
+    ///
+    /// # Panics
+    ///
+    /// Never for the scene's camera, which sees the ground at the centre.
+    pub fn centre(scene: &'a Scene, width: usize, height: usize) -> ShadingPoint<'a> {
+        let point = scene
+            .shading_point(width / 2, height / 2, width, height)
+            .expect("the camera sees the ground at the image centre");
+        ShadingPoint { scene, point }
+    }
+
+    /// The shading point seen through pixel (px, py), if the camera sees
+    /// the ground there.
+    pub fn at(
+        scene: &'a Scene,
+        (px, py): (usize, usize),
+        (width, height): (usize, usize),
+    ) -> Option<ShadingPoint<'a>> {
+        let point = scene.shading_point(px, py, width, height)?;
+        Some(ShadingPoint { scene, point })
+    }
+
+    /// The luminance of the direct light here: exact for point lights and
+    /// for unoccluded spheres, else a stratified estimate over 64 × 64
+    /// cells per partially occluded sphere (see
+    /// [`Scene::direct_light`]), deterministic.
+    pub fn exact(&self) -> f64 {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(0x0065_7861_6374);
+        luminance(
+            self.scene
+                .direct_light(self.point, EXACT_STRATA, &mut 0, &mut rng),
+        )
+    }
+
+    fn integrand_at(&self, y: &LightPoint) -> f64 {
+        if self.scene.visible(self.point, y, &mut 0) {
+            self.scene.target(self.point, y)
+        } else {
+            0.0
+        }
+    }
+}
+
+impl crate::Problem for ShadingPoint<'_> {
+    type Sample = LightPoint;
+
+    fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> crate::Candidate<LightPoint> {
+        let y = self.scene.sample_light(self.point, rng);
+        crate::Candidate {
+            sample: y,
+            pdf: self.scene.light_pdf(self.point, &y),
+        }
+    }
+
+    fn target(&self, y: &LightPoint) -> f64 {
+        self.scene.target(self.point, y)
+    }
+
+    fn integrand(&self, y: &LightPoint) -> f64 {
+        self.integrand_at(y)
+    }
+}
+
+impl crate::Sources for ShadingPoint<'_> {
+    type Sample = Option<LightPoint>;
+
+    fn sources(&self) -> usize {
+        2
+    }
+
+    fn draw_from<R: Rng + ?Sized>(&self, source: usize, rng: &mut R) -> Option<LightPoint> {
+        match source {
+            0 => Some(self.scene.sample_light(self.point, rng)),
+            _ => self.scene.sample_bsdf(self.point, rng),
+        }
+    }
+
+    fn pdf(&self, source: usize, y: &Option<LightPoint>) -> f64 {
+        match (source, y) {
+            // A miss is BSDF sampling's own outcome, with target 0: any
+            // positive density keeps its weight 0 rather than 0/0.
+            (_, None) => 1.0,
+            (0, Some(y)) => self.scene.light_pdf(self.point, y),
+            (_, Some(y)) => self.scene.bsdf_pdf(self.point, y),
+        }
+    }
+
+    fn target(&self, y: &Option<LightPoint>) -> f64 {
+        y.as_ref().map_or(0.0, |y| self.scene.target(self.point, y))
+    }
+
+    fn integrand(&self, y: &Option<LightPoint>) -> f64 {
+        y.as_ref().map_or(0.0, |y| self.integrand_at(y))
+    }
+}

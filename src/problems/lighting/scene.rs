@@ -1,0 +1,512 @@
+//! The scene: ground, occluders, lights, and the geometry the estimators
+//! query.
+
+use std::f64::consts::PI;
+
+use rand::{Rng, RngExt, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rayon::prelude::*;
+
+use super::light::{Cone, cosine_direction, first_hit};
+use super::{Light, LightPoint, Vec3, add, dot, luminance, scale, sub};
+use crate::cdf::AliasTable;
+
+/// A sphere that casts shadows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sphere {
+    /// Its centre.
+    pub centre: Vec3,
+    /// Its radius.
+    pub radius: f64,
+}
+
+/// The scene: a Lambertian ground plane z = 0 seen by a pinhole camera from
+/// above at an angle, sphere occluders, and L lights with seeded random
+/// positions, colours and powers spanning three orders of magnitude:
+/// points, or spheres of one radius ([`Scene::with_light_radius`]).
+///
+/// At a shading point x, a point `y` on light `i` contributes, per unit of
+/// the light's measure (a count for point lights, area for spheres),
+///
+/// - point light: `f = (ρ/π) · I_i · cos θ_x / d² · V(x, y)`;
+/// - sphere: `f = (ρ/π) · L_i · cos θ_x cos θ_y / d² · V(x, y)`, θ_y at the
+///   sphere's surface, `L_i = I_i / (π r²)`.
+///
+/// The RIS target g is the luminance of the unshadowed part, cheap to
+/// evaluate; the visibility V is a shadow ray against the occluders (and
+/// the other lights, when they are spheres), traced only for selected
+/// samples and counted.
+///
+/// Two sources draw candidates ([`sample_light`](Self::sample_light),
+/// [`sample_bsdf`](Self::sample_bsdf)), each with its density in the same
+/// measure:
+///
+/// - **light sampling** picks a light in proportion to its power with an
+///   [`AliasTable`], then, for a sphere, a point uniform in the solid angle
+///   Ω it subtends: `p_L(y) = P(i) · cos θ_y / (Ω d²)`;
+/// - **BSDF sampling** draws a cosine-distributed direction and takes the
+///   first light it meets: `p_B(y) = (cos θ_x / π) · cos θ_y / d²`. It
+///   never meets a point light.
+///
+/// # Example
+///
+/// ```
+/// use ris::problems::lighting::{Method, Scene};
+///
+/// let scene = Scene::new(16, 1);
+/// let image = scene.render(Method::Ris { candidates: 8 }, 8, 8, 1, 2);
+/// assert_eq!(image.shadow_rays, 64);
+/// assert!(image.pixels.iter().all(|p| p.iter().all(|c| c.is_finite() && *c >= 0.0)));
+/// ```
+#[derive(Debug, Clone)]
+pub struct Scene {
+    lights: Vec<Light>,
+    pub(super) source: AliasTable,
+    spheres: Vec<Sphere>,
+    albedo: f64,
+    /// Busy-loop iterations per shadow ray: stands in for the cost of
+    /// tracing against real geometry.
+    shadow_spins: u64,
+}
+
+/// A rendered image: linear RGB per pixel, row by row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Image {
+    /// Its width in pixels.
+    pub width: usize,
+    /// Its height in pixels.
+    pub height: usize,
+    /// Linear RGB radiance, row-major.
+    pub pixels: Vec<Vec3>,
+    /// Shadow rays traced.
+    pub shadow_rays: u64,
+}
+
+impl Image {
+    /// The mean squared error against `reference`, over pixels and
+    /// channels.
+    ///
+    /// # Panics
+    ///
+    /// When the sizes differ.
+    pub fn mse(&self, reference: &Image) -> f64 {
+        assert_eq!(self.pixels.len(), reference.pixels.len(), "same size");
+        let sum: f64 = self
+            .pixels
+            .iter()
+            .zip(&reference.pixels)
+            .map(|(a, b)| (0..3).map(|c| (a[c] - b[c]).powi(2)).sum::<f64>())
+            .sum();
+        sum / (3 * self.pixels.len()) as f64
+    }
+}
+
+/// The camera: a pinhole at `EYE` looking at the origin.
+const EYE: Vec3 = [0.0, -7.0, 5.0];
+/// Half the field of view's tangent.
+const HALF_FOV_TAN: f64 = 0.45;
+/// The lowest a light's centre is placed; spherical lights stay below this
+/// radius so that they never touch the ground.
+const LOWEST_LIGHT: f64 = 0.3;
+/// Strata per side of a partially occluded spherical light in
+/// [`Scene::reference`].
+const REFERENCE_STRATA: usize = 16;
+/// The seed of the reference's jitter, apart from any render's.
+const REFERENCE_SEED: u64 = 0x7265_6665_7265_6e63;
+
+impl Scene {
+    /// The scene with `lights` point lights placed by `seed`.
+    pub fn new(lights: usize, seed: u64) -> Scene {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let lights: Vec<Light> = (0..lights.max(1))
+            .map(|_| {
+                let position = [
+                    rng.random_range(-6.0..6.0),
+                    rng.random_range(-4.0..6.0),
+                    rng.random_range(LOWEST_LIGHT..3.0),
+                ];
+                // Powers log-uniform over three orders of magnitude.
+                let power = 10f64.powf(rng.random_range(0.0..3.0));
+                let hue: Vec3 = [
+                    rng.random_range(0.2..1.0),
+                    rng.random_range(0.2..1.0),
+                    rng.random_range(0.2..1.0),
+                ];
+                let unit = scale(hue, 1.0 / luminance(hue));
+                let intensity = scale(unit, power / (4.0 * PI));
+                Light {
+                    position,
+                    intensity,
+                    power,
+                    radius: 0.0,
+                }
+            })
+            .collect();
+        let powers: Vec<f64> = lights.iter().map(|l| l.power).collect();
+        let source = AliasTable::new(&powers).expect("powers are positive");
+        let spheres = [
+            ([-1.5, 0.5, 0.8], 0.8),
+            ([1.2, -0.5, 0.6], 0.6),
+            ([0.3, 2.0, 1.0], 1.0),
+            ([2.8, 1.8, 0.5], 0.5),
+            ([-3.0, -1.5, 0.4], 0.4),
+        ]
+        .map(|(centre, radius)| Sphere { centre, radius })
+        .to_vec();
+        Scene {
+            lights,
+            source,
+            spheres,
+            albedo: 0.8,
+            shadow_spins: 0,
+        }
+    }
+
+    /// The same scene with every light a sphere of `radius` (0 for point
+    /// lights) at the same place, with the same intensity: its radiance is
+    /// `I / (π r²)`. Spheres light the ground as the points do where
+    /// nothing occludes them, but their shadows have penumbrae, and a
+    /// cosine-sampled direction can hit them, so that BSDF sampling
+    /// becomes a second source of candidates ([`Method::Mis`]).
+    ///
+    /// Spherical lights are intersected one by one, with no acceleration
+    /// structure: BSDF candidates and shadow rays cost O(L). They are meant
+    /// for tens of lights.
+    ///
+    /// [`Method::Mis`]: super::Method::Mis
+    ///
+    /// # Panics
+    ///
+    /// Unless `0 ≤ radius < 0.3`, the height of the lowest light, so that
+    /// no light reaches the ground.
+    pub fn with_light_radius(mut self, radius: f64) -> Scene {
+        // `contains` is false for NaN too.
+        assert!(
+            (0.0..LOWEST_LIGHT).contains(&radius),
+            "a light's radius must be in [0, {LOWEST_LIGHT}): {radius}"
+        );
+        for light in &mut self.lights {
+            light.radius = radius;
+        }
+        self
+    }
+
+    /// The same scene with about `nanoseconds` of busy work added to every
+    /// shadow ray, calibrated once on this machine: a stand-in for tracing
+    /// against millions of triangles, where a shadow ray costs far more
+    /// than a candidate light.
+    pub fn with_shadow_ray_cost(self, nanoseconds: f64) -> Scene {
+        let spins =
+            (nanoseconds.max(0.0) * crate::problems::costly::spins_per_nanosecond()).round() as u64;
+        Scene {
+            shadow_spins: spins,
+            ..self
+        }
+    }
+
+    /// The lights.
+    pub fn lights(&self) -> &[Light] {
+        &self.lights
+    }
+
+    /// Whether the lights are spheres rather than points.
+    pub fn has_area_lights(&self) -> bool {
+        self.lights[0].radius > 0.0
+    }
+
+    /// The point of the ground plane seen through the centre of pixel
+    /// (px, py), or `None` where the ray misses it.
+    pub fn shading_point(&self, px: usize, py: usize, width: usize, height: usize) -> Option<Vec3> {
+        let aspect = width as f64 / height as f64;
+        let sx = ((px as f64 + 0.5) / width as f64 * 2.0 - 1.0) * HALF_FOV_TAN * aspect;
+        let sy = (1.0 - (py as f64 + 0.5) / height as f64 * 2.0) * HALF_FOV_TAN;
+        // Camera frame: forward towards the origin, right along +x, up.
+        let forward = scale(sub([0.0; 3], EYE), 1.0 / dot(EYE, EYE).sqrt());
+        let right = [1.0, 0.0, 0.0];
+        let up = [0.0, -forward[2], forward[1]];
+        let dir = add(add(forward, scale(right, sx)), scale(up, sy));
+        if dir[2] >= 0.0 {
+            return None;
+        }
+        let t = -EYE[2] / dir[2];
+        Some(add(EYE, scale(dir, t)))
+    }
+
+    /// The cone light `light`'s sphere subtends from a shading point.
+    fn cone(&self, x: Vec3, light: usize) -> Cone {
+        self.lights[light]
+            .cone(x)
+            .expect("shading points lie on the ground, outside every light")
+    }
+
+    /// Light sampling: a light in proportion to its power and, for a
+    /// sphere, a point uniform in the solid angle it subtends from `x`.
+    /// Draws one alias-table sample, plus two uniforms for a sphere.
+    pub fn sample_light<R: Rng + ?Sized>(&self, x: Vec3, rng: &mut R) -> LightPoint {
+        let i = self.source.sample(rng);
+        let light = &self.lights[i];
+        if light.radius == 0.0 {
+            return LightPoint {
+                light: i,
+                point: light.position,
+            };
+        }
+        let cone = self.cone(x, i);
+        let u = [rng.random::<f64>(), rng.random::<f64>()];
+        LightPoint {
+            light: i,
+            point: light.sample_cone(&cone, u),
+        }
+    }
+
+    /// BSDF sampling: a cosine-distributed direction about the ground's
+    /// normal and the first light it meets, ignoring the occluders; `None`
+    /// when it meets none (always, for point lights). Draws two uniforms.
+    pub fn sample_bsdf<R: Rng + ?Sized>(&self, x: Vec3, rng: &mut R) -> Option<LightPoint> {
+        let u = [rng.random::<f64>(), rng.random::<f64>()];
+        if !self.has_area_lights() {
+            return None;
+        }
+        let direction = cosine_direction(u);
+        let (light, t) = self
+            .lights
+            .iter()
+            .enumerate()
+            .filter_map(|(i, l)| l.hit(x, direction).map(|t| (i, t)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))?;
+        Some(LightPoint {
+            light,
+            point: add(x, scale(direction, t)),
+        })
+    }
+
+    /// The density of light sampling at `y`, seen from `x`: `P(i)` for a
+    /// point light; `P(i) · cos θ_y / (Ω d²)` per unit area for a sphere,
+    /// 0 where `x` does not see `y`.
+    pub fn light_pdf(&self, x: Vec3, y: &LightPoint) -> f64 {
+        let light = &self.lights[y.light];
+        let p = self.source.probability(y.light);
+        if light.radius == 0.0 {
+            return p;
+        }
+        let cos_y = light.cos_at(y.point, x);
+        if !(cos_y > 0.0) {
+            return 0.0;
+        }
+        let to = sub(y.point, x);
+        p * cos_y / (self.cone(x, y.light).solid_angle() * dot(to, to))
+    }
+
+    /// The density of BSDF sampling at `y`, seen from `x`, per unit area:
+    /// `(cos θ_x / π) · cos θ_y / d²`; 0 for point lights and where `x`
+    /// does not see `y`. It does not check that `y` is the first light on
+    /// its ray: where another light hides it, the integrand is 0 (the
+    /// lights occlude each other), which is all that the MIS weights need.
+    pub fn bsdf_pdf(&self, x: Vec3, y: &LightPoint) -> f64 {
+        let light = &self.lights[y.light];
+        if light.radius == 0.0 {
+            return 0.0;
+        }
+        let (cos_x, cos_y, d2) = self.cosines(x, light, y.point);
+        if !(cos_x > 0.0 && cos_y > 0.0) {
+            return 0.0;
+        }
+        cos_x / PI * cos_y / d2
+    }
+
+    /// cos θ_x, cos θ_y and d² between `x` and a point `y` of a sphere.
+    fn cosines(&self, x: Vec3, light: &Light, y: Vec3) -> (f64, f64, f64) {
+        let to = sub(y, x);
+        let d2 = dot(to, to);
+        (to[2] / d2.sqrt(), light.cos_at(y, x), d2)
+    }
+
+    /// The unshadowed contribution of `y` at `x`, RGB, per unit of the
+    /// light's measure (see the type's docs).
+    pub fn unshadowed(&self, x: Vec3, y: &LightPoint) -> Vec3 {
+        let light = &self.lights[y.light];
+        if light.radius == 0.0 {
+            let d = sub(light.position, x);
+            let d2 = dot(d, d);
+            let cos = d[2] / d2.sqrt();
+            if !(cos > 0.0) {
+                return [0.0; 3];
+            }
+            return scale(light.intensity, self.albedo / PI * cos / d2);
+        }
+        let (cos_x, cos_y, d2) = self.cosines(x, light, y.point);
+        if !(cos_x > 0.0 && cos_y > 0.0) {
+            return [0.0; 3];
+        }
+        scale(light.radiance(), self.albedo / PI * cos_x * cos_y / d2)
+    }
+
+    /// g: the luminance of the unshadowed contribution.
+    pub fn target(&self, x: Vec3, y: &LightPoint) -> f64 {
+        luminance(self.unshadowed(x, y))
+    }
+
+    /// The probability with which the source picks light `i`.
+    pub fn source_probability(&self, i: usize) -> f64 {
+        self.source.probability(i)
+    }
+
+    /// Whether `x` sees `y`: one shadow ray against the occluders (and the
+    /// other lights, when they are spheres), counted in `rays`.
+    pub fn visible(&self, x: Vec3, y: &LightPoint, rays: &mut u64) -> bool {
+        *rays += 1;
+        if self.shadow_spins > 0 {
+            std::hint::black_box(crate::problems::costly::spin(self.shadow_spins));
+        }
+        let to = sub(y.point, x);
+        let length = dot(to, to).sqrt();
+        let dir = scale(to, 1.0 / length);
+        let blocks = |centre: Vec3, radius: f64| {
+            first_hit(x, dir, centre, radius).is_some_and(|t| t < length)
+        };
+        if self.spheres.iter().any(|s| blocks(s.centre, s.radius)) {
+            return false;
+        }
+        // Points cannot occlude; spheres occlude each other, but y's own
+        // sphere does not, x seeing y (cos θ_y > 0) being what makes y a
+        // point of its visible cap.
+        !self.has_area_lights()
+            || !self
+                .lights
+                .iter()
+                .enumerate()
+                .any(|(i, l)| i != y.light && blocks(l.position, l.radius))
+    }
+
+    /// The direct light at `x`, for reference: the exact sum over point
+    /// lights; for a sphere, the exact `(ρ/π) I cos α / d²` when it lies
+    /// above the horizon and no occluder or other light can block any of
+    /// it, else a stratified estimate over `strata × strata` jittered
+    /// cells of its cone, `(ρ/π) L Ω ⟨cos θ_x V⟩`, unbiased, whose error
+    /// comes only from penumbrae.
+    pub fn direct_light<R: Rng + ?Sized>(
+        &self,
+        x: Vec3,
+        strata: usize,
+        rays: &mut u64,
+        rng: &mut R,
+    ) -> Vec3 {
+        let mut total = [0.0; 3];
+        for (i, light) in self.lights.iter().enumerate() {
+            if light.radius == 0.0 {
+                let y = LightPoint {
+                    light: i,
+                    point: light.position,
+                };
+                if self.visible(x, &y, rays) {
+                    total = add(total, self.unshadowed(x, &y));
+                }
+                continue;
+            }
+            let cone = self.cone(x, i);
+            if light.position[2] - x[2] > light.radius && !self.may_block(x, i, &cone) {
+                let cos_alpha = cone.axis[2];
+                let c = self.albedo / PI * cos_alpha / (cone.distance * cone.distance);
+                total = add(total, scale(light.intensity, c));
+                continue;
+            }
+            let n = strata.max(1);
+            let mut sum = 0.0;
+            for a in 0..n {
+                for b in 0..n {
+                    let u = [
+                        (a as f64 + rng.random::<f64>()) / n as f64,
+                        (b as f64 + rng.random::<f64>()) / n as f64,
+                    ];
+                    let y = LightPoint {
+                        light: i,
+                        point: light.sample_cone(&cone, u),
+                    };
+                    let cos_x = sub(y.point, x)[2] / dot(sub(y.point, x), sub(y.point, x)).sqrt();
+                    if cos_x > 0.0 && self.visible(x, &y, rays) {
+                        sum += cos_x;
+                    }
+                }
+            }
+            let c = self.albedo / PI * cone.solid_angle() * sum / (n * n) as f64;
+            total = add(total, scale(light.radiance(), c));
+        }
+        total
+    }
+
+    /// Whether an occluder or another light may block part of light `i`'s
+    /// cone from `x`: a conservative test of the blockers' own cones.
+    fn may_block(&self, x: Vec3, i: usize, cone: &Cone) -> bool {
+        let light_angle = cone.sin_max.asin();
+        let overlaps = |centre: Vec3, radius: f64| {
+            let to = sub(centre, x);
+            let d = dot(to, to).sqrt();
+            if d <= radius {
+                return true;
+            }
+            // Wholly beyond the light's centre, so beyond its visible cap.
+            if d - radius >= cone.distance {
+                return false;
+            }
+            let between = (dot(to, cone.axis) / d).clamp(-1.0, 1.0).acos();
+            between < light_angle + (radius / d).asin() + 1e-9
+        };
+        self.spheres.iter().any(|s| overlaps(s.centre, s.radius))
+            || self
+                .lights
+                .iter()
+                .enumerate()
+                .any(|(j, l)| j != i && overlaps(l.position, l.radius))
+    }
+
+    /// The reference image: [`direct_light`](Self::direct_light) at every
+    /// pixel, with 16 × 16 strata per partially occluded spherical light;
+    /// exact for point lights.
+    pub fn reference(&self, width: usize, height: usize) -> Image {
+        self.reference_with_strata(width, height, REFERENCE_STRATA)
+    }
+
+    /// The reference image with `strata × strata` cells per partially
+    /// occluded spherical light, its jitter from a stream apart from any
+    /// render's.
+    pub fn reference_with_strata(&self, width: usize, height: usize, strata: usize) -> Image {
+        self.per_pixel(width, height, REFERENCE_SEED, |x, rays, rng| {
+            self.direct_light(x, strata, rays, rng)
+        })
+    }
+
+    /// `shade(x, rays, rng)` at every pixel's shading point (black where
+    /// the ground is not seen), in parallel over rows, row `py` drawing
+    /// from stream `py` of `seed`, with the shadow rays summed.
+    pub(super) fn per_pixel<F>(&self, width: usize, height: usize, seed: u64, shade: F) -> Image
+    where
+        F: Fn(Vec3, &mut u64, &mut Xoshiro256PlusPlus) -> Vec3 + Sync,
+    {
+        let rows: Vec<(Vec<Vec3>, u64)> = crate::batch::streams(seed, height)
+            .into_par_iter()
+            .enumerate()
+            .map(|(py, mut rng)| {
+                let mut rays = 0;
+                let row = (0..width)
+                    .map(|px| match self.shading_point(px, py, width, height) {
+                        Some(x) => shade(x, &mut rays, &mut rng),
+                        None => [0.0; 3],
+                    })
+                    .collect();
+                (row, rays)
+            })
+            .collect();
+        collect(rows, width, height)
+    }
+}
+
+/// Rows of pixels with their shadow rays, as one image.
+pub(super) fn collect(rows: Vec<(Vec<Vec3>, u64)>, width: usize, height: usize) -> Image {
+    let shadow_rays = rows.iter().map(|(_, r)| r).sum();
+    Image {
+        width,
+        height,
+        pixels: rows.into_iter().flat_map(|(row, _)| row).collect(),
+        shadow_rays,
+    }
+}
