@@ -17,6 +17,8 @@ pub struct Work {
     pub draws: u64,
     /// Integrand evaluations.
     pub integrands: u64,
+    /// Estimates made (0 for a batch of integrand calls alone).
+    pub estimates: u64,
 }
 
 /// How the tuner reads time: the wall clock, or, for tests and what-if
@@ -56,7 +58,7 @@ impl Stopwatch for WallClock {
 
 /// A clock that charges `draw` seconds per candidate and `integrand`
 /// seconds per integrand evaluation: `T = draws·T_X + integrands·T_Y`
-/// exactly. It makes the tuner deterministic, and answers "what if the
+/// exactly (estimates themselves are free). It makes the tuner deterministic, and answers "what if the
 /// integrand cost 100 times more?".
 ///
 /// # Example
@@ -66,7 +68,8 @@ impl Stopwatch for WallClock {
 ///
 /// let mut clock = CostModel { draw: 1e-8, integrand: 1e-6 };
 /// clock.start();
-/// assert_eq!(clock.seconds(Work { draws: 100, integrands: 1 }), 100.0 * 1e-8 + 1e-6);
+/// let work = Work { draws: 100, integrands: 1, estimates: 1 };
+/// assert_eq!(clock.seconds(work), 100.0 * 1e-8 + 1e-6);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CostModel {
@@ -151,7 +154,8 @@ pub struct TuneRow {
     pub seconds: Interval,
     /// 1 / (σ² t).
     pub efficiency: Interval,
-    /// The model's t = c + M·T_X + K·T_Y + (K − 1)·(H_M − 1)·T_A.
+    /// The model's t = c + M·T_X + K·(T_Y + T_S) + K·(H_M − 1)·T_A +
+    /// M·[K > 1]·T_M.
     pub model_seconds: f64,
     /// Estimates the variance was measured from.
     pub estimates: usize,
@@ -164,18 +168,27 @@ pub struct TuneReport {
     pub draw_seconds: Interval,
     /// T_Y, seconds for one integrand evaluation.
     pub integrand_seconds: Interval,
-    /// c, the per-estimate overhead of the model: `t(1, 1) − T_X − T_Y`,
-    /// or 0.
+    /// c, the model's overhead per estimate, fitted to the grid.
     pub overhead_seconds: f64,
-    /// T_A, the cost of one acceptance in one of K > 1 slots.
+    /// T_S, the model's cost per draw beyond its integrand (the draw's
+    /// contribution weight and bookkeeping), fitted to the grid.
+    pub slot_seconds: f64,
+    /// T_A, the model's cost of a reservoir slot's acceptance beyond its
+    /// first, fitted to the grid.
     pub acceptance_seconds: f64,
+    /// T_M, the model's extra cost per candidate when K > 1 slots share
+    /// the candidates (each is checked against the smallest of K
+    /// thresholds), fitted to the grid.
+    pub multi_seconds: f64,
     /// Every measured (M, K), in grid order.
     pub rows: Vec<TuneRow>,
     /// The index in `rows` of the most efficient (M, K).
     pub best: usize,
     /// The best efficiency over importance sampling's (M = K = 1).
     pub efficiency_vs_is: Interval,
-    /// The largest |model t − measured t| / measured t over the grid.
+    /// The largest |model t − measured t| / measured t over the grid: how
+    /// well the model, with T_X and T_Y measured alone and c, T_S, T_A
+    /// fitted, accounts for every measured time.
     pub model_error: f64,
     /// ε, the standard error asked for.
     pub target_error: f64,
@@ -218,10 +231,11 @@ impl<P: Problem> Problem for Counting<'_, P> {
 }
 
 impl<P> Counting<'_, P> {
-    fn work(&self) -> Work {
+    fn work(&self, estimates: u64) -> Work {
         Work {
             draws: self.draws.get(),
             integrands: self.integrands.get(),
+            estimates,
         }
     }
 
@@ -252,11 +266,12 @@ fn mean_interval(values: &[f64]) -> Interval {
 /// Repeats of each timing.
 const REPEATS: usize = 7;
 
-/// The M of the differential timings of T_X and T_A.
-const WIDE: usize = 256;
+/// The relative miss of the model beyond which a grid point is timed
+/// again.
+const RETIME: f64 = 0.25;
 
-/// The K of the differential timing of T_A.
-const DRAWS: usize = 8;
+/// The M of the differential timing of T_X.
+const WIDE: usize = 256;
 
 /// `H_m = 1 + 1/2 + … + 1/m`, the expected acceptances of a reservoir over
 /// m equal weights.
@@ -300,22 +315,35 @@ fn per_unit<S: Stopwatch>(
 /// The cost model of resampled importance sampling (Talbot et al. 2005):
 /// an estimate costs `t ≈ M·T_X + K·T_Y`, where T_X draws, weighs and
 /// streams a candidate and T_Y evaluates the integrand on a selected
-/// sample, plus a per-estimate overhead `c` and, for K > 1 reservoir
-/// slots, `(K − 1)·(H_M − 1)·T_A` for their extra acceptances (`H_M` the
-/// harmonic number, about ln M); its variance `σ²(M, K)` falls with M and
-/// K. The best (M, K) maximises the
-/// efficiency `1/(σ² t)`; N = σ²/ε² estimates then reach standard error ε.
-/// T_Y is timed on batches of integrand calls; T_X as the difference of
-/// the time per estimate at M = 256 and at M = 1, per candidate, and `c` as
-/// what `t(1, 1)` leaves over, T_A from the extra time of 8 draws at
-/// M = 256 beyond their integrands; each in batches long enough to
-/// amortise the clock, seven times, taking the median. Each grid point runs estimates in rounds until its sample
-/// variance has relative standard error `√((κ̂ − 1)/n)` below
-/// `variance_precision` (κ̂ the sample kurtosis) or its share of the budget
-/// is spent; t is the mean over rounds. Along M, a K stops once the
-/// efficiency has fallen below half its best for two grid steps. All
-/// intervals are 95%: normal for means, and for the efficiency the ratio of
-/// the ends.
+/// sample; its variance `σ²(M, K)` falls with M and K. The best (M, K)
+/// maximises the efficiency `1/(σ² t)`; N = σ²/ε² estimates then reach
+/// standard error ε.
+///
+/// T_Y is timed on batches of integrand calls alone, and T_X as the
+/// difference of the time per estimate at M = 256 and at M = 1, per
+/// candidate. The estimator adds costs of its own, which the model
+/// carries as `t = c + M·T_X + K·(T_Y + T_S) + K·(H_M − 1)·T_A +
+/// M·[K > 1]·T_M`: an overhead c per estimate, T_S per draw (its
+/// contribution weight), T_A per acceptance of a reservoir slot beyond its
+/// first (each of K slots accepts about `H_M = 1 + 1/2 + … + 1/M ≈ ln M`
+/// times over M candidates), and T_M per candidate when K > 1 slots share
+/// them. c, T_S, T_A and T_M are fitted to the grid's measured times by
+/// non-negative least squares on the relative error; the report's model
+/// error is the largest relative miss over the grid.
+///
+/// Each grid point runs estimates in rounds until its sample variance has
+/// relative standard error `√((κ̂ − 1)/n)` below `variance_precision` (κ̂
+/// the sample kurtosis) or its share of the budget is spent. Along M, a K
+/// stops once the efficiency has fallen below half its best for two grid
+/// steps. Every time (each grid point's t and the calibrations) is timed
+/// in repeats long enough to amortise the clock, seven times, taking the
+/// median; and more than once, taking the fastest, because load only
+/// slows: each grid point during the grid and again after it, the
+/// calibrations before, between and after, and a grid point that the
+/// fitted model still misses by more than 25% up to twice more (then the
+/// model is refitted). A burst of load on a shared machine slows one pass
+/// but rarely all. All intervals are 95%: normal for means, and for the
+/// efficiency the ratio of the ends.
 ///
 /// # Performance
 ///
@@ -367,51 +395,34 @@ where
     };
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(options.seed);
     let floor = (options.budget.as_secs_f64() / 1000.0).clamp(1e-4, 5e-3);
-    // T_X differentially: the time per estimate at M = 256 less that at
-    // M = 1, per extra candidate, is what a candidate costs inside an
-    // estimate (draw, weigh, stream); the rest of t(1, 1) is the
-    // per-estimate overhead.
-    let mut workspace = Workspace::new();
-    let mut per_estimate = |m: usize, k: usize, stopwatch: &mut S, rng: &mut Xoshiro256PlusPlus| {
-        let ris = Ris::new(m, k).expect("m, k ≥ 1");
-        per_unit(stopwatch, floor, |n| {
-            counting.reset();
-            for _ in 0..n {
-                black_box(ris.estimate(&counting, &mut workspace, rng));
-            }
-            counting.work()
-        })
-    };
-    let single = per_estimate(1, 1, stopwatch, &mut rng);
-    let wide = per_estimate(WIDE, 1, stopwatch, &mut rng);
-    let wide_draws = per_estimate(WIDE, DRAWS, stopwatch, &mut rng);
-    let span = (WIDE - 1) as f64;
-    let draw_seconds = Interval {
-        value: (wide.value - single.value) / span,
-        low: (wide.low - single.high) / span,
-        high: (wide.high - single.low) / span,
-    };
-    let samples: Vec<P::Sample> = (0..256).map(|_| problem.draw(&mut rng).sample).collect();
-    let integrand_seconds = per_unit(stopwatch, floor, |n| {
-        counting.reset();
-        for i in 0..n {
-            black_box(counting.integrand(&samples[i as usize % samples.len()]));
-        }
-        counting.work()
-    });
     let cells = options.candidates.len() * options.draws.len();
-    let per_cell = options.budget.as_secs_f64() * 0.9 / cells as f64;
+    let per_cell = options.budget.as_secs_f64() * 0.8 / cells as f64;
     // One throwaway cell first: the first measurement of a process runs
-    // slow (page faults, frequency ramp), and it would be IS's.
+    // slow (page faults, frequency ramp), and it would be a calibration's.
     black_box(measure(
         &counting,
-        1,
-        1,
-        per_cell / 4.0,
+        (1, 1),
+        (per_cell / 4.0, floor),
         options.variance_precision,
         stopwatch,
         &mut rng,
     ));
+    let samples: Vec<P::Sample> = (0..256).map(|_| problem.draw(&mut rng).sample).collect();
+    let mut workspace = Workspace::new();
+    // The calibrations: t(1, 1), t(WIDE, 1) and a batch of integrand calls.
+    let mut calibrate = |stopwatch: &mut S, rng: &mut Xoshiro256PlusPlus| {
+        let single = time_estimates(&counting, (1, 1), &mut workspace, floor, stopwatch, rng);
+        let wide = time_estimates(&counting, (WIDE, 1), &mut workspace, floor, stopwatch, rng);
+        let integrand = per_unit(stopwatch, floor, |n| {
+            counting.reset();
+            for i in 0..n {
+                black_box(counting.integrand(&samples[i as usize % samples.len()]));
+            }
+            counting.work(0)
+        });
+        [single, wide, integrand]
+    };
+    let first = calibrate(stopwatch, &mut rng);
     let mut rows = Vec::new();
     let mut done = 0;
     for &k in &options.draws {
@@ -422,9 +433,8 @@ where
             progress(done, cells);
             let row = measure(
                 &counting,
-                m,
-                k,
-                per_cell,
+                (m, k),
+                (per_cell, floor),
                 options.variance_precision,
                 stopwatch,
                 &mut rng,
@@ -443,22 +453,68 @@ where
             }
         }
     }
-    progress(cells, cells);
-    // The model t = c + M·T_X + K·T_Y + (K − 1)·(H_M − 1)·T_A: c is what
-    // t(1, 1) leaves over, and T_A the cost of one slot's acceptance, from
-    // the extra time of DRAWS draws at M = WIDE beyond their integrands
-    // (each of K slots accepts about H_M = 1 + 1/2 + … + 1/M times, the
-    // first of them at no extra cost).
-    let overhead_seconds = (single.value - draw_seconds.value - integrand_seconds.value).max(0.0);
-    let extra = (DRAWS - 1) as f64;
-    let acceptance_seconds = ((wide_draws.value - wide.value - extra * integrand_seconds.value)
-        / (extra * (harmonic(WIDE) - 1.0)))
-        .max(0.0);
+    // A second timing of everything, after the grid: a burst of load on a
+    // shared machine slows one pass, rarely both, so each time is the
+    // faster of its two.
+    let second = calibrate(stopwatch, &mut rng);
+    let mut workspace = Workspace::new();
+    let mut retime = |row: &mut TuneRow, stopwatch: &mut S, rng: &mut Xoshiro256PlusPlus| {
+        let again = time_estimates(
+            &counting,
+            (row.candidates, row.draws),
+            &mut workspace,
+            floor,
+            stopwatch,
+            rng,
+        );
+        row.seconds = faster(row.seconds, again);
+        row.efficiency = efficiency(&row.variance, &row.seconds);
+    };
     for row in &mut rows {
-        row.model_seconds = overhead_seconds
-            + row.candidates as f64 * draw_seconds.value
-            + row.draws as f64 * integrand_seconds.value
-            + (row.draws - 1) as f64 * (harmonic(row.candidates) - 1.0) * acceptance_seconds;
+        retime(row, stopwatch, &mut rng);
+    }
+    let third = calibrate(stopwatch, &mut rng);
+    let [single, wide, integrand_seconds] =
+        [0, 1, 2].map(|i| faster(faster(first[i], second[i]), third[i]));
+    // T_X differentially: the time per estimate at M = WIDE less that at
+    // M = 1, per extra candidate, is what a candidate costs inside an
+    // estimate (draw, weigh, stream).
+    let span = (WIDE - 1) as f64;
+    let draw_seconds = Interval {
+        value: (wide.value - single.value) / span,
+        low: (wide.low - single.high) / span,
+        high: (wide.high - single.low) / span,
+    };
+    let mut costs = fit_overheads(&rows, draw_seconds.value, integrand_seconds.value);
+    // A point the model misses by more than RETIME may have been slowed in
+    // both passes: it is timed again, up to twice, keeping the fastest
+    // time, and the model refitted. A faster timing of the same work is
+    // never less trustworthy, since load only slows.
+    for _ in 0..2 {
+        let missed: Vec<usize> = (0..rows.len())
+            .filter(|&i| {
+                let r = &rows[i];
+                let predicted = model(r.candidates, r.draws, &costs);
+                (predicted - r.seconds.value).abs() > RETIME * r.seconds.value
+            })
+            .collect();
+        if missed.is_empty() {
+            break;
+        }
+        for i in missed {
+            retime(&mut rows[i], stopwatch, &mut rng);
+        }
+        costs = fit_overheads(&rows, draw_seconds.value, integrand_seconds.value);
+    }
+    progress(cells, cells);
+    let [
+        overhead_seconds,
+        slot_seconds,
+        acceptance_seconds,
+        multi_seconds,
+    ] = costs.fitted;
+    for row in &mut rows {
+        row.model_seconds = model(row.candidates, row.draws, &costs);
     }
     let best = (0..rows.len())
         .max_by(|&a, &b| {
@@ -490,7 +546,9 @@ where
         draw_seconds,
         integrand_seconds,
         overhead_seconds,
+        slot_seconds,
         acceptance_seconds,
+        multi_seconds,
         best,
         efficiency_vs_is,
         model_error,
@@ -501,13 +559,162 @@ where
     })
 }
 
+/// The model's costs: T_X and T_Y, measured alone, and the estimator's
+/// own, fitted to the grid.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Costs {
+    draw: f64,
+    integrand: f64,
+    /// `[c, T_S, T_A, T_M]`.
+    fitted: [f64; FITTED],
+}
+
+/// The number of fitted costs.
+const FITTED: usize = 4;
+
+/// What row (M, K) spends of each fitted cost: `[1, K, K (H_M − 1),
+/// M·[K > 1]]`.
+fn fitted_features(m: usize, k: usize) -> [f64; FITTED] {
+    let kf = k as f64;
+    let multi = if k > 1 { m as f64 } else { 0.0 };
+    [1.0, kf, kf * (harmonic(m) - 1.0), multi]
+}
+
+/// The model's seconds per estimate at (M, K):
+/// `c + M·T_X + K·(T_Y + T_S) + K·(H_M − 1)·T_A + M·[K > 1]·T_M`.
+fn model(m: usize, k: usize, costs: &Costs) -> f64 {
+    let f = fitted_features(m, k);
+    m as f64 * costs.draw
+        + k as f64 * costs.integrand
+        + (0..FITTED).map(|i| f[i] * costs.fitted[i]).sum::<f64>()
+}
+
+/// The estimator's own costs `[c, T_S, T_A, T_M]`, which the book's model
+/// lacks, fitted to the grid's times with T_X and T_Y as measured alone:
+/// non-negative least squares on the relative error,
+/// `min Σ_r ((φ_r · x − y_r) / t_r)²` over `x ≥ 0`, where φ_r are row r's
+/// [`fitted_features`] and `y_r = t_r − M_r T_X − K_r T_Y` is what the
+/// measured costs leave of its time. With four unknowns the constrained
+/// optimum is the best unconstrained fit, among the 2⁴ subsets of free
+/// unknowns (the rest held at 0), that stays non-negative.
+fn fit_overheads(rows: &[TuneRow], draw: f64, integrand: f64) -> Costs {
+    let usable: Vec<&TuneRow> = rows.iter().filter(|r| r.seconds.value > 0.0).collect();
+    let residual =
+        |r: &TuneRow| r.seconds.value - r.candidates as f64 * draw - r.draws as f64 * integrand;
+    let loss = |x: &[f64; FITTED]| {
+        usable
+            .iter()
+            .map(|r| {
+                let f = fitted_features(r.candidates, r.draws);
+                let predicted: f64 = (0..FITTED).map(|i| f[i] * x[i]).sum();
+                ((predicted - residual(r)) / r.seconds.value).powi(2)
+            })
+            .sum::<f64>()
+    };
+    let mut best = ([0.0; FITTED], loss(&[0.0; FITTED]));
+    for subset in 1u32..(1 << FITTED) {
+        let free: Vec<usize> = (0..FITTED).filter(|i| subset & (1 << i) != 0).collect();
+        // Normal equations over the free unknowns, rows weighted by 1/t².
+        let n = free.len();
+        let mut a = [[0.0f64; FITTED + 1]; FITTED];
+        for r in &usable {
+            let f = fitted_features(r.candidates, r.draws);
+            let (y, w) = (residual(r), 1.0 / r.seconds.value.powi(2));
+            for (i, &fi) in free.iter().enumerate() {
+                for (j, &fj) in free.iter().enumerate() {
+                    a[i][j] += w * f[fi] * f[fj];
+                }
+                a[i][n] += w * f[fi] * y;
+            }
+        }
+        let Some(solution) = solve(&mut a, n) else {
+            continue;
+        };
+        let mut x = [0.0; FITTED];
+        for (i, &fi) in free.iter().enumerate() {
+            x[fi] = solution[i];
+        }
+        if x.iter().all(|&v| v >= 0.0) {
+            let l = loss(&x);
+            if l < best.1 {
+                best = (x, l);
+            }
+        }
+    }
+    Costs {
+        draw,
+        integrand,
+        fitted: best.0,
+    }
+}
+
+/// Solves the `n × n` system in `a`'s first n columns with right-hand side
+/// in column n, by Gaussian elimination with partial pivoting; `None` when
+/// it is singular.
+fn solve(a: &mut [[f64; FITTED + 1]; FITTED], n: usize) -> Option<[f64; FITTED]> {
+    for i in 0..n {
+        let pivot = (i..n).max_by(|&x, &y| a[x][i].abs().total_cmp(&a[y][i].abs()))?;
+        a.swap(i, pivot);
+        if !(a[i][i].abs() > 1e-300) {
+            return None;
+        }
+        let pivot_row = a[i];
+        for (r, row) in a.iter_mut().enumerate().take(n) {
+            if r != i {
+                let f = row[i] / pivot_row[i];
+                for (x, p) in row[i..=n].iter_mut().zip(&pivot_row[i..=n]) {
+                    *x -= f * p;
+                }
+            }
+        }
+    }
+    let mut x = [0.0; FITTED];
+    for i in 0..n {
+        x[i] = a[i][n] / a[i][i];
+    }
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
+/// The faster of two timings of the same thing.
+fn faster(a: Interval, b: Interval) -> Interval {
+    if b.value < a.value { b } else { a }
+}
+
+/// `1/(σ² t)` with the interval of the ratio of the ends.
+fn efficiency(variance: &Interval, seconds: &Interval) -> Interval {
+    Interval {
+        value: 1.0 / (variance.value * seconds.value),
+        low: 1.0 / (variance.high * seconds.high.max(seconds.value)),
+        high: 1.0
+            / (variance.low.max(variance.value * 1e-3) * seconds.low.max(seconds.value * 1e-3)),
+    }
+}
+
+/// Seconds per estimate of RIS with (M, K), timed by [`per_unit`].
+fn time_estimates<P: Problem, S: Stopwatch>(
+    counting: &Counting<'_, P>,
+    (m, k): (usize, usize),
+    workspace: &mut Workspace<P::Sample>,
+    floor: f64,
+    stopwatch: &mut S,
+    rng: &mut Xoshiro256PlusPlus,
+) -> Interval {
+    let ris = Ris::new(m, k).expect("m, k ≥ 1");
+    per_unit(stopwatch, floor, |count| {
+        counting.reset();
+        for _ in 0..count {
+            black_box(ris.estimate(counting, workspace, rng));
+        }
+        counting.work(count)
+    })
+}
+
 /// Measures one grid point: rounds of estimates until the variance is
-/// precise enough or the cell's time is spent.
+/// precise enough or the cell's time is spent, then its time per estimate.
 fn measure<P: Problem, S: Stopwatch>(
     counting: &Counting<'_, P>,
-    m: usize,
-    k: usize,
-    budget: f64,
+    (m, k): (usize, usize),
+    (budget, floor): (f64, f64),
     precision: f64,
     stopwatch: &mut S,
     rng: &mut Xoshiro256PlusPlus,
@@ -515,19 +722,18 @@ fn measure<P: Problem, S: Stopwatch>(
     let ris = Ris::new(m, k).expect("the grid has no zeros");
     let mut workspace = Workspace::new();
     let (mut n, mut mean, mut m2) = (0usize, 0.0f64, 0.0f64);
-    let mut times = Vec::new();
     let mut spent = 0.0;
+    let mut rounds = 0;
     let mut round = 64;
     let mut values = Vec::new();
     // A warm-up round, not counted: caches and branch predictors settle,
-    // and its time sizes the rounds to about a millisecond each, long
-    // enough for the clock.
+    // and its time sizes the rounds to about a millisecond each.
     counting.reset();
     stopwatch.start();
     for _ in 0..round {
         black_box(ris.estimate(counting, &mut workspace, rng));
     }
-    let warm = stopwatch.seconds(counting.work()) / round as f64;
+    let warm = stopwatch.seconds(counting.work(round as u64)) / round as f64;
     if warm > 0.0 {
         round = ((1e-3 / warm) as usize).clamp(64, 1 << 16);
     }
@@ -538,9 +744,8 @@ fn measure<P: Problem, S: Stopwatch>(
             let e = ris.estimate(counting, &mut workspace, rng);
             values.push(e.value);
         }
-        let seconds = stopwatch.seconds(counting.work());
-        spent += seconds;
-        times.push(seconds / round as f64);
+        spent += stopwatch.seconds(counting.work(round as u64));
+        rounds += 1;
         // Welford over the new values.
         for &x in &values[n..] {
             n += 1;
@@ -556,20 +761,18 @@ fn measure<P: Problem, S: Stopwatch>(
             1.0
         };
         let relative = ((kurtosis - 1.0).max(0.0) / n as f64).sqrt();
-        if (times.len() >= 2 && relative < precision) || spent >= budget {
+        if (rounds >= 2 && relative < precision) || spent >= budget {
             let var = Interval::normal(variance, variance * relative);
-            let t = mean_interval(&times);
-            let efficiency = Interval {
-                value: 1.0 / (var.value * t.value),
-                low: 1.0 / (var.high * t.high.max(t.value)),
-                high: 1.0 / (var.low.max(var.value * 1e-3) * t.low.max(t.value * 1e-3)),
-            };
+            // t from its own timing, in repeats long enough for the clock,
+            // rather than from the variance's rounds, which stop as soon as
+            // the variance is precise and may be few and short.
+            let t = time_estimates(counting, (m, k), &mut workspace, floor, stopwatch, rng);
             return TuneRow {
                 candidates: m,
                 draws: k,
+                efficiency: efficiency(&var, &t),
                 variance: var,
                 seconds: t,
-                efficiency,
                 model_seconds: 0.0,
                 estimates: n,
             };

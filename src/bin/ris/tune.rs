@@ -113,7 +113,9 @@ struct Report {
     t_y_ns: f64,
     t_y_ns_interval: [f64; 2],
     overhead_ns: f64,
+    slot_ns: f64,
     acceptance_ns: f64,
+    multi_ns: f64,
     best: Best,
     model_error: f64,
     target_error: f64,
@@ -204,7 +206,9 @@ fn json(r: &TuneReport, name: &'static str) -> Report {
         t_y_ns: r.integrand_seconds.value * 1e9,
         t_y_ns_interval: ends(&r.integrand_seconds, 1e9),
         overhead_ns: r.overhead_seconds * 1e9,
+        slot_ns: r.slot_seconds * 1e9,
         acceptance_ns: r.acceptance_seconds * 1e9,
+        multi_ns: r.multi_seconds * 1e9,
         best: Best {
             candidates: best.candidates,
             draws: best.draws,
@@ -288,9 +292,11 @@ fn print_table(r: &TuneReport, name: &str, args: &Args) {
         r.target_error, r.estimates_needed, r.predicted_seconds
     );
     println!(
-        "The model t = c + M·T_X + K·T_Y + (K−1)(H_M−1)·T_A (c = {:.1} ns, T_A = {:.1} ns) is within {:.0}% of the measured t over the grid.",
+        "The model t = c + M·T_X + K·(T_Y + T_S) + K·(H_M−1)·T_A + M·[K>1]·T_M (fitted: c = {:.1}, T_S = {:.1}, T_A = {:.1}, T_M = {:.1} ns) is within {:.0}% of the measured t over the grid.",
         r.overhead_seconds * 1e9,
+        r.slot_seconds * 1e9,
         r.acceptance_seconds * 1e9,
+        r.multi_seconds * 1e9,
         r.model_error * 100.0
     );
 }
