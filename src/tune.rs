@@ -155,8 +155,8 @@ pub struct TuneRow {
     /// 1 / (σ² t).
     pub efficiency: Interval,
     /// The model's t = c + M·T_X + K·(T_Y + T_S) + K·(H_M − 1)·T_A +
-    /// M·[K > 1]·T_M.
-    pub model_seconds: f64,
+    /// M·[K > 1]·T_M, its interval the fit's jackknife over grid points.
+    pub model_seconds: Interval,
     /// Estimates the variance was measured from.
     pub estimates: usize,
 }
@@ -168,18 +168,19 @@ pub struct TuneReport {
     pub draw_seconds: Interval,
     /// T_Y, seconds for one integrand evaluation.
     pub integrand_seconds: Interval,
-    /// c, the model's overhead per estimate, fitted to the grid.
-    pub overhead_seconds: f64,
+    /// c, the model's overhead per estimate, fitted to the grid. The
+    /// fitted costs' intervals are the fit's jackknife over grid points.
+    pub overhead_seconds: Interval,
     /// T_S, the model's cost per draw beyond its integrand (the draw's
     /// contribution weight and bookkeeping), fitted to the grid.
-    pub slot_seconds: f64,
+    pub slot_seconds: Interval,
     /// T_A, the model's cost of a reservoir slot's acceptance beyond its
     /// first, fitted to the grid.
-    pub acceptance_seconds: f64,
+    pub acceptance_seconds: Interval,
     /// T_M, the model's extra cost per candidate when K > 1 slots share
     /// the candidates (each is checked against the smallest of K
     /// thresholds), fitted to the grid.
-    pub multi_seconds: f64,
+    pub multi_seconds: Interval,
     /// Every measured (M, K), in grid order.
     pub rows: Vec<TuneRow>,
     /// The index in `rows` of the most efficient (M, K).
@@ -194,8 +195,11 @@ pub struct TuneReport {
     pub target_error: f64,
     /// N = σ²/ε² estimates at the best (M, K).
     pub estimates_needed: u64,
-    /// N · t: the predicted seconds to reach ε.
-    pub predicted_seconds: f64,
+    /// N at the ends of the best variance's interval.
+    pub estimates_needed_interval: Interval,
+    /// N · t: the predicted seconds to reach ε, its interval from those
+    /// of N and t.
+    pub predicted_seconds: Interval,
 }
 
 impl TuneReport {
@@ -507,14 +511,48 @@ where
         costs = fit_overheads(&rows, draw_seconds.value, integrand_seconds.value);
     }
     progress(cells, cells);
+    // The fit's uncertainty by the jackknife over grid points (T_X and T_Y
+    // held at their measured values): refit without each point in turn;
+    // a statistic's standard error is √((n−1)/n · Σ (θ_i − θ̄)²).
+    let leave_one_out: Vec<Costs> = if rows.len() > 2 {
+        (0..rows.len())
+            .map(|i| {
+                let others: Vec<TuneRow> = rows
+                    .iter()
+                    .enumerate()
+                    .filter(|&(j, _)| j != i)
+                    .map(|(_, r)| r.clone())
+                    .collect();
+                fit_overheads(&others, draw_seconds.value, integrand_seconds.value)
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let jackknife = |value: f64, statistic: &dyn Fn(&Costs) -> f64| {
+        let n = leave_one_out.len() as f64;
+        if n < 2.0 {
+            return Interval::normal(value, 0.0);
+        }
+        let thetas: Vec<f64> = leave_one_out.iter().map(statistic).collect();
+        let mean = thetas.iter().sum::<f64>() / n;
+        let spread = thetas.iter().map(|t| (t - mean).powi(2)).sum::<f64>();
+        Interval::normal(value, ((n - 1.0) / n * spread).sqrt())
+    };
     let [
         overhead_seconds,
         slot_seconds,
         acceptance_seconds,
         multi_seconds,
-    ] = costs.fitted;
+    ] = [0, 1, 2, 3].map(|i| {
+        let mut interval = jackknife(costs.fitted[i], &|c: &Costs| c.fitted[i]);
+        // The costs are fitted non-negative.
+        interval.low = interval.low.max(0.0);
+        interval
+    });
     for row in &mut rows {
-        row.model_seconds = model(row.candidates, row.draws, &costs);
+        let (m, k) = (row.candidates, row.draws);
+        row.model_seconds = jackknife(model(m, k, &costs), &|c: &Costs| model(m, k, c));
     }
     let best = (0..rows.len())
         .max_by(|&a, &b| {
@@ -536,12 +574,21 @@ where
     };
     let model_error = rows
         .iter()
-        .map(|r| (r.model_seconds - r.seconds.value).abs() / r.seconds.value)
+        .map(|r| (r.model_seconds.value - r.seconds.value).abs() / r.seconds.value)
         .fold(0.0, f64::max);
-    let estimates_needed = (b.variance.value / options.target_error.powi(2))
-        .ceil()
-        .max(1.0) as u64;
-    let predicted_seconds = estimates_needed as f64 * b.seconds.value;
+    // N = σ²/ε², at the variance's value and at its interval's ends.
+    let needed = |variance: f64| (variance / options.target_error.powi(2)).ceil().max(1.0);
+    let estimates_needed = needed(b.variance.value) as u64;
+    let estimates_needed_interval = Interval {
+        value: needed(b.variance.value),
+        low: needed(b.variance.low.max(0.0)),
+        high: needed(b.variance.high),
+    };
+    let predicted_seconds = Interval {
+        value: estimates_needed_interval.value * b.seconds.value,
+        low: estimates_needed_interval.low * b.seconds.low.max(0.0),
+        high: estimates_needed_interval.high * b.seconds.high,
+    };
     Ok(TuneReport {
         draw_seconds,
         integrand_seconds,
@@ -554,6 +601,7 @@ where
         model_error,
         target_error: options.target_error,
         estimates_needed,
+        estimates_needed_interval,
         predicted_seconds,
         rows,
     })
@@ -773,7 +821,7 @@ fn measure<P: Problem, S: Stopwatch>(
                 efficiency: efficiency(&var, &t),
                 variance: var,
                 seconds: t,
-                model_seconds: 0.0,
+                model_seconds: Interval::normal(0.0, 0.0),
                 estimates: n,
             };
         }
@@ -829,7 +877,7 @@ mod tests {
         for row in &report.rows {
             let t = row.candidates as f64 * 2e-8 + row.draws as f64 * 3e-7;
             assert!((row.seconds.value - t).abs() < 1e-12 * t, "{row:?}");
-            assert!((row.model_seconds - t).abs() < 1e-12 * t);
+            assert!((row.model_seconds.value - t).abs() < 1e-12 * t);
         }
         assert!(report.model_error < 1e-9);
         let best = report.best_row();

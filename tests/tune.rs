@@ -126,7 +126,21 @@ fn figures_have_intervals() {
     }
     let e = &report.efficiency_vs_is;
     assert!(e.low <= e.value && e.value <= e.high);
-    assert!(report.estimates_needed >= 1 && report.predicted_seconds > 0.0);
+    assert!(report.estimates_needed >= 1 && report.predicted_seconds.value > 0.0);
+    for i in [
+        &report.estimates_needed_interval,
+        &report.predicted_seconds,
+        &report.overhead_seconds,
+        &report.slot_seconds,
+        &report.acceptance_seconds,
+        &report.multi_seconds,
+    ] {
+        assert!(i.low <= i.value && i.value <= i.high, "{i:?}");
+    }
+    for row in &report.rows {
+        let m = &row.model_seconds;
+        assert!(m.low <= m.value && m.value <= m.high, "{row:?}");
+    }
 }
 
 /// A clock with a real one's troubles, seeded: it charges T_X per
@@ -203,12 +217,12 @@ fn model_predicts_the_measured_time() {
     );
     assert!(report.model_error <= 0.25, "{}", report.model_error);
     for row in &report.rows {
-        let error = (row.model_seconds - row.seconds.value).abs() / row.seconds.value;
+        let error = (row.model_seconds.value - row.seconds.value).abs() / row.seconds.value;
         assert!(error <= 0.25, "{row:?}");
     }
     assert!(
-        (report.overhead_seconds - 40e-9).abs() <= 0.15 * 40e-9,
-        "c = {}",
+        (report.overhead_seconds.value - 40e-9).abs() <= 0.15 * 40e-9,
+        "c = {:?}",
         report.overhead_seconds
     );
     assert!((report.draw_seconds.value - 15e-9).abs() <= 0.15 * 15e-9);

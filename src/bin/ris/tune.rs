@@ -102,6 +102,7 @@ struct Row {
     efficiency: f64,
     efficiency_interval: [f64; 2],
     model_ns_per_estimate: f64,
+    model_ns_per_estimate_interval: [f64; 2],
     estimates: usize,
 }
 
@@ -113,14 +114,20 @@ struct Report {
     t_y_ns: f64,
     t_y_ns_interval: [f64; 2],
     overhead_ns: f64,
+    overhead_ns_interval: [f64; 2],
     slot_ns: f64,
+    slot_ns_interval: [f64; 2],
     acceptance_ns: f64,
+    acceptance_ns_interval: [f64; 2],
     multi_ns: f64,
+    multi_ns_interval: [f64; 2],
     best: Best,
     model_error: f64,
     target_error: f64,
     estimates_needed: u64,
+    estimates_needed_interval: [f64; 2],
     predicted_seconds: f64,
+    predicted_seconds_interval: [f64; 2],
     rows: Vec<Row>,
 }
 
@@ -205,10 +212,14 @@ fn json(r: &TuneReport, name: &'static str) -> Report {
         t_x_ns_interval: ends(&r.draw_seconds, 1e9),
         t_y_ns: r.integrand_seconds.value * 1e9,
         t_y_ns_interval: ends(&r.integrand_seconds, 1e9),
-        overhead_ns: r.overhead_seconds * 1e9,
-        slot_ns: r.slot_seconds * 1e9,
-        acceptance_ns: r.acceptance_seconds * 1e9,
-        multi_ns: r.multi_seconds * 1e9,
+        overhead_ns: r.overhead_seconds.value * 1e9,
+        overhead_ns_interval: ends(&r.overhead_seconds, 1e9),
+        slot_ns: r.slot_seconds.value * 1e9,
+        slot_ns_interval: ends(&r.slot_seconds, 1e9),
+        acceptance_ns: r.acceptance_seconds.value * 1e9,
+        acceptance_ns_interval: ends(&r.acceptance_seconds, 1e9),
+        multi_ns: r.multi_seconds.value * 1e9,
+        multi_ns_interval: ends(&r.multi_seconds, 1e9),
         best: Best {
             candidates: best.candidates,
             draws: best.draws,
@@ -218,7 +229,9 @@ fn json(r: &TuneReport, name: &'static str) -> Report {
         model_error: r.model_error,
         target_error: r.target_error,
         estimates_needed: r.estimates_needed,
-        predicted_seconds: r.predicted_seconds,
+        estimates_needed_interval: ends(&r.estimates_needed_interval, 1.0),
+        predicted_seconds: r.predicted_seconds.value,
+        predicted_seconds_interval: ends(&r.predicted_seconds, 1.0),
         rows: r
             .rows
             .iter()
@@ -231,7 +244,8 @@ fn json(r: &TuneReport, name: &'static str) -> Report {
                 ns_per_estimate_interval: ends(&row.seconds, 1e9),
                 efficiency: row.efficiency.value,
                 efficiency_interval: ends(&row.efficiency, 1.0),
-                model_ns_per_estimate: row.model_seconds * 1e9,
+                model_ns_per_estimate: row.model_seconds.value * 1e9,
+                model_ns_per_estimate_interval: ends(&row.model_seconds, 1e9),
                 estimates: row.estimates,
             })
             .collect(),
@@ -270,7 +284,7 @@ fn print_table(r: &TuneReport, name: &str, args: &Args) {
                 row.variance.value, row.variance.low, row.variance.high
             ),
             row.seconds.value * 1e9,
-            row.model_seconds * 1e9,
+            row.model_seconds.value * 1e9,
             format!(
                 "{:.3e} [{:.3e}, {:.3e}]",
                 row.efficiency.value, row.efficiency.low, row.efficiency.high
@@ -287,16 +301,18 @@ fn print_table(r: &TuneReport, name: &str, args: &Args) {
             best.candidates, best.draws, e.value, e.low, e.high
         );
     }
+    let n = &r.estimates_needed_interval;
+    let t = &r.predicted_seconds;
     println!(
-        "For a standard error of {:e}: N = {} estimates, about {:.2} s on one thread.",
-        r.target_error, r.estimates_needed, r.predicted_seconds
+        "For a standard error of {:e}: N = {} [{}, {}] estimates, about {:.2} [{:.2}, {:.2}] s on one thread.",
+        r.target_error, r.estimates_needed, n.low, n.high, t.value, t.low, t.high
     );
     println!(
-        "The model t = c + M·T_X + K·(T_Y + T_S) + K·(H_M−1)·T_A + M·[K>1]·T_M (fitted: c = {:.1}, T_S = {:.1}, T_A = {:.1}, T_M = {:.1} ns) is within {:.0}% of the measured t over the grid.",
-        r.overhead_seconds * 1e9,
-        r.slot_seconds * 1e9,
-        r.acceptance_seconds * 1e9,
-        r.multi_seconds * 1e9,
+        "The model t = c + M·T_X + K·(T_Y + T_S) + K·(H_M−1)·T_A + M·[K>1]·T_M (fitted, ns: c = {}, T_S = {}, T_A = {}, T_M = {}) is within {:.0}% of the measured t over the grid.",
+        ns(&r.overhead_seconds),
+        ns(&r.slot_seconds),
+        ns(&r.acceptance_seconds),
+        ns(&r.multi_seconds),
         r.model_error * 100.0
     );
 }
