@@ -154,8 +154,8 @@ pub struct TuneRow {
     pub seconds: Interval,
     /// 1 / (σ² t).
     pub efficiency: Interval,
-    /// The model's t = c + M·T_X + K·(T_Y + T_S) + K·(H_M − 1)·T_A +
-    /// M·[K > 1]·T_M, its interval the fit's jackknife over grid points.
+    /// The model's `t = c + M·T_X + K·(T_Y + T_S) + K·(H_M − 1)·T_A +
+    /// M·[K > 1]·T_M`, its interval the fit's jackknife over grid points.
     pub model_seconds: Interval,
     /// Estimates the variance was measured from.
     pub estimates: usize,
