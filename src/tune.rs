@@ -887,6 +887,47 @@ mod tests {
         );
     }
 
+    fn row(m: usize, k: usize, seconds: f64) -> TuneRow {
+        let point = Interval::normal(seconds, 0.0);
+        TuneRow {
+            candidates: m,
+            draws: k,
+            variance: point,
+            seconds: point,
+            efficiency: point,
+            model_seconds: point,
+            estimates: 1,
+        }
+    }
+
+    #[test]
+    fn the_fit_recovers_planted_costs() {
+        let grid = || {
+            [1, 2, 4, 8, 16, 64, 256]
+                .into_iter()
+                .flat_map(|m| [1, 2, 4, 8].map(|k| (m, k)))
+        };
+        for planted in [[3e-8, 5e-9, 2e-8, 4e-9], [0.0, 5e-9, 2e-8, 0.0], [0.0; 4]] {
+            let truth = Costs {
+                draw: 1.5e-8,
+                integrand: 1e-8,
+                fitted: planted,
+            };
+            let rows: Vec<TuneRow> = grid()
+                .map(|(m, k)| row(m, k, model(m, k, &truth)))
+                .collect();
+            let fitted = fit_overheads(&rows, truth.draw, truth.integrand).fitted;
+            for (f, p) in fitted.iter().zip(planted) {
+                assert!((f - p).abs() <= 1e-6 * 3e-8, "{fitted:?} vs {planted:?}");
+            }
+        }
+        // Times below what T_X and T_Y alone explain: no cost goes
+        // negative.
+        let rows: Vec<TuneRow> = grid().map(|(m, k)| row(m, k, 0.5e-8 * m as f64)).collect();
+        let fitted = fit_overheads(&rows, 1.5e-8, 1e-8).fitted;
+        assert!(fitted.iter().all(|&c| c >= 0.0), "{fitted:?}");
+    }
+
     #[test]
     fn progress_reaches_the_end() {
         let mut clock = CostModel {

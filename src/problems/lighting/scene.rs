@@ -510,3 +510,51 @@ pub(super) fn collect(rows: Vec<(Vec<Vec3>, u64)>, width: usize, height: usize) 
         shadow_rays,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_exact_and_the_stratified_reference_agree_without_occluders() {
+        // One light, the occluders removed: every shading point takes the
+        // closed form, which the stratified estimate over the cone must
+        // match (the integrand is smooth there, so 64 × 64 cells leave an
+        // error far below 1e-4 of the value).
+        let mut scene = Scene::new(1, 5).with_light_radius(0.25);
+        scene.spheres.clear();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+        for (px, py) in [(0, 0), (3, 5), (7, 7)] {
+            let x = scene.shading_point(px, py, 8, 8).unwrap();
+            let cone = scene.cone(x, 0);
+            assert!(!scene.may_block(x, 0, &cone));
+            let exact = luminance(scene.direct_light(x, 64, &mut 0, &mut rng));
+            let light = scene.lights[0];
+            let cos_x_mean = {
+                let n = 64;
+                let mut sum = 0.0;
+                for a in 0..n {
+                    for b in 0..n {
+                        let u = [(a as f64 + 0.5) / n as f64, (b as f64 + 0.5) / n as f64];
+                        let y = light.sample_cone(&cone, u);
+                        let d = sub(y, x);
+                        sum += d[2] / dot(d, d).sqrt();
+                    }
+                }
+                sum / (n * n) as f64
+            };
+            let stratified =
+                luminance(light.radiance()) * scene.albedo / PI * cone.solid_angle() * cos_x_mean;
+            assert!(
+                (exact - stratified).abs() <= 1e-4 * exact,
+                "{exact} vs {stratified}"
+            );
+        }
+    }
+
+    #[test]
+    #[should_panic(expected = "radius")]
+    fn a_light_may_not_reach_the_ground() {
+        let _ = Scene::new(1, 1).with_light_radius(0.3);
+    }
+}
