@@ -307,6 +307,25 @@ fn tune_reports_its_grid_and_recommendation() {
         assert_eq!(report["problem"], problem);
         assert!(report["t_x_ns"].as_f64().unwrap() > 0.0);
         assert!(report["t_y_ns"].as_f64().unwrap() > 0.0);
+        let within = |value: &serde_json::Value, interval: &serde_json::Value| {
+            let (lo, hi) = (interval[0].as_f64().unwrap(), interval[1].as_f64().unwrap());
+            let value = value.as_f64().unwrap();
+            lo <= value && value <= hi
+        };
+        for key in [
+            "t_x_ns",
+            "t_y_ns",
+            "overhead_ns",
+            "slot_ns",
+            "acceptance_ns",
+            "multi_ns",
+            "estimates_needed",
+            "predicted_seconds",
+        ] {
+            let interval = &report[format!("{key}_interval")];
+            assert!(within(&report[key], interval), "{key}: {report}");
+        }
+        assert!(report["model_error"].as_f64().unwrap() >= 0.0);
         let rows = report["rows"].as_array().unwrap();
         assert!(rows.iter().any(|r| r["candidates"] == 1 && r["draws"] == 1));
         let best = &report["best"];
@@ -324,6 +343,10 @@ fn tune_reports_its_grid_and_recommendation() {
                 assert!(lo <= value && value <= hi, "{key}: {row}");
             }
             assert!(row["model_ns_per_estimate"].as_f64().unwrap() > 0.0);
+            assert!(within(
+                &row["model_ns_per_estimate"],
+                &row["model_ns_per_estimate_interval"]
+            ));
         }
         let svg = std::fs::read_to_string(&plot).unwrap();
         assert!(svg.starts_with("<svg") && svg.contains("K = 1"));
