@@ -76,6 +76,21 @@ impl ExactSum {
     pub fn is_zero(&self) -> bool {
         self.limbs.iter().all(|&l| l == 0)
     }
+
+    /// Whether the sum rounds to +∞ as an `f64`: whether it reaches
+    /// f64::MAX plus half an ulp, `(2⁵⁴ − 1)·2⁹⁷⁰`, where round-to-nearest
+    /// overflows. Decided on the limbs, exactly: a sum within an ulp of
+    /// f64::MAX differs from it in ln by about 1e-16, below ln's own
+    /// rounding near 709.8, so the logarithm cannot tell.
+    pub fn rounds_to_infinity(&self) -> bool {
+        // The threshold in units of 2⁻¹⁰⁷⁴ is (2⁵⁴ − 1)·2²⁰⁴⁴, and
+        // 2044 = 31·64 + 60.
+        let wide = ((1u128 << 54) - 1) << 60;
+        let mut threshold = vec![0u64; Self::LIMBS];
+        threshold[31] = wide as u64;
+        threshold[32] = (wide >> 64) as u64;
+        self.limbs.iter().rev().cmp(threshold.iter().rev()) != core::cmp::Ordering::Less
+    }
 }
 
 /// Checks a weight sum against the exact one: ln agrees to 1e-13
@@ -96,7 +111,7 @@ pub fn check_sum(weight_sum: f64, log_weight_sum: f64, exact: &ExactSum) {
     if weight_sum.is_finite() {
         assert!((weight_sum.ln() - expected).abs() <= 1e-13 * expected.abs().max(1.0));
     } else {
-        assert!(expected > f64::MAX.ln(), "Σw overflowed below f64::MAX");
+        assert!(exact.rounds_to_infinity(), "Σw overflowed below f64::MAX");
     }
 }
 

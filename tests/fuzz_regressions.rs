@@ -30,7 +30,10 @@ fn replay<I: for<'a> Arbitrary<'a>>(target: &str, run: impl Fn(I)) -> usize {
 }
 
 /// Σw of a subnormal reservoir merged with an empty one: u·Σw rounded to 0
-/// and the empty side's (absent) sample replaced the selection.
+/// and the empty side's (absent) sample replaced the selection. And a fault
+/// of the harness itself (`sum-near-max`): a sum 1.5 ulp above f64::MAX,
+/// rightly reported as +∞, was flagged because the check compared
+/// logarithms, which cannot tell such sums from f64::MAX.
 #[test]
 fn reservoir_ops_regressions() {
     assert!(replay("reservoir_ops", harness::reservoir_ops::run) >= 1);
@@ -62,6 +65,19 @@ fn exact_sum_reference() {
     }
     // ln(m) + e·ln 2 cancels to 1e-13 from terms near 44: 1e-14 absolute.
     assert!((u.ln() - (1.0 + 1e-13f64).ln()).abs() < 1e-14);
+    // The overflow threshold, f64::MAX plus half an ulp, decided exactly.
+    let mut max = harness::ExactSum::new();
+    max.add(f64::MAX);
+    assert!(!max.rounds_to_infinity());
+    let half_ulp = 2f64.powi(970);
+    let mut below = max.clone();
+    below.add(half_ulp / 2.0);
+    assert!(!below.rounds_to_infinity());
+    let mut at = max.clone();
+    at.add(half_ulp);
+    assert!(at.rounds_to_infinity());
+    assert_eq!(f64::MAX + half_ulp, f64::INFINITY);
+    assert_eq!(f64::MAX + half_ulp / 2.0, f64::MAX);
     harness::check_sum(2.0, 2f64.ln(), &{
         let mut v = harness::ExactSum::new();
         v.add(2.0);
