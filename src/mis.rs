@@ -60,6 +60,32 @@ pub enum MisWeights {
     Constant,
 }
 
+impl MisWeights {
+    /// The density a candidate `x` from source `source` is weighed by,
+    /// `w = g(x) / density`, with `counts[s] = M_s` and `pdf(s) = p_s(x)`:
+    /// the mixture `Σ_s (M_s/M) p_s(x)` (sources with no candidates left
+    /// out) for the balance heuristic, `p_source(x)` for constant weights.
+    pub(crate) fn density(
+        self,
+        counts: &[usize],
+        source: usize,
+        pdf: impl Fn(usize) -> f64,
+    ) -> f64 {
+        match self {
+            MisWeights::Balance => {
+                let total = counts.iter().sum::<usize>() as f64;
+                counts
+                    .iter()
+                    .enumerate()
+                    .filter(|&(_, &m)| m > 0)
+                    .map(|(s, &m)| m as f64 / total * pdf(s))
+                    .sum()
+            }
+            MisWeights::Constant => pdf(source),
+        }
+    }
+}
+
 /// RIS over `M = M_1 + … + M_S` candidates, `M_s` from source `s`.
 ///
 /// # Algorithm
@@ -172,7 +198,6 @@ impl MisRis {
         let mut set = FromSources {
             problem,
             counts: &self.counts,
-            candidates: self.candidates() as f64,
             weights: self.weights,
         };
         self.ris.estimate_set(&mut set, workspace, rng)
@@ -206,7 +231,6 @@ impl MisRis {
 struct FromSources<'a, P> {
     problem: &'a P,
     counts: &'a [usize],
-    candidates: f64,
     weights: MisWeights,
 }
 
@@ -222,16 +246,9 @@ impl<P: Sources> CandidateSet for FromSources<'_, P> {
         }
         let x = self.problem.draw_from(source, rng);
         let g = self.problem.target(&x);
-        let pdf = match self.weights {
-            MisWeights::Balance => self
-                .counts
-                .iter()
-                .enumerate()
-                .filter(|&(_, &m)| m > 0)
-                .map(|(s, &m)| m as f64 / self.candidates * self.problem.pdf(s, &x))
-                .sum(),
-            MisWeights::Constant => self.problem.pdf(source, &x),
-        };
+        let pdf = self
+            .weights
+            .density(self.counts, source, |s| self.problem.pdf(s, &x));
         (x, g, resampling_weight(g, pdf))
     }
 
@@ -280,7 +297,6 @@ mod tests {
         let mut set = FromSources {
             problem: &book,
             counts: &counts,
-            candidates: 5.0,
             weights: MisWeights::Constant,
         };
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(2);

@@ -58,8 +58,9 @@ impl Stopwatch for WallClock {
 
 /// A clock that charges `draw` seconds per candidate and `integrand`
 /// seconds per integrand evaluation: `T = draws·T_X + integrands·T_Y`
-/// exactly (estimates themselves are free). It makes the tuner deterministic, and answers "what if the
-/// integrand cost 100 times more?".
+/// exactly (estimates themselves are free). It makes the tuner
+/// deterministic, and answers "what if the integrand cost 100 times
+/// more?".
 ///
 /// # Example
 ///
@@ -188,7 +189,7 @@ pub struct TuneReport {
     /// The best efficiency over importance sampling's (M = K = 1).
     pub efficiency_vs_is: Interval,
     /// The largest |model t − measured t| / measured t over the grid: how
-    /// well the model, with T_X and T_Y measured alone and c, T_S, T_A
+    /// well the model, with T_X and T_Y measured alone and c, T_S, T_A, T_M
     /// fitted, accounts for every measured time.
     pub model_error: f64,
     /// ε, the standard error asked for.
@@ -457,9 +458,9 @@ where
             }
         }
     }
-    // A second timing of everything, after the grid: a burst of load on a
-    // shared machine slows one pass, rarely both, so each time is the
-    // faster of its two.
+    // Every time again, after the grid (the calibrations twice more): a
+    // burst of load on a shared machine slows one pass, rarely all, so
+    // each time is the fastest of its passes.
     let second = calibrate(stopwatch, &mut rng);
     let mut workspace = Workspace::new();
     let mut retime = |row: &mut TuneRow, stopwatch: &mut S, rng: &mut Xoshiro256PlusPlus| {
@@ -496,11 +497,7 @@ where
     // never less trustworthy, since load only slows.
     for _ in 0..2 {
         let missed: Vec<usize> = (0..rows.len())
-            .filter(|&i| {
-                let r = &rows[i];
-                let predicted = model(r.candidates, r.draws, &costs);
-                (predicted - r.seconds.value).abs() > RETIME * r.seconds.value
-            })
+            .filter(|&i| miss(&rows[i], &costs) > RETIME)
             .collect();
         if missed.is_empty() {
             break;
@@ -572,10 +569,7 @@ where
         low: b.efficiency.low / is.efficiency.high,
         high: b.efficiency.high / is.efficiency.low,
     };
-    let model_error = rows
-        .iter()
-        .map(|r| (r.model_seconds.value - r.seconds.value).abs() / r.seconds.value)
-        .fold(0.0, f64::max);
+    let model_error = rows.iter().map(|r| miss(r, &costs)).fold(0.0, f64::max);
     // N = σ²/ε², at the variance's value and at its interval's ends.
     let needed = |variance: f64| (variance / options.target_error.powi(2)).ceil().max(1.0);
     let estimates_needed = needed(b.variance.value) as u64;
@@ -635,6 +629,11 @@ fn model(m: usize, k: usize, costs: &Costs) -> f64 {
     m as f64 * costs.draw
         + k as f64 * costs.integrand
         + (0..FITTED).map(|i| f[i] * costs.fitted[i]).sum::<f64>()
+}
+
+/// How far the model misses a row's measured time, relative to it.
+fn miss(row: &TuneRow, costs: &Costs) -> f64 {
+    (model(row.candidates, row.draws, costs) - row.seconds.value).abs() / row.seconds.value
 }
 
 /// The estimator's own costs `[c, T_S, T_A, T_M]`, which the book's model

@@ -167,33 +167,30 @@ impl Scene {
         weights: MisWeights,
         rng: &mut R,
     ) -> Reservoir<Sample> {
-        let total = (light + bsdf) as f64;
-        let (light_share, bsdf_share) = (light as f64 / total, bsdf as f64 / total);
-        let mixture =
-            |y: &LightPoint| light_share * self.light_pdf(x, y) + bsdf_share * self.bsdf_pdf(x, y);
+        // Source 0 is light sampling, source 1 BSDF sampling.
+        let counts = [light, bsdf];
+        let pdf = |source: usize, y: &LightPoint| match source {
+            0 => self.light_pdf(x, y),
+            _ => self.bsdf_pdf(x, y),
+        };
         let mut r = Reservoir::new();
-        for _ in 0..light {
-            let y = self.sample_light(x, rng);
-            let g = self.target(x, &y);
-            let pdf = match weights {
-                MisWeights::Balance => mixture(&y),
-                MisWeights::Constant => self.light_pdf(x, &y),
-            };
-            r.push((y, g), weight(g, pdf), rng);
-        }
-        for _ in 0..bsdf {
-            match self.sample_bsdf(x, rng) {
-                Some(y) => {
-                    let g = self.target(x, &y);
-                    let pdf = match weights {
-                        MisWeights::Balance => mixture(&y),
-                        MisWeights::Constant => self.bsdf_pdf(x, &y),
-                    };
-                    r.push((y, g), weight(g, pdf), rng);
-                }
-                // A direction that meets no light: a candidate of weight 0.
-                None => {
-                    r.push_with(|| unreachable!("weight 0 is never kept"), 0.0, rng);
+        for (source, &count) in counts.iter().enumerate() {
+            for _ in 0..count {
+                let drawn = match source {
+                    0 => Some(self.sample_light(x, rng)),
+                    _ => self.sample_bsdf(x, rng),
+                };
+                match drawn {
+                    Some(y) => {
+                        let g = self.target(x, &y);
+                        let density = weights.density(&counts, source, |s| pdf(s, &y));
+                        r.push((y, g), weight(g, density), rng);
+                    }
+                    // A direction that meets no light: a candidate of
+                    // weight 0.
+                    None => {
+                        r.push_with(|| unreachable!("weight 0 is never kept"), 0.0, rng);
+                    }
                 }
             }
         }

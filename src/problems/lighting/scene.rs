@@ -422,7 +422,8 @@ impl Scene {
                         light: i,
                         point: light.sample_cone(&cone, u),
                     };
-                    let cos_x = sub(y.point, x)[2] / dot(sub(y.point, x), sub(y.point, x)).sqrt();
+                    let to = sub(y.point, x);
+                    let cos_x = to[2] / dot(to, to).sqrt();
                     if cos_x > 0.0 && self.visible(x, &y, rays) {
                         sum += cos_x;
                     }
