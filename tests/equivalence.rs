@@ -6,11 +6,15 @@
 //! increasing and decreasing runs.
 //!
 //! Statistical thresholds: each chi-square test fails at p < 1e-6
-//! (`common::ALPHA`). This file runs at most 64 cases × 8 tests (goodness of
-//! fit), 64 × 1 (two-sample), 48 × 1 (merge), 48 × 6 (pairs) and 48 × 3
-//! (slice API) tests, 1056 in all, so the Bonferroni bound on any false
-//! alarm in a run is 1056 × 1e-6 ≈ 1e-3. The proptest seed is fixed, so a
-//! run is deterministic.
+//! (`common::ALPHA`), and every call of `goodness_of_fit` or `two_sample`
+//! is two tests (the pooled chi-square and the exact tail test of the rare
+//! cells). This file runs at most 64 cases × 8 calls (goodness of fit),
+//! 64 × 1 (two-sample), 48 × 1 (merge), 48 × 10 (multi merge: 4 slots and
+//! 6 pairs), 48 × 10 (independence: 4 slots and 6 pairs) and 48 × 3 (slice API) calls, 1728 calls or
+//! 3456 tests in all, so the Bonferroni bound on any false alarm in a run
+//! is 3456 × 1e-6 ≈ 3.5e-3. The proptest seed is fixed, so a run is
+//! deterministic. The broken samplers at the end must fail the same
+//! checks; `stated_power_holds` computes the power claimed at `TRIALS`.
 
 mod common;
 
@@ -22,9 +26,12 @@ use ris::cdf::{self, AliasTable, Cdf};
 use ris::{MultiReservoir, Reservoir};
 
 /// Trials per case: with at most 64 cells, expected counts of cells with
-/// probability ≥ 2.5e-4 reach 5, and a total-variation distance of 0.02
-/// is detected (χ² noncentrality ≥ 4 · 20 000 · 0.02² = 32) with power
-/// far above one half at α = 1e-6.
+/// probability ≥ 2.5e-4 reach 5. A total-variation distance δ between the
+/// true and the tested law gives a noncentrality of at least 4·TRIALS·δ²
+/// (by Cauchy–Schwarz, Σ d²/p ≥ (Σ|d|)² = 4δ²), so at α = 1e-6 a δ of 0.04
+/// (λ ≥ 128) is detected with power above 0.99 at up to 64 cells, while a
+/// δ of 0.02 (λ ≥ 32) is detected with power of only 0.35 at 10 cells and
+/// 0.02 at 64 (`stated_power_holds` computes both).
 const TRIALS: usize = 20_000;
 
 fn rng_for(weights: &[f64], salt: u64) -> Xoshiro256PlusPlus {
@@ -179,79 +186,227 @@ proptest! {
         prop_assert_eq!(r.weight_sum(), sum);
     }
 
-    /// Telescoping: (w_i/S_i) · Π_{j>i} (1 − w_j/S_j) = w_i/S_M for the
-    /// generated weights, in floating point (in logarithms, so that the
-    /// product does not underflow).
+    /// Telescoping: Chao's product (w_i/S_i) · Π_{j>i} (1 − w_j/S_j),
+    /// computed in logarithms so that it does not underflow, equals the
+    /// probability that `Reservoir::sample_probability` and
+    /// `MultiReservoir::sample_probability` report for the selected sample,
+    /// to 1e-9 relative wherever that probability is a normal number.
     #[test]
-    fn chao_product_telescopes(weights in common::weights(64)) {
-        let sums: Vec<f64> = weights
+    fn chao_product_is_the_reported_probability(weights in common::weights(64), seed in any::<u64>()) {
+        // Running sums of the exactly scaled weights, in f64: each carries
+        // at most 64ε relative error.
+        let law = probabilities(&weights);
+        let sums: Vec<f64> = law
             .iter()
-            .scan(0.0, |s, &w| {
-                *s += w;
+            .scan(0.0, |s, &p| {
+                *s += p;
                 Some(*s)
             })
             .collect();
-        let total = *sums.last().unwrap();
-        for i in 0..weights.len() {
-            if weights[i] == 0.0 {
-                continue;
-            }
-            let mut log = weights[i].ln() - sums[i].ln();
-            for j in i + 1..weights.len() {
+        let telescoped = |i: usize| {
+            let mut log = law[i].ln() - sums[i].ln();
+            for j in i + 1..law.len() {
                 // 1 − w_j/S_j directly while w_j/S_j ≤ 1/2, where it is well
                 // conditioned; otherwise as S_{j−1}/S_j, its exact equal.
-                log += if weights[j] <= sums[j - 1] {
-                    (-weights[j] / sums[j]).ln_1p()
+                log += if law[j] <= sums[j - 1] {
+                    (-law[j] / sums[j]).ln_1p()
                 } else {
                     sums[j - 1].ln() - sums[j].ln()
                 };
             }
-            let expected = weights[i].ln() - total.ln();
-            // At most 2·64 + 3 logarithms, each of a value below 745 in
-            // magnitude, carry an absolute error of at most 745·2⁻⁵² + ε
-            // each, 2.2e-11 in all; running sums add ≤ 64ε relative per
-            // factor. 1e-10 bounds both.
-            prop_assert!((log - expected).abs() < 1e-10, "i = {}: {} vs {}", i, log, expected);
+            log
+        };
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let mut single = Reservoir::new();
+        let mut multi = MultiReservoir::<usize, 3>::new();
+        for (i, &w) in weights.iter().enumerate() {
+            single.push(i, w, &mut rng);
+            multi.push(i, w, &mut rng);
+        }
+        let reported = multi
+            .samples()
+            .enumerate()
+            .map(|(k, &i)| (i, multi.sample_probability(k)))
+            .chain(single.sample().map(|&i| (i, single.sample_probability())));
+        for (i, p) in reported {
+            let log = telescoped(i);
+            // At most 2·64 + 3 logarithms of values below 745 in magnitude,
+            // each with absolute error ≤ 745·2⁻⁵², add 2.2e-11; the running
+            // sums add ≤ 64ε relative per factor; the library's w/Σw is
+            // within a few ulps. 1e-9 bounds all three.
+            if log > -700.0 {
+                prop_assert!((p / log.exp() - 1.0).abs() < 1e-9, "i = {}: {} vs {}", i, p, log.exp());
+            } else {
+                prop_assert!(p < 1e-300, "i = {}: {} vs e^{}", i, p, log);
+            }
         }
     }
+}
+
+/// A stream of `len` candidates cut at `cuts` into consecutive parts, the
+/// last of which is the tail pushed after the merges, and a merge plan: the
+/// pairs (a, b) of pool positions to merge, b into a, until one reservoir
+/// is left. Both come from SplitMix on `seed`, so any tree of merges of
+/// uneven parts is generated, not only a left fold.
+fn merge_plan(
+    len: usize,
+    cuts: &[prop::sample::Index],
+    seed: u64,
+) -> (Vec<core::ops::Range<usize>>, Vec<(usize, usize)>) {
+    let mut bounds: Vec<usize> = cuts.iter().map(|c| c.index(len + 1)).collect();
+    bounds.push(0);
+    bounds.push(len);
+    bounds.sort_unstable();
+    let parts: Vec<_> = bounds.windows(2).map(|b| b[0]..b[1]).collect();
+    let mut state = seed;
+    let mut next = |n: usize| {
+        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let z = (state ^ (state >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        ((z ^ (z >> 27)) >> 11) as usize % n
+    };
+    let mut plan = Vec::new();
+    let mut pool = parts.len() - 1;
+    while pool > 1 {
+        let a = next(pool);
+        let b = (a + 1 + next(pool - 1)) % pool;
+        plan.push((a, b));
+        pool -= 1;
+    }
+    (parts, plan)
+}
+
+/// Runs `plan` on `pool`: merges position b into position a, then removes
+/// b (by `swap_remove`, as `merge_plan` counts positions).
+fn run_plan<T>(
+    mut pool: Vec<T>,
+    plan: &[(usize, usize)],
+    mut merge: impl FnMut(&mut T, T),
+) -> Option<T> {
+    for &(a, b) in plan {
+        let other = pool.swap_remove(b);
+        // swap_remove moved the last element to b; a may have been it.
+        let a = if a == pool.len() { b } else { a };
+        merge(&mut pool[a], other);
+    }
+    assert!(pool.len() <= 1);
+    pool.pop()
+}
+
+/// The stream of the merge tests: the generated weights with an invalid
+/// weight after every `invalid_every`-th candidate (none for 0); invalid
+/// entries carry the index `usize::MAX`.
+fn poisoned(weights: &[f64], invalid_every: usize) -> Vec<(usize, f64)> {
+    let mut stream = Vec::new();
+    for (i, &w) in weights.iter().enumerate() {
+        stream.push((i, w));
+        if invalid_every > 0 && i % invalid_every == 0 {
+            stream.push((usize::MAX, [f64::NAN, -1.0, f64::INFINITY][i % 3]));
+        }
+    }
+    stream
+}
+
+/// Joint counts of slot pairs (a, b) of K-sample draws: cell `i·n + j`
+/// counts draws with slot a = i and slot b = j.
+const PAIRS: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
+
+/// Checks that each of 4 slots has the law of the weights and each pair of
+/// slots the product law, over draws from `draw` (`None` when no weight is
+/// positive); returns the smallest p-value and where it was found.
+fn slot_and_pair_law(
+    weights: &[f64],
+    mut draw: impl FnMut() -> Option<[usize; 4]>,
+) -> (f64, String) {
+    let n = weights.len();
+    let mut single = vec![vec![0u64; n]; 4];
+    let mut joint = vec![vec![0u64; n * n]; PAIRS.len()];
+    for _ in 0..TRIALS {
+        let Some(s) = draw() else {
+            assert!(
+                weights.iter().all(|&w| w == 0.0),
+                "no draw despite a positive weight"
+            );
+            continue;
+        };
+        for (k, &i) in s.iter().enumerate() {
+            assert!(
+                weights[i] > 0.0,
+                "slot {k} selected index {i} of weight {}",
+                weights[i]
+            );
+            single[k][i] += 1;
+        }
+        for (p, &(a, b)) in PAIRS.iter().enumerate() {
+            joint[p][s[a] * n + s[b]] += 1;
+        }
+    }
+    let law = probabilities(weights);
+    let product: Vec<f64> = (0..n * n).map(|c| law[c / n] * law[c % n]).collect();
+    let mut worst = (1.0, String::from("nothing tested"));
+    for (k, counts) in single.iter().enumerate() {
+        if counts.iter().sum::<u64>() > 0 {
+            let p = goodness_of_fit(counts, &law);
+            if p < worst.0 {
+                worst = (p, format!("slot {k}: {counts:?}"));
+            }
+        }
+    }
+    for (pair, counts) in PAIRS.iter().zip(&joint) {
+        if counts.iter().sum::<u64>() > 0 {
+            let p = goodness_of_fit(counts, &product);
+            if p < worst.0 {
+                worst = (p, format!("slots {pair:?}"));
+            }
+        }
+    }
+    worst
+}
+
+/// Merged `MultiReservoir<_, 4>` parts of a poisoned stream, merged by
+/// `plan`, then the tail pushed.
+fn multi_merged(
+    stream: &[(usize, f64)],
+    parts: &[core::ops::Range<usize>],
+    plan: &[(usize, usize)],
+    rng: &mut Xoshiro256PlusPlus,
+) -> MultiReservoir<usize, 4> {
+    let (tail, heads) = parts.split_last().expect("at least one part");
+    let pool: Vec<MultiReservoir<usize, 4>> = heads
+        .iter()
+        .map(|range| {
+            let mut m = MultiReservoir::new();
+            for &(i, w) in &stream[range.clone()] {
+                m.push(i, w, rng);
+            }
+            m
+        })
+        .collect();
+    let mut merged = run_plan(pool, plan, |a, b| a.merge(b, rng)).unwrap_or_default();
+    for &(i, w) in &stream[tail.clone()] {
+        merged.push(i, w, rng);
+    }
+    merged
 }
 
 proptest! {
     #![proptest_config(common::config(48))]
 
-    /// Merge: a stream split at arbitrary cut points into 2–8 parts, one
-    /// reservoir per part, merged in an arbitrary order, has the law of one
-    /// pass over the whole stream; `candidates()` and `invalid()` add
-    /// exactly, and `weight_sum()` agrees to 1e-12 relative.
+    /// Merge: a stream (with invalid weights mixed in) split at arbitrary
+    /// cut points into 2–8 parts, one reservoir per part (with its
+    /// rejections), merged along an arbitrary tree, with the last part
+    /// pushed after the merges, has the law of one pass over the whole
+    /// stream; `candidates()` and `invalid()` add exactly, and
+    /// `weight_sum()` agrees to 1e-12 relative.
     #[test]
     fn merged_parts_have_the_law_of_one_pass(
         weights in common::weights(64),
         cuts in proptest::collection::vec(any::<prop::sample::Index>(), 1..=7),
-        order_seed in any::<u64>(),
+        plan_seed in any::<u64>(),
         invalid_every in 0usize..5,
     ) {
-        // The stream, with an invalid weight after every k-th candidate.
-        let mut stream = Vec::new();
-        for (i, &w) in weights.iter().enumerate() {
-            stream.push((i, w));
-            if invalid_every > 0 && i % invalid_every == 0 {
-                stream.push((usize::MAX, [f64::NAN, -1.0, f64::INFINITY][i % 3]));
-            }
-        }
-        let mut bounds: Vec<usize> = cuts.iter().map(|c| c.index(stream.len() + 1)).collect();
-        bounds.push(0);
-        bounds.push(stream.len());
-        bounds.sort_unstable();
-        let parts: Vec<&[(usize, f64)]> = bounds.windows(2).map(|b| &stream[b[0]..b[1]]).collect();
-        // A fixed shuffle of the parts (Fisher–Yates on a SplitMix stream).
-        let mut order: Vec<usize> = (0..parts.len()).collect();
-        let mut state = order_seed;
-        for i in (1..order.len()).rev() {
-            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-            let j = ((state ^ (state >> 31)).wrapping_mul(0xbf58_476d_1ce4_e5b9) >> 11) as usize % (i + 1);
-            order.swap(i, j);
-        }
-
+        let stream = poisoned(&weights, invalid_every);
+        let (parts, plan) = merge_plan(stream.len(), &cuts, plan_seed);
+        let (tail, heads) = parts.split_last().unwrap();
         let mut rng = rng_for(&weights, 3);
         let one_pass = {
             let mut r = Reservoir::new();
@@ -263,13 +418,19 @@ proptest! {
         let invalid = stream.iter().filter(|&&(i, _)| i == usize::MAX).count() as u64;
         let mut counts = vec![0u64; weights.len()];
         for trial in 0..TRIALS {
-            let mut merged = Reservoir::new();
-            for &k in &order {
-                let mut part = Reservoir::new();
-                for &(i, w) in parts[k] {
-                    part.push(i, w, &mut rng);
-                }
-                merged.merge(part, &mut rng);
+            let pool: Vec<Reservoir<usize>> = heads
+                .iter()
+                .map(|range| {
+                    let mut part = Reservoir::new();
+                    for &(i, w) in &stream[range.clone()] {
+                        part.push(i, w, &mut rng);
+                    }
+                    part
+                })
+                .collect();
+            let mut merged = run_plan(pool, &plan, |a, b| a.merge(b, &mut rng)).unwrap_or_default();
+            for &(i, w) in &stream[tail.clone()] {
+                merged.push(i, w, &mut rng);
             }
             if trial == 0 {
                 prop_assert_eq!(merged.candidates(), stream.len() as u64);
@@ -290,36 +451,43 @@ proptest! {
         assert_fits("merged Reservoir", &counts, &weights);
     }
 
-    /// K draws are independent draws with replacement: for every pair of
-    /// slots (a, b) of a `MultiReservoir<_, 4>`, the joint frequency of
-    /// (i, j) is w_i w_j / (Σw)².
+    /// Multi merge: the same split, tree of merges and tail pushed after
+    /// them, on a `MultiReservoir<_, 4>`: every slot has the law of the
+    /// weights and every pair of slots the product law (the slots stay
+    /// independent through the merges), and the counts add exactly.
+    #[test]
+    fn merged_multi_parts_have_the_law_of_one_pass(
+        weights in common::weights(12),
+        cuts in proptest::collection::vec(any::<prop::sample::Index>(), 1..=7),
+        plan_seed in any::<u64>(),
+        invalid_every in 0usize..5,
+    ) {
+        let stream = poisoned(&weights, invalid_every);
+        let (parts, plan) = merge_plan(stream.len(), &cuts, plan_seed);
+        let invalid = stream.iter().filter(|&&(i, _)| i == usize::MAX).count() as u64;
+        let mut rng = rng_for(&weights, 7);
+        let merged = multi_merged(&stream, &parts, &plan, &mut rng);
+        prop_assert_eq!((merged.candidates(), merged.invalid()), (stream.len() as u64, invalid));
+        let (p, at) = slot_and_pair_law(&weights, || {
+            multi_merged(&stream, &parts, &plan, &mut rng).into_samples()
+        });
+        prop_assert!(p >= ALPHA, "p = {:e} at {} for weights {:?}", p, at, weights);
+    }
+
+    /// K draws are independent draws with replacement: every slot of a
+    /// `MultiReservoir<_, 4>` has the law of the weights, and for every pair
+    /// of slots (a, b) the joint frequency of (i, j) is w_i w_j / (Σw)².
     #[test]
     fn slots_are_independent(weights in common::weights(8)) {
         let mut rng = rng_for(&weights, 4);
-        let n = weights.len();
-        let pairs = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
-        let mut joint = vec![vec![0u64; n * n]; pairs.len()];
-        for _ in 0..TRIALS {
+        let (p, at) = slot_and_pair_law(&weights, || {
             let mut r = MultiReservoir::<usize, 4>::new();
             for (i, &w) in weights.iter().enumerate() {
                 r.push(i, w, &mut rng);
             }
-            let s: Vec<usize> = r.samples().copied().collect();
-            if s.is_empty() {
-                continue;
-            }
-            for (p, &(a, b)) in pairs.iter().enumerate() {
-                joint[p][s[a] * n + s[b]] += 1;
-            }
-        }
-        let single = probabilities(&weights);
-        let product: Vec<f64> = (0..n * n).map(|c| single[c / n] * single[c % n]).collect();
-        for (p, counts) in joint.iter().enumerate() {
-            if counts.iter().sum::<u64>() > 0 {
-                let pv = goodness_of_fit(counts, &product);
-                prop_assert!(pv >= ALPHA, "slots {:?}: p = {:e}", pairs[p], pv);
-            }
-        }
+            r.into_samples()
+        });
+        prop_assert!(p >= ALPHA, "p = {:e} at {}", p, at);
     }
 
     /// The slice API: `Reservoir::extend` and every slot of
@@ -406,4 +574,163 @@ fn chi_square_helpers_match_tables() {
     assert!(goodness_of_fit(&[1000; 6], &fair) > 0.99);
     assert!(goodness_of_fit(&[1300, 700, 1000, 1000, 1000, 1000], &fair) < ALPHA);
     assert!(two_sample(&[1300, 700, 1000, 1000, 1000, 1000], &[1000; 6], &fair) < ALPHA);
+}
+
+/// The power stated at `TRIALS`, computed: at α = 1e-6, a total-variation
+/// distance of 0.04 (noncentrality 4·TRIALS·0.04² = 128) is detected with
+/// power above 0.99 at up to 64 cells, and one of 0.02 (λ = 32) only with
+/// power 0.35 at 10 cells and 0.02 at 64.
+#[test]
+fn stated_power_holds() {
+    let lambda = |tv: f64| 4.0 * TRIALS as f64 * tv * tv;
+    for cells in [2, 10, 32, 64] {
+        let power = common::chi_square_power(cells - 1, ALPHA, lambda(0.04));
+        assert!(power > 0.99, "{cells} cells: {power}");
+    }
+    let at_10 = common::chi_square_power(9, ALPHA, lambda(0.02));
+    let at_64 = common::chi_square_power(63, ALPHA, lambda(0.02));
+    assert!((at_10 - 0.35).abs() < 0.01, "{at_10}");
+    assert!((at_64 - 0.02).abs() < 0.005, "{at_64}");
+    // The helpers against known values: λ = 0 gives power α, and the 1e-6
+    // critical value of χ² with 1 df is 23.928 (the square of z = 4.8916).
+    assert!((common::chi_square_power(9, ALPHA, 0.0) / ALPHA - 1.0).abs() < 1e-6);
+    assert!((common::chi_square_critical(1, ALPHA) - 4.891_638_5f64.powi(2)).abs() < 1e-4);
+}
+
+/// The rare-cell test against exact binomial tails: P(Bin(20 000, 1e-6) ≥
+/// 3) = 1.31e-6 and ≥ 4 is 6.56e-9; P(Bin(10, 1/2) ≥ 8) = 56/1024.
+#[test]
+fn binomial_tail_matches_exact_values() {
+    let tail = common::binomial_upper_tail;
+    assert!((tail(10, 0.5, 8) - 56.0 / 1024.0).abs() < 1e-13);
+    assert_eq!(tail(10, 0.5, 0), 1.0);
+    assert_eq!(tail(10, 0.0, 1), 0.0);
+    // The values from a 40-digit sum of the binomial terms.
+    for (k, exact) in [(3, 1.313_298_375_033_853e-6), (4, 6.558_936_677_818_613e-9)] {
+        let t = tail(20_000, 1e-6, k);
+        assert!((t / exact - 1.0).abs() < 1e-9, "k = {k}: {t} vs {exact}");
+    }
+    let small: f64 = (8..=10).map(|j| binomial_term(10, 0.5, j)).sum();
+    assert!((small - 56.0 / 1024.0).abs() < 1e-15);
+}
+
+/// `P(Bin(n, q) = k)` by the product formula, for small k.
+fn binomial_term(n: u64, q: f64, k: u64) -> f64 {
+    let choose: f64 = (0..k).map(|j| (n - j) as f64 / (j + 1) as f64).product();
+    choose * q.powi(k as i32) * (1.0 - q).powf((n - k) as f64)
+}
+
+/// Exact probabilities for any finite weights: subnormal ties, a subnormal
+/// largest weight, and weights near f64::MAX, with no NaN.
+#[test]
+fn probabilities_are_exact_at_the_extremes() {
+    assert_eq!(probabilities(&[5e-324; 8]), vec![0.125; 8]);
+    assert_eq!(probabilities(&[1e-310, 0.0, 1e-310]), vec![0.5, 0.0, 0.5]);
+    assert_eq!(
+        probabilities(&[5e-324, 0.0, 1.5e-323]),
+        vec![0.25, 0.0, 0.75]
+    );
+    assert_eq!(
+        probabilities(&[f64::MAX, f64::MAX, f64::MAX / 2.0]),
+        vec![0.4, 0.4, 0.2]
+    );
+    assert_eq!(probabilities(&[0.0, 0.0]), vec![0.0, 0.0]);
+    let p = probabilities(&[1e300, 1e-300]);
+    assert_eq!(p[0], 1.0);
+    assert!(p[1] == 0.0 || p[1] < 1e-599f64.max(f64::MIN_POSITIVE));
+}
+
+/// Whether the checks of `every_sampler_has_the_law_of_the_weights`
+/// (`frequencies`, then `assert_fits`) reject `select` on `weights`.
+fn rejects(weights: &[f64], select: impl FnMut() -> Option<usize>) -> bool {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        let counts = frequencies(weights, select);
+        assert_fits("mutant", &counts, weights);
+    }))
+    .is_err()
+}
+
+/// Broken samplers, run through the same checks as the library, must fail
+/// them: each is a mutant that an earlier version of the checks let pass,
+/// or that the checks must keep catching.
+#[test]
+fn broken_samplers_fail_the_checks() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(0xbad);
+
+    // 1. A shared coin across the slots of a merge: four reservoirs over
+    //    the halves of [1, 1, 1, 1], merged with one cloned random stream,
+    //    so every slot takes the same side. Each slot alone is exact; the
+    //    pairs are not. The same construction with independent coins is
+    //    the control, and passes.
+    let weights = [1.0, 2.0, 1.0, 3.0];
+    let merged_slots = |rng: &mut Xoshiro256PlusPlus, shared: bool| {
+        let mut left: Vec<Reservoir<usize>> = (0..4).map(|_| Reservoir::new()).collect();
+        let mut right = left.clone();
+        for k in 0..4 {
+            for i in 0..2 {
+                left[k].push(i, weights[i], rng);
+                right[k].push(i + 2, weights[i + 2], rng);
+            }
+        }
+        let coin = rng.clone();
+        let mut out = [0; 4];
+        for (k, (mut l, r)) in left.into_iter().zip(right).enumerate() {
+            if shared {
+                l.merge(r, &mut coin.clone());
+            } else {
+                l.merge(r, rng);
+            }
+            out[k] = l.into_sample().unwrap();
+        }
+        rand::Rng::next_u64(rng);
+        Some(out)
+    };
+    let (p, _) = slot_and_pair_law(&weights, || merged_slots(&mut rng, false));
+    assert!(p >= ALPHA, "control: p = {p:e}");
+    let (p, at) = slot_and_pair_law(&weights, || merged_slots(&mut rng, true));
+    assert!(p < ALPHA, "shared coin passed: p = {p:e} at {at}");
+
+    // 2. A selection that ignores weights below 1% of the largest: ten
+    //    weights of 1 and ten of 0.01 (each expected 19.8 times).
+    let mut weights = vec![1.0; 10];
+    weights.extend([0.01; 10]);
+    let ignoring: Vec<f64> = weights
+        .iter()
+        .map(|&w| if w < 0.1 { 0.0 } else { w })
+        .collect();
+    assert!(!rejects(&weights, || reservoir_select(&weights, &mut rng)));
+    assert!(rejects(&weights, || reservoir_select(&ignoring, &mut rng)));
+
+    // 3. A floor on small probabilities, on one dominant weight: with
+    //    probability 1e-3 any positive weight, uniformly. The tiny weights
+    //    (probability 1e-12) are then selected about 13 times; the
+    //    chi-square alone has one cell and cannot see it.
+    let weights = [1e12, 1.0, 0.0, 1.0];
+    let floored = |rng: &mut Xoshiro256PlusPlus| {
+        if rand::RngExt::random::<f64>(rng) < 1e-3 {
+            Some([0, 1, 3][rand::RngExt::random_range(rng, 0..3)])
+        } else {
+            reservoir_select(&weights, rng)
+        }
+    };
+    let law = probabilities(&weights);
+    assert!(common::pool(&law.iter().map(|p| p * TRIALS as f64).collect::<Vec<_>>()).len() < 2);
+    assert!(rejects(&weights, || floored(&mut rng)));
+
+    // 4. Chao's coin u·S < w on a plain f64 sum, on eight subnormal ties:
+    //    u·S rounds to whole units of 5e-324, so the k-th tie is kept with
+    //    probability about 1/(2k) instead of 1/k.
+    let weights = [5e-324; 8];
+    let naive = |rng: &mut Xoshiro256PlusPlus| {
+        let (mut sum, mut selected) = (0.0, None);
+        for (i, &w) in weights.iter().enumerate() {
+            sum += w;
+            if rand::RngExt::random::<f64>(rng) * sum < w {
+                selected = Some(i);
+            }
+        }
+        selected
+    };
+    assert!(!rejects(&weights, || reservoir_select(&weights, &mut rng)));
+    assert!(rejects(&weights, || naive(&mut rng)));
 }

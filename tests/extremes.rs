@@ -5,8 +5,14 @@
 //! against, and asserts how it fails, so the README's table is measured.
 //!
 //! Statistical thresholds: every chi-square test fails at p < 1e-6
-//! (`common::ALPHA`); this file runs fewer than 40, so a false alarm in a
-//! run has probability below 4e-5. Seeds are fixed.
+//! (`common::ALPHA`), and each `goodness_of_fit` call is two tests (the
+//! pooled chi-square and the exact tail test of the rare cells). This file
+//! makes 54 calls (7 × 7 in `assert_every_sampler_fits`, one for the scan
+//! of subnormals, three for drift and one for the 10⁸ run that `.ci/run`
+//! adds), 108 tests, so a false alarm in a run has probability below
+//! 1.1e-4. The mutants it must reject (the naive samplers, the shifted
+//! sampler) can instead be missed: each such miss probability is stated
+//! where it is asserted. Seeds are fixed.
 
 mod common;
 
@@ -343,43 +349,175 @@ fn compensated_sum_keeps_small_weights() {
     assert_eq!(naive, 1.0);
 }
 
-/// The selected position of a stream of `len` equal weights (0.1, inexact
-/// in binary) over `trials` streams, by decile.
-fn deciles(len: usize, trials: usize, seed: u64) -> Vec<u64> {
+/// The weight of candidate `i` of a drift stream of `len`: unequal
+/// (a period-7 pattern times a ramp from 1 to 2) and huge, 2⁹⁶¹/len times
+/// factors in [1, 4), so that the running sum passes 2⁹⁶⁰, where the
+/// reservoirs rescale their sums and thresholds, after the first decile.
+fn drift_weight(i: usize, len: usize) -> f64 {
+    2f64.powi(961) / len as f64 * (1.0 + (i % 7) as f64 / 7.0) * (1.0 + i as f64 / len as f64)
+}
+
+/// The exact law of the selected position's decile on a drift stream:
+/// each decile's weight over the total, summed after scaling by 2⁻⁹⁰⁰.
+fn drift_law(len: usize) -> Vec<f64> {
+    let mut sums = vec![0.0; 10];
+    for i in 0..len {
+        sums[i * 10 / len] += drift_weight(i, len) * 2f64.powi(-900);
+    }
+    probabilities(&sums)
+}
+
+/// How a sampler is fed a drift stream.
+#[derive(Clone, Copy, Debug)]
+enum Feed {
+    Push,
+    Extend,
+    /// The 16 slots of a `MultiReservoir`, each one selection.
+    Multi,
+    /// A deliberately broken sampler: the 16 slots, each replaced with
+    /// probability 1/40 by a uniform index of the last decile, a shift of
+    /// that decile by 2.5·(1 − p₁₀) ≈ 2.2 points.
+    Shifted,
+}
+
+/// Selected deciles of `streams` drift streams of `len` candidates, fed
+/// by `feed`, one random stream each (so independent of the thread count).
+fn drift_deciles(len: usize, streams: usize, feed: Feed, seed: u64) -> Vec<u64> {
     use rayon::prelude::*;
-    let picks: Vec<usize> = ris::batch::streams(seed, trials)
+    let weight = |i: usize| drift_weight(i, len);
+    let picks: Vec<Vec<usize>> = ris::batch::streams(seed, streams)
         .into_par_iter()
-        .map(|mut rng| {
-            let mut r = Reservoir::new();
-            for i in 0..len {
-                r.push(i, 0.1, &mut rng);
+        .map(|mut rng| match feed {
+            Feed::Push => {
+                let mut r = Reservoir::new();
+                for i in 0..len {
+                    r.push(i, weight(i), &mut rng);
+                }
+                vec![r.into_sample().unwrap()]
             }
-            r.into_sample().unwrap() * 10 / len
+            Feed::Extend => {
+                // In pieces of 1007, so that blocks of 16 straddle calls.
+                let mut r = Reservoir::new();
+                let mut piece = Vec::with_capacity(1007);
+                for start in (0..len).step_by(1007) {
+                    piece.clear();
+                    piece.extend((start..len.min(start + 1007)).map(weight));
+                    r.extend_with(&piece, |j| start + j, &mut rng);
+                }
+                vec![r.into_sample().unwrap()]
+            }
+            Feed::Multi => {
+                let mut r = MultiReservoir::<usize, 16>::new();
+                for i in 0..len {
+                    r.push(i, weight(i), &mut rng);
+                }
+                r.samples().copied().collect()
+            }
+            Feed::Shifted => {
+                let mut r = MultiReservoir::<usize, 16>::new();
+                for i in 0..len {
+                    r.push(i, weight(i), &mut rng);
+                }
+                let last = len - len / 10..len;
+                let mut picks: Vec<usize> = r.samples().copied().collect();
+                for pick in &mut picks {
+                    if rng.random_range(0..40) == 0 {
+                        *pick = rng.random_range(last.clone());
+                    }
+                }
+                picks
+            }
         })
         .collect();
     let mut counts = vec![0; 10];
-    picks.into_iter().for_each(|d| counts[d] += 1);
+    for i in picks.into_iter().flatten() {
+        counts[i * 10 / len] += 1;
+    }
     counts
 }
 
-/// The acceptance rule does not drift: over 2000 streams of 10⁶ equal
-/// weights, the selected position is uniform over deciles (chi-square,
-/// 9 df, 200 expected per decile).
-#[test]
-fn no_drift_over_a_million_candidates() {
-    let c = deciles(1_000_000, 2000, 14);
-    let p = goodness_of_fit(&c, &[0.1; 10]);
-    assert!(p >= ALPHA, "p = {p:e}: {c:?}");
+/// The smallest power, over the deciles, of the 9-df chi-square at α with
+/// `selections` selections against a shift of one decile by 2 points (the
+/// others scaled to keep the sum 1).
+fn power_against_a_two_point_shift(law: &[f64], selections: usize) -> f64 {
+    (0..law.len())
+        .map(|d| {
+            let scale = (1.0 - law[d] - 0.02) / (1.0 - law[d]);
+            let lambda: f64 = law
+                .iter()
+                .enumerate()
+                .map(|(e, &p)| {
+                    let shifted = if e == d { p + 0.02 } else { p * scale };
+                    (shifted - p).powi(2) / p
+                })
+                .sum::<f64>()
+                * selections as f64;
+            common::chi_square_power(law.len() - 1, ALPHA, lambda)
+        })
+        .fold(1.0, f64::min)
 }
 
-/// The same over 10⁸ equal weights (1000 streams; about three minutes on
-/// two cores). Run with `cargo test --release --test extremes -- --ignored`.
+/// The acceptance rule does not drift over long streams of unequal, huge
+/// weights whose sum is rescaled past 2⁹⁶⁰: the selected position's decile
+/// has the exact law of the weights (chi-square, 9 df) through `push` and
+/// `extend` (20 000 streams of 2¹⁷) and the 16 slots of a `MultiReservoir`
+/// (1250 streams of 2²⁰, 20 000 selections). With 20 000 selections the
+/// test sees a 2-point shift of any decile with power ≥ 0.98 (computed
+/// below), and it rejects a sampler whose last decile is 2.2 points too
+/// likely (power above 0.98, computed below).
 #[test]
-#[ignore = "10¹¹ pushes; run with --ignored"]
+fn no_drift_over_long_streams() {
+    for (len, streams, feed, seed) in [
+        (1 << 17, 20_000, Feed::Push, 14),
+        (1 << 17, 20_000, Feed::Extend, 15),
+        (1 << 20, 1250, Feed::Multi, 16),
+    ] {
+        let law = drift_law(len);
+        let scaled = |i| drift_weight(i, len) * 2f64.powi(-900);
+        let first: f64 = (0..len / 10).map(scaled).sum();
+        let total: f64 = (0..len).map(scaled).sum();
+        // The sum passes 2⁹⁶⁰ after the first decile, before the end.
+        assert!(
+            first < 2f64.powi(60) && total > 2f64.powi(61),
+            "{first} {total}"
+        );
+        let counts = drift_deciles(len, streams, feed, seed);
+        let selections: u64 = counts.iter().sum();
+        assert_eq!(selections, 20_000);
+        let power = power_against_a_two_point_shift(&law, 20_000);
+        assert!(power > 0.98, "power {power}");
+        let p = goodness_of_fit(&counts, &law);
+        assert!(
+            p >= ALPHA,
+            "{feed:?}: p = {p:e}: {counts:?} against {law:?}"
+        );
+    }
+    let len = 1 << 17;
+    let law = drift_law(len);
+    // The mutant's law is 0.975·p + 0.025·e₁₀: noncentrality
+    // n · 0.025² · (1/p₁₀ − 1) ≈ 84, so it is missed with probability
+    // 1 − power < 0.02.
+    let lambda = 20_000.0 * 0.025f64.powi(2) * (1.0 / law[9] - 1.0);
+    let power = common::chi_square_power(9, ALPHA, lambda);
+    assert!(power > 0.98, "power {power}, λ = {lambda}");
+    let counts = drift_deciles(len, 1250, Feed::Shifted, 17);
+    let p = goodness_of_fit(&counts, &law);
+    assert!(
+        p < ALPHA,
+        "the shifted sampler passed: p = {p:e}: {counts:?}"
+    );
+}
+
+/// The same over 10⁸ candidates: 1250 streams through the 16 slots of a
+/// `MultiReservoir`, 20 000 selections, the same power. `.ci/run` runs it
+/// (`cargo test --release --test extremes -- --ignored`).
+#[test]
+#[ignore = "1.25·10¹¹ pushes; .ci/run runs it with --ignored"]
 fn no_drift_over_a_hundred_million_candidates() {
-    let c = deciles(100_000_000, 1000, 15);
-    let p = goodness_of_fit(&c, &[0.1; 10]);
-    assert!(p >= ALPHA, "p = {p:e}: {c:?}");
+    let len = 100_000_000;
+    let counts = drift_deciles(len, 1250, Feed::Multi, 18);
+    let p = goodness_of_fit(&counts, &drift_law(len));
+    assert!(p >= ALPHA, "p = {p:e}: {counts:?}");
 }
 
 // 5. Uniform resolution.
@@ -392,7 +530,11 @@ fn no_drift_over_a_hundred_million_candidates() {
 fn acceptance_probability_of_two_to_the_minus_forty() {
     let word = |k: u64| (k - 1) << 11;
     let top = 1u64 << 53;
-    let boundary = top - (1 << 13) + 1;
+    // The least k with k·(2⁴⁰ + 1) > 2⁹³, from the exact condition: the
+    // library must accept exactly for k at or above it (acceptance is
+    // monotone in u), and there are 2¹³ such k of the 2⁵³.
+    let boundary = ((1u128 << 93) / ((1u128 << 40) + 1) + 1) as u64;
+    assert_eq!(top - boundary + 1, 1 << 13);
     for k in (boundary - 3..=boundary + 3).chain([top - 1, top, 1, top / 2]) {
         let mut r = Reservoir::new();
         let mut script = Scripted::new(vec![word(k), 0]);
@@ -403,8 +545,6 @@ fn acceptance_probability_of_two_to_the_minus_forty() {
         assert_eq!(accepted, exact, "k = {k}");
         assert_eq!(accepted, k >= boundary, "k = {k}");
     }
-    // Hence exactly top − boundary + 1 = 2¹³ accepting values.
-    assert_eq!(top - boundary + 1, 1 << 13);
     // A 23-bit uniform u = j·2⁻²³, j < 2²³, never reaches 1/(1 + 2⁻⁴⁰).
     let largest_23_bit = 1.0 - 2f64.powi(-23);
     assert!((1.0 + 2f64.powi(-40)) * largest_23_bit < 1.0);

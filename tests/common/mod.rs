@@ -106,12 +106,13 @@ pub fn chi_square_p_value(statistic: f64, df: usize) -> f64 {
 /// expected count is at least 5. Cells with expected count below 5 are
 /// pooled into one; a pool still below 5 joins the smallest full cell.
 /// Cells of expected count 0 are left out (they must be observed 0, which
-/// callers check separately).
+/// [`rare`] checks).
 pub fn pool(expected: &[f64]) -> Vec<Vec<usize>> {
     let mut cells: Vec<Vec<usize>> = Vec::new();
     let mut small = Vec::new();
     let mut small_sum = 0.0;
     for (i, &e) in expected.iter().enumerate() {
+        assert!(!e.is_nan(), "expected count {i} is NaN");
         if e >= 5.0 {
             cells.push(vec![i]);
         } else if e > 0.0 {
@@ -134,7 +135,8 @@ pub fn pool(expected: &[f64]) -> Vec<Vec<usize>> {
 
 /// The cells of a test with `trials` trials under `probabilities`, pooled
 /// by their expected counts, with each cell's expected count; `None` when
-/// fewer than two cells remain (nothing to test).
+/// fewer than two cells remain (nothing for a chi-square to test: [`rare`]
+/// still tests the small cells).
 fn cells_for(trials: u64, probabilities: &[f64]) -> Option<(Vec<Vec<usize>>, Vec<f64>)> {
     let expected: Vec<f64> = probabilities.iter().map(|p| p * trials as f64).collect();
     let cells = pool(&expected);
@@ -156,29 +158,95 @@ fn pooled(cells: &[Vec<usize>], counts: &[u64]) -> Vec<u64> {
         .collect()
 }
 
+/// `P(X ≥ k)` for `X ~ Binomial(n, q)`, summed term by term in logarithms
+/// from `k` up (every term is a relative error of about 1e-12 at n = 10⁵,
+/// from `ln Γ`); 1 for k = 0, and 0 for q = 0 and k > 0.
+pub fn binomial_upper_tail(n: u64, q: f64, k: u64) -> f64 {
+    assert!((0.0..=1.0).contains(&q), "q = {q}");
+    if k == 0 {
+        return 1.0;
+    }
+    if k > n || q == 0.0 {
+        return 0.0;
+    }
+    if q == 1.0 {
+        return 1.0;
+    }
+    let (ln_q, ln_not_q) = (q.ln(), (-q).ln_1p());
+    let ln_n = ln_gamma(n as f64 + 1.0);
+    let term = |j: u64| {
+        (ln_n - ln_gamma(j as f64 + 1.0) - ln_gamma((n - j) as f64 + 1.0)
+            + j as f64 * ln_q
+            + (n - j) as f64 * ln_not_q)
+            .exp()
+    };
+    let mut sum = 0.0;
+    for j in k..=n {
+        let t = term(j);
+        sum += t;
+        // Past the mode the terms fall geometrically; stop when they no
+        // longer count.
+        if j as f64 > n as f64 * q && t < sum * 1e-17 {
+            break;
+        }
+    }
+    sum.min(1.0)
+}
+
+/// The p-value of the test that the cells of small expected count are
+/// observed (almost) never: the cells with expected count below 5 (those
+/// [`pool`] merges) have total probability `q`, so their observed total is
+/// Binomial(trials, q), and the p-value is its exact upper tail at the
+/// observed total. A positive-weight cell whose probability rounds to 0
+/// belongs here too: one observation of it gives p = 0. So a tiny weight
+/// selected even a few times in thousands of trials fails (at q = 1e-6 and
+/// 20 000 trials, P(X ≥ 3) = 1.31e-6 and P(X ≥ 4) = 6.56e-9), which the
+/// chi-square, having pooled such cells away, cannot see.
+pub fn rare(observed: &[u64], probabilities: &[f64]) -> f64 {
+    assert_eq!(observed.len(), probabilities.len());
+    let trials: u64 = observed.iter().sum();
+    let (mut q, mut seen) = (0.0, 0);
+    for (&o, &p) in observed.iter().zip(probabilities) {
+        assert!(!p.is_nan(), "a probability is NaN");
+        if p * (trials as f64) < 5.0 {
+            q += p;
+            seen += o;
+        }
+    }
+    binomial_upper_tail(trials, q.min(1.0), seen)
+}
+
 /// The p-value of a chi-square goodness-of-fit test of `observed` counts
 /// against probabilities `probabilities` (which sum to 1), with pooled
-/// cells; 1 when fewer than two cells remain (nothing to test).
+/// cells, combined with [`rare`]'s test of the small cells: the smaller of
+/// the two p-values. Each call is therefore two tests in a file's
+/// Bonferroni count. The chi-square part is 1 when fewer than two cells
+/// remain.
 pub fn goodness_of_fit(observed: &[u64], probabilities: &[f64]) -> f64 {
+    let tail = rare(observed, probabilities);
     let Some((cells, expected)) = cells_for(observed.iter().sum(), probabilities) else {
-        return 1.0;
+        return tail;
     };
     let statistic: f64 = pooled(&cells, observed)
         .iter()
         .zip(&expected)
         .map(|(&o, &e)| (o as f64 - e).powi(2) / e)
         .sum();
-    chi_square_p_value(statistic, cells.len() - 1)
+    chi_square_p_value(statistic, cells.len() - 1).min(tail)
 }
 
 /// The p-value of a two-sample chi-square test that `a` and `b`, counts
 /// over the same cells from the same number of trials, come from one law;
-/// cells pooled by the expected counts under `probabilities`.
+/// cells pooled by the expected counts under `probabilities`. Combined, as
+/// in [`goodness_of_fit`], with [`rare`]'s test of the small cells over
+/// both samples together: two tests per call.
 pub fn two_sample(a: &[u64], b: &[u64], probabilities: &[f64]) -> f64 {
     let trials: u64 = a.iter().sum();
     assert_eq!(trials, b.iter().sum::<u64>());
+    let both: Vec<u64> = a.iter().zip(b).map(|(x, y)| x + y).collect();
+    let tail = rare(&both, probabilities);
     let Some((cells, _)) = cells_for(trials, probabilities) else {
-        return 1.0;
+        return tail;
     };
     // With equal sample sizes, Σ (a − b)² / (a + b) is χ² with cells − 1
     // degrees of freedom.
@@ -193,21 +261,106 @@ pub fn two_sample(a: &[u64], b: &[u64], probabilities: &[f64]) -> f64 {
             }
         })
         .sum();
-    chi_square_p_value(statistic, cells.len() - 1)
+    chi_square_p_value(statistic, cells.len() - 1).min(tail)
 }
 
-/// `w_i / Σw`, computed without overflow for any finite weights.
+/// The critical value of a chi-square test with `df` degrees of freedom at
+/// false-alarm rate `alpha`: the `x` with `P(χ²_df ≥ x) = alpha`, by
+/// bisection.
+pub fn chi_square_critical(df: usize, alpha: f64) -> f64 {
+    let (mut low, mut high) = (0.0, 1.0);
+    while chi_square_p_value(high, df) > alpha {
+        high *= 2.0;
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (low + high);
+        if chi_square_p_value(mid, df) > alpha {
+            low = mid;
+        } else {
+            high = mid;
+        }
+    }
+    high
+}
+
+/// The power of a chi-square test with `df` degrees of freedom at
+/// false-alarm rate `alpha` against an alternative of noncentrality
+/// `lambda`: `P(χ²_df(λ) ≥ x_α)`, with the noncentral law as its Poisson
+/// mixture `Σ_j e^{−λ/2} (λ/2)^j / j! · P(χ²_{df+2j} ≥ x_α)`.
+pub fn chi_square_power(df: usize, alpha: f64, lambda: f64) -> f64 {
+    let critical = chi_square_critical(df, alpha);
+    if lambda == 0.0 {
+        return chi_square_p_value(critical, df);
+    }
+    let half = lambda / 2.0;
+    let mut power = 0.0;
+    for j in 0..10_000usize {
+        let weight = (j as f64 * half.ln() - half - ln_gamma(j as f64 + 1.0)).exp();
+        power += weight * chi_square_p_value(critical, df + 2 * j);
+        if j as f64 > half && weight < 1e-17 {
+            break;
+        }
+    }
+    power.min(1.0)
+}
+
+/// The binary exponent `e` of a positive finite `x`: `x = m · 2^e` with
+/// `m ∈ [1/2, 1)`, subnormals included.
+fn exponent(x: f64) -> i32 {
+    assert!(x > 0.0 && x.is_finite());
+    let bits = x.to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as i32;
+    if biased == 0 {
+        // Subnormal: x = fraction · 2⁻¹⁰⁷⁴, and the fraction has
+        // 64 − leading_zeros significant bits.
+        -1074 + (64 - bits.leading_zeros() as i32)
+    } else {
+        biased - 1022
+    }
+}
+
+/// `x · 2^k` in steps that stay in range, so exact whenever the result is
+/// normal (the steps are powers of two, and no step overflows while the
+/// result does not).
+fn times_power_of_two(x: f64, mut k: i32) -> f64 {
+    let mut x = x;
+    while k > 1000 {
+        x *= 2f64.powi(1000);
+        k -= 1000;
+    }
+    while k < -1000 {
+        x *= 2f64.powi(-1000);
+        k += 1000;
+    }
+    x * 2f64.powi(k)
+}
+
+/// `w_i / Σw`, computed without overflow or underflow for any finite
+/// weights, subnormal ones included; never NaN, and summing to 1.
 pub fn probabilities(weights: &[f64]) -> Vec<f64> {
+    assert!(
+        weights.iter().all(|w| w.is_finite() && *w >= 0.0),
+        "probabilities takes finite weights ≥ 0"
+    );
     let largest = weights.iter().copied().fold(0.0, f64::max);
     if largest == 0.0 {
         return vec![0.0; weights.len()];
     }
-    // Scale by a power of two near the largest weight: exact, and the sum
-    // of at most 64 weights at most 1 is then far from overflow.
-    let scale = 2f64.powi(-(largest.log2().ceil() as i32));
-    let scaled: Vec<f64> = weights.iter().map(|w| w * scale).collect();
+    // Scale by 2^−e so that the largest weight lies in [1/2, 1): exact for
+    // every weight within 2¹⁰²¹ of it, and a weight further below has a
+    // probability under 2⁻¹⁰²¹ anyway. The sum of n such weights is then
+    // at most n, far from overflow.
+    let shift = -exponent(largest);
+    let scaled: Vec<f64> = weights
+        .iter()
+        .map(|&w| times_power_of_two(w, shift))
+        .collect();
     let total: f64 = scaled.iter().sum();
-    scaled.iter().map(|w| w / total).collect()
+    let p: Vec<f64> = scaled.iter().map(|w| w / total).collect();
+    assert!(p.iter().all(|q| !q.is_nan()), "a probability is NaN");
+    let sum: f64 = p.iter().sum();
+    assert!((sum - 1.0).abs() < 1e-12, "probabilities sum to {sum}");
+    p
 }
 
 /// A positive weight of any magnitude from 1e-300 to 1e301.
