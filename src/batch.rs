@@ -255,15 +255,51 @@ mod tests {
         )
     }
 
+    /// Bit-identical summaries on 1, 2, 3 and 7 threads, over enough
+    /// chunks that the work is really split. `run_with` cuts N estimates
+    /// into chunks of `C = max(1, ⌊2¹⁴ / M⌋)` estimates, one random stream
+    /// each: at M = 64, C = 256, and N = 60·C + 17 gives 61 chunks (the
+    /// last one partial), more than any of the thread counts and divisible
+    /// by none of 2, 3 and 7, so the chunks are spread unevenly and finish
+    /// in an order that depends on the pool. Only the chunk-ordered merge
+    /// keeps the floating-point sums, and so the bits, the same. (N = 1000
+    /// at M = 16 would be a single chunk of 1024: nothing in parallel.)
     #[test]
-    fn bit_identical_on_one_and_two_threads() {
+    fn bit_identical_on_any_thread_count() {
+        const M: usize = 64;
+        let chunk = (CHUNK_CANDIDATES / M).max(1);
+        let estimates = 60 * chunk + 17;
+        let chunks = estimates.div_ceil(chunk);
+        let threads = [1, 2, 3, 7];
+        assert_eq!((chunk, chunks), (256, 61));
+        assert!(
+            threads
+                .iter()
+                .all(|&t| chunks > t && (t == 1 || !chunks.is_multiple_of(t)))
+        );
         for resampler in [Resampler::Reservoir, Resampler::CdfScan] {
             for draws in [1, 4] {
-                let ris = Ris::new(16, draws).unwrap().with_resampler(resampler);
-                let one = on_threads(1, || run(&ris, &Book::new(), 1000, 42).unwrap());
-                let two = on_threads(2, || run(&ris, &Book::new(), 1000, 42).unwrap());
-                assert_eq!(bits(&one), bits(&two));
-                assert_eq!(one.invalid, two.invalid);
+                let ris = Ris::new(M, draws).unwrap().with_resampler(resampler);
+                let summaries: Vec<Summary> = threads
+                    .iter()
+                    .map(|&t| on_threads(t, || run(&ris, &Book::new(), estimates, 42).unwrap()))
+                    .collect();
+                let key = |s: &Summary| {
+                    (
+                        bits(s),
+                        s.invalid,
+                        s.support_violations,
+                        s.estimates,
+                        s.candidates_drawn,
+                    )
+                };
+                for (s, t) in summaries.iter().zip(threads) {
+                    assert_eq!(
+                        key(s),
+                        key(&summaries[0]),
+                        "{resampler:?}, K = {draws}: {t} threads against 1"
+                    );
+                }
             }
         }
     }

@@ -103,43 +103,92 @@ fn terrible_target_gets_m_equal_one() {
     }
 }
 
+/// The tuner with a cost-model clock and the given options.
+fn run_options(draw: f64, integrand: f64, options: &TuneOptions) -> TuneReport {
+    tune(
+        &Book::new(),
+        options,
+        &mut CostModel { draw, integrand },
+        |_, _| {},
+    )
+    .unwrap()
+}
+
 /// Every figure carries its interval: it contains the value and has
-/// positive width, and variances measured to the 5% precision have a
-/// half-width of at most 1.96 · 5%.
+/// positive width.
+///
+/// And every row's variance meets the tuner's stopping rule: a grid point
+/// runs rounds of estimates until the variance's relative standard error
+/// `√((κ̂ − 1)/n)` is below `variance_precision` (so the 95% half-width,
+/// 1.96 times it, is at most `1.96 · precision`), or until its share of the
+/// budget is spent. The share is `0.8 · budget / cells` (`per_cell` in
+/// src/tune.rs), and under the cost model a row's variance rounds cost
+/// exactly `n · (M·T_X + K·T_Y)`, so the test tells the two stops apart
+/// without trusting the tuner: a row whose half-width is above the bound
+/// must have spent its share. No row is exempt for its number of
+/// estimates: n is no substitute for the precision, which depends on the
+/// kurtosis too. At 5% (the default) every row of this seed stops on
+/// precision; at 2% with the same 1 s budget the costly rows run out of
+/// budget (M = 256 to 1024 at K = 8 end above the bound), so both stops
+/// are exercised, and the cheap rows need several thousand estimates, so
+/// a tuner that stopped at some n instead of at the precision fails.
 #[test]
 fn figures_have_intervals() {
-    let report = run(&Book::new(), 2e-8, 2e-7, 5);
-    let contains =
-        |i: &ris::tune::Interval| i.low <= i.value && i.value <= i.high && i.low < i.high;
-    assert!(contains(&report.draw_seconds) || report.draw_seconds.low == report.draw_seconds.high);
-    for row in &report.rows {
+    let (draw, integrand) = (2e-8, 2e-7);
+    for precision in [0.05, 0.02] {
+        let options = TuneOptions {
+            budget: Duration::from_secs(1),
+            seed: 5,
+            variance_precision: precision,
+            ..TuneOptions::default()
+        };
+        let report = run_options(draw, integrand, &options);
+        let cells = options.candidates.len() * options.draws.len();
+        let share = 0.8 * options.budget.as_secs_f64() / cells as f64;
+        let contains =
+            |i: &ris::tune::Interval| i.low <= i.value && i.value <= i.high && i.low < i.high;
         assert!(
-            contains(&row.variance) && contains(&row.efficiency),
-            "{row:?}"
+            contains(&report.draw_seconds) || report.draw_seconds.low == report.draw_seconds.high
         );
-        assert!(row.seconds.low <= row.seconds.value && row.seconds.value <= row.seconds.high);
-        let half = (row.variance.high - row.variance.value) / row.variance.value;
-        assert!(
-            half <= 1.96 * 0.05 + 1e-12 || row.estimates > 1000,
-            "{row:?}"
-        );
-    }
-    let e = &report.efficiency_vs_is;
-    assert!(e.low <= e.value && e.value <= e.high);
-    assert!(report.estimates_needed >= 1 && report.predicted_seconds.value > 0.0);
-    for i in [
-        &report.estimates_needed_interval,
-        &report.predicted_seconds,
-        &report.overhead_seconds,
-        &report.slot_seconds,
-        &report.acceptance_seconds,
-        &report.multi_seconds,
-    ] {
-        assert!(i.low <= i.value && i.value <= i.high, "{i:?}");
-    }
-    for row in &report.rows {
-        let m = &row.model_seconds;
-        assert!(m.low <= m.value && m.value <= m.high, "{row:?}");
+        let mut on_budget = 0;
+        for row in &report.rows {
+            assert!(
+                contains(&row.variance) && contains(&row.efficiency),
+                "{row:?}"
+            );
+            assert!(row.seconds.low <= row.seconds.value && row.seconds.value <= row.seconds.high);
+            let half = (row.variance.high - row.variance.value) / row.variance.value;
+            let t = row.candidates as f64 * draw + row.draws as f64 * integrand;
+            let spent = row.estimates as f64 * t;
+            let budget_spent = spent >= share * (1.0 - 1e-9);
+            on_budget += usize::from(budget_spent);
+            assert!(
+                half <= 1.96 * precision * (1.0 + 1e-12) || budget_spent,
+                "precision {precision}: half-width {half:.4} > {:.4} after {spent:.3e} s of a \
+                 {share:.3e} s share: {row:?}",
+                1.96 * precision
+            );
+        }
+        if precision == 0.02 {
+            assert!(on_budget > 0, "the budget stop is exercised");
+        }
+        let e = &report.efficiency_vs_is;
+        assert!(e.low <= e.value && e.value <= e.high);
+        assert!(report.estimates_needed >= 1 && report.predicted_seconds.value > 0.0);
+        for i in [
+            &report.estimates_needed_interval,
+            &report.predicted_seconds,
+            &report.overhead_seconds,
+            &report.slot_seconds,
+            &report.acceptance_seconds,
+            &report.multi_seconds,
+        ] {
+            assert!(i.low <= i.value && i.value <= i.high, "{i:?}");
+        }
+        for row in &report.rows {
+            let m = &row.model_seconds;
+            assert!(m.low <= m.value && m.value <= m.high, "{row:?}");
+        }
     }
 }
 

@@ -1,11 +1,23 @@
 //! `ris figure`: the law of the resampled Y moving from p to g as M grows.
+//!
+//! For each M, every candidate set is resampled twice, by the library's
+//! [`Reservoir`] (one `push` per candidate) and by the CDF scan
+//! ([`ris::cdf::scan`]), and the selected Y are histogrammed. Beside them
+//! the Rao–Blackwellised law, each set's selection law `w_j / Σw` added to
+//! the bins of its candidates, is the reference: it is the expectation of
+//! either histogram given the candidate sets, so a correct resampler's
+//! histogram differs from it by selection noise alone, which `tests/figure.rs`
+//! tests by chi-square. The figure draws the Rao–Blackwellised law as lines
+//! (it has about 1/M of a histogram's variance, so the distances to g are
+//! not lost in noise at large M) and the reservoir's histogram as dots.
 
 use std::path::PathBuf;
 
 use plotters::prelude::*;
+use rand::Rng;
 use rayon::prelude::*;
 use ris::problems::cos_sin4::CosSin4;
-use ris::{Candidate, Problem};
+use ris::{Candidate, Problem, Reservoir};
 use serde::Serialize;
 
 /// The candidate counts the figure shows.
@@ -14,6 +26,8 @@ const CANDIDATES: [usize; 5] = [1, 2, 8, 32, 256];
 const BINS: usize = 50;
 /// Trials per random stream, so results do not depend on the thread count.
 const CHUNK: usize = 4096;
+/// 2⁻⁵³: the spacing of the CDF scan's 53-bit uniforms.
+const UNIT: f64 = 1.0 / (1u64 << 53) as f64;
 
 /// Flags of `ris figure`.
 #[derive(Debug, clap::Args)]
@@ -35,58 +49,125 @@ pub struct Args {
 #[derive(Debug, Serialize)]
 struct Row {
     candidates: usize,
+    /// TV of the Rao–Blackwellised law of Y to the binned g/∫g.
     tv_to_target: f64,
+    /// TV of the reservoir's histogram of Y (as frequencies) to the
+    /// Rao–Blackwellised law.
+    tv_reservoir_to_reference: f64,
+    /// The same for the CDF scan's histogram.
+    tv_cdf_to_reference: f64,
+    /// Per bin, `Σ_sets Σ_{x_j in bin} w_j / Σw`: the expected count of
+    /// either histogram given the candidate sets (it sums to the sets).
+    reference: Vec<f64>,
+    /// Per bin, the Y selected by [`Reservoir`].
+    reservoir: Vec<u64>,
+    /// Per bin, the Y selected by [`ris::cdf::scan`].
+    cdf: Vec<u64>,
     #[serde(skip)]
     density: Vec<f64>,
+    #[serde(skip)]
+    reservoir_density: Vec<f64>,
 }
 
 #[derive(Debug, Serialize)]
 struct Report {
     problem: &'static str,
+    /// Candidate sets per M.
+    sets: usize,
     rows: Vec<Row>,
     tv_source_to_target: f64,
 }
 
-/// The law of the resampled Y with M candidates, binned: the average over
-/// `trials` candidate sets of each set's selection law `w_j / Σw`.
+/// One M's binned laws of Y over its candidate sets.
+struct Laws {
+    reference: Vec<f64>,
+    reservoir: Vec<u64>,
+    cdf: Vec<u64>,
+}
+
+impl Laws {
+    fn new() -> Laws {
+        Laws {
+            reference: vec![0.0; BINS],
+            reservoir: vec![0; BINS],
+            cdf: vec![0; BINS],
+        }
+    }
+
+    /// Adds `other`'s counts and masses to these, bin by bin.
+    fn add(mut self, other: Laws) -> Laws {
+        self.reference
+            .iter_mut()
+            .zip(other.reference)
+            .for_each(|(t, p)| *t += p);
+        self.reservoir
+            .iter_mut()
+            .zip(other.reservoir)
+            .for_each(|(t, p)| *t += p);
+        self.cdf
+            .iter_mut()
+            .zip(other.cdf)
+            .for_each(|(t, p)| *t += p);
+        self
+    }
+}
+
+/// The law of the resampled Y with M candidates over `trials` candidate
+/// sets, binned three ways: the Y that [`Reservoir`] selects from each set,
+/// the Y that the CDF scan selects, and the Rao–Blackwellised reference,
+/// each set's selection law `w_j / Σw` added to the bins of its `x_j`.
 ///
-/// Given its candidates, a reservoir selects `x_j` with probability
-/// `w_j / Σw`, so adding those probabilities to the bins of the `x_j`
-/// (Rao–Blackwellisation) has the expectation of a histogram of selected Y,
-/// with about 1/M of its variance: the distances to g are then not lost in
-/// sampling noise at large M.
-fn selection_law(m: usize, trials: usize, seed: u64) -> Vec<f64> {
+/// Each set draws its M candidates, then pushes them through a reservoir,
+/// then draws the scan's uniform, all from the set's chunk's stream: the
+/// two selections use different random numbers, and the chunks are merged
+/// in order, so the result is independent of the thread count.
+fn selection_laws(m: usize, trials: usize, seed: u64) -> Laws {
     let problem = CosSin4;
     let chunks = trials.div_ceil(CHUNK);
-    let parts: Vec<Vec<f64>> = ris::batch::streams(seed, chunks)
+    let parts: Vec<Laws> = ris::batch::streams(seed, chunks)
         .into_par_iter()
         .enumerate()
         .map(|(c, mut rng)| {
-            let mut mass = vec![0.0; BINS];
-            let mut candidates = Vec::with_capacity(m);
+            let mut laws = Laws::new();
+            let mut bins = Vec::with_capacity(m);
+            let mut weights = Vec::with_capacity(m);
             for _ in 0..CHUNK.min(trials - c * CHUNK) {
-                candidates.clear();
-                let mut sum = 0.0;
+                bins.clear();
+                weights.clear();
                 for _ in 0..m {
                     let Candidate { sample, pdf } = problem.draw(&mut rng);
-                    let w = problem.target(&sample) / pdf;
-                    sum += w;
-                    let bin = ((sample / CosSin4::END * BINS as f64) as usize).min(BINS - 1);
-                    candidates.push((bin, w));
+                    weights.push(problem.target(&sample) / pdf);
+                    bins.push(((sample / CosSin4::END * BINS as f64) as usize).min(BINS - 1));
                 }
-                for &(bin, w) in &candidates {
-                    mass[bin] += w / sum;
+                let sum: f64 = weights.iter().sum();
+                for (&bin, &w) in bins.iter().zip(&weights) {
+                    laws.reference[bin] += w / sum;
+                }
+                let mut reservoir = Reservoir::new();
+                for (&bin, &w) in bins.iter().zip(&weights) {
+                    reservoir.push(bin, w, &mut rng);
+                }
+                if let Some(&bin) = reservoir.sample() {
+                    laws.reservoir[bin] += 1;
+                }
+                let u = (rng.next_u64() >> 11) as f64 * UNIT;
+                if let Some(j) = ris::cdf::scan(&weights, u) {
+                    laws.cdf[bins[j]] += 1;
                 }
             }
-            mass
+            laws
         })
         .collect();
-    let mut total = parts.into_iter().fold(vec![0.0; BINS], |mut total, part| {
-        total.iter_mut().zip(part).for_each(|(t, p)| *t += p);
-        total
-    });
-    total.iter_mut().for_each(|t| *t /= trials as f64);
-    total
+    parts.into_iter().fold(Laws::new(), Laws::add)
+}
+
+/// `½ Σ_b |count_b / n − mass_b|`.
+fn tv_of_counts(counts: &[u64], masses: &[f64], n: f64) -> f64 {
+    0.5 * counts
+        .iter()
+        .zip(masses)
+        .map(|(&c, &q)| (c as f64 / n - q).abs())
+        .sum::<f64>()
 }
 
 /// The target law's mass in each bin.
@@ -113,10 +194,12 @@ fn tv_source_to_target() -> f64 {
 pub fn run(args: &Args) -> Result<(), String> {
     let masses = target_masses();
     let width = CosSin4::END / BINS as f64;
+    let n = args.trials as f64;
     let rows: Vec<Row> = CANDIDATES
         .iter()
         .map(|&m| {
-            let law = selection_law(m, args.trials, args.seed.wrapping_add(m as u64));
+            let laws = selection_laws(m, args.trials, args.seed.wrapping_add(m as u64));
+            let law: Vec<f64> = laws.reference.iter().map(|&r| r / n).collect();
             let tv = 0.5
                 * law
                     .iter()
@@ -126,12 +209,23 @@ pub fn run(args: &Args) -> Result<(), String> {
             Row {
                 candidates: m,
                 tv_to_target: tv,
+                tv_reservoir_to_reference: tv_of_counts(&laws.reservoir, &law, n),
+                tv_cdf_to_reference: tv_of_counts(&laws.cdf, &law, n),
                 density: law.iter().map(|&l| l / width).collect(),
+                reservoir_density: laws
+                    .reservoir
+                    .iter()
+                    .map(|&c| c as f64 / n / width)
+                    .collect(),
+                reference: laws.reference,
+                reservoir: laws.reservoir,
+                cdf: laws.cdf,
             }
         })
         .collect();
     let report = Report {
         problem: "cos_sin4",
+        sets: args.trials,
         rows,
         tv_source_to_target: tv_source_to_target(),
     };
@@ -144,9 +238,21 @@ pub fn run(args: &Args) -> Result<(), String> {
             "law of Y for g = cos θ + sin⁴ θ, uniform p on [0, 2]; {} candidate sets per M, {BINS} bins",
             args.trials
         );
-        println!("{:>5} {:>14}", "M", "TV(Y, g/∫g)");
+        println!(
+            "RB: Rao–Blackwellised law Σ w/Σw; reservoir, CDF: histograms of the Y they select"
+        );
+        println!(
+            "{:>5} {:>14} {:>18} {:>13}",
+            "M", "TV(RB, g/∫g)", "TV(reservoir, RB)", "TV(CDF, RB)"
+        );
         for row in &report.rows {
-            println!("{:>5} {:>14.4}", row.candidates, row.tv_to_target);
+            println!(
+                "{:>5} {:>14.4} {:>18.4} {:>13.4}",
+                row.candidates,
+                row.tv_to_target,
+                row.tv_reservoir_to_reference,
+                row.tv_cdf_to_reference
+            );
         }
         println!(
             "TV(p, g/∫g) = {:.4}; figure written to {}",
@@ -157,7 +263,9 @@ pub fn run(args: &Args) -> Result<(), String> {
     Ok(())
 }
 
-/// The SVG: each M's histogram density, the target density and the source.
+/// The SVG: for each M, the Rao–Blackwellised density of Y as a line and
+/// the reservoir's histogram of the selected Y as dots; the target density
+/// and the source.
 fn plot(report: &Report) -> Result<String, String> {
     let mut svg = String::new();
     {
@@ -167,7 +275,7 @@ fn plot(report: &Report) -> Result<String, String> {
         let top = report
             .rows
             .iter()
-            .flat_map(|r| r.density.iter().copied())
+            .flat_map(|r| r.density.iter().chain(&r.reservoir_density).copied())
             .fold(0.0f64, f64::max)
             * 1.15;
         let mut chart = ChartBuilder::on(&root)
@@ -201,7 +309,24 @@ fn plot(report: &Report) -> Result<String, String> {
                 .legend(move |(x, y)| {
                     PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2))
                 });
+            let dots = row
+                .reservoir_density
+                .iter()
+                .enumerate()
+                .map(|(b, &d)| Circle::new(((b as f64 + 0.5) * width, d), 2, colour.filled()));
+            chart.draw_series(dots).map_err(|e| error(&e))?;
         }
+        // Two legend entries that say what the lines and the dots are.
+        chart
+            .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
+            .map_err(|e| error(&e))?
+            .label("lines: Σ w/Σw over the sets (Rao–Blackwellised)")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.mix(0.6)));
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+            .map_err(|e| error(&e))?
+            .label("dots: histogram of the Y a Reservoir selects")
+            .legend(|(x, y)| Circle::new((x + 10, y), 2, BLACK.filled()));
         let smooth = (0..=400).map(|i| {
             let theta = i as f64 * CosSin4::END / 400.0;
             (theta, CosSin4::target_density(theta))
