@@ -27,6 +27,12 @@ fn variance(s: &Summary) -> f64 {
     s.variance.unwrap()
 }
 
+/// Prints a measured variance, so that the README's tables can be read off
+/// `cargo test --release --test combining -- --nocapture --test-threads 1`.
+fn report(what: &str, s: &Summary) {
+    eprintln!("{what}: mean {:.4}, variance {:.3}", s.mean, variance(s));
+}
+
 /// Both MIS weightings are unbiased with sources uniform(0, 2) and
 /// p(x) = x/2, M₁ = M₂ = 4, and the balance heuristic's variance is at most
 /// that of constant weights. Measured: balance 0.764, constant 0.867 (a
@@ -36,6 +42,8 @@ fn balance_heuristic_beats_constant_weights() {
     let sources = [Source::Uniform, Source::Linear];
     let balance = mis(&sources, &[4, 4], MisWeights::Balance, 5);
     let constant = mis(&sources, &[4, 4], MisWeights::Constant, 5);
+    report("uniform:4 + linear:4, balance", &balance);
+    report("uniform:4 + linear:4, constant", &constant);
     for s in [&balance, &constant] {
         assert!(s.deviation(Book::EXACT).unwrap() < 4.0, "{s:?}");
     }
@@ -48,8 +56,8 @@ fn balance_heuristic_beats_constant_weights() {
 /// With a deliberately poor second source (crowded near 0, where f
 /// vanishes, but covering the domain), the balance heuristic stays close
 /// to the good source on its own, and constant weights do not. Measured:
-/// uniform:4 alone 1.786; uniform:4 + narrow:4 with the balance heuristic
-/// 1.804 (+1%), with constant weights 15.2 (8.5×). The bounds, 10% and 4×,
+/// uniform:4 alone 1.793; uniform:4 + narrow:4 with the balance heuristic
+/// 1.798 (+0.3%), with constant weights 15.09 (8.4×). The bounds, 10% and 4×,
 /// are far outside the noise: 2e-3 relative for the first two, and even a
 /// 50% error in the heavy-tailed constant-weight variance keeps it above 4×.
 #[test]
@@ -58,6 +66,9 @@ fn balance_heuristic_survives_a_poor_source() {
     let sources = [Source::Uniform, Source::Narrow];
     let balance = mis(&sources, &[4, 4], MisWeights::Balance, 6);
     let constant = mis(&sources, &[4, 4], MisWeights::Constant, 6);
+    report("uniform:4 alone", &good);
+    report("uniform:4 + narrow:4, balance", &balance);
+    report("uniform:4 + narrow:4, constant", &constant);
     for s in [&good, &balance, &constant] {
         assert!(s.deviation(Book::EXACT).unwrap() < 4.0, "{s:?}");
     }
@@ -75,13 +86,15 @@ fn balance_heuristic_survives_a_poor_source() {
 /// balance heuristic, since with p(x) = x/2 the sources together cover g's
 /// support; constant weights then lose the part of ∫ that the partial
 /// source cannot reach: their mean is ½ ∫₀¹ f + ½ I = ½ (cos 1 + 2 sin 1 −
-/// 2) + ½ I ≈ 1.3463 instead of I ≈ 2.4695. Measured: balance 2.4662 (2.2σ
-/// from I), constant 1.3456.
+/// 2) + ½ I ≈ 1.3463 instead of I ≈ 2.4695. Measured: balance 2.4701,
+/// constant 1.3472.
 #[test]
 fn constant_weights_need_every_source_to_cover() {
     let sources = [Source::Left, Source::Linear];
     let balance = mis(&sources, &[4, 4], MisWeights::Balance, 7);
     let constant = mis(&sources, &[4, 4], MisWeights::Constant, 7);
+    report("left:4 + linear:4, balance", &balance);
+    report("left:4 + linear:4, constant", &constant);
     assert!(balance.deviation(Book::EXACT).unwrap() < 4.0, "{balance:?}");
     let biased = 0.5 * (1f64.cos() + 2.0 * 1f64.sin() - 2.0) + 0.5 * Book::EXACT;
     assert!(
@@ -100,8 +113,8 @@ fn stratified(m: usize, resampler: Resampler, primaries: Primaries, seed: u64) -
 
 /// Stratified candidates keep RIS unbiased for M ∈ {2, 8, 32}, and lower
 /// the per-estimate variance against independent candidates at the same M.
-/// Measured variance ratios: 0.743, 0.871, 0.968 for jittered strata, and
-/// 0.847, 0.891, 0.973 for a rotated van der Corput sequence. The smallest
+/// Measured variance ratios: 0.744, 0.868, 0.966 for jittered strata, and
+/// 0.844, 0.887, 0.969 for a rotated van der Corput sequence. The smallest
 /// gap, 3% at M = 32, is over ten standard errors of the difference.
 #[test]
 fn stratified_candidates_are_unbiased_and_lower_the_variance() {
@@ -110,11 +123,13 @@ fn stratified_candidates_are_unbiased_and_lower_the_variance() {
             .unwrap()
             .run(&Book::new(), N, 10 + m as u64)
             .unwrap();
+        report(&format!("M = {m}, independent"), &iid);
         for primaries in [
             Primaries::Strata,
             Primaries::Rotated(Arc::new(VanDerCorput)),
         ] {
             let s = stratified(m, Resampler::Reservoir, primaries.clone(), 10 + m as u64);
+            report(&format!("M = {m}, {primaries:?}"), &s);
             assert!(
                 s.deviation(Book::EXACT).unwrap() < 4.0,
                 "M = {m} {primaries:?}: {s:?}"

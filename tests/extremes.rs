@@ -129,7 +129,9 @@ fn weights_near_max_keep_the_law() {
     assert_every_sampler_fits(&weights, 1);
     let mut rng = rng(2);
     let naive = counts(3, || naive_reservoir(&weights, &mut rng));
-    assert!(naive[0] as f64 > 0.99 * TRIALS as f64, "naive: {naive:?}");
+    // Its threshold MAX/(1 − u) is +inf unless u = 0 (probability 2⁻⁵³),
+    // and inf > inf is false: index 0 in every trial.
+    assert_eq!(naive[0], TRIALS as u64, "naive: {naive:?}");
 }
 
 /// The weight sum never overflows internally: four weights of MAX give
@@ -272,10 +274,14 @@ fn smallest_subnormal_against_zero() {
     let zero_picks = (0..TRIALS)
         .filter(|_| rand_index.sample(&mut rng) == 1)
         .count();
+    // About half: within 6 sd (√(20 000/4) ≈ 70.7) of 10 000, a false
+    // alarm of 2e-9 if the rate is ½; and, as a value-stability check of
+    // the README's figure, exactly 10 044 with this seed and rand 0.10.
     assert!(
-        zero_picks > TRIALS / 4,
+        (zero_picks as f64 - 10_000.0).abs() < 6.0 * 70.8,
         "rand picked the zero weight {zero_picks} times"
     );
+    assert_eq!(zero_picks, 10_044);
     for _ in 0..TRIALS {
         assert_eq!(reservoir_of(&weights, &mut rng).into_sample(), Some(0));
         assert_eq!(cdf::scan(&weights, rng.random()), Some(0));
