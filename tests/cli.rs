@@ -205,33 +205,54 @@ fn bad_flags_give_one_line_and_status_2() {
 }
 
 /// `ris compare --json` prints one object with a row per method, M and K,
-/// each limit row at ratio 1 and every time positive. (A timing run, but the
-/// test asserts only the report's shape, never a speed.)
+/// each limit row at ratio 1 and every time positive; every row on weights
+/// in memory names the fastest CDF way at its M and K, which is one of the
+/// CDF ways, is measured at that M and K, and has ratio 1 to itself. (A
+/// timing run, but the test asserts only the report's shape, never a speed.)
 #[test]
 fn compare_reports_every_method() {
     let report = json(&["compare", "--repeats", "1", "--json"]);
     let rows = report["rows"].as_array().unwrap();
-    let has = |method: &str, m: u64, k: u64| {
+    let find = |method: &str, m: u64, k: u64| {
         rows.iter()
-            .any(|r| r["method"] == method && r["candidates"] == m && r["draws"] == k)
+            .find(|r| r["method"] == method && r["candidates"] == m && r["draws"] == k)
     };
-    for m in [8, 32, 128, 1024, 10_000, 1_000_000] {
+    let has = |method: &str, m: u64, k: u64| find(method, m, k).is_some();
+    let cdf_ways = [
+        "cdf-scan",
+        "cdf-table",
+        "alias-table",
+        "sorted-uniforms",
+        "rand-weighted-index",
+    ];
+    for m in [1, 8, 32, 128, 1024, 10_000, 1_000_000] {
         for (method, k) in [
             ("bare-sum", 1),
             ("cdf-scan", 1),
             ("cdf-table", 1),
             ("alias-table", 1),
+            ("sorted-uniforms", 1),
             ("rand-weighted-index", 1),
             ("chao-coin", 1),
+            ("pbrt-coin", 1),
+            ("plain-jump", 1),
             ("reservoir", 1),
             ("reservoir-extend", 1),
             ("multi", 1),
-            ("multi", 4),
-            ("multi", 16),
-            ("cdf-scan", 4),
-            ("cdf-scan", 16),
         ] {
             assert!(has(method, m, k), "{method} M={m} K={k}");
+        }
+        for k in [4, 16] {
+            for method in [
+                "cdf-scan",
+                "cdf-table",
+                "alias-table",
+                "sorted-uniforms",
+                "multi",
+                "multi-extend",
+            ] {
+                assert!(has(method, m, k), "{method} M={m} K={k}");
+            }
         }
     }
     for (m, k) in [(8, 1), (100, 1), (100, 10), (10_000, 10)] {
@@ -240,10 +261,31 @@ fn compare_reports_every_method() {
         }
     }
     for row in rows {
-        assert!(row["ns_per_candidate"].as_f64().unwrap() > 0.0, "{row}");
+        let ns = row["ns_per_candidate"].as_f64().unwrap();
+        assert!(ns > 0.0, "{row}");
         let ratio = row["ratio_to_limit"].as_f64().unwrap();
         if row["method"] == "bare-sum" || row["method"] == "book-bare-loop" {
             assert_eq!(ratio, 1.0);
+        }
+        let method = row["method"].as_str().unwrap();
+        if method.starts_with("book") || method.starts_with("ris-") {
+            assert!(row["best_cdf"].is_null(), "{row}");
+            assert!(row["ratio_to_best_cdf"].is_null(), "{row}");
+            continue;
+        }
+        let best = row["best_cdf"].as_str().expect("a best CDF way");
+        assert!(cdf_ways.contains(&best), "{row}");
+        let (m, k) = (
+            row["candidates"].as_u64().unwrap(),
+            row["draws"].as_u64().unwrap(),
+        );
+        let best_row = find(best, m, k).expect("the best CDF way is a row at the same M and K");
+        let best_ns = best_row["ns_per_candidate"].as_f64().unwrap();
+        let versus = row["ratio_to_best_cdf"].as_f64().unwrap();
+        // serde_json parses floats to within an ulp or so, not exactly.
+        assert!((versus / (ns / best_ns) - 1.0).abs() < 1e-12, "{row}");
+        if cdf_ways.contains(&method) {
+            assert!(versus >= 1.0, "no CDF way beats the best: {row}");
         }
     }
 }

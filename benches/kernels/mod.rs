@@ -1,5 +1,8 @@
 //! The measured kernels, shared by the criterion benches and `ris compare`,
 //! so both time exactly the same code.
+//!
+//! Every kernel starts from the weights alone: a table-based baseline pays
+//! for building its table on each call, since each candidate set is new.
 
 #![allow(dead_code)]
 
@@ -14,7 +17,7 @@ use ris::problems::book::Book;
 use ris::{Estimator, MultiReservoir, Problem, Resampler, Reservoir, Ris, Workspace};
 
 /// The candidate counts of the resampling comparison.
-pub const SIZES: [usize; 6] = [8, 32, 128, 1024, 10_000, 1_000_000];
+pub const SIZES: [usize; 7] = [1, 8, 32, 128, 1024, 10_000, 1_000_000];
 
 /// The (M, K) pairs of the end-to-end comparison.
 pub const END_TO_END: [(usize, usize); 6] = [
@@ -59,12 +62,29 @@ pub fn rand_weighted_index(w: &[f64], rng: &mut Xoshiro256PlusPlus) -> usize {
     WeightedIndex::new(w).map(|d| d.sample(rng)).unwrap_or(0)
 }
 
-/// Chao's textbook rule: one uniform per candidate, accept with w/S.
+/// The naive coin, Chao's rule as RTXDI writes it: one uniform per
+/// candidate, a plain f64 running sum, accept when `u·S < w`.
 pub fn chao_coin(w: &[f64], rng: &mut Xoshiro256PlusPlus) -> usize {
     let (mut sum, mut selected) = (0.0, 0);
     for (i, &x) in w.iter().enumerate() {
         sum += x;
         if rng.random::<f64>() * sum < x {
+            selected = i;
+        }
+    }
+    selected
+}
+
+/// pbrt-v4's rule (`util/sampling.h`, `WeightedReservoirSampler::Add`):
+/// `weightSum += weight; p = weight / weightSum; if (u < p) keep`, one
+/// uniform per candidate and a plain f64 running sum. A zero weight before
+/// any positive one gives p = NaN, and `u < NaN` keeps nothing.
+pub fn pbrt_coin(w: &[f64], rng: &mut Xoshiro256PlusPlus) -> usize {
+    let (mut sum, mut selected) = (0.0, 0);
+    for (i, &x) in w.iter().enumerate() {
+        sum += x;
+        let p = x / sum;
+        if rng.random::<f64>() < p {
             selected = i;
         }
     }
@@ -104,41 +124,172 @@ pub fn reservoir_extend(w: &[f64], rng: &mut Xoshiro256PlusPlus) -> usize {
 }
 
 fn multi_push<const K: usize>(w: &[f64], rng: &mut Xoshiro256PlusPlus) -> usize {
-    let mut r = MultiReservoir::<usize, K>::new();
+    let mut r = MultiReservoir::<u32, K>::new();
     for (i, &x) in w.iter().enumerate() {
-        r.push(i, x, rng);
+        r.push(i as u32, x, rng);
     }
-    r.samples().sum()
+    r.samples().map(|&i| i as usize).sum()
 }
 
 fn multi_extend<const K: usize>(w: &[f64], rng: &mut Xoshiro256PlusPlus) -> usize {
-    let mut r = MultiReservoir::<usize, K>::new();
-    r.extend_with(w, |i| i, rng);
-    r.samples().sum()
+    let mut r = MultiReservoir::<u32, K>::new();
+    r.extend_with(w, |i| i as u32, rng);
+    r.samples().map(|&i| i as usize).sum()
 }
 
+/// The book's way to take K draws: K independent `cdf::scan`s, each
+/// summing and rescanning the weights.
 fn scans<const K: usize>(w: &[f64], rng: &mut Xoshiro256PlusPlus) -> usize {
     (0..K).filter_map(|_| cdf::scan(w, rng.random())).sum()
 }
 
-/// Every resampling kernel: name, draws K, function. The first is the limit.
-pub const RESAMPLERS: [(&str, usize, Kernel); 16] = [
+/// K draws from one prefix-sum table: `Cdf::new`, then K binary searches.
+pub fn cdf_table_draws<const K: usize>(
+    w: &[f64],
+    rng: &mut Xoshiro256PlusPlus,
+) -> Option<[usize; K]> {
+    let table = Cdf::new(w).ok()?;
+    Some(std::array::from_fn(|_| table.sample(rng)))
+}
+
+/// K draws from one alias table: `AliasTable::new`, then K O(1) draws.
+pub fn alias_table_draws<const K: usize>(
+    w: &[f64],
+    rng: &mut Xoshiro256PlusPlus,
+) -> Option<[usize; K]> {
+    let table = AliasTable::new(w).ok()?;
+    Some(std::array::from_fn(|_| table.sample(rng)))
+}
+
+/// K draws by prefix sums merged with K sorted uniforms, O(M + K), no
+/// allocation.
+///
+/// One pass sums the weights (finite and non-negative, as `Cdf::new`
+/// requires). The sorted uniforms come from exponential spacings: with
+/// E_1..E_{K+1} standard exponentials, u_(k) = (E_1 + … + E_k) / (E_1 + … +
+/// E_{K+1}) are K sorted uniforms (Devroye 1986, V.2). A second pass runs
+/// the prefix sum again and hands each target u_(k)·Σw to the first index
+/// whose prefix sum exceeds it; the draws are then shuffled (Fisher–Yates)
+/// so that every slot, not only the multiset, has the law w_i/Σw.
+/// `None` when no weight is positive.
+pub fn sorted_uniform_draws<const K: usize>(
+    w: &[f64],
+    rng: &mut Xoshiro256PlusPlus,
+) -> Option<[usize; K]> {
+    let total: f64 = w.iter().sum();
+    if total.is_nan() || total <= 0.0 {
+        return None;
+    }
+    // E = −ln(1 − u) with u ∈ [0, 1): finite, in [0, 37).
+    let mut exponential = || -(1.0 - rng.random::<f64>()).ln();
+    let mut spacings = [0.0; K];
+    let mut running = 0.0;
+    for s in &mut spacings {
+        running += exponential();
+        *s = running;
+    }
+    let spacings_total = running + exponential();
+    let mut draws = merge_sorted(w, total, &spacings, spacings_total);
+    for i in (1..K).rev() {
+        draws.swap(i, rng.random_range(0..=i));
+    }
+    Some(draws)
+}
+
+/// The merge scan of [`sorted_uniform_draws`]: draw k is the first index
+/// whose prefix sum exceeds `spacings[k] / spacings_total · total`, in
+/// order. `spacings` must be non-decreasing and `total` the plain sum of
+/// `w` in slice order.
+///
+/// A target that rounding pushes to `total` or above exceeds every prefix
+/// sum; such draws take the last positive index, which the exact arithmetic
+/// would have chosen (as `cdf::scan` does). A zero weight leaves the prefix
+/// sum unchanged, so it never takes a draw, nor does any index out of range.
+pub fn merge_sorted<const K: usize>(
+    w: &[f64],
+    total: f64,
+    spacings: &[f64; K],
+    spacings_total: f64,
+) -> [usize; K] {
+    let mut draws = [0; K];
+    if K == 0 {
+        return draws;
+    }
+    let scale = total / spacings_total;
+    let mut k = 0;
+    let mut running = 0.0;
+    'scan: for (i, &x) in w.iter().enumerate() {
+        running += x;
+        while running > spacings[k] * scale {
+            draws[k] = i;
+            k += 1;
+            if k == K {
+                break 'scan;
+            }
+        }
+    }
+    if k < K {
+        let last = w.iter().rposition(|&x| x > 0.0).unwrap_or(0);
+        draws[k..].fill(last);
+    }
+    draws
+}
+
+fn sum_draws<const K: usize>(draws: Option<[usize; K]>) -> usize {
+    draws.map_or(0, |d| d.iter().sum())
+}
+
+fn cdf_tables<const K: usize>(w: &[f64], rng: &mut Xoshiro256PlusPlus) -> usize {
+    sum_draws(cdf_table_draws::<K>(w, rng))
+}
+
+fn alias_tables<const K: usize>(w: &[f64], rng: &mut Xoshiro256PlusPlus) -> usize {
+    sum_draws(alias_table_draws::<K>(w, rng))
+}
+
+fn sorted_uniforms<const K: usize>(w: &[f64], rng: &mut Xoshiro256PlusPlus) -> usize {
+    sum_draws(sorted_uniform_draws::<K>(w, rng))
+}
+
+/// Every resampling kernel: name, draws K, function. The first is the
+/// limit (the floor: a bare sum of the weights).
+pub const RESAMPLERS: [(&str, usize, Kernel); 24] = [
     ("bare-sum", 1, bare_sum),
     ("cdf-scan", 1, cdf_scan),
     ("cdf-table", 1, cdf_table),
     ("alias-table", 1, alias_table),
+    ("sorted-uniforms", 1, sorted_uniforms::<1>),
     ("rand-weighted-index", 1, rand_weighted_index),
     ("chao-coin", 1, chao_coin),
+    ("pbrt-coin", 1, pbrt_coin),
     ("plain-jump", 1, plain_jump),
     ("reservoir", 1, reservoir_push),
     ("reservoir-extend", 1, reservoir_extend),
     ("multi", 1, multi_push::<1>),
-    ("multi", 4, multi_push::<4>),
-    ("multi", 16, multi_push::<16>),
-    ("multi-extend", 4, multi_extend::<4>),
-    ("multi-extend", 16, multi_extend::<16>),
     ("cdf-scan", 4, scans::<4>),
+    ("cdf-table", 4, cdf_tables::<4>),
+    ("alias-table", 4, alias_tables::<4>),
+    ("sorted-uniforms", 4, sorted_uniforms::<4>),
+    ("multi", 4, multi_push::<4>),
+    ("multi-extend", 4, multi_extend::<4>),
     ("cdf-scan", 16, scans::<16>),
+    ("cdf-table", 16, cdf_tables::<16>),
+    ("alias-table", 16, alias_tables::<16>),
+    ("sorted-uniforms", 16, sorted_uniforms::<16>),
+    ("multi", 16, multi_push::<16>),
+    ("multi-extend", 16, multi_extend::<16>),
+];
+
+/// The CDF ways a user would pick to take K draws: K × `cdf::scan` (the
+/// book's), one `Cdf` and K samples, one `AliasTable` and K samples, prefix
+/// sums merged with K sorted uniforms, and rand's `WeightedIndex` (K = 1
+/// only). At each (M, K) the fastest of these is the "best CDF way".
+pub const CDF_WAYS: [&str; 5] = [
+    "cdf-scan",
+    "cdf-table",
+    "alias-table",
+    "sorted-uniforms",
+    "rand-weighted-index",
 ];
 
 /// The end-to-end limit on the book's problem: draw M candidates, weigh and
@@ -161,4 +312,127 @@ pub fn book_ris(ris: &Ris, workspace: &mut Workspace<f64>, rng: &mut Xoshiro256P
 /// The estimator of an end-to-end row.
 pub fn book_estimator(m: usize, k: usize, resampler: Resampler) -> Ris {
     Ris::new(m, k).expect("M, K ≥ 1").with_resampler(resampler)
+}
+
+/// Run by `cargo test --bin ris`, which includes this module.
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    type Draws<const K: usize> = fn(&[f64], &mut Xoshiro256PlusPlus) -> Option<[usize; K]>;
+
+    fn draw_kernels<const K: usize>() -> [(&'static str, Draws<K>); 3] {
+        [
+            ("cdf-table", cdf_table_draws::<K>),
+            ("alias-table", alias_table_draws::<K>),
+            ("sorted-uniforms", sorted_uniform_draws::<K>),
+        ]
+    }
+
+    /// Weight vectors with zeros first, last, between, alone, and tiny.
+    const VECTORS: [&[f64]; 6] = [
+        &[1.0],
+        &[0.0, 0.0, 2.0, 0.0],
+        &[0.0, 1.0, 0.0, 0.0, 3.0, 0.0, 2.0, 0.0, 0.0],
+        &[5e-324, 0.0, 5e-324],
+        &[1.0, 1e-300, 1e300, 0.0],
+        &[0.25; 7],
+    ];
+
+    fn only_positive<const K: usize>() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        for w in VECTORS {
+            for (name, kernel) in draw_kernels::<K>() {
+                for _ in 0..2000 {
+                    let draws = kernel(w, &mut rng).expect("a positive weight");
+                    for i in draws {
+                        assert!(i < w.len() && w[i] > 0.0, "{name} K={K} {w:?}: {i}");
+                    }
+                }
+                assert_eq!(kernel(&[0.0, 0.0], &mut rng), None, "{name}");
+                assert_eq!(kernel(&[], &mut rng), None, "{name}");
+            }
+        }
+    }
+
+    #[test]
+    fn k_draw_baselines_return_only_positive_weights() {
+        only_positive::<1>();
+        only_positive::<4>();
+        only_positive::<16>();
+    }
+
+    #[test]
+    fn coins_return_only_positive_weights() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(8);
+        for w in VECTORS
+            .into_iter()
+            .filter(|w| w.iter().sum::<f64>().is_normal())
+        {
+            for _ in 0..2000 {
+                for (name, i) in [
+                    ("chao", chao_coin(w, &mut rng)),
+                    ("pbrt", pbrt_coin(w, &mut rng)),
+                ] {
+                    assert!(w[i] > 0.0, "{name} {w:?}: {i}");
+                }
+            }
+        }
+    }
+
+    /// Targets at or past Σw by rounding (here u_(k) = 1 exactly, E_{K+1} =
+    /// 0) take the last positive index, never a trailing zero weight.
+    #[test]
+    fn merge_guards_the_end_of_the_scan() {
+        let w = [0.0, 1.0, 2.0, 0.0, 0.0];
+        assert_eq!(
+            merge_sorted(&w, 3.0, &[0.0, 1.0, 2.0, 2.0], 2.0),
+            [1, 2, 2, 2]
+        );
+        assert_eq!(
+            merge_sorted(&w, 3.0, &[0.0, 0.3, 0.34, 1.0], 1.0),
+            [1, 1, 2, 2]
+        );
+        assert_eq!(merge_sorted(&w, 3.0, &[3.0; 3], 1.0), [2, 2, 2]);
+    }
+
+    /// Per-slot frequencies against w_i/Σw. Each of the K × 4 cells is a
+    /// Binomial(N, p_i) count, held to 6 standard deviations: about 2e-9
+    /// false alarms per cell (normal two-sided tail), and the seed is fixed,
+    /// so the outcome is deterministic. Checking every slot, not the pooled
+    /// counts, also checks the shuffle: unshuffled, slot 0 would hold the
+    /// smallest order statistic and favour index 0.
+    fn slot_frequencies<const K: usize>(kernel: Draws<K>, n: usize, seed: u64) {
+        let w = [1.0, 2.0, 3.0, 4.0];
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let mut counts = [[0usize; 4]; K];
+        for _ in 0..n {
+            for (slot, i) in kernel(&w, &mut rng).unwrap().into_iter().enumerate() {
+                counts[slot][i] += 1;
+            }
+        }
+        for (slot, row) in counts.iter().enumerate() {
+            for (i, &c) in row.iter().enumerate() {
+                let p = w[i] / 10.0;
+                let (mean, sd) = (n as f64 * p, (n as f64 * p * (1.0 - p)).sqrt());
+                assert!(
+                    (c as f64 - mean).abs() < 6.0 * sd,
+                    "K={K} slot {slot} index {i}: {c} against {mean} ± {sd}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn sorted_uniforms_have_the_law_in_every_slot() {
+        slot_frequencies::<1>(sorted_uniform_draws::<1>, 200_000, 1);
+        slot_frequencies::<4>(sorted_uniform_draws::<4>, 100_000, 2);
+        slot_frequencies::<16>(sorted_uniform_draws::<16>, 50_000, 3);
+    }
+
+    /// The same 6-sd frequency bound for pbrt-v4's rule (slot 0 only).
+    #[test]
+    fn pbrt_coin_has_the_law() {
+        slot_frequencies::<1>(|w, rng| Some([pbrt_coin(w, rng)]), 200_000, 4);
+    }
 }

@@ -30,6 +30,10 @@ struct Row {
     draws: usize,
     ns_per_candidate: f64,
     ratio_to_limit: f64,
+    /// For rows on weights in memory: the fastest CDF way to take the same
+    /// K draws at the same M in this run, and this row's time over its.
+    best_cdf: Option<String>,
+    ratio_to_best_cdf: Option<f64>,
 }
 
 #[derive(Debug, Serialize)]
@@ -45,6 +49,10 @@ struct Case<'a> {
     draws: usize,
     /// Index of the case whose time is this one's limit.
     limit: usize,
+    /// Whether this case is one of the CDF ways ([`kernels::CDF_WAYS`]) on
+    /// weights in memory; `None` for end-to-end cases, which have no best
+    /// CDF way.
+    cdf_way: Option<bool>,
     run: Box<dyn FnMut(usize) + 'a>,
     iterations: usize,
     times: Vec<f64>,
@@ -71,6 +79,7 @@ pub fn run(args: &Args) -> Result<(), String> {
                 candidates: m,
                 draws,
                 limit,
+                cdf_way: Some(kernels::CDF_WAYS.contains(&name)),
                 run: Box::new(move |n| {
                     for _ in 0..n {
                         black_box(kernel(black_box(w), &mut rng));
@@ -89,6 +98,7 @@ pub fn run(args: &Args) -> Result<(), String> {
             candidates: m,
             draws: k,
             limit,
+            cdf_way: None,
             run: Box::new(move |n| {
                 for _ in 0..n {
                     black_box(kernels::book_bare_loop(m, &mut rng));
@@ -109,6 +119,7 @@ pub fn run(args: &Args) -> Result<(), String> {
                 candidates: m,
                 draws: k,
                 limit,
+                cdf_way: None,
                 run: Box::new(move |n| {
                     for _ in 0..n {
                         black_box(kernels::book_ris(&ris, &mut workspace, &mut rng));
@@ -145,15 +156,32 @@ pub fn run(args: &Args) -> Result<(), String> {
             case.times[case.times.len() / 2]
         })
         .collect();
+    // The fastest CDF way at each (M, K), from the same run.
+    let best_cdf = |case: &Case| {
+        case.cdf_way?;
+        cases
+            .iter()
+            .zip(&medians)
+            .filter(|(c, _)| {
+                c.cdf_way == Some(true) && (c.candidates, c.draws) == (case.candidates, case.draws)
+            })
+            .min_by(|a, b| a.1.total_cmp(b.1))
+            .map(|(c, &ns)| (c.method.clone(), ns))
+    };
     let rows: Vec<Row> = cases
         .iter()
         .zip(&medians)
-        .map(|(case, &ns)| Row {
-            method: case.method.clone(),
-            candidates: case.candidates,
-            draws: case.draws,
-            ns_per_candidate: ns,
-            ratio_to_limit: ns / medians[case.limit],
+        .map(|(case, &ns)| {
+            let best = best_cdf(case);
+            Row {
+                method: case.method.clone(),
+                candidates: case.candidates,
+                draws: case.draws,
+                ns_per_candidate: ns,
+                ratio_to_limit: ns / medians[case.limit],
+                ratio_to_best_cdf: best.as_ref().map(|(_, b)| ns / b),
+                best_cdf: best.map(|(name, _)| name),
+            }
         })
         .collect();
     let report = Report { rows };
@@ -167,27 +195,37 @@ pub fn run(args: &Args) -> Result<(), String> {
 
 fn print_table(report: &Report, repeats: usize) {
     println!(
-        "median of {repeats} interleaved repeats; ratio to the limit (bare-sum, or book-bare-loop) at the same M"
+        "median of {repeats} interleaved repeats, ns per candidate; every table built from the weights on each call"
     );
-    let mut last = (0, "");
+    println!(
+        "ratio: to the limit (bare-sum, or book-bare-loop) at the same M; vs CDF: to the best CDF way at the same M and K (*)"
+    );
+    let mut last = (0, 0, "");
     for row in &report.rows {
-        let section = if row.method.starts_with("book") || row.method.starts_with("ris-") {
+        let section = if row.best_cdf.is_none() {
             "end to end, book problem"
         } else {
             "resampling weights in memory"
         };
-        if (row.candidates, section) != last {
+        if (row.candidates, section) != (last.0, last.2) {
             println!();
             println!("{section}, M = {}", row.candidates);
             println!(
-                "{:<22} {:>4} {:>12} {:>9}",
-                "method", "K", "ns/cand", "ratio"
+                "{:<22} {:>4} {:>12} {:>9} {:>9}",
+                "method", "K", "ns/cand", "ratio", "vs CDF"
             );
-            last = (row.candidates, section);
+        } else if row.draws != last.1 && row.best_cdf.is_some() {
+            println!();
         }
+        last = (row.candidates, row.draws, section);
+        let versus = match (&row.best_cdf, row.ratio_to_best_cdf) {
+            (Some(best), Some(r)) if *best == row.method => format!("{r:.2}*"),
+            (Some(_), Some(r)) => format!("{r:.2} "),
+            _ => String::new(),
+        };
         println!(
-            "{:<22} {:>4} {:>12.3} {:>9.2}",
-            row.method, row.draws, row.ns_per_candidate, row.ratio_to_limit
+            "{:<22} {:>4} {:>12.3} {:>9.2} {:>9}",
+            row.method, row.draws, row.ns_per_candidate, row.ratio_to_limit, versus
         );
     }
 }
