@@ -177,7 +177,7 @@ pub fn sorted_uniform_draws<const K: usize>(
     rng: &mut Xoshiro256PlusPlus,
 ) -> Option<[usize; K]> {
     let total: f64 = w.iter().sum();
-    if !(total > 0.0) {
+    if total.is_nan() || total <= 0.0 {
         return None;
     }
     // E = −ln(1 − u) with u ∈ [0, 1): finite, in [0, 37).
