@@ -50,6 +50,13 @@ use crate::uniform::open_closed;
 /// (Bitterli et al. 2020, Alg. 4 with the other reservoir's weight sum as
 /// its weight).
 ///
+/// A short slice given to [`extend`](Self::extend) is resolved by the CDF
+/// method over the slice (the first running sum to reach `u·Σ_slice`,
+/// decided exactly) and joined to the reservoir as `merge` joins a
+/// reservoir over the slice. The jump rule is memoryless (from any running
+/// sum S it accepts nothing up to S_b with probability S/S_b), so a fresh
+/// threshold drawn after the slice continues the same law.
+///
 /// # Performance
 ///
 /// - `push` costs one validity check, one multiply, a compensated add (four
@@ -57,6 +64,10 @@ use crate::uniform::open_closed;
 ///   division and one random `u64`.
 /// - The expected number of acceptances, hence of random numbers, is about
 ///   `ln M` for `M` candidates of comparable weight (`Σ_i w_i / S_i`).
+/// - [`extend`](Self::extend) over a slice of 2 to 512 weights makes two
+///   passes (the second stops at the choice) and draws one random number
+///   on an empty reservoir, three otherwise; the next acceptance's uniform
+///   is drawn only when a later candidate reaches the threshold.
 /// - Memory is the sample plus nine machine words, independent of `M`.
 ///   Nothing allocates.
 ///
@@ -184,16 +195,24 @@ impl<T> Reservoir<T> {
     /// Pushes `samples[i]` with weight `weights[i]` for every `i`, in order;
     /// the selected one is cloned. Returns whether any was selected.
     ///
-    /// The law is that of pushing them one by one. Whole blocks of 16
-    /// weights whose sum cannot reach the next acceptance are summed at once
-    /// (with vector instructions, and validated as a block) and skipped;
-    /// only a block that may cross is pushed weight by weight. So on long
-    /// streams this runs at about the speed of summing the weights, about
-    /// twice as fast as [`push`](Self::push) in a loop. Use it whenever the
-    /// weights of a batch of candidates are in memory; use `push` when they
-    /// are computed one at a time. The running sums of skipped blocks are
-    /// added in a different order, so the two agree in law, not bit for
-    /// bit.
+    /// The law is that of pushing them one by one. A slice of 2 to 512
+    /// weights is summed in one pass and resolved in a second: the index
+    /// whose interval of running sums holds `u·Σ_slice` is the slice's
+    /// choice (probability `w_i / Σ_slice`), which then joins the reservoir
+    /// as a [`merge`](Self::merge) would (kept with probability
+    /// `Σ_slice / Σw`, with a fresh threshold). That costs one random number
+    /// and no jump acceptances on an empty reservoir (two more otherwise),
+    /// where the jump rule pays about `ln M` acceptances, each a division, a
+    /// random number and a mispredicted branch. A longer slice runs the jump
+    /// rule: whole blocks of 16 weights whose sum cannot reach the next
+    /// acceptance are summed at once (with vector instructions, and
+    /// validated as a block) and skipped; only a block that may cross is
+    /// pushed weight by weight. So on long streams this runs at about the
+    /// speed of summing the weights, about twice as fast as
+    /// [`push`](Self::push) in a loop. Use it whenever the weights of a
+    /// batch of candidates are in memory; use `push` when they are computed
+    /// one at a time. The running sums are added in a different order from
+    /// `push`'s, so the two agree in law, not bit for bit.
     ///
     /// ```
     /// # use rand::SeedableRng;
@@ -224,6 +243,15 @@ impl<T> Reservoir<T> {
         F: FnMut(usize) -> T,
         R: Rng + ?Sized,
     {
+        if (SCAN_MIN..=SCAN_LIMIT).contains(&weights.len()) {
+            if let Some(chosen) = self.extend_by_scan(weights, rng) {
+                if let Some(i) = chosen {
+                    self.sample = Some(make(i));
+                    self.sample_weight = weights[i];
+                }
+                return chosen.is_some();
+            }
+        }
         let mut selected = None;
         let blocks = weights.chunks_exact(BLOCK);
         let tail = blocks.remainder();
@@ -255,6 +283,43 @@ impl<T> Reservoir<T> {
             self.sample_weight = weights[i];
         }
         selected.is_some()
+    }
+
+    /// The two-pass path of [`extend_with`](Self::extend_with) for short
+    /// slices: the slice's compensated sum Σ_s, one index chosen from it in
+    /// a second pass with probability `w_i / Σ_s`, and that choice merged
+    /// into the reservoir as a reservoir over the slice would be (kept with
+    /// probability `Σ_s / (Σw + Σ_s)`, with a fresh threshold). Returns
+    /// `Some(choice)` with the index taken (`None` when the reservoir keeps
+    /// its sample), or `None`, untouched, when the slice's sum would need
+    /// rescaling (past 2⁹⁶⁰), which the jump path handles.
+    ///
+    /// The law is the jump rule's: both select index i with probability
+    /// `w_i / Σw` up to the rounding of the running sums (which differ, as
+    /// the block sums of the jump path do), and both leave a reservoir
+    /// whose next acceptance has the law of a fresh threshold at Σw.
+    fn extend_by_scan<R: Rng + ?Sized>(
+        &mut self,
+        weights: &[f64],
+        rng: &mut R,
+    ) -> Option<Option<usize>> {
+        let (part, invalid) = slice_sum(weights)?;
+        self.candidates += weights.len() as u64;
+        self.invalid += invalid;
+        let total = part.scaled();
+        if total == 0.0 {
+            return Some(None);
+        }
+        let chosen = select_in_slice(weights, total, open_closed(rng));
+        let take = if self.jump.sum.scaled() == 0.0 {
+            // Nothing kept yet: the slice's choice stands, and the jump
+            // rule starts afresh at its sum.
+            self.jump = Jump::pending(part);
+            true
+        } else {
+            self.jump.merge(&part, rng)
+        };
+        Some(take.then_some(chosen))
     }
 
     /// Like [`push`](Self::push), but rejects an invalid weight.
@@ -374,6 +439,131 @@ impl<T> Reservoir<T> {
     }
 }
 
+/// The uniform of a [`Jump`] whose fresh start is not drawn yet; never a
+/// drawn uniform, which lies in (0, 1].
+const PENDING: f64 = 0.0;
+
+/// Slices up to this length go through the two-pass path of
+/// [`Reservoir::extend_with`]: with one random number for the choice and
+/// two for the merge instead of one per acceptance (about `ln M`), it is
+/// faster than the jump rule while a second pass over the slice costs less
+/// than the acceptances it saves. Chosen by measurement (`ris compare`).
+const SCAN_LIMIT: usize = 512;
+
+/// Below this length the jump rule's few acceptances cost less than the
+/// two-pass path's three random numbers.
+const SCAN_MIN: usize = 2;
+
+/// The compensated sum of a slice of weights (invalid ones as 0) and the
+/// number of invalid ones: whole blocks of [`BLOCK`] at once where valid,
+/// the rest weight by weight. It is the one procedure whose running sums
+/// [`select_in_slice`] retraces. `None` when the sum would pass [`LIMIT`]
+/// and need rescaling.
+fn slice_sum(weights: &[f64]) -> Option<(WeightSum, u64)> {
+    let mut sum = WeightSum::ZERO;
+    let mut invalid = 0;
+    let mut add = |sum: &mut WeightSum, w: f64| {
+        if is_valid_weight(w) {
+            *sum = sum.plus(w);
+        } else {
+            invalid += 1;
+        }
+    };
+    let blocks = weights.chunks_exact(BLOCK);
+    let tail = blocks.remainder();
+    for block in blocks {
+        let block: &[f64; BLOCK] = block.try_into().expect("chunks_exact gives whole blocks");
+        let total = block_sum(block);
+        if total < f64::INFINITY {
+            sum = sum.plus(total);
+        } else {
+            block.iter().for_each(|&w| add(&mut sum, w));
+        }
+        if !(sum.scaled() <= LIMIT) {
+            return None;
+        }
+    }
+    tail.iter().for_each(|&w| add(&mut sum, w));
+    (sum.scaled() <= LIMIT).then_some((sum, invalid))
+}
+
+/// The index whose interval of [`slice_sum`]'s running sums holds `u · Σ`,
+/// for `u ∈ (0, 1]` and `total` that sum: the first running sum `q` with
+/// `u · Σ ≤ q`, decided exactly. Inside a valid block, reached when
+/// `u · Σ` is at most the block's end, the running sums are
+/// `start + partial`, and the block's last positive weight takes what
+/// rounding leaves short of the end; so a zero weight's interval is empty
+/// and index i has probability `w_i / Σ` up to the rounding of the sums.
+#[inline]
+fn select_in_slice(weights: &[f64], total: f64, u: f64) -> usize {
+    // `beyond(q)`: u·Σ > q exactly, so the choice lies past q; the rounded
+    // product decides all but the near ties (as in `product_exceeds`).
+    let target = total * u;
+    let sure = target >= f64::MIN_POSITIVE;
+    let beyond = |q: f64| {
+        if sure && target > q * (1.0 + f64::EPSILON / 2.0) {
+            true
+        } else if sure && target < q * (1.0 - f64::EPSILON / 2.0) {
+            false
+        } else {
+            product_exceeds(total, u, q)
+        }
+    };
+    let mut sum = WeightSum::ZERO;
+    // Weight by weight, as `slice_sum` adds them: the first positive weight
+    // whose running sum reaches u·Σ.
+    let one_by_one = |sum: &mut WeightSum, first: usize, weights: &[f64]| {
+        for (j, &w) in weights.iter().enumerate() {
+            if is_valid_weight(w) {
+                *sum = sum.plus(w);
+                if w > 0.0 && !beyond(sum.scaled()) {
+                    return Some(first + j);
+                }
+            }
+        }
+        None
+    };
+    let blocks = weights.chunks_exact(BLOCK);
+    let tail = blocks.remainder();
+    for (b, block) in blocks.enumerate() {
+        let block: &[f64; BLOCK] = block.try_into().expect("chunks_exact gives whole blocks");
+        let block_total = block_sum(block);
+        if !(block_total < f64::INFINITY) {
+            if let Some(i) = one_by_one(&mut sum, b * BLOCK, block) {
+                return i;
+            }
+            continue;
+        }
+        let next = sum.plus(block_total);
+        if beyond(next.scaled()) {
+            sum = next;
+            continue;
+        }
+        // The choice is in this block, whose total is positive (u·Σ > 0
+        // and u·Σ exceeded the running sum before it).
+        let start = sum.scaled();
+        let mut partial = 0.0;
+        let mut last = 0;
+        for (j, &w) in block.iter().enumerate() {
+            if w > 0.0 {
+                partial += w;
+                last = j;
+                if !beyond(start + partial) {
+                    return b * BLOCK + j;
+                }
+            }
+        }
+        return b * BLOCK + last;
+    }
+    if let Some(i) = one_by_one(&mut sum, weights.len() - tail.len(), tail) {
+        return i;
+    }
+    // u·Σ ≤ Σ, the last running sum: unreachable, but the last positive
+    // weight is the safe answer.
+    debug_assert!(false, "u·Σ lies beyond Σ");
+    crate::cdf::last_positive(weights).expect("Σ is positive")
+}
+
 /// The scalar state of one reservoir's jump rule: the scaled running sum,
 /// and the scaled sum S and uniform u of the last acceptance. The next
 /// candidate is accepted when its running sum s has s·u > S exactly.
@@ -408,6 +598,9 @@ impl Jump {
         weight: f64,
         rng: &mut R,
     ) -> bool {
+        if self.u == PENDING {
+            self.draw_pending(rng);
+        }
         if next.scaled() > LIMIT {
             *self = self.rescaled_for(weight);
             next = self.sum.plus(weight * self.sum.scale());
@@ -421,6 +614,25 @@ impl Jump {
             self.bound = bound(self.accepted_sum, self.u);
         }
         accepted
+    }
+
+    /// A fresh start at running sum `running` whose uniform is drawn only
+    /// when a candidate first reaches it: a reservoir that is read out
+    /// after one [`Reservoir::extend_with`] never pays for it.
+    pub(crate) fn pending(sum: WeightSum) -> Jump {
+        Jump {
+            sum,
+            accepted_sum: sum.scaled(),
+            u: PENDING,
+            bound: 0.0,
+        }
+    }
+
+    /// Draws the uniform of a [`pending`](Self::pending) start.
+    #[cold]
+    fn draw_pending<R: Rng + ?Sized>(&mut self, rng: &mut R) {
+        self.u = open_closed(rng);
+        self.bound = bound(self.accepted_sum, self.u);
     }
 
     /// The state rescaled by 2⁻⁶⁴ as often as adding `weight` needs.

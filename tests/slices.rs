@@ -1,0 +1,193 @@
+//! The two-pass path of `Reservoir::extend_with` for short slices: a
+//! coupling with a short reference, its random numbers, and its law when
+//! it joins a reservoir that already holds candidates and more follow.
+//!
+//! Statistical thresholds: each chi-square test fails at p < 1e-6
+//! (`common::ALPHA`) and each `goodness_of_fit` call is two tests; this
+//! file makes at most 48 calls, 96 tests, so a false alarm in a run has
+//! probability below 1e-4. The proptest seed is fixed.
+
+mod common;
+
+use common::{ALPHA, Scripted, goodness_of_fit, open_closed, probabilities, seed_of};
+use proptest::prelude::*;
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use ris::Reservoir;
+
+/// Weights per block of the slice path.
+const BLOCK: usize = 16;
+
+/// Neumaier's compensated step, as the library adds a weight.
+fn plus((hi, lo): (f64, f64), w: f64) -> (f64, f64) {
+    let t = hi + w;
+    let (big, small) = if hi > w { (hi, w) } else { (w, hi) };
+    (t, lo + ((big - t) + small))
+}
+
+/// A block's sum in the library's order (eight lanes, then a tree), or
+/// NaN when a weight is invalid.
+fn block_sum(block: &[f64]) -> f64 {
+    if block.iter().any(|w| !(0.0..f64::INFINITY).contains(w)) {
+        return f64::NAN;
+    }
+    let mut lanes = [0.0; 8];
+    for chunk in block.chunks_exact(8) {
+        for j in 0..8 {
+            lanes[j] += chunk[j];
+        }
+    }
+    ((lanes[0] + lanes[1]) + (lanes[2] + lanes[3]))
+        + ((lanes[4] + lanes[5]) + (lanes[6] + lanes[7]))
+}
+
+/// The reference: the slice's running sums (whole valid blocks at once,
+/// anything else weight by weight), `u` from the first word, and the
+/// first positive weight whose running sum reaches `u·Σ` exactly; inside
+/// a whole block, `start + partial`, with the rest to the block's last
+/// positive weight.
+fn reference(weights: &[f64], word: u64) -> (Option<usize>, f64) {
+    let valid = |w: f64| (0.0..f64::INFINITY).contains(&w);
+    // Every running sum, with the index of the weight it ends at.
+    let mut sum = (0.0, 0.0);
+    let mut ends: Vec<(usize, f64, Option<f64>)> = Vec::new();
+    let whole = weights.len() / BLOCK * BLOCK;
+    for (b, block) in weights[..whole].chunks_exact(BLOCK).enumerate() {
+        let total = block_sum(block);
+        if total.is_finite() {
+            let start = sum.0 + sum.1;
+            sum = plus(sum, total);
+            ends.push((b * BLOCK, sum.0 + sum.1, Some(start)));
+        } else {
+            for (j, &w) in block.iter().enumerate() {
+                if valid(w) {
+                    sum = plus(sum, w);
+                    ends.push((b * BLOCK + j, sum.0 + sum.1, None));
+                }
+            }
+        }
+    }
+    for (j, &w) in weights[whole..].iter().enumerate() {
+        if valid(w) {
+            sum = plus(sum, w);
+            ends.push((whole + j, sum.0 + sum.1, None));
+        }
+    }
+    let total = sum.0 + sum.1;
+    if total == 0.0 {
+        return (None, total);
+    }
+    let u = open_closed(word);
+    let reaches = |q: f64| !common::exact_product_exceeds(total, u, q);
+    for (first, end, block) in ends {
+        match block {
+            None if weights[first] > 0.0 && reaches(end) => return (Some(first), total),
+            Some(start) if reaches(end) => {
+                let mut partial = 0.0;
+                let mut last = first;
+                for (j, &w) in weights[first..first + BLOCK].iter().enumerate() {
+                    if w > 0.0 {
+                        partial += w;
+                        last = first + j;
+                        if reaches(start + partial) {
+                            return (Some(last), total);
+                        }
+                    }
+                }
+                return (Some(last), total);
+            }
+            _ => {}
+        }
+    }
+    unreachable!("u·Σ ≤ Σ")
+}
+
+/// Slices of 2 to 512 weights: the generated vectors, cycled, with
+/// invalid weights poisoned in.
+fn slice() -> impl Strategy<Value = Vec<f64>> {
+    (common::weights(64), 2usize..=512, any::<u64>()).prop_map(|(w, len, poison)| {
+        let mut v: Vec<f64> = w.iter().cycle().take(len).copied().collect();
+        for (k, bad) in [f64::NAN, -1.0, f64::INFINITY].into_iter().enumerate() {
+            if (poison >> (8 * k)) & 1 == 1 {
+                let at = ((poison >> (8 * k + 1)) as usize) % v.len();
+                v[at] = bad;
+            }
+        }
+        v
+    })
+}
+
+proptest! {
+    #![proptest_config(common::config(256))]
+
+    /// Coupling: on a fresh reservoir, `extend_with` over 2 to 512 weights
+    /// whose sum stays below 2⁹⁶⁰ selects exactly the reference's index for
+    /// any scripted word, draws one word, and reports the reference's sum; the first push after it
+    /// that reaches the sum draws the fresh threshold's word.
+    #[test]
+    fn extend_is_the_two_pass_reference(weights in slice(), words in proptest::collection::vec(any::<u64>(), 3)) {
+        let (expected, total) = reference(&weights, words[0]);
+        // Past 2⁹⁶⁰ the slice's sum would need rescaling, and the jump rule
+        // takes the slice instead (tested in tests/equivalence.rs).
+        prop_assume!(total <= 2f64.powi(960));
+        let mut rng = Scripted::new(words.clone());
+        let mut r = Reservoir::new();
+        let mut built = 0;
+        let taken = r.extend_with(&weights, |i| { built += 1; i }, &mut rng);
+        prop_assert_eq!(r.sample().copied(), expected);
+        prop_assert_eq!(taken, expected.is_some());
+        prop_assert_eq!(built, usize::from(expected.is_some()));
+        prop_assert_eq!(r.weight_sum(), total);
+        prop_assert_eq!(rng.drawn(), usize::from(total > 0.0));
+        let invalid = weights.iter().filter(|w| !(0.0..f64::INFINITY).contains(*w)).count();
+        prop_assert_eq!((r.candidates(), r.invalid()), (weights.len() as u64, invalid as u64));
+        if total > 0.0 {
+            // A weight equal to Σ: the jump rule's fresh threshold, drawn
+            // now, accepts it when 2Σ·u > Σ, u from the next word.
+            let before = rng.drawn();
+            let accepted = r.push(usize::MAX, total, &mut rng);
+            let u = open_closed(words[before % words.len()]);
+            prop_assert_eq!(accepted, common::exact_product_exceeds(r.weight_sum(), u, total));
+            prop_assert!(rng.drawn() >= before + 1);
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(common::config(48))]
+
+    /// Law: pushes (with rejections), then `extend` over a short slice into
+    /// that reservoir, then more pushes, select index i with frequency
+    /// w_i/Σw over the whole stream, as one pass would.
+    #[test]
+    fn extend_between_pushes_has_the_law_of_one_pass(
+        weights in common::weights(64),
+        cuts in (any::<prop::sample::Index>(), any::<prop::sample::Index>()),
+    ) {
+        let stream: Vec<f64> = weights.iter().cycle().take(3 * weights.len()).copied().collect();
+        let (mut a, mut b) = (cuts.0.index(stream.len() + 1), cuts.1.index(stream.len() + 1));
+        if a > b {
+            core::mem::swap(&mut a, &mut b);
+        }
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed_of(&stream) ^ 9);
+        let mut counts = vec![0u64; stream.len()];
+        for _ in 0..20_000 {
+            let mut r = Reservoir::new();
+            for (i, &w) in stream[..a].iter().enumerate() {
+                r.push(i, w, &mut rng);
+            }
+            r.extend_with(&stream[a..b], |j| a + j, &mut rng);
+            for (i, &w) in stream[b..].iter().enumerate() {
+                r.push(b + i, w, &mut rng);
+            }
+            if let Some(&i) = r.sample() {
+                prop_assert!(stream[i] > 0.0);
+                counts[i] += 1;
+            }
+        }
+        if counts.iter().sum::<u64>() > 0 {
+            let p = goodness_of_fit(&counts, &probabilities(&stream));
+            prop_assert!(p >= ALPHA, "p = {:e} for {:?} cut at {}, {}", p, stream, a, b);
+        }
+    }
+}
