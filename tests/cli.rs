@@ -221,6 +221,7 @@ fn compare_reports_every_method() {
     let cdf_ways = [
         "cdf-scan",
         "cdf-table",
+        "prefix-search",
         "alias-table",
         "sorted-uniforms",
         "rand-weighted-index",
@@ -230,6 +231,7 @@ fn compare_reports_every_method() {
             ("bare-sum", 1),
             ("cdf-scan", 1),
             ("cdf-table", 1),
+            ("prefix-search", 1),
             ("alias-table", 1),
             ("sorted-uniforms", 1),
             ("rand-weighted-index", 1),
@@ -246,6 +248,7 @@ fn compare_reports_every_method() {
             for method in [
                 "cdf-scan",
                 "cdf-table",
+                "prefix-search",
                 "alias-table",
                 "sorted-uniforms",
                 "multi",

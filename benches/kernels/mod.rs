@@ -152,6 +152,53 @@ pub fn cdf_table_draws<const K: usize>(
     Some(std::array::from_fn(|_| table.sample(rng)))
 }
 
+thread_local! {
+    /// The prefix sums of `prefix_search_draws`, kept between calls as a
+    /// renderer keeps a scratch buffer.
+    static PREFIX: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// K draws from prefix sums written into a reused buffer (no allocation
+/// once it has grown), then K binary searches for the first prefix sum
+/// above `u·Σw`: the CDF way without `Cdf::new`'s allocation. A zero
+/// weight repeats the prefix sum before it, so it is never the first
+/// above; a target rounded up to Σw takes the last positive weight.
+pub fn prefix_search_draws<const K: usize>(
+    w: &[f64],
+    rng: &mut Xoshiro256PlusPlus,
+) -> Option<[usize; K]> {
+    PREFIX.with_borrow_mut(|prefix| {
+        prefix.clear();
+        let mut running = 0.0;
+        prefix.extend(w.iter().map(|&x| {
+            running += if (0.0..f64::INFINITY).contains(&x) {
+                x
+            } else {
+                0.0
+            };
+            running
+        }));
+        if !(running > 0.0 && running < f64::INFINITY) {
+            return None;
+        }
+        Some(std::array::from_fn(|_| {
+            let target = rng.random::<f64>() * running;
+            let i = prefix.partition_point(|&c| c <= target);
+            if i < prefix.len() {
+                i
+            } else {
+                w.iter()
+                    .rposition(|&x| x > 0.0 && x < f64::INFINITY)
+                    .expect("Σw is positive")
+            }
+        }))
+    })
+}
+
+fn prefix_searches<const K: usize>(w: &[f64], rng: &mut Xoshiro256PlusPlus) -> usize {
+    sum_draws(prefix_search_draws::<K>(w, rng))
+}
+
 /// K draws from one alias table: `AliasTable::new`, then K O(1) draws.
 pub fn alias_table_draws<const K: usize>(
     w: &[f64],
@@ -253,10 +300,11 @@ fn sorted_uniforms<const K: usize>(w: &[f64], rng: &mut Xoshiro256PlusPlus) -> u
 
 /// Every resampling kernel: name, draws K, function. The first is the
 /// limit (the floor: a bare sum of the weights).
-pub const RESAMPLERS: [(&str, usize, Kernel); 24] = [
+pub const RESAMPLERS: [(&str, usize, Kernel); 27] = [
     ("bare-sum", 1, bare_sum),
     ("cdf-scan", 1, cdf_scan),
     ("cdf-table", 1, cdf_table),
+    ("prefix-search", 1, prefix_searches::<1>),
     ("alias-table", 1, alias_table),
     ("sorted-uniforms", 1, sorted_uniforms::<1>),
     ("rand-weighted-index", 1, rand_weighted_index),
@@ -268,12 +316,14 @@ pub const RESAMPLERS: [(&str, usize, Kernel); 24] = [
     ("multi", 1, multi_push::<1>),
     ("cdf-scan", 4, scans::<4>),
     ("cdf-table", 4, cdf_tables::<4>),
+    ("prefix-search", 4, prefix_searches::<4>),
     ("alias-table", 4, alias_tables::<4>),
     ("sorted-uniforms", 4, sorted_uniforms::<4>),
     ("multi", 4, multi_push::<4>),
     ("multi-extend", 4, multi_extend::<4>),
     ("cdf-scan", 16, scans::<16>),
     ("cdf-table", 16, cdf_tables::<16>),
+    ("prefix-search", 16, prefix_searches::<16>),
     ("alias-table", 16, alias_tables::<16>),
     ("sorted-uniforms", 16, sorted_uniforms::<16>),
     ("multi", 16, multi_push::<16>),
@@ -281,12 +331,14 @@ pub const RESAMPLERS: [(&str, usize, Kernel); 24] = [
 ];
 
 /// The CDF ways a user would pick to take K draws: K × `cdf::scan` (the
-/// book's), one `Cdf` and K samples, one `AliasTable` and K samples, prefix
+/// book's), one `Cdf` and K samples, prefix sums in a reused buffer and K
+/// binary searches, one `AliasTable` and K samples, prefix
 /// sums merged with K sorted uniforms, and rand's `WeightedIndex` (K = 1
 /// only). At each (M, K) the fastest of these is the "best CDF way".
-pub const CDF_WAYS: [&str; 5] = [
+pub const CDF_WAYS: [&str; 6] = [
     "cdf-scan",
     "cdf-table",
+    "prefix-search",
     "alias-table",
     "sorted-uniforms",
     "rand-weighted-index",
@@ -321,9 +373,10 @@ mod tests {
 
     type Draws<const K: usize> = fn(&[f64], &mut Xoshiro256PlusPlus) -> Option<[usize; K]>;
 
-    fn draw_kernels<const K: usize>() -> [(&'static str, Draws<K>); 3] {
+    fn draw_kernels<const K: usize>() -> [(&'static str, Draws<K>); 4] {
         [
             ("cdf-table", cdf_table_draws::<K>),
+            ("prefix-search", prefix_search_draws::<K>),
             ("alias-table", alias_table_draws::<K>),
             ("sorted-uniforms", sorted_uniform_draws::<K>),
         ]
