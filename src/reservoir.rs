@@ -243,14 +243,14 @@ impl<T> Reservoir<T> {
         F: FnMut(usize) -> T,
         R: Rng + ?Sized,
     {
-        if (SCAN_MIN..=SCAN_LIMIT).contains(&weights.len()) {
-            if let Some(chosen) = self.extend_by_scan(weights, rng) {
-                if let Some(i) = chosen {
-                    self.sample = Some(make(i));
-                    self.sample_weight = weights[i];
-                }
-                return chosen.is_some();
+        if (SCAN_MIN..=SCAN_LIMIT).contains(&weights.len())
+            && let Some(chosen) = self.extend_by_scan(weights, rng)
+        {
+            if let Some(i) = chosen {
+                self.sample = Some(make(i));
+                self.sample_weight = weights[i];
             }
+            return chosen.is_some();
         }
         let mut selected = None;
         let blocks = weights.chunks_exact(BLOCK);

@@ -148,7 +148,8 @@ proptest! {
             let accepted = r.push(usize::MAX, total, &mut rng);
             let u = open_closed(words[before % words.len()]);
             prop_assert_eq!(accepted, common::exact_product_exceeds(r.weight_sum(), u, total));
-            prop_assert!(rng.drawn() >= before + 1);
+            // One word for the deferred threshold, one more on acceptance.
+            prop_assert_eq!(rng.drawn(), before + 1 + usize::from(accepted));
         }
     }
 }
