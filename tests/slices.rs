@@ -192,3 +192,25 @@ proptest! {
         }
     }
 }
+
+/// Exact ties: `u·Σ` equal to a running sum belongs to the weight that
+/// ends there, both inside a block and at a block's end, however the
+/// rounded compare would lean.
+#[test]
+fn ties_go_to_the_weight_that_reaches_them() {
+    // u = 1/2 exactly: the word k with (k >> 11) + 1 = 2⁵².
+    let half = ((1u64 << 52) - 1) << 11;
+    assert_eq!(open_closed(half), 0.5);
+    for (weights, expected) in [
+        (vec![1.0, 1.0], 0),
+        (vec![1.0, 3.0], 1),
+        (vec![3.0, 1.0], 0),
+        (vec![1.0; 32], 15),
+        (vec![1.0; 40], 19),
+    ] {
+        assert_eq!(reference(&weights, half).0, Some(expected), "{weights:?}");
+        let mut r = Reservoir::new();
+        r.extend_with(&weights, |i| i, &mut Scripted::new(vec![half]));
+        assert_eq!(r.sample(), Some(&expected), "{weights:?}");
+    }
+}
