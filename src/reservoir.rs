@@ -50,12 +50,11 @@ use crate::uniform::open_closed;
 /// (Bitterli et al. 2020, Alg. 4 with the other reservoir's weight sum as
 /// its weight).
 ///
-/// A short slice given to [`extend`](Self::extend) is resolved by the CDF
-/// method over the slice (the first running sum to reach `u·Σ_slice`,
-/// decided exactly) and joined to the reservoir as `merge` joins a
-/// reservoir over the slice. The jump rule is memoryless (from any running
-/// sum S it accepts nothing up to S_b with probability S/S_b), so a fresh
-/// threshold drawn after the slice continues the same law.
+/// A short slice given to [`extend`](Self::extend) of an empty reservoir
+/// is resolved by the CDF method over the slice (the first running sum to
+/// reach `u·Σ`, decided exactly). The jump rule is memoryless (from any
+/// running sum S it accepts nothing up to S_b with probability S/S_b), so a
+/// fresh threshold drawn after the slice continues the same law.
 ///
 /// # Performance
 ///
@@ -64,10 +63,10 @@ use crate::uniform::open_closed;
 ///   division and one random `u64`.
 /// - The expected number of acceptances, hence of random numbers, is about
 ///   `ln M` for `M` candidates of comparable weight (`Σ_i w_i / S_i`).
-/// - [`extend`](Self::extend) over a slice of 2 to 512 weights makes two
-///   passes (the second stops at the choice) and draws one random number
-///   on an empty reservoir, three otherwise; the next acceptance's uniform
-///   is drawn only when a later candidate reaches the threshold.
+/// - [`extend`](Self::extend) of 2 to 512 weights into a reservoir with no
+///   weight yet makes two passes (the second stops at the choice) and
+///   draws one random number; the next acceptance's uniform is drawn only
+///   when a later candidate reaches the threshold.
 /// - Memory is the sample plus nine machine words, independent of `M`.
 ///   Nothing allocates.
 ///
@@ -196,15 +195,12 @@ impl<T> Reservoir<T> {
     /// the selected one is cloned. Returns whether any was selected.
     ///
     /// The law is that of pushing them one by one. A slice of 2 to 512
-    /// weights is summed in one pass and resolved in a second: the index
-    /// whose interval of running sums holds `u·Σ_slice` is the slice's
-    /// choice (probability `w_i / Σ_slice`), which then joins the reservoir
-    /// as a [`merge`](Self::merge) would (kept with probability
-    /// `Σ_slice / Σw`, with a fresh threshold). That costs one random number
-    /// and no jump acceptances on an empty reservoir (two more otherwise),
-    /// where the jump rule pays about `ln M` acceptances, each a division, a
-    /// random number and a mispredicted branch. A longer slice runs the jump
-    /// rule: whole blocks of 16 weights whose sum cannot reach the next
+    /// weights into a reservoir that holds no weight yet is summed in one
+    /// pass and resolved in a second: the index whose interval of running
+    /// sums holds `u·Σ` is the choice (probability `w_i / Σ`), and the jump
+    /// rule starts afresh at Σ. That costs one random number, where the
+    /// jump rule pays about `ln M` acceptances, each a division, a random
+    /// number and a mispredicted branch. Otherwise the jump rule runs: whole blocks of 16 weights whose sum cannot reach the next
     /// acceptance are summed at once (with vector instructions, and
     /// validated as a block) and skipped; only a block that may cross is
     /// pushed weight by weight. So on long streams this runs at about the
@@ -243,7 +239,10 @@ impl<T> Reservoir<T> {
         F: FnMut(usize) -> T,
         R: Rng + ?Sized,
     {
+        // Into a reservoir that already holds weight, the jump rule's
+        // acceptances are few (about Σ_slice/Σw) and the jump path wins.
         if (SCAN_MIN..=SCAN_LIMIT).contains(&weights.len())
+            && self.jump.sum.scaled() == 0.0
             && let Some(chosen) = self.extend_by_scan(weights, rng)
         {
             if let Some(i) = chosen {
@@ -285,14 +284,14 @@ impl<T> Reservoir<T> {
         selected.is_some()
     }
 
-    /// The two-pass path of [`extend_with`](Self::extend_with) for short
-    /// slices: the slice's compensated sum Σ_s, one index chosen from it in
-    /// a second pass with probability `w_i / Σ_s`, and that choice merged
-    /// into the reservoir as a reservoir over the slice would be (kept with
-    /// probability `Σ_s / (Σw + Σ_s)`, with a fresh threshold). Returns
-    /// `Some(choice)` with the index taken (`None` when the reservoir keeps
-    /// its sample), or `None`, untouched, when the slice's sum would need
-    /// rescaling (past 2⁹⁶⁰), which the jump path handles.
+    /// The two-pass path of [`extend_with`](Self::extend_with) for a short
+    /// slice into a reservoir that holds no weight yet: the slice's
+    /// compensated sum Σ, and one index chosen in a second pass with
+    /// probability `w_i / Σ`; the jump rule then starts afresh at Σ, its
+    /// uniform drawn when a later candidate reaches it. Returns
+    /// `Some(choice)` (`None` for a slice of no weight), or `None`,
+    /// untouched, when the slice's sum would need rescaling (past 2⁹⁶⁰),
+    /// which the jump path handles.
     ///
     /// The law is the jump rule's: both select index i with probability
     /// `w_i / Σw` up to the rounding of the running sums (which differ, as
@@ -311,15 +310,8 @@ impl<T> Reservoir<T> {
             return Some(None);
         }
         let chosen = select_in_slice(weights, total, open_closed(rng));
-        let take = if self.jump.sum.scaled() == 0.0 {
-            // Nothing kept yet: the slice's choice stands, and the jump
-            // rule starts afresh at its sum.
-            self.jump = Jump::pending(part);
-            true
-        } else {
-            self.jump.merge(&part, rng)
-        };
-        Some(take.then_some(chosen))
+        self.jump = Jump::pending(part);
+        Some(Some(chosen))
     }
 
     /// Like [`push`](Self::push), but rejects an invalid weight.

@@ -1,6 +1,7 @@
-//! The two-pass path of `Reservoir::extend_with` for short slices: a
-//! coupling with a short reference, its random numbers, and its law when
-//! it joins a reservoir that already holds candidates and more follow.
+//! The two-pass path of `Reservoir::extend_with` for a short slice into an
+//! empty reservoir: a coupling with a short reference, its random numbers,
+//! exact ties, and the law of `extend` between pushes, whichever path it
+//! takes.
 //!
 //! Statistical thresholds: each chi-square test fails at p < 1e-6
 //! (`common::ALPHA`) and each `goodness_of_fit` call is two tests; this
