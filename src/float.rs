@@ -60,22 +60,19 @@ pub(crate) fn frexp(x: f64) -> (f64, i32) {
 /// [0.5, 1) and exponents, so the product of the mantissas never underflows
 /// and Dekker's (1971) two-product gives it exactly as `p + e`.
 pub(crate) fn product_exceeds(a: f64, b: f64, c: f64) -> bool {
+    // Fast path: rounding to nearest is monotone, so a double c strictly
+    // between a·b and fl(a·b) would be nearer to a·b than fl(a·b) is (in
+    // the subnormal range and past f64::MAX too). So fl(a·b) ≠ c already
+    // orders a·b and c; only a tie needs the exact product.
+    let p = a * b;
+    if p != c {
+        return p > c;
+    }
     if a == 0.0 || b == 0.0 {
         return false;
     }
     if c == 0.0 {
         return true;
-    }
-    // Fast path: in the normal range fl(a·b) = a·b(1 + δ), |δ| ≤ 2⁻⁵³, so a
-    // margin of 2⁻⁵¹ either side of c decides the order of the exact values.
-    let p = a * b;
-    if p >= f64::MIN_POSITIVE {
-        if p > c * (1.0 + f64::EPSILON / 2.0) {
-            return true;
-        }
-        if p < c * (1.0 - f64::EPSILON / 2.0) {
-            return false;
-        }
     }
     let (ma, ea) = frexp(a);
     let (mb, eb) = frexp(b);
