@@ -59,6 +59,7 @@ pub(crate) fn frexp(x: f64) -> (f64, i32) {
 /// Exact whatever the magnitudes: the operands are split into mantissas in
 /// [0.5, 1) and exponents, so the product of the mantissas never underflows
 /// and Dekker's (1971) two-product gives it exactly as `p + e`.
+#[inline]
 pub(crate) fn product_exceeds(a: f64, b: f64, c: f64) -> bool {
     // Fast path: rounding to nearest is monotone, so a double c strictly
     // between a·b and fl(a·b) would be nearer to a·b than fl(a·b) is (in
@@ -68,6 +69,13 @@ pub(crate) fn product_exceeds(a: f64, b: f64, c: f64) -> bool {
     if p != c {
         return p > c;
     }
+    tie_exceeds(a, b, c)
+}
+
+/// [`product_exceeds`] when `fl(a·b) = c`: the exact compare.
+#[cold]
+#[inline(never)]
+fn tie_exceeds(a: f64, b: f64, c: f64) -> bool {
     if a == 0.0 || b == 0.0 {
         return false;
     }

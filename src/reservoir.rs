@@ -488,18 +488,8 @@ fn slice_sum(weights: &[f64]) -> Option<(WeightSum, u64)> {
 /// and index i has probability `w_i / Σ` up to the rounding of the sums.
 #[inline]
 fn select_in_slice(weights: &[f64], total: f64, u: f64) -> usize {
-    // `beyond(q)`: u·Σ > q exactly, so the choice lies past q. The rounded
-    // product decides it unless it equals q: rounding to nearest is
-    // monotone, so a double q strictly between u·Σ and fl(u·Σ) would be
-    // nearer to u·Σ than fl(u·Σ) is. Only a tie needs the exact compare.
-    let target = total * u;
-    let beyond = |q: f64| {
-        if target != q {
-            target > q
-        } else {
-            product_exceeds(total, u, q)
-        }
-    };
+    // `beyond(q)`: u·Σ > q exactly, so the choice lies past q.
+    let beyond = |q: f64| product_exceeds(total, u, q);
     let mut sum = WeightSum::ZERO;
     // Weight by weight, as `slice_sum` adds them: the first positive weight
     // whose running sum reaches u·Σ.
