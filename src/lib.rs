@@ -59,6 +59,7 @@ mod mis;
 mod multi;
 pub mod problems;
 mod reservoir;
+mod slice;
 mod stratified;
 mod sum;
 pub mod tune;

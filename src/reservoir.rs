@@ -4,6 +4,7 @@ use rand::Rng;
 
 use crate::error::{WeightError, is_valid_weight};
 use crate::float::{frexp, ldexp, product_exceeds};
+use crate::slice::{select_in_slice, slice_sum, two_pass};
 use crate::sum::{BLOCK, LIMIT, WeightSum, block_sum};
 use crate::uniform::open_closed;
 
@@ -241,8 +242,7 @@ impl<T> Reservoir<T> {
     {
         // Into a reservoir that already holds weight, the jump rule's
         // acceptances are few (about Σ_slice/Σw) and the jump path wins.
-        if (SCAN_MIN..=SCAN_LIMIT).contains(&weights.len())
-            && self.jump.sum.scaled() == 0.0
+        if two_pass(weights.len(), self.jump.sum.scaled())
             && let Some(chosen) = self.extend_by_scan(weights, rng)
         {
             if let Some(i) = chosen {
@@ -434,116 +434,6 @@ impl<T> Reservoir<T> {
 /// The uniform of a [`Jump`] whose fresh start is not drawn yet; never a
 /// drawn uniform, which lies in (0, 1].
 const PENDING: f64 = 0.0;
-
-/// Slices up to this length go through the two-pass path of
-/// [`Reservoir::extend_with`]: with one random number for the choice and
-/// two for the merge instead of one per acceptance (about `ln M`), it is
-/// faster than the jump rule while a second pass over the slice costs less
-/// than the acceptances it saves. Chosen by measurement (`ris compare`).
-const SCAN_LIMIT: usize = 512;
-
-/// Below this length the jump rule's few acceptances cost less than the
-/// two-pass path's three random numbers.
-const SCAN_MIN: usize = 2;
-
-/// The compensated sum of a slice of weights (invalid ones as 0) and the
-/// number of invalid ones: whole blocks of [`BLOCK`] at once where valid,
-/// the rest weight by weight. It is the one procedure whose running sums
-/// [`select_in_slice`] retraces. `None` when the sum would pass [`LIMIT`]
-/// and need rescaling.
-fn slice_sum(weights: &[f64]) -> Option<(WeightSum, u64)> {
-    let mut sum = WeightSum::ZERO;
-    let mut invalid = 0;
-    let mut add = |sum: &mut WeightSum, w: f64| {
-        if is_valid_weight(w) {
-            *sum = sum.plus(w);
-        } else {
-            invalid += 1;
-        }
-    };
-    let blocks = weights.chunks_exact(BLOCK);
-    let tail = blocks.remainder();
-    for block in blocks {
-        let block: &[f64; BLOCK] = block.try_into().expect("chunks_exact gives whole blocks");
-        let total = block_sum(block);
-        if total < f64::INFINITY {
-            sum = sum.plus(total);
-        } else {
-            block.iter().for_each(|&w| add(&mut sum, w));
-        }
-        if !(sum.scaled() <= LIMIT) {
-            return None;
-        }
-    }
-    tail.iter().for_each(|&w| add(&mut sum, w));
-    (sum.scaled() <= LIMIT).then_some((sum, invalid))
-}
-
-/// The index whose interval of [`slice_sum`]'s running sums holds `u · Σ`,
-/// for `u ∈ (0, 1]` and `total` that sum: the first running sum `q` with
-/// `u · Σ ≤ q`, decided exactly. Inside a valid block, reached when
-/// `u · Σ` is at most the block's end, the running sums are
-/// `start + partial`, and the block's last positive weight takes what
-/// rounding leaves short of the end; so a zero weight's interval is empty
-/// and index i has probability `w_i / Σ` up to the rounding of the sums.
-#[inline]
-fn select_in_slice(weights: &[f64], total: f64, u: f64) -> usize {
-    // `beyond(q)`: u·Σ > q exactly, so the choice lies past q.
-    let beyond = |q: f64| product_exceeds(total, u, q);
-    let mut sum = WeightSum::ZERO;
-    // Weight by weight, as `slice_sum` adds them: the first positive weight
-    // whose running sum reaches u·Σ.
-    let one_by_one = |sum: &mut WeightSum, first: usize, weights: &[f64]| {
-        for (j, &w) in weights.iter().enumerate() {
-            if is_valid_weight(w) {
-                *sum = sum.plus(w);
-                if w > 0.0 && !beyond(sum.scaled()) {
-                    return Some(first + j);
-                }
-            }
-        }
-        None
-    };
-    let blocks = weights.chunks_exact(BLOCK);
-    let tail = blocks.remainder();
-    for (b, block) in blocks.enumerate() {
-        let block: &[f64; BLOCK] = block.try_into().expect("chunks_exact gives whole blocks");
-        let block_total = block_sum(block);
-        if !(block_total < f64::INFINITY) {
-            if let Some(i) = one_by_one(&mut sum, b * BLOCK, block) {
-                return i;
-            }
-            continue;
-        }
-        let next = sum.plus(block_total);
-        if beyond(next.scaled()) {
-            sum = next;
-            continue;
-        }
-        // The choice is in this block, whose total is positive (u·Σ > 0
-        // and u·Σ exceeded the running sum before it).
-        let start = sum.scaled();
-        let mut partial = 0.0;
-        let mut last = 0;
-        for (j, &w) in block.iter().enumerate() {
-            if w > 0.0 {
-                partial += w;
-                last = j;
-                if !beyond(start + partial) {
-                    return b * BLOCK + j;
-                }
-            }
-        }
-        return b * BLOCK + last;
-    }
-    if let Some(i) = one_by_one(&mut sum, weights.len() - tail.len(), tail) {
-        return i;
-    }
-    // u·Σ ≤ Σ, the last running sum: unreachable, but the last positive
-    // weight is the safe answer.
-    debug_assert!(false, "u·Σ lies beyond Σ");
-    crate::cdf::last_positive(weights).expect("Σ is positive")
-}
 
 /// The scalar state of one reservoir's jump rule: the scaled running sum,
 /// and the scaled sum S and uniform u of the last acceptance. The next

@@ -14,7 +14,7 @@ use common::{ALPHA, Scripted, goodness_of_fit, open_closed, probabilities, seed_
 use proptest::prelude::*;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use ris::Reservoir;
+use ris::{MultiReservoir, Reservoir};
 
 /// Weights per block of the slice path.
 const BLOCK: usize = 16;
@@ -152,6 +152,66 @@ proptest! {
             // One word for the deferred threshold, one more on acceptance.
             prop_assert_eq!(rng.drawn(), before + 1 + usize::from(accepted));
         }
+    }
+}
+
+/// The multi-draw slice path against `reference`: slot i of a fresh
+/// `MultiReservoir<_, K>` selects the reference's index for word i, each
+/// index chosen is built once, and the counts and sum are the reference's.
+fn assert_multi_slice<const K: usize>(weights: &[f64], words: &[u64]) -> Result<(), TestCaseError> {
+    let total = reference(weights, words[0]).1;
+    prop_assume!(total <= 2f64.powi(960));
+    let mut rng = Scripted::new(words.to_vec());
+    let mut r = MultiReservoir::<usize, K>::new();
+    let mut built = Vec::new();
+    let taken = r.extend_with(
+        weights,
+        |i| {
+            built.push(i);
+            i
+        },
+        &mut rng,
+    );
+    prop_assert_eq!(taken, total > 0.0);
+    prop_assert_eq!(r.weight_sum(), total);
+    let invalid = weights
+        .iter()
+        .filter(|w| !(0.0..f64::INFINITY).contains(*w))
+        .count();
+    prop_assert_eq!(
+        (r.candidates(), r.invalid()),
+        (weights.len() as u64, invalid as u64)
+    );
+    if total == 0.0 {
+        prop_assert_eq!(r.samples().count(), 0);
+        prop_assert!(built.is_empty());
+        return Ok(());
+    }
+    let expected: Vec<usize> = words[..K]
+        .iter()
+        .map(|&word| reference(weights, word).0.expect("Σ > 0"))
+        .collect();
+    prop_assert_eq!(r.samples().copied().collect::<Vec<_>>(), expected.clone());
+    let mut distinct = expected.clone();
+    distinct.sort_unstable();
+    distinct.dedup();
+    built.sort_unstable();
+    prop_assert_eq!(built, distinct);
+    prop_assert!(rng.drawn() >= K);
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(common::config(256))]
+
+    /// Coupling: on a fresh `MultiReservoir<_, K>` (K = 4 and 16),
+    /// `extend_with` over 2 to 512 weights gives slot i the reference's
+    /// index for the i-th scripted word, so that every slot has the
+    /// single-draw law and the slots are independent.
+    #[test]
+    fn multi_extend_is_the_two_pass_reference(weights in slice(), words in proptest::collection::vec(any::<u64>(), 24)) {
+        assert_multi_slice::<4>(&weights, &words)?;
+        assert_multi_slice::<16>(&weights, &words)?;
     }
 }
 
