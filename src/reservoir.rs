@@ -103,7 +103,8 @@ use crate::uniform::open_closed;
 ///
 /// # Panics
 ///
-/// Never.
+/// [`extend`](Self::extend) panics when its samples and weights differ in
+/// length. Nothing else panics.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Reservoir<T> {
     sample: Option<T>,
@@ -242,7 +243,7 @@ impl<T> Reservoir<T> {
     {
         // Into a reservoir that already holds weight, the jump rule's
         // acceptances are few (about Σ_slice/Σw) and the jump path wins.
-        if two_pass(weights.len(), self.jump.sum.scaled())
+        if two_pass(weights.len(), 1, self.jump.sum.scaled())
             && let Some(chosen) = self.extend_by_scan(weights, rng)
         {
             if let Some(i) = chosen {

@@ -12,24 +12,38 @@ use crate::error::is_valid_weight;
 use crate::float::product_exceeds;
 use crate::sum::{BLOCK, LIMIT, WeightSum, block_sum};
 
-/// Slices up to this length go through the two-pass path: with one random
-/// number per slot for the choice instead of one per acceptance (about
-/// `K ln M`), it is faster than the streaming rules while a second pass
-/// over the slice costs less than the acceptances it saves. Chosen by
+/// One reservoir's slices up to this length go through the two-pass path:
+/// with one random number for the choice instead of one per acceptance
+/// (about `ln M`), it is faster than the jump rule while a second pass over
+/// the slice costs less than the acceptances it saves. Chosen by
 /// measurement (`ris compare`).
 pub(crate) const SCAN_LIMIT: usize = 512;
+
+/// K ≥ 2 slots take the two-pass path for slices up to this length per
+/// slot: the streaming path's crossings, about `K ln(M/K)`, each cost a
+/// count, slot indices and a fresh threshold, so the second pass pays for
+/// itself over longer slices as K grows. Chosen by measurement
+/// (`ris compare`: at M = 10⁴ and K = 16 the two-pass path takes 0.7 of the
+/// streaming path's time, at M = 10⁶ the streaming path wins).
+pub(crate) const SCAN_PER_DRAW: usize = 1024;
 
 /// Below this length the jump rule's few acceptances cost less than the
 /// two-pass path's random numbers.
 pub(crate) const SCAN_MIN: usize = 2;
 
-/// Whether a slice of `len` weights into a reservoir with scaled sum
-/// `scaled` takes the two-pass path: a short slice, and no weight yet
-/// (into a reservoir that holds weight, the acceptances are few, about
+/// Whether a slice of `len` weights into `draws` slots whose scaled sum is
+/// `scaled` takes the two-pass path: at most [`SCAN_LIMIT`] weights for one
+/// slot or [`SCAN_PER_DRAW`] per slot for more, and no weight yet (into a
+/// reservoir that holds weight, the acceptances are few, about
 /// `Σ_slice/Σw` per slot, and the streaming path wins).
 #[inline]
-pub(crate) fn two_pass(len: usize, scaled: f64) -> bool {
-    (SCAN_MIN..=SCAN_LIMIT).contains(&len) && scaled == 0.0
+pub(crate) fn two_pass(len: usize, draws: usize, scaled: f64) -> bool {
+    let limit = if draws == 1 {
+        SCAN_LIMIT
+    } else {
+        SCAN_PER_DRAW.saturating_mul(draws)
+    };
+    (SCAN_MIN..=limit).contains(&len) && scaled == 0.0
 }
 
 /// The compensated sum of a slice of weights (invalid ones as 0) and the

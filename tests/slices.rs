@@ -106,7 +106,12 @@ fn reference(weights: &[f64], word: u64) -> (Option<usize>, f64) {
 /// Slices of 2 to 512 weights: the generated vectors, cycled, with
 /// invalid weights poisoned in.
 fn slice() -> impl Strategy<Value = Vec<f64>> {
-    (common::weights(64), 2usize..=512, any::<u64>()).prop_map(|(w, len, poison)| {
+    slice_of(512)
+}
+
+/// Slices of 2 to `longest` weights, as [`slice`].
+fn slice_of(longest: usize) -> impl Strategy<Value = Vec<f64>> {
+    (common::weights(64), 2usize..=longest, any::<u64>()).prop_map(|(w, len, poison)| {
         let mut v: Vec<f64> = w.iter().cycle().take(len).copied().collect();
         for (k, bad) in [f64::NAN, -1.0, f64::INFINITY].into_iter().enumerate() {
             if (poison >> (8 * k)) & 1 == 1 {
@@ -205,11 +210,11 @@ proptest! {
     #![proptest_config(common::config(256))]
 
     /// Coupling: on a fresh `MultiReservoir<_, K>` (K = 4 and 16),
-    /// `extend_with` over 2 to 512 weights gives slot i the reference's
+    /// `extend_with` over 2 to 4096 weights gives slot i the reference's
     /// index for the i-th scripted word, so that every slot has the
     /// single-draw law and the slots are independent.
     #[test]
-    fn multi_extend_is_the_two_pass_reference(weights in slice(), words in proptest::collection::vec(any::<u64>(), 24)) {
+    fn multi_extend_is_the_two_pass_reference(weights in slice_of(4096), words in proptest::collection::vec(any::<u64>(), 24)) {
         assert_multi_slice::<4>(&weights, &words)?;
         assert_multi_slice::<16>(&weights, &words)?;
     }

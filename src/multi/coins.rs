@@ -1,0 +1,199 @@
+//! The random primitives of the multi-draw reservoir: per-slot coins,
+//! uniform slot indices and the root of a shared threshold, each exact on
+//! the grid of 2⁻⁵³.
+
+use rand::Rng;
+
+use crate::float::product_exceeds;
+use crate::uniform::open_closed;
+
+/// 2⁻⁵³, the spacing of the uniforms of [`open_closed`].
+pub(super) const UNIT: f64 = 1.0 / (1u64 << 53) as f64;
+
+/// The K up to which the root of a threshold is the largest of K uniforms
+/// (exact, ⌈K/4⌉ + 1 random words) rather than `exp(ln U / K)` (one word,
+/// and about 13 ns of `ln` and `exp`, rounded). Chosen by measurement: the
+/// lanes cost more than `ln` and `exp` beyond 8, most when K is known only
+/// at run time.
+const MAX_OF_UNIFORMS: usize = 8;
+
+/// Per-slot coins for a candidate of weight `w` at running sum `x`
+/// (`0 ≤ w ≤ x`, `x > 0`): slot `i` of `n ≤ 64` takes it when its uniform
+/// `u = (j + 1)·2⁻⁵³` of [`open_closed`] (`j` the 53 bits of a word) has
+/// `u · x ≤ w` exactly, so with probability `⌊2⁵³ w/x⌋ / 2⁵³`,
+/// independently. Returns the mask of takers.
+///
+/// `k = ⌊fl(w/x)·2⁵³⌋` is within one of `⌊2⁵³ w/x⌋` (a relative error of
+/// 2⁻⁵³ on a value at most 2⁵³), so `j < k − 1` takes and `j > k` does not;
+/// only `j ∈ {k − 1, k}` needs the exact product. The bits of `j` are drawn
+/// lazily: its top 16 bits come four to a random word and decide unless they
+/// are those of `k − 1` or `k` (probability about 2⁻¹⁶); then its low 37
+/// bits are drawn from a word of their own.
+#[inline(always)]
+pub(super) fn coin_mask<R: Rng + ?Sized>(n: usize, w: f64, x: f64, rng: &mut R) -> u64 {
+    debug_assert!(n <= 64 && w <= x && x > 0.0);
+    const SCALE: f64 = (1u64 << 53) as f64;
+    let k = ((w / x) * SCALE).min(SCALE) as u64;
+    let sure = k.saturating_sub(1);
+    let (high, top_of_k) = (sure >> 37, k >> 37);
+    let mut words = [0u64; 16];
+    let (mut mask, mut close) = (0u64, false);
+    for (group, word) in words[..n.div_ceil(4)].iter_mut().enumerate() {
+        *word = rng.next_u64();
+        for lane in 0..4 {
+            let top = (*word >> (16 * lane)) & 0xffff;
+            mask |= u64::from(top < high) << (4 * group + lane);
+            close |= top.wrapping_sub(high) <= top_of_k - high;
+        }
+    }
+    // The lanes past n of the last word are dropped.
+    let used = u64::MAX >> (64 - n);
+    let mut mask = mask & used;
+    if close {
+        for i in 0..n {
+            let top = (words[i / 4] >> (16 * (i % 4))) & 0xffff;
+            if top.wrapping_sub(high) <= top_of_k - high {
+                let j = (top << 37) | (rng.next_u64() >> 27);
+                mask |= u64::from(j < sure || (j <= k && takes(j, w, x))) << i;
+            }
+        }
+    }
+    mask
+}
+
+/// Whether the uniform `(j + 1)·2⁻⁵³` has `u · x ≤ w`, exactly: rounding is
+/// monotone, so `fl(u·x)` above (below) `w` means `u·x` is above (below)
+/// `w`; only a tie needs the exact product.
+#[cold]
+fn takes(j: u64, w: f64, x: f64) -> bool {
+    let u = (j + 1) as f64 * UNIT;
+    let product = u * x;
+    product < w || (product == w && !product_exceeds(u, x, w))
+}
+
+/// A uniform integer in `0..n`, `n ≥ 1`, exactly (Lemire 2019: a widening
+/// multiply, rejecting the low products that would bias it).
+#[inline]
+pub(super) fn below<R: Rng + ?Sized>(n: usize, rng: &mut R) -> usize {
+    let n = n as u64;
+    let mut product = u128::from(rng.next_u64()) * u128::from(n);
+    if (product as u64) < n {
+        let threshold = n.wrapping_neg() % n;
+        while (product as u64) < threshold {
+            product = u128::from(rng.next_u64()) * u128::from(n);
+        }
+    }
+    (product >> 64) as usize
+}
+
+/// `V` distributed as the largest of K uniforms of [`open_closed`],
+/// `P(V ≤ v) = v^K` on the grid of 2⁻⁵³.
+///
+/// For K ≤ [`MAX_OF_UNIFORMS`] it is that largest uniform, exactly, with its
+/// bits drawn lazily: the top 16 bits of the K uniforms come four to a
+/// random word; the largest of them is the top of `V`, and its low 37 bits
+/// are the largest of the low bits of the uniforms that share that top
+/// (usually one), drawn a word each. Beyond, `V = exp(ln U / K)` for one
+/// fresh `U`, within a relative `(1 + 56/K)·2⁻⁵²` of the exact root
+/// `U^(1/K)` when `ln` and `exp` are within 1 ulp, as glibc's are (the
+/// 1.5 ulps of `ln U / K`, with `|ln U| ≤ 53 ln 2`, pass into `exp` as at
+/// most `1.5 · 36.8/K` ulps).
+#[inline(always)]
+pub(super) fn root_uniform<R: Rng + ?Sized>(k: usize, rng: &mut R) -> f64 {
+    if k > MAX_OF_UNIFORMS {
+        return (open_closed(rng).ln() / k as f64).exp();
+    }
+    // The tops of four lanes a word; the largest by a reduction, then how
+    // many lanes share it, so that neither waits on the other lane by lane.
+    let mut words = [0u64; MAX_OF_UNIFORMS / 4];
+    let groups = k.div_ceil(4);
+    for word in &mut words[..groups] {
+        *word = rng.next_u64();
+    }
+    let top = |i: usize| (words[i / 4] >> (16 * (i % 4))) & 0xffff;
+    let largest = (0..k).map(top).fold(0, u64::max);
+    let sharing = (0..k).map(|i| u32::from(top(i) == largest)).sum::<u32>();
+    let low = (0..sharing)
+        .map(|_| rng.next_u64() >> 27)
+        .max()
+        .unwrap_or(0);
+    (((largest << 37) | low) + 1) as f64 * UNIT
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::words::Words;
+    use super::*;
+    use rand::SeedableRng;
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    fn rng() -> Xoshiro256PlusPlus {
+        Xoshiro256PlusPlus::seed_from_u64(0xabc)
+    }
+
+    #[test]
+    fn coins_are_exact_on_the_grid() {
+        // w/x = 1/3: ⌊2⁵³/3⌋ uniforms take it. The uniform of j is
+        // (j + 1)·2⁻⁵³, and slot 0's j has its top 16 bits in the first
+        // word's low lane and its low 37 bits in the word after the coins.
+        let takers = (1u64 << 53) / 3;
+        for (j, taken) in [
+            (0, true),
+            (takers - 2, true),
+            (takers - 1, true),
+            (takers, false),
+            (takers + 1, false),
+            ((1 << 53) - 1, false),
+        ] {
+            let (top, low) = (j >> 37, j & ((1 << 37) - 1));
+            // Lanes 1 to 3 all-ones: far above w/x, never taken.
+            let first = 0xffff_ffff_ffff_0000 | top;
+            let mut words = Words(vec![first, low << 27]);
+            let mask = coin_mask(4, 1.0, 3.0, &mut words);
+            assert_eq!(mask, u64::from(taken), "j = {j}");
+        }
+        // Every lane of 64 below w/x, and every lane above.
+        assert_eq!(coin_mask(64, 1.0, 3.0, &mut Words(vec![0; 16])), u64::MAX);
+        assert_eq!(coin_mask(64, 1.0, 3.0, &mut Words(vec![])), 0);
+        assert_eq!(coin_mask(5, 3.0, 3.0, &mut Words(vec![])), 0b11111);
+        assert_eq!(coin_mask(7, 0.0, 3.0, &mut Words(vec![0; 2])), 0);
+    }
+
+    #[test]
+    fn roots_span_their_ends() {
+        for k in [1, 4, 5, 16, 64, 65, 1000] {
+            assert_eq!(root_uniform(k, &mut Words(vec![])), 1.0, "k {k}");
+        }
+        for k in [1, 4, 5, 8] {
+            assert_eq!(root_uniform(k, &mut Words(vec![0; 80])), UNIT, "k {k}");
+        }
+        for k in [9, 16, 64] {
+            let v = root_uniform(k, &mut Words(vec![0]));
+            assert!((v / 2f64.powf(-53.0 / k as f64) - 1.0).abs() < 1e-15, "{v}");
+        }
+        // The largest of the tops, then of the low bits sharing it: lanes
+        // 0 and 2 share the top 7, so two low words follow.
+        let v = root_uniform(4, &mut Words(vec![0x0003_0007_0001_0007, 5 << 27, 9 << 27]));
+        assert_eq!(v, ((7u64 << 37 | 9) + 1) as f64 * UNIT);
+        let v = root_uniform(100, &mut Words(vec![0]));
+        assert!((v - 2f64.powf(-53.0 / 100.0)).abs() < 1e-15, "{v}");
+    }
+
+    #[test]
+    fn below_is_uniform_and_exact() {
+        assert_eq!(below(7, &mut Words(vec![])), 6);
+        assert_eq!(below(1, &mut Words(vec![0])), 0);
+        // Word 0 has the low product 0, below 2⁶⁴ mod 3: rejected.
+        assert_eq!(below(3, &mut Words(vec![0, 1 << 63])), 1);
+        let mut rng = rng();
+        let mut counts = [0u32; 5];
+        for _ in 0..50_000 {
+            counts[below(5, &mut rng)] += 1;
+        }
+        // 10 000 expected each, sd 89: 6 sd bound a false alarm at 1e-8.
+        assert!(
+            counts.iter().all(|&c| c.abs_diff(10_000) < 540),
+            "{counts:?}"
+        );
+    }
+}

@@ -1,0 +1,290 @@
+//! What decides the next candidate of a multi-draw reservoir: direct
+//! per-slot coins, or one threshold shared by the K slots; and the crossing
+//! that replaces slots.
+
+use rand::Rng;
+
+use super::Slot;
+use super::binomial::truncated_binomial;
+use super::coins::{below, coin_mask, root_uniform};
+use crate::float::product_exceeds;
+use crate::sum::{LIMIT, WeightSum};
+use crate::uniform::open_closed;
+
+/// The first `DIRECT · K` candidates are decided directly, by per-slot
+/// coins, without a threshold. Chosen by measurement.
+const DIRECT: f64 = 1.0;
+
+/// The K up to which a crossing with `K p ≥ 1` draws its slots by coins
+/// (K/4 random words a round) rather than by inversion.
+const COINS_UP_TO: usize = 64;
+
+/// Puts the candidate into `slot`, building it on the first call of a push
+/// and cloning it after.
+#[inline]
+fn put<T: Clone, F: FnOnce() -> T>(
+    slot: &mut Slot<T>,
+    built: &mut Option<T>,
+    make: &mut Option<F>,
+    weight: f64,
+) {
+    if built.is_none() {
+        *built = make.take().map(|make| make());
+    }
+    slot.sample.clone_from(built);
+    slot.weight = weight;
+}
+
+/// Per-slot coins ([`coin_mask`]) for weight `w` at running sum `x` over
+/// all the slots, 64 at a time; the sample is built at the first taker.
+/// Returns whether any slot took it.
+#[inline(always)]
+fn coins<T, F, R>(
+    slots: &mut [Slot<T>],
+    w: f64,
+    x: f64,
+    built: &mut Option<T>,
+    make: &mut Option<F>,
+    weight: f64,
+    rng: &mut R,
+) -> bool
+where
+    T: Clone,
+    F: FnOnce() -> T,
+    R: Rng + ?Sized,
+{
+    let mut any = false;
+    for chunk in slots.chunks_mut(64) {
+        let mut mask = coin_mask(chunk.len(), w, x, rng);
+        any |= mask != 0;
+        while mask != 0 {
+            let i = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            put(&mut chunk[i], built, make, weight);
+        }
+    }
+    any
+}
+
+/// A direct decision for weight `w > 0` at scaled running sum
+/// `running ≥ w` over `n ≤ 64` slots: every slot takes the candidate when
+/// it holds all the weight so far (the permutation restarts), each slot
+/// independently with probability `w / running` ([`coin_mask`]) otherwise.
+/// The sample is built at most once and moved into the last taker.
+#[inline(always)]
+pub(super) fn direct<T, F, R>(
+    slots: &mut [Slot<T>],
+    w: f64,
+    running: f64,
+    make: F,
+    weight: f64,
+    rng: &mut R,
+) -> bool
+where
+    T: Clone,
+    F: FnOnce() -> T,
+    R: Rng + ?Sized,
+{
+    let n = slots.len();
+    let mut mask = if w >= running {
+        for (i, slot) in slots.iter_mut().enumerate() {
+            slot.order = i;
+        }
+        u64::MAX >> (64 - n)
+    } else {
+        coin_mask(n, w, running, rng)
+    };
+    if mask == 0 {
+        return false;
+    }
+    let sample = make();
+    loop {
+        let i = mask.trailing_zeros() as usize;
+        mask &= mask - 1;
+        let slot = &mut slots[i];
+        slot.weight = weight;
+        if mask == 0 {
+            slot.sample = Some(sample);
+            return true;
+        }
+        slot.sample = Some(sample.clone());
+    }
+}
+
+/// What decides the next candidate: a threshold, or direct per-slot coins.
+///
+/// A threshold drawn at scaled running sum `S` with root `V`: a running
+/// sum `x` replaces at least one slot when `x · V > S`, which no slot does
+/// before `x` with probability `P(V ≤ S/x) = (S/x)^K`. A push with
+/// `fl(x · V) < S` has `x · V < S` (rounding is monotone), so that one
+/// multiply and compare passes it; the rest are decided exactly.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Threshold {
+    pub(super) accepted_sum: f64,
+    pub(super) v: f64,
+    /// Whether the next candidate is decided directly, by coins; then
+    /// `v = 1` and `accepted_sum` is the float just above the running sum,
+    /// so that every push that raises the running sum is decided.
+    pub(super) direct: bool,
+}
+
+impl Threshold {
+    /// Direct decisions before any positive weight: the first fills every
+    /// slot.
+    pub(super) const START: Threshold = Threshold {
+        accepted_sum: f64::from_bits(1),
+        v: 1.0,
+        direct: true,
+    };
+
+    /// Whether a push to scaled running sum `running` needs a decision.
+    #[inline]
+    pub(super) fn reached(&self, running: f64) -> bool {
+        !(running * self.v < self.accepted_sum)
+    }
+
+    /// Direct decisions from scaled running sum `running` on. A push that
+    /// leaves it as it is needs no decision: a zero weight, or one too
+    /// small to move the running sum as one `f64` (at most about an ulp of
+    /// it, which a slot would take with probability at most 2⁻⁵²), which
+    /// cannot cross a threshold either.
+    fn direct(running: f64) -> Threshold {
+        Threshold {
+            accepted_sum: running.next_up(),
+            v: 1.0,
+            direct: true,
+        }
+    }
+
+    /// What decides the candidate after the `seen`-th, at scaled running
+    /// sum `running`: direct coins for the first `DIRECT · K` candidates, a
+    /// fresh threshold from `running` after them.
+    ///
+    /// Coins cost a quotient and K/4 random words even when no slot takes
+    /// the candidate; a threshold costs a root, then a multiply per push,
+    /// and a crossing (probability about `K w/S`, so `K/n` for the n-th of
+    /// similar weights) costs more than coins. Either way the law is the
+    /// same: given the slots, each slot takes the next candidate
+    /// independently with probability `w'/S'`.
+    #[inline]
+    pub(super) fn after<R: Rng + ?Sized>(
+        seen: u64,
+        running: f64,
+        k: usize,
+        rng: &mut R,
+    ) -> Threshold {
+        if (seen as f64) < DIRECT * k as f64 {
+            return Threshold::direct(running);
+        }
+        Threshold::draw(running, k, rng)
+    }
+
+    /// A fresh threshold from the scaled running sum `running`.
+    #[inline]
+    pub(super) fn draw<R: Rng + ?Sized>(running: f64, k: usize, rng: &mut R) -> Threshold {
+        Threshold {
+            accepted_sum: running,
+            v: root_uniform(k, rng),
+            direct: false,
+        }
+    }
+}
+
+/// A push that reached the threshold: rescales if needed, decides exactly
+/// whether the running sum crosses the threshold, then which slots take
+/// the candidate; builds the sample once, clones it into them, and chooses
+/// what decides the next candidate. Returns the new sum, the new threshold
+/// and whether any slot took the candidate.
+#[cold]
+pub(super) fn cross<T, F, R>(
+    slots: &mut [Slot<T>],
+    (mut sum, mut next): (WeightSum, WeightSum),
+    mut threshold: Threshold,
+    make: F,
+    weight: f64,
+    seen: u64,
+    rng: &mut R,
+) -> (WeightSum, Threshold, bool)
+where
+    T: Clone,
+    F: FnOnce() -> T,
+    R: Rng + ?Sized,
+{
+    while next.scaled() > LIMIT {
+        // Exact: both sides of `x · V > S` scale by 2⁻⁶⁴.
+        threshold.accepted_sum *= sum.rescale();
+        next = sum.plus(weight * sum.scale());
+    }
+    let running = next.scaled();
+    // The weight as the sum holds it: 0 for a zero weight (or one below
+    // 2⁻¹⁰⁷⁴ of the scale), which no slot may take.
+    let w = weight * next.scale();
+    let direct = threshold.direct;
+    // fl(x·V) > S implies x·V > S (monotone rounding); a tie is decided
+    // exactly.
+    let product = running * threshold.v;
+    let crossed = direct
+        || product > threshold.accepted_sum
+        || (product == threshold.accepted_sum
+            && product_exceeds(running, threshold.v, threshold.accepted_sum));
+    if w == 0.0 || !crossed {
+        return (next, threshold, false);
+    }
+    let k = slots.len();
+    let mut make = Some(make);
+    let mut built = None;
+    let p = w / running;
+    let kp = k as f64 * p;
+    if w >= running {
+        // All the weight so far (the first positive one): p = 1, every
+        // slot, no random number; the permutation restarts.
+        for (i, slot) in slots.iter_mut().enumerate() {
+            put(slot, &mut built, &mut make, weight);
+            slot.order = i;
+        }
+    } else if direct {
+        // Each slot independently with probability w/S.
+        coins(slots, w, running, &mut built, &mut make, weight, rng);
+    } else if k == 1 {
+        // A crossing of one slot replaces it.
+        put(&mut slots[0], &mut built, &mut make, weight);
+    } else if p > 0.5 || kp > 64.0 || (k <= COINS_UP_TO && kp >= 1.0) {
+        // A crossing with r ≥ 1 likely: coins, redrawn until some slot
+        // takes the candidate, which conditions on r ≥ 1. The first taker
+        // builds it, so a redrawn round has built nothing.
+        while !coins(slots, w, running, &mut built, &mut make, weight, rng) {}
+    } else {
+        // A crossing: r ~ Binomial(K, p) conditioned on r ≥ 1.
+        let r = truncated_binomial(k, p, open_closed(rng));
+        if r == 1 {
+            // One uniform slot; the permutation stays as it is.
+            let slot = &mut slots[below(k, rng)];
+            slot.sample = make.take().map(|make| make());
+            slot.weight = weight;
+            return (next, Threshold::after(seen, running, k, rng), true);
+        }
+        // Partial Fisher–Yates: the first r entries of the permutation
+        // become a uniform r-subset of the slots, whatever it was before.
+        for i in 0..r {
+            let j = i + below(k - i, rng);
+            let chosen = slots[j].order;
+            slots[j].order = slots[i].order;
+            slots[i].order = chosen;
+        }
+        for i in 0..r - 1 {
+            let target = slots[i].order;
+            put(&mut slots[target], &mut built, &mut make, weight);
+        }
+        // The last taker gets the sample itself.
+        let target = slots[r - 1].order;
+        let sample = built
+            .take()
+            .or_else(|| make.take().map(|make| make()))
+            .expect("built once");
+        slots[target].sample = Some(sample);
+        slots[target].weight = weight;
+        return (next, Threshold::after(seen, running, k, rng), true);
+    }
+    let taken = built.is_some();
+    (next, Threshold::after(seen, running, k, rng), taken)
+}
