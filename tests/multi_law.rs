@@ -10,9 +10,9 @@
 //! Statistical thresholds: every chi-square test fails at p < 1e-6
 //! (`common::ALPHA`), and each `goodness_of_fit` call is two tests (the
 //! pooled chi-square and the exact tail test of the rare cells). Counted
-//! per test below: slot counts 101 calls, slot and pair laws 39, merges 17,
-//! the reference sampler's control 8; 165 calls or 330 tests in all, so the
-//! Bonferroni bound on any false alarm in a run is 330 × 1e-6 = 3.3e-4. The
+//! per test below: slot counts 143 calls, slot and pair laws 39, merges 17,
+//! the reference sampler's control 8; 207 calls or 414 tests in all, so the
+//! Bonferroni bound on any false alarm in a run is 414 × 1e-6 = 4.2e-4. The
 //! seeds are fixed, so a run is deterministic. The broken variants must
 //! fail the same checks (their rejections are not false alarms).
 
@@ -111,11 +111,43 @@ fn by_push<const K: usize>(weights: &[f64], rng: &mut Xoshiro256PlusPlus) -> Vec
     r.samples().copied().collect()
 }
 
-/// One pass by `extend` (whole blocks skipped against the threshold).
+/// One pass by `extend` into an empty reservoir: the two-pass slice path.
 fn by_extend<const K: usize>(weights: &[f64], rng: &mut Xoshiro256PlusPlus) -> Vec<usize> {
     let mut r = MultiReservoir::<usize, K>::new();
     let indices: Vec<usize> = (0..weights.len()).collect();
     r.extend(&indices, weights, rng);
+    r.samples().copied().collect()
+}
+
+/// The first candidate by `push`, the rest by `extend` into a reservoir
+/// that holds weight: the streaming path, whole blocks skipped against the
+/// threshold.
+fn by_push_then_extend<const K: usize>(
+    weights: &[f64],
+    rng: &mut Xoshiro256PlusPlus,
+) -> Vec<usize> {
+    let mut r = MultiReservoir::<usize, K>::new();
+    r.push(0, weights[0], rng);
+    let indices: Vec<usize> = (1..weights.len()).collect();
+    r.extend(&indices, &weights[1..], rng);
+    r.samples().copied().collect()
+}
+
+/// The first 100 candidates by `extend` (the slice path, whose threshold is
+/// drawn at the first push after it), the rest by `push`, starting with
+/// the heavy candidate 100 (a weight equal to the running sum), whose
+/// crossing depends on that threshold being drawn from the slice's sum.
+fn by_extend_then_push<const K: usize>(
+    weights: &[f64],
+    rng: &mut Xoshiro256PlusPlus,
+) -> Vec<usize> {
+    let cut = weights.len().min(100);
+    let mut r = MultiReservoir::<usize, K>::new();
+    let indices: Vec<usize> = (0..cut).collect();
+    r.extend(&indices, &weights[..cut], rng);
+    for (i, &w) in weights.iter().enumerate().skip(cut) {
+        r.push(if w.is_nan() || w < 0.0 { INVALID } else { i }, w, rng);
+    }
     r.samples().copied().collect()
 }
 
@@ -152,8 +184,9 @@ fn count_law(
     worst
 }
 
-/// Asserts `count_law` on a `MultiReservoir<_, K>` by push, and by extend
-/// when `extend` is set, for the candidates `tested` of `weights`.
+/// Asserts `count_law` on a `MultiReservoir<_, K>` by push, and when
+/// `extend` is set by extend alone, push then extend, and extend then push,
+/// for the candidates `tested` of `weights`.
 fn assert_counts<const K: usize>(weights: &[f64], tested: &[usize], extend: bool, seed: u64) {
     let mut rng = rng(seed);
     let (p, at) = count_law(weights, K, tested, || by_push::<K>(weights, &mut rng));
@@ -161,6 +194,14 @@ fn assert_counts<const K: usize>(weights: &[f64], tested: &[usize], extend: bool
     if extend {
         let (p, at) = count_law(weights, K, tested, || by_extend::<K>(weights, &mut rng));
         assert!(p >= ALPHA, "extend: p = {p:e} at {at}");
+        let (p, at) = count_law(weights, K, tested, || {
+            by_push_then_extend::<K>(weights, &mut rng)
+        });
+        assert!(p >= ALPHA, "push then extend: p = {p:e} at {at}");
+        let (p, at) = count_law(weights, K, tested, || {
+            by_extend_then_push::<K>(weights, &mut rng)
+        });
+        assert!(p >= ALPHA, "extend then push: p = {p:e} at {at}");
     }
 }
 
@@ -170,8 +211,8 @@ fn assert_counts<const K: usize>(weights: &[f64], tested: &[usize], extend: bool
 /// K = 1 and K = 70 (past 64 slots: inversion up to `K p = 64`, coins in two
 /// words of mask) on `heavy_late`. Calls: 2 + 5 + 8 (short; `short(K/2)`
 /// has no zero or invalid weight below 4), 4 + 10 + 16 (length K, one
-/// candidate of each being zero), 7 × 3 × 2 (heavy, push and extend) and
-/// 7 × 2 (K = 1, 70): 101.
+/// candidate of each being zero), 7 × 3 × 4 (heavy: push, extend, push
+/// then extend, extend then push) and 7 × 2 (K = 1, 70): 143.
 #[test]
 fn slot_counts_are_binomial() {
     fn for_k<const K: usize>(seed: u64) {

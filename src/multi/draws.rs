@@ -151,8 +151,9 @@ impl<S> Draws<S> {
     /// chooses. A sample is built once per index chosen (the uniforms that
     /// choose it are adjacent in that order) and cloned into its slots.
     /// What decides the next candidate is drawn afresh at Σ, as after any
-    /// decision: given the slots, the law of what follows depends on the
-    /// sum only.
+    /// decision (given the slots, the law of what follows depends on the
+    /// sum only), and a threshold's root only when a later push needs it
+    /// ([`Threshold::deferred`]).
     fn extend_by_scan<T, F, R>(
         &mut self,
         weights: &[f64],
@@ -210,7 +211,7 @@ impl<S> Draws<S> {
             slot.order = i;
         }
         self.sum = part;
-        self.threshold = Threshold::after(self.candidates, total, k, rng);
+        self.threshold = Threshold::deferred(self.candidates, total, k);
         true
     }
 

@@ -179,6 +179,24 @@ impl Threshold {
         Threshold::draw(running, k, rng)
     }
 
+    /// Like [`after`](Self::after), but a threshold is only marked, with
+    /// `v = ∞` so that the next push reaches it, and drawn there by
+    /// [`cross`] from the same `running`: the same law (the root is
+    /// independent of everything before it), and no root is drawn for a
+    /// stream that ends here, as a whole stream given to `extend` often
+    /// does.
+    #[inline]
+    pub(super) fn deferred(seen: u64, running: f64, k: usize) -> Threshold {
+        if (seen as f64) < DIRECT * k as f64 {
+            return Threshold::direct(running);
+        }
+        Threshold {
+            accepted_sum: running,
+            v: f64::INFINITY,
+            direct: false,
+        }
+    }
+
     /// A fresh threshold from the scaled running sum `running`.
     #[inline]
     pub(super) fn draw<R: Rng + ?Sized>(running: f64, k: usize, rng: &mut R) -> Threshold {
@@ -214,6 +232,10 @@ where
         // Exact: both sides of `x · V > S` scale by 2⁻⁶⁴.
         threshold.accepted_sum *= sum.rescale();
         next = sum.plus(weight * sum.scale());
+    }
+    if threshold.v == f64::INFINITY {
+        // A deferred threshold, drawn from the sum it was marked at.
+        threshold = Threshold::draw(threshold.accepted_sum, slots.len(), rng);
     }
     let running = next.scaled();
     // The weight as the sum holds it: 0 for a zero weight (or one below
