@@ -7,6 +7,13 @@ use crate::error::ParamError;
 use crate::multi::{Draws, Slot};
 use crate::reservoir::Reservoir;
 use crate::sum::BLOCK;
+
+/// Candidates per block handed to the reservoirs: four of the sums'
+/// [`BLOCK`]s, so that the first block of an estimate, through the
+/// two-pass slice path, covers the candidate counts renderers use.
+/// Chosen by measurement (`callgrind` of the book's problem: against 16,
+/// 20% fewer instructions at M = 100 and K = 10).
+const CHUNK: usize = 4 * BLOCK;
 use crate::uniform::closed_open;
 
 /// A candidate drawn from a source: the sample with its density `p(x)`.
@@ -134,9 +141,9 @@ pub struct Estimate {
 
 /// Reusable buffers, so that repeated estimates do not allocate.
 ///
-/// Only the CDF resampler (which stores the candidates) and the reservoir
-/// with K > 1 (which keeps K slots) use it; it grows to its largest use
-/// and stays there.
+/// The CDF resampler stores the candidates in it, the reservoirs their
+/// blocks of 64 candidates and, for K > 1, the K slots; it grows to its
+/// largest use and stays there.
 ///
 /// # Example
 ///
@@ -156,6 +163,8 @@ pub struct Estimate {
 #[derive(Debug, Clone)]
 pub struct Workspace<T> {
     slots: Vec<Slot<(T, f64)>>,
+    /// The reservoirs' block of candidates, [`CHUNK`] long once used.
+    block: Vec<Option<(T, f64)>>,
     stored: Vec<(T, f64)>,
     weights: Vec<f64>,
 }
@@ -171,6 +180,7 @@ impl<T> Workspace<T> {
     pub const fn new() -> Self {
         Workspace {
             slots: Vec::new(),
+            block: Vec::new(),
             stored: Vec::new(),
             weights: Vec::new(),
         }
@@ -434,7 +444,7 @@ impl Ris {
         match (self.resampler, self.draws) {
             (Resampler::Reservoir, 1) => {
                 let mut reservoir = Reservoir::new();
-                self.blocks(set, rng, |weights, samples, rng| {
+                self.blocks(set, &mut workspace.block, rng, |weights, samples, rng| {
                     reservoir.extend_with(weights, |j| samples[j].take().expect("filled"), rng);
                 });
                 let value = match reservoir.sample() {
@@ -448,7 +458,7 @@ impl Ris {
                 slots.clear();
                 slots.resize_with(draws, || Slot::EMPTY);
                 let mut state = Draws::with_slots(slots);
-                self.blocks(set, rng, |weights, samples, rng| {
+                self.blocks(set, &mut workspace.block, rng, |weights, samples, rng| {
                     state.extend_with(weights, |j| samples[j].clone().expect("filled"), rng);
                 });
                 let mut sum = 0.0;
@@ -489,28 +499,38 @@ impl Ris {
         }
     }
 
-    /// Draws the M candidates in blocks of [`BLOCK`] on the stack and hands
-    /// each block's weights and `(sample, target)` pairs to `resample`: the
-    /// reservoirs then skip whole blocks that cannot reach their next
-    /// acceptance, so resampling costs about a vector add per candidate.
+    /// Draws the M candidates in blocks of [`CHUNK`] (their weights on the
+    /// stack, their `(sample, target)` pairs in `samples`, a workspace
+    /// buffer reused from estimate to estimate) and hands each block to
+    /// `resample`: a reservoir takes the first block, all of M when
+    /// M ≤ [`CHUNK`], by its two-pass slice path, and then skips whole
+    /// sub-blocks that cannot reach its next acceptance, so resampling
+    /// costs about a vector add per candidate.
     #[inline]
-    fn blocks<C, R, F>(&self, set: &mut C, rng: &mut R, mut resample: F)
-    where
+    fn blocks<C, R, F>(
+        &self,
+        set: &mut C,
+        samples: &mut Vec<Option<(C::Sample, f64)>>,
+        rng: &mut R,
+        mut resample: F,
+    ) where
         C: CandidateSet,
         R: Rng + ?Sized,
-        F: FnMut(&[f64], &mut [Option<(C::Sample, f64)>; BLOCK], &mut R),
+        F: FnMut(&[f64], &mut [Option<(C::Sample, f64)>], &mut R),
     {
-        let mut samples: [Option<(C::Sample, f64)>; BLOCK] = [const { None }; BLOCK];
-        let mut weights = [0.0; BLOCK];
+        if samples.len() < CHUNK {
+            samples.resize_with(CHUNK, || None);
+        }
+        let mut weights = [0.0; CHUNK];
         let mut done = 0;
         while done < self.candidates {
-            let n = (self.candidates - done).min(BLOCK);
+            let n = (self.candidates - done).min(CHUNK);
             for (j, (sample, weight)) in samples.iter_mut().zip(&mut weights).take(n).enumerate() {
                 let (x, target, w) = set.candidate(done + j, rng);
                 *sample = Some((x, target));
                 *weight = w;
             }
-            resample(&weights[..n], &mut samples, rng);
+            resample(&weights[..n], samples, rng);
             done += n;
         }
     }

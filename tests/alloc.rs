@@ -81,32 +81,34 @@ fn reservoirs_never_allocate() {
     assert_eq!(n, 0);
 }
 
-/// One estimate with M = 10⁷ candidates makes no allocation (memory stays
-/// flat), and repeated estimates that reuse a workspace make none either.
+/// One estimate with M = 10⁷ candidates into a fresh workspace makes the
+/// same allocations as one with M = 64, at most one (the block buffer):
+/// memory stays flat whatever M is; and repeated estimates that reuse a
+/// workspace make none.
 #[test]
 fn estimates_never_allocate_per_candidate() {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
     let book = Book::new();
-    let mut workspace = Workspace::new();
-    let big = Ris::new(10_000_000, 1).unwrap();
-    assert_eq!(
+    let fresh = |m: usize, rng: &mut Xoshiro256PlusPlus| {
+        let ris = Ris::new(m, 1).unwrap();
+        let mut workspace = Workspace::new();
         allocations_in(|| {
-            big.estimate(&book, &mut workspace, &mut rng);
-        }),
-        0
-    );
-    for (ris, warm) in [
-        (Ris::new(64, 1).unwrap(), false),
-        (Ris::new(64, 10).unwrap(), true),
-        (
-            Ris::new(64, 10).unwrap().with_resampler(Resampler::CdfScan),
-            true,
-        ),
+            ris.estimate(&book, &mut workspace, rng);
+        })
+    };
+    let small = fresh(64, &mut rng);
+    assert!(small <= 1, "{small} allocations");
+    assert_eq!(fresh(10_000_000, &mut rng), small);
+    let mut workspace = Workspace::new();
+    for ris in [
+        Ris::new(64, 1).unwrap(),
+        Ris::new(1000, 1).unwrap(),
+        Ris::new(64, 10).unwrap(),
+        Ris::new(1000, 10).unwrap(),
+        Ris::new(64, 10).unwrap().with_resampler(Resampler::CdfScan),
     ] {
-        if warm {
-            // The first use sizes the workspace; later ones reuse it.
-            ris.estimate(&book, &mut workspace, &mut rng);
-        }
+        // The first use sizes the workspace; later ones reuse it.
+        ris.estimate(&book, &mut workspace, &mut rng);
         let n = allocations_in(|| {
             for _ in 0..1000 {
                 ris.estimate(&book, &mut workspace, &mut rng);
