@@ -19,41 +19,57 @@ const MAX_OF_UNIFORMS: usize = 8;
 
 /// Per-slot coins for a candidate of weight `w` at running sum `x`
 /// (`0 ≤ w ≤ x`, `x > 0`): slot `i` of `n ≤ 64` takes it when its uniform
-/// `u = (j + 1)·2⁻⁵³` of [`open_closed`] (`j` the 53 bits of a word) has
+/// `u = (j + 1)·2⁻⁵³` (`j` 53 uniform bits, as in [`open_closed`]) has
 /// `u · x ≤ w` exactly, so with probability `⌊2⁵³ w/x⌋ / 2⁵³`,
 /// independently. Returns the mask of takers.
 ///
 /// `k = ⌊fl(w/x)·2⁵³⌋` is within one of `⌊2⁵³ w/x⌋` (a relative error of
 /// 2⁻⁵³ on a value at most 2⁵³), so `j < k − 1` takes and `j > k` does not;
 /// only `j ∈ {k − 1, k}` needs the exact product. The bits of `j` are drawn
-/// lazily: its top 16 bits come four to a random word and decide unless they
-/// are those of `k − 1` or `k` (probability about 2⁻¹⁶); then its low 37
-/// bits are drawn from a word of their own.
+/// lazily: its top 15 bits come four to a random word, in the low 15 bits
+/// of each 16-bit lane, and decide unless they are those of `k − 1` or `k`
+/// (probability about 2⁻¹⁴); then its low 38 bits are drawn from a word of
+/// their own. The four lanes of a word are compared at once: with the
+/// lanes' top bits set, subtracting a lane value at most 2¹⁵ borrows from
+/// no other lane, and leaves a lane's top bit clear exactly when the lane
+/// was below it.
 #[inline(always)]
 pub(super) fn coin_mask<R: Rng + ?Sized>(n: usize, w: f64, x: f64, rng: &mut R) -> u64 {
     debug_assert!(n <= 64 && w <= x && x > 0.0);
     const SCALE: f64 = (1u64 << 53) as f64;
+    // The low 15 bits of each lane, the top bit of each lane, one per lane.
+    const LANES: u64 = 0x7fff_7fff_7fff_7fff;
+    const TOPS: u64 = 0x8000_8000_8000_8000;
+    const ONES: u64 = 0x0001_0001_0001_0001;
+    // Gathers the top bits of the lanes, bits 0, 16, 32 and 48 after a
+    // shift by 15, into bits 45 to 48 of the product (no two partial
+    // products share a bit, so nothing carries).
+    const GATHER: u64 = 1 | 1 << 15 | 1 << 30 | 1 << 45;
     let k = ((w / x) * SCALE).min(SCALE) as u64;
     let sure = k.saturating_sub(1);
-    let (high, top_of_k) = (sure >> 37, k >> 37);
+    // A lane holds at most 0x7fff, so a `k` of 2⁵³ may be clamped there.
+    let (high, top_of_k) = (sure >> 38, (k >> 38).min(0x7fff));
+    let (high_lanes, top_lanes) = (high * ONES, top_of_k * ONES);
     let mut words = [0u64; 16];
-    let (mut mask, mut close) = (0u64, false);
+    let (mut mask, mut close) = (0u64, 0u64);
     for (group, word) in words[..n.div_ceil(4)].iter_mut().enumerate() {
-        *word = rng.next_u64();
-        for lane in 0..4 {
-            let top = (*word >> (16 * lane)) & 0xffff;
-            mask |= u64::from(top < high) << (4 * group + lane);
-            close |= top.wrapping_sub(high) <= top_of_k - high;
-        }
+        *word = rng.next_u64() & LANES;
+        // A lane's top bit: set when the lane is at least `high`, and when
+        // it is at most `top_of_k`.
+        let at_least_high = ((*word | TOPS) - high_lanes) & TOPS;
+        let at_most_top = ((top_lanes | TOPS) - *word) & TOPS;
+        let takers = (!at_least_high & TOPS) >> 15;
+        mask |= ((takers.wrapping_mul(GATHER) >> 45) & 0xf) << (4 * group);
+        close |= at_least_high & at_most_top;
     }
     // The lanes past n of the last word are dropped.
     let used = u64::MAX >> (64 - n);
     let mut mask = mask & used;
-    if close {
+    if close != 0 {
         for i in 0..n {
-            let top = (words[i / 4] >> (16 * (i % 4))) & 0xffff;
-            if top.wrapping_sub(high) <= top_of_k - high {
-                let j = (top << 37) | (rng.next_u64() >> 27);
+            let top = (words[i / 4] >> (16 * (i % 4))) & 0x7fff;
+            if (high..=top_of_k).contains(&top) {
+                let j = (top << 38) | (rng.next_u64() >> 26);
                 mask |= u64::from(j < sure || (j <= k && takes(j, w, x))) << i;
             }
         }
@@ -134,8 +150,8 @@ mod tests {
     #[test]
     fn coins_are_exact_on_the_grid() {
         // w/x = 1/3: ⌊2⁵³/3⌋ uniforms take it. The uniform of j is
-        // (j + 1)·2⁻⁵³, and slot 0's j has its top 16 bits in the first
-        // word's low lane and its low 37 bits in the word after the coins.
+        // (j + 1)·2⁻⁵³, and slot 0's j has its top 15 bits in the first
+        // word's low lane and its low 38 bits in the word after the coins.
         let takers = (1u64 << 53) / 3;
         for (j, taken) in [
             (0, true),
@@ -145,10 +161,10 @@ mod tests {
             (takers + 1, false),
             ((1 << 53) - 1, false),
         ] {
-            let (top, low) = (j >> 37, j & ((1 << 37) - 1));
+            let (top, low) = (j >> 38, j & ((1 << 38) - 1));
             // Lanes 1 to 3 all-ones: far above w/x, never taken.
             let first = 0xffff_ffff_ffff_0000 | top;
-            let mut words = Words(vec![first, low << 27]);
+            let mut words = Words(vec![first, low << 26]);
             let mask = coin_mask(4, 1.0, 3.0, &mut words);
             assert_eq!(mask, u64::from(taken), "j = {j}");
         }
@@ -157,6 +173,43 @@ mod tests {
         assert_eq!(coin_mask(64, 1.0, 3.0, &mut Words(vec![])), 0);
         assert_eq!(coin_mask(5, 3.0, 3.0, &mut Words(vec![])), 0b11111);
         assert_eq!(coin_mask(7, 0.0, 3.0, &mut Words(vec![0; 2])), 0);
+    }
+
+    /// Every lane of random words whose top 15 bits decide its coin (the
+    /// same decision for the lowest and the highest low bits, decided
+    /// exactly) gets that decision, at random `w/x` and lane counts.
+    #[test]
+    fn lanes_decide_as_their_exact_uniforms() {
+        use rand::RngExt;
+        let mut rng = rng();
+        let mut decided = 0;
+        for _ in 0..20_000 {
+            let n: usize = rng.random_range(1..=64);
+            let x = 1.0 + rng.random::<f64>();
+            let w = x * rng.random::<f64>().powi(rng.random_range(1..4));
+            let words: Vec<u64> = (0..n.div_ceil(4) + 64).map(|_| rng.next_u64()).collect();
+            let mask = coin_mask(n, w, x, &mut Words(words.clone()));
+            for i in 0..n {
+                let top = (words[i / 4] >> (16 * (i % 4))) & 0x7fff;
+                let take = |low: u64| {
+                    let u = (((top << 38) | low) + 1) as f64 * UNIT;
+                    !product_exceeds(u, x, w)
+                };
+                if take(0) == take((1 << 38) - 1) {
+                    assert_eq!(
+                        mask >> i & 1 == 1,
+                        take(0),
+                        "lane {i} of {n}, w/x {}",
+                        w / x
+                    );
+                    decided += 1;
+                }
+            }
+            if n < 64 {
+                assert_eq!(mask >> n, 0, "no lane past n");
+            }
+        }
+        assert!(decided > 300_000, "{decided}");
     }
 
     #[test]

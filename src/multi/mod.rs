@@ -49,8 +49,8 @@ use crate::error::WeightError;
 /// whose interval of running sums holds `u · Σw`, in one pass over the
 /// slice for all K uniforms taken in ascending order (each still bound to
 /// its slot, so no slot sees an order statistic). Three more shortcuts
-/// keep the same law. The first K candidates, which most
-/// slots take, are decided directly by per-slot coins: each slot takes
+/// keep the same law. The first 2K candidates, which slots often
+/// take, are decided directly by per-slot coins: each slot takes
 /// candidate j independently with probability `w_j / S_j`, with no
 /// threshold. A crossing where `r ≥ 1` is likely (`K p ≥ 1` for K ≤ 64, or
 /// `p > 1/2`) draws its slots by coins too, redrawn until one takes the
@@ -109,10 +109,10 @@ use crate::error::WeightError;
 ///   build and `r − 1` clones, and for the next threshold `⌈K/4⌉ + 1`
 ///   random words (K ≤ 8) or one word, a `ln` and an `exp`. Candidate j
 ///   crosses with probability `1 − (1 − p_j)^K ≤ K p_j`: about
-///   `K ln(M/K)` crossings after the first K candidates of M similar ones.
-/// - Each of the first K candidates, and a crossing decided by coins,
-///   costs `⌈K/4⌉` random words (16 bits per slot, plus a word for a slot
-///   whose 16 bits tie, probability 2⁻¹⁶) and a clone per taker. (For
+///   `K ln(M/K)` crossings after the first 2K candidates of M similar ones.
+/// - Each of the first 2K candidates, and a crossing decided by coins,
+///   costs `⌈K/4⌉` random words (15 bits per slot, compared four at a
+///   time, plus a word for a slot whose 15 bits tie, probability 2⁻¹⁴) and a clone per taker. (For
 ///   K > 64 a crossing uses coins only when `p > 1/2` or `K p > 64`: O(K),
 ///   at most `1/p` times the count `r ≈ K p`.)
 /// - Memory is K samples plus 2K + 8 machine words. Nothing allocates.

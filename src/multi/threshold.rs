@@ -12,8 +12,11 @@ use crate::sum::{LIMIT, WeightSum};
 use crate::uniform::open_closed;
 
 /// The first `DIRECT · K` candidates are decided directly, by per-slot
-/// coins, without a threshold. Chosen by measurement.
-const DIRECT: f64 = 1.0;
+/// coins, without a threshold. Chosen by measurement (callgrind of
+/// `MultiReservoir::push` over M = 8 to 1024: against 1, 2 takes up to a
+/// third fewer instructions and mispredicted branches at K = 4, as many at
+/// K = 16; 3 gains nothing more).
+const DIRECT: f64 = 2.0;
 
 /// The K up to which a crossing with `K p ≥ 1` draws its slots by coins
 /// (K/4 random words a round) rather than by inversion.
