@@ -664,9 +664,9 @@ pub mod multi_reservoir {
         pub ops: Vec<Op>,
     }
 
-    type Draws = MultiReservoir<f64, 4>;
-
-    impl Subject for Draws {
+    /// Four slots (the largest-of-K root, one word of lanes) and 17 (the
+    /// `ln`/`exp` root, five words of lanes, the last one partly used).
+    impl<const K: usize> Subject for MultiReservoir<f64, K> {
         const BUILDS_ONCE: bool = false;
         fn new() -> Self {
             MultiReservoir::new()
@@ -712,7 +712,7 @@ pub mod multi_reservoir {
                 reference,
             );
             let samples: Vec<f64> = self.samples().copied().collect();
-            assert_eq!(samples.len(), if reference.sum.is_zero() { 0 } else { 4 });
+            assert_eq!(samples.len(), if reference.sum.is_zero() { 0 } else { K });
             for (k, &w) in samples.iter().enumerate() {
                 assert!(selectable(w), "slot {k} selected a weight of {w}");
                 let p = self.sample_probability(k);
@@ -722,7 +722,8 @@ pub mod multi_reservoir {
     }
 
     pub fn run(input: Input) {
-        run_ops::<Draws>(input.seed, input.ops);
+        run_ops::<MultiReservoir<f64, 4>>(input.seed, input.ops.clone());
+        run_ops::<MultiReservoir<f64, 17>>(input.seed, input.ops);
     }
 }
 
