@@ -1,0 +1,168 @@
+//! Value stability: the exact outputs of the samplers and of one estimate
+//! for fixed seeds, as rand pins its distributions' values.
+//!
+//! A change to any value below changes what every seeded program computes,
+//! so it is a breaking change: it needs a new major version (or, before
+//! 1.0, a new minor one) and a note in the changelog, never a silent edit.
+//! The law tests elsewhere say the values are right; these say they stay
+//! the same. The roots of `MultiReservoir` with K > 8 use `ln` and `exp`;
+//! the values of `MULTI_SIXTEEN` assume a libm as accurate as glibc's
+//! (within 1 ulp), where the rounding of a root decides no test value.
+
+use rand::{Rng, RngExt, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use ris::cdf::{AliasTable, Cdf};
+use ris::{Candidate, Estimator, MultiReservoir, Problem, Reservoir, Ris, Workspace};
+
+/// Fifty weights: a ramp with zeros, one large and one tiny weight.
+fn weights() -> Vec<f64> {
+    (0..50)
+        .map(|i| match i {
+            7 | 21 => 0.0,
+            30 => 40.0,
+            44 => 1e-300,
+            _ => 1.0 + (i % 9) as f64 / 4.0,
+        })
+        .collect()
+}
+
+fn rng(seed: u64) -> Xoshiro256PlusPlus {
+    Xoshiro256PlusPlus::seed_from_u64(seed)
+}
+
+/// `Reservoir::push` and `Reservoir::extend` (both paths: the two-pass
+/// slice path into an empty reservoir, and the streaming path).
+#[test]
+fn reservoir_values() {
+    let w = weights();
+    let mut picks = Vec::new();
+    for seed in 0..8 {
+        let mut rng = rng(seed);
+        let mut pushed = Reservoir::new();
+        for (i, &x) in w.iter().enumerate() {
+            pushed.push(i, x, &mut rng);
+        }
+        let mut extended = Reservoir::new();
+        extended.extend_with(&w, |i| i, &mut rng);
+        let mut streamed = Reservoir::new();
+        streamed.push(usize::MAX, 1.0, &mut rng);
+        streamed.extend_with(&w, |i| i, &mut rng);
+        picks.push([
+            *pushed.sample().unwrap(),
+            *extended.sample().unwrap(),
+            *streamed.sample().unwrap(),
+        ]);
+    }
+    assert_eq!(picks, RESERVOIR);
+}
+
+/// `MultiReservoir` by push and by extend, K = 4 and K = 16.
+#[test]
+fn multi_reservoir_values() {
+    let w = weights();
+    let mut four = Vec::new();
+    let mut sixteen = Vec::new();
+    for seed in 0..4 {
+        let mut rng = rng(100 + seed);
+        let mut pushed = MultiReservoir::<usize, 4>::new();
+        for (i, &x) in w.iter().enumerate() {
+            pushed.push(i, x, &mut rng);
+        }
+        let mut extended = MultiReservoir::<usize, 4>::new();
+        extended.extend_with(&w, |i| i, &mut rng);
+        four.push((
+            pushed.into_samples().unwrap(),
+            extended.into_samples().unwrap(),
+        ));
+        let mut pushed = MultiReservoir::<usize, 16>::new();
+        for (i, &x) in w.iter().enumerate() {
+            pushed.push(i, x, &mut rng);
+        }
+        sixteen.push(pushed.into_samples().unwrap());
+    }
+    assert_eq!(four, MULTI_FOUR);
+    assert_eq!(sixteen, MULTI_SIXTEEN);
+}
+
+/// `Cdf::sample` and `AliasTable::sample`.
+#[test]
+fn table_values() {
+    let w = weights();
+    let cdf = Cdf::new(&w).unwrap();
+    let alias = AliasTable::new(&w).unwrap();
+    let mut rng = rng(200);
+    let by_cdf: Vec<usize> = (0..12).map(|_| cdf.sample(&mut rng)).collect();
+    let by_alias: Vec<usize> = (0..12).map(|_| alias.sample(&mut rng)).collect();
+    assert_eq!(by_cdf, CDF);
+    assert_eq!(by_alias, ALIAS);
+}
+
+/// ∫₀¹ 3x² dx with a uniform source and target g(x) = x.
+struct Cubic;
+
+impl Problem for Cubic {
+    type Sample = f64;
+    fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> Candidate<f64> {
+        Candidate {
+            sample: rng.random::<f64>(),
+            pdf: 1.0,
+        }
+    }
+    fn target(&self, x: &f64) -> f64 {
+        *x
+    }
+    fn integrand(&self, x: &f64) -> f64 {
+        3.0 * x * x
+    }
+}
+
+/// One `Ris` estimate with K = 1 and one with K = 4, bit for bit.
+#[test]
+fn ris_estimate_values() {
+    let mut workspace = Workspace::new();
+    let mut rng = rng(300);
+    let one = Ris::new(32, 1)
+        .unwrap()
+        .estimate(&Cubic, &mut workspace, &mut rng);
+    let four = Ris::new(32, 4)
+        .unwrap()
+        .estimate(&Cubic, &mut workspace, &mut rng);
+    assert_eq!(
+        [one.value.to_bits(), four.value.to_bits()],
+        RIS,
+        "{} {}",
+        one.value,
+        four.value
+    );
+}
+
+/// The pinned values, as the code of this commit computes them.
+const RESERVOIR: [[usize; 3]; 8] = [
+    [18, 30, 39],
+    [29, 30, 26],
+    [45, 31, 30],
+    [30, 14, 2],
+    [13, 33, 25],
+    [30, 30, 47],
+    [47, 1, 30],
+    [39, 30, 15],
+];
+const MULTI_FOUR: [([usize; 4], [usize; 4]); 4] = [
+    ([34, 30, 15, 30], [35, 4, 23, 36]),
+    ([43, 8, 30, 23], [33, 6, 10, 18]),
+    ([35, 16, 30, 30], [42, 41, 40, 36]),
+    ([2, 41, 30, 41], [8, 12, 35, 9]),
+];
+const MULTI_SIXTEEN: [[usize; 16]; 4] = [
+    [37, 30, 30, 14, 30, 47, 30, 30, 30, 25, 26, 8, 9, 30, 30, 30],
+    [17, 3, 6, 30, 12, 30, 30, 41, 23, 17, 30, 27, 30, 25, 48, 15],
+    [
+        26, 30, 40, 30, 32, 26, 25, 30, 26, 9, 28, 15, 31, 19, 25, 36,
+    ],
+    [
+        30, 46, 27, 42, 49, 11, 30, 30, 30, 30, 35, 24, 16, 47, 16, 43,
+    ],
+];
+const CDF: [usize; 12] = [1, 19, 30, 27, 24, 27, 30, 30, 30, 36, 30, 3];
+const ALIAS: [usize; 12] = [32, 41, 24, 48, 30, 37, 47, 13, 40, 8, 19, 30];
+const RIS: [u64; 2] = [4607121864964212105, 4608768952349078480];
