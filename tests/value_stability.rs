@@ -6,8 +6,8 @@
 //! 1.0, a new minor one) and a note in the changelog, never a silent edit.
 //! The law tests elsewhere say the values are right; these say they stay
 //! the same. The roots of `MultiReservoir` with K > 8 use `ln` and `exp`;
-//! the values of `MULTI_SIXTEEN` assume a libm as accurate as glibc's
-//! (within 1 ulp), where the rounding of a root decides no test value.
+//! the values of `MULTI_SIXTEEN` were computed with glibc's, and another
+//! libm may round a root, and so a crossing, differently.
 
 use rand::{Rng, RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
