@@ -3,14 +3,13 @@
 //! Throughput is per candidate. Run with `cargo bench --bench resample`;
 //! `ris compare` prints the same comparison as ratios in one table.
 
-mod kernels;
-
 use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
+use ris_kernels as kernels;
 
 fn resample(c: &mut Criterion) {
     let mut group = c.benchmark_group("resample");

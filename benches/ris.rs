@@ -2,14 +2,13 @@
 //!
 //! Throughput is per candidate. Run with `cargo bench --bench ris`.
 
-mod kernels;
-
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use ris::{Resampler, Workspace};
+use ris_kernels as kernels;
 
 fn end_to_end(c: &mut Criterion) {
     let mut group = c.benchmark_group("ris");

@@ -4,6 +4,7 @@ use std::time::Instant;
 
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
+#[cfg(feature = "parallel")]
 use rayon::prelude::*;
 
 use crate::error::ParamError;
@@ -134,7 +135,8 @@ impl Moments {
     }
 }
 
-/// Runs `estimates` independent estimates in parallel with rayon and
+/// Runs `estimates` independent estimates in parallel with rayon (with the
+/// default `parallel` feature; without it, on the calling thread) and
 /// summarises them.
 ///
 /// The estimates are cut into chunks of `C = max(1, ⌊2¹⁴ / M⌋)` estimates;
@@ -197,21 +199,30 @@ where
     let start = Instant::now();
     let chunk = (CHUNK_CANDIDATES / candidates.max(1)).max(1);
     let chunks = estimates.div_ceil(chunk);
+    let chunk_moments = |(c, mut rng): (usize, Xoshiro256PlusPlus)| {
+        let mut workspace = Workspace::new();
+        let mut moments = Moments::default();
+        let len = chunk.min(estimates - c * chunk);
+        for _ in 0..len {
+            let e = estimate(&mut workspace, &mut rng);
+            moments.add(e.value);
+            moments.invalid += e.invalid;
+            moments.violations += e.support_violations;
+        }
+        moments
+    };
+    // The same chunks, streams and merge order either way.
+    #[cfg(feature = "parallel")]
     let moments: Vec<Moments> = streams(seed, chunks)
         .into_par_iter()
         .enumerate()
-        .map(|(c, mut rng)| {
-            let mut workspace = Workspace::new();
-            let mut moments = Moments::default();
-            let len = chunk.min(estimates - c * chunk);
-            for _ in 0..len {
-                let e = estimate(&mut workspace, &mut rng);
-                moments.add(e.value);
-                moments.invalid += e.invalid;
-                moments.violations += e.support_violations;
-            }
-            moments
-        })
+        .map(chunk_moments)
+        .collect();
+    #[cfg(not(feature = "parallel"))]
+    let moments: Vec<Moments> = streams(seed, chunks)
+        .into_iter()
+        .enumerate()
+        .map(chunk_moments)
         .collect();
     let total = moments
         .into_iter()

@@ -21,8 +21,12 @@
 //! - [`StratifiedRis`] and [`MisRis`]: RIS with stratified candidates and
 //!   with candidates from several sources (multiple importance sampling);
 //! - [`tune`]: the speed–accuracy trade of M and K, measured on a problem;
-//! - [`problems`]: integrals with known values, and a direct-lighting
-//!   scene with many lights ([`problems::lighting`]).
+//! - [`problems`]: integrals with known values.
+//!
+//! The crate is the sampling core only: its dependencies are `rand`,
+//! `rand_xoshiro` and, behind the default `parallel` feature, `rayon`. The
+//! `ris` command-line tool and its direct-lighting demonstration scene are
+//! the repository's unpublished `ris-cli` package.
 //!
 //! # Example
 //!

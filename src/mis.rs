@@ -65,12 +65,21 @@ impl MisWeights {
     /// `w = g(x) / density`, with `counts[s] = M_s` and `pdf(s) = p_s(x)`:
     /// the mixture `Σ_s (M_s/M) p_s(x)` (sources with no candidates left
     /// out) for the balance heuristic, `p_source(x)` for constant weights.
-    pub(crate) fn density(
-        self,
-        counts: &[usize],
-        source: usize,
-        pdf: impl Fn(usize) -> f64,
-    ) -> f64 {
+    ///
+    /// A renderer that weighs its own candidates from several sources (as
+    /// `ris render --method mis` does) calls this with its own densities.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use ris::MisWeights;
+    ///
+    /// // Three candidates from source 0 (p₀ = 0.5), one from source 1 (p₁ = 2).
+    /// let pdf = |s: usize| [0.5, 2.0][s];
+    /// assert_eq!(MisWeights::Balance.density(&[3, 1], 1, pdf), 0.75 * 0.5 + 0.25 * 2.0);
+    /// assert_eq!(MisWeights::Constant.density(&[3, 1], 1, pdf), 2.0);
+    /// ```
+    pub fn density(self, counts: &[usize], source: usize, pdf: impl Fn(usize) -> f64) -> f64 {
         match self {
             MisWeights::Balance => {
                 let total = counts.iter().sum::<usize>() as f64;

@@ -1,10 +1,14 @@
-//! The measured kernels, shared by the criterion benches and `ris compare`,
-//! so both time exactly the same code.
+//! The measured kernels, shared by the library's criterion benches
+//! (`benches/`, through a dev-dependency) and by `ris compare` (`cli/`), so
+//! both time exactly the same code.
 //!
 //! Every kernel starts from the weights alone: a table-based baseline pays
 //! for building its table on each call, since each candidate set is new.
+//!
+//! The package is not published.
 
-#![allow(dead_code)]
+#![forbid(unsafe_code)]
+#![warn(missing_docs, missing_debug_implementations)]
 
 use std::hint::black_box;
 
@@ -49,10 +53,12 @@ pub fn cdf_scan(w: &[f64], rng: &mut Xoshiro256PlusPlus) -> usize {
     cdf::scan(w, rng.random()).unwrap_or(0)
 }
 
+/// One prefix-sum table, `Cdf::new`, and one draw from it.
 pub fn cdf_table(w: &[f64], rng: &mut Xoshiro256PlusPlus) -> usize {
     Cdf::new(w).map(|t| t.sample(rng)).unwrap_or(0)
 }
 
+/// One alias table, `AliasTable::new`, and one draw from it.
 pub fn alias_table(w: &[f64], rng: &mut Xoshiro256PlusPlus) -> usize {
     AliasTable::new(w).map(|t| t.sample(rng)).unwrap_or(0)
 }
@@ -109,6 +115,7 @@ pub fn plain_jump(w: &[f64], rng: &mut Xoshiro256PlusPlus) -> usize {
     selected
 }
 
+/// The library's `Reservoir`, one `push` per weight.
 pub fn reservoir_push(w: &[f64], rng: &mut Xoshiro256PlusPlus) -> usize {
     let mut r = Reservoir::new();
     for (i, &x) in w.iter().enumerate() {
@@ -117,6 +124,7 @@ pub fn reservoir_push(w: &[f64], rng: &mut Xoshiro256PlusPlus) -> usize {
     r.into_sample().unwrap_or(0)
 }
 
+/// The library's `Reservoir`, all the weights in one `extend_with`.
 pub fn reservoir_extend(w: &[f64], rng: &mut Xoshiro256PlusPlus) -> usize {
     let mut r = Reservoir::new();
     r.extend_with(w, |i| i, rng);
@@ -366,7 +374,6 @@ pub fn book_estimator(m: usize, k: usize, resampler: Resampler) -> Ris {
     Ris::new(m, k).expect("M, K ≥ 1").with_resampler(resampler)
 }
 
-/// Run by `cargo test --bin ris`, which includes this module.
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use rand::Rng;
 
-use crate::estimator::{Candidate, Problem};
+use ris::{Candidate, Problem};
 
 /// A problem whose integrand also spins a busy loop of a calibrated length:
 /// the stand-in for the expensive part of an integrand (visibility, in a
@@ -17,7 +17,8 @@ use crate::estimator::{Candidate, Problem};
 /// # Example
 ///
 /// ```
-/// use ris::problems::{book::Book, costly::WithIntegrandCost};
+/// use ris::problems::book::Book;
+/// use ris_cli::costly::WithIntegrandCost;
 /// use ris::Problem;
 ///
 /// let costly = WithIntegrandCost::with_spins(Book::new(), 1000);
@@ -92,8 +93,8 @@ impl<P: Problem> Problem for WithIntegrandCost<P> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::problems::book::Book;
     use rand::SeedableRng;
+    use ris::problems::book::Book;
 
     #[test]
     fn wraps_the_inner_problem() {

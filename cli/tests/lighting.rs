@@ -5,7 +5,7 @@
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use ris::MisWeights;
-use ris::problems::lighting::{Method, Scene, luminance};
+use ris_cli::lighting::{Method, Scene, luminance};
 
 const SIZE: usize = 8;
 
@@ -163,7 +163,7 @@ fn renders_do_not_depend_on_the_thread_count() {
 /// each, 6.8e-5 for the ten).
 #[test]
 fn light_and_bsdf_densities_are_normalised() {
-    use ris::problems::lighting::LightPoint;
+    use ris_cli::lighting::LightPoint;
     let scene = Scene::new(1, 9).with_light_radius(0.25);
     let light = scene.lights()[0];
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(10);
@@ -255,9 +255,8 @@ fn biased_reuse_darkens_spherical_lights() {
     let scene = Scene::new(16, 3).with_light_radius(0.25);
     let size = 32;
     let reference = scene.reference(size, size);
-    let total = |image: &ris::problems::lighting::Image| {
-        image.pixels.iter().map(|p| luminance(*p)).sum::<f64>()
-    };
+    let total =
+        |image: &ris_cli::lighting::Image| image.pixels.iter().map(|p| luminance(*p)).sum::<f64>();
     let reference_total = total(&reference);
     for biased in [false, true] {
         let method = Method::Reuse {

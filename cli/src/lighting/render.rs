@@ -4,7 +4,7 @@ use rand::{Rng, RngExt};
 use rayon::prelude::*;
 
 use super::{Image, LightPoint, Scene, Vec3, add, scale};
-use crate::{MisWeights, MultiReservoir, Reservoir};
+use ris::{MisWeights, MultiReservoir, Reservoir};
 
 /// How a pixel estimates its direct light.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -57,7 +57,7 @@ pub enum Method {
         biased: bool,
     },
     /// RIS over candidates from two sources, light sampling and BSDF
-    /// (cosine) sampling, as [`MisRis`](crate::MisRis) does: one shadow
+    /// (cosine) sampling, as [`MisRis`](ris::MisRis) does: one shadow
     /// ray. With the balance heuristic a candidate y weighs
     /// `g(y) / ((M_L/M) p_L(y) + (M_B/M) p_B(y))`; with constant weights
     /// `g(y) / p_s(y)` for its own source s. BSDF candidates that meet no
@@ -300,7 +300,7 @@ impl Scene {
             let pass_seed = seed.wrapping_add((pass as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
             // Pass 1: a reservoir per pixel; (sample, W, M) kept.
             let initial: Vec<Option<(LightPoint, f64, u64)>> =
-                crate::batch::streams(pass_seed, height)
+                ris::batch::streams(pass_seed, height)
                     .into_par_iter()
                     .enumerate()
                     .flat_map_iter(|(py, mut rng)| {
@@ -316,7 +316,7 @@ impl Scene {
                     })
                     .collect();
             // Pass 2: merge k neighbours, then shade with one shadow ray.
-            let rows: Vec<(Vec<Vec3>, u64)> = crate::batch::streams(pass_seed ^ 0x5eed, height)
+            let rows: Vec<(Vec<Vec3>, u64)> = ris::batch::streams(pass_seed ^ 0x5eed, height)
                 .into_par_iter()
                 .enumerate()
                 .map(|(py, mut rng)| {

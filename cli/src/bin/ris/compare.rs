@@ -7,10 +7,8 @@ use std::time::Instant;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use ris::{Resampler, Workspace};
+use ris_kernels as kernels;
 use serde::Serialize;
-
-#[path = "../../../benches/kernels/mod.rs"]
-mod kernels;
 
 /// Flags of `ris compare`.
 #[derive(Debug, clap::Args)]

@@ -1,8 +1,8 @@
 //! `ris figure`: the law of the resampled Y moves from p to g as M grows,
 //! and the Y that the reservoir and the CDF scan actually select follow it.
 
-#![cfg(feature = "cli")]
-
+// The chi-square helpers of the library's statistical tests.
+#[path = "../../tests/common/mod.rs"]
 mod common;
 
 use std::path::PathBuf;

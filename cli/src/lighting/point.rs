@@ -9,20 +9,20 @@ use super::{LightPoint, Scene, Vec3, luminance};
 /// [`ShadingPoint::exact`]: 4096 cells, one shading point.
 const EXACT_STRATA: usize = 64;
 
-/// One shading point of the scene as a [`Problem`](crate::Problem): the
+/// One shading point of the scene as a [`Problem`](ris::Problem): the
 /// sample is a point of a light drawn by light sampling, the target its
 /// unshadowed luminance, and the integrand its luminance with visibility
 /// (the shadow ray), so that the tuner and the estimators can work on the
 /// lighting problem of a single pixel.
 ///
-/// It is also [`Sources`](crate::Sources): source 0 is light sampling,
+/// It is also [`Sources`](ris::Sources): source 0 is light sampling,
 /// source 1 BSDF sampling, whose sample is `None` when its direction meets
-/// no light (target 0), so that [`MisRis`](crate::MisRis) runs on it.
+/// no light (target 0), so that [`MisRis`](ris::MisRis) runs on it.
 ///
 /// # Example
 ///
 /// ```
-/// use ris::problems::lighting::{Scene, ShadingPoint};
+/// use ris_cli::lighting::{Scene, ShadingPoint};
 /// use ris::{Estimator, MisRis, MisWeights, Ris};
 ///
 /// let scene = Scene::new(100, 1);
@@ -87,12 +87,12 @@ impl<'a> ShadingPoint<'a> {
     }
 }
 
-impl crate::Problem for ShadingPoint<'_> {
+impl ris::Problem for ShadingPoint<'_> {
     type Sample = LightPoint;
 
-    fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> crate::Candidate<LightPoint> {
+    fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> ris::Candidate<LightPoint> {
         let y = self.scene.sample_light(self.point, rng);
-        crate::Candidate {
+        ris::Candidate {
             sample: y,
             pdf: self.scene.light_pdf(self.point, &y),
         }
@@ -107,7 +107,7 @@ impl crate::Problem for ShadingPoint<'_> {
     }
 }
 
-impl crate::Sources for ShadingPoint<'_> {
+impl ris::Sources for ShadingPoint<'_> {
     type Sample = Option<LightPoint>;
 
     fn sources(&self) -> usize {

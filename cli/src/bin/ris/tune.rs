@@ -7,9 +7,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
 use ris::problems::book::Book;
 use ris::problems::cos_sin4::CosSin4;
-use ris::problems::costly::WithIntegrandCost;
-use ris::problems::lighting::{Scene, ShadingPoint};
 use ris::tune::{Interval, TuneOptions, TuneReport, WallClock, tune};
+use ris_cli::costly::WithIntegrandCost;
+use ris_cli::lighting::{Scene, ShadingPoint};
 use serde::Serialize;
 
 /// The problems `ris tune` knows.

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use ris::problems::lighting::{Image, Method, Scene, luminance};
+use ris_cli::lighting::{Image, Method, Scene, luminance};
 use serde::Serialize;
 
 /// The methods `ris render` knows.

@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use super::light::{Cone, cosine_direction, first_hit};
 use super::{Light, LightPoint, Vec3, add, dot, luminance, scale, sub};
-use crate::cdf::AliasTable;
+use ris::cdf::AliasTable;
 
 /// A sphere that casts shadows.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -51,7 +51,7 @@ pub struct Sphere {
 /// # Example
 ///
 /// ```
-/// use ris::problems::lighting::{Method, Scene};
+/// use ris_cli::lighting::{Method, Scene};
 ///
 /// let scene = Scene::new(16, 1);
 /// let image = scene.render(Method::Ris { candidates: 8 }, 8, 8, 1, 2);
@@ -196,8 +196,7 @@ impl Scene {
     /// against millions of triangles, where a shadow ray costs far more
     /// than a candidate light.
     pub fn with_shadow_ray_cost(self, nanoseconds: f64) -> Scene {
-        let spins =
-            (nanoseconds.max(0.0) * crate::problems::costly::spins_per_nanosecond()).round() as u64;
+        let spins = (nanoseconds.max(0.0) * crate::costly::spins_per_nanosecond()).round() as u64;
         Scene {
             shadow_spins: spins,
             ..self
@@ -356,7 +355,7 @@ impl Scene {
     pub fn visible(&self, x: Vec3, y: &LightPoint, rays: &mut u64) -> bool {
         *rays += 1;
         if self.shadow_spins > 0 {
-            std::hint::black_box(crate::problems::costly::spin(self.shadow_spins));
+            std::hint::black_box(crate::costly::spin(self.shadow_spins));
         }
         let to = sub(y.point, x);
         let length = dot(to, to).sqrt();
@@ -483,7 +482,7 @@ impl Scene {
     where
         F: Fn(Vec3, &mut u64, &mut Xoshiro256PlusPlus) -> Vec3 + Sync,
     {
-        let rows: Vec<(Vec<Vec3>, u64)> = crate::batch::streams(seed, height)
+        let rows: Vec<(Vec<Vec3>, u64)> = ris::batch::streams(seed, height)
             .into_par_iter()
             .enumerate()
             .map(|(py, mut rng)| {

@@ -1,7 +1,5 @@
 //! The `ris` binary: its main job, its JSON, and its handling of bad flags.
 
-#![cfg(feature = "cli")]
-
 use std::process::{Command, Output};
 
 fn ris(args: &[&str]) -> Output {

@@ -6,8 +6,8 @@
 //! - [`Method`]: how a pixel estimates its direct light (light sampling,
 //!   RIS, RIS with K draws, spatial reuse, light + BSDF candidates under
 //!   MIS), and [`Scene::render`];
-//! - [`ShadingPoint`]: one pixel's lighting as a [`Problem`](crate::Problem)
-//!   and as [`Sources`](crate::Sources), for the tuner and the estimators.
+//! - [`ShadingPoint`]: one pixel's lighting as a [`Problem`](ris::Problem)
+//!   and as [`Sources`](ris::Sources), for the tuner and the estimators.
 
 mod light;
 mod point;
