@@ -143,7 +143,26 @@ impl Default for TuneOptions {
 }
 
 /// One measured point of the grid.
+///
+/// The tuner may report more about each point in a later version, so the
+/// type is `#[non_exhaustive]`: outside this crate it is read, not built.
+///
+/// ```compile_fail,E0639
+/// use ris::tune::{Interval, TuneRow};
+///
+/// let i = Interval { value: 1.0, low: 1.0, high: 1.0 };
+/// let row = TuneRow {
+///     candidates: 1,
+///     draws: 1,
+///     variance: i,
+///     seconds: i,
+///     efficiency: i,
+///     model_seconds: i,
+///     estimates: 1,
+/// };
+/// ```
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct TuneRow {
     /// M.
     pub candidates: usize,
@@ -163,7 +182,33 @@ pub struct TuneRow {
 }
 
 /// The tuner's findings.
+///
+/// A later version may report more, so the type is `#[non_exhaustive]`:
+/// outside this crate it is read, not built.
+///
+/// ```compile_fail,E0639
+/// use ris::tune::{Interval, TuneReport};
+///
+/// let i = Interval { value: 1.0, low: 1.0, high: 1.0 };
+/// let report = TuneReport {
+///     draw_seconds: i,
+///     integrand_seconds: i,
+///     overhead_seconds: i,
+///     slot_seconds: i,
+///     acceptance_seconds: i,
+///     multi_seconds: i,
+///     rows: Vec::new(),
+///     best: 0,
+///     efficiency_vs_is: i,
+///     model_error: 0.0,
+///     target_error: 1e-3,
+///     estimates_needed: 1,
+///     estimates_needed_interval: i,
+///     predicted_seconds: i,
+/// };
+/// ```
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct TuneReport {
     /// T_X, seconds to draw and weigh one candidate.
     pub draw_seconds: Interval,

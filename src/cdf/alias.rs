@@ -48,8 +48,9 @@ use crate::uniform::closed_open;
 ///
 /// # Panics
 ///
-/// [`probability`](Self::probability) panics for an index out of range.
-/// Sampling never panics.
+/// [`probability`](Self::probability) panics for an index out of range, and
+/// [`sample_at`](Self::sample_at) for a column out of range, as slice
+/// indexing does. [`sample`](Self::sample) never panics.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AliasTable {
     /// Column i returns i when u < threshold[i], else alias[i].
@@ -134,6 +135,18 @@ impl AliasTable {
     /// # Panics
     ///
     /// When `column >= self.len()`.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use ris::cdf::AliasTable;
+    ///
+    /// let table = AliasTable::new(&[1.0, 0.0, 3.0])?;
+    /// for column in 0..table.len() {
+    ///     assert_ne!(table.sample_at(column, 0.5), 1, "weight 0 is never drawn");
+    /// }
+    /// # Ok::<(), ris::WeightError>(())
+    /// ```
     pub fn sample_at(&self, column: usize, u: f64) -> usize {
         if u.max(0.0) < self.threshold[column] {
             column
@@ -203,6 +216,14 @@ mod tests {
                 assert!(w[i] > 0.0, "column {column}, u {u} gave {i}");
             }
         }
+    }
+
+    /// The documented panic: a column past the end, as slice indexing.
+    #[test]
+    #[should_panic(expected = "index out of bounds")]
+    fn sample_at_panics_for_a_column_out_of_range() {
+        let table = AliasTable::new(&[1.0, 2.0]).unwrap();
+        table.sample_at(2, 0.5);
     }
 
     #[test]
