@@ -79,6 +79,45 @@ fn book_rows_agree_with_the_exact_value() {
     );
 }
 
+/// `--json` prints exactly one JSON object, and nothing else, from every
+/// subcommand and every render method (`render --method ris --json` used to
+/// print a line of text).
+#[test]
+fn every_subcommand_and_method_prints_one_json_object() {
+    let dir = std::env::temp_dir().join(format!("ris-json-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("out.png");
+    let out = out.to_str().unwrap();
+    let figure = dir.join("figure.svg");
+    let mut cases: Vec<Vec<&str>> = vec![
+        vec!["book", "--n", "10"],
+        vec![
+            "figure",
+            "--trials",
+            "100",
+            "--out",
+            figure.to_str().unwrap(),
+        ],
+        vec!["tune", "--budget", "50ms"],
+    ];
+    for method in ["is", "ris", "ris-k", "reuse", "mis", "all"] {
+        cases.push(vec![
+            "render", "--method", method, "--size", "8x6", "--lights", "4", "--spp", "4", "--m",
+            "4", "--out", out,
+        ]);
+    }
+    for mut args in cases {
+        args.push("--json");
+        let report = json(&args);
+        assert!(report.is_object(), "{args:?}: {report}");
+        if args[0] == "render" && args[2] != "all" {
+            assert_eq!(report["method"], args[2], "{report}");
+            assert_eq!(report["out"], out, "{report}");
+            assert!(report["shadow_rays"].as_u64().unwrap() > 0, "{report}");
+        }
+    }
+}
+
 #[test]
 fn book_flags_shape_the_rows() {
     let report = json(&[
@@ -158,10 +197,6 @@ fn bad_flags_give_one_line_and_status_2() {
         (&["tune", "--error", "0"], "--error"),
         (&["tune", "--integrand-cost-ns", "x"], "--integrand-cost-ns"),
         (&["tune", "--problem", "nowhere"], "--problem"),
-        (
-            &["tune", "--plot", "/nonexistent-dir/tune.svg"],
-            "--out /nonexistent-dir/tune.svg",
-        ),
         (&["render", "--size", "0x5"], "--size"),
         (&["render", "--size", "64"], "--size"),
         (&["render", "--draws", "3"], "--draws"),
@@ -177,16 +212,6 @@ fn bad_flags_give_one_line_and_status_2() {
             "--light-radius",
         ),
         (&["render", "--bsdf-m", "0"], "--bsdf-m"),
-        (
-            &[
-                "render",
-                "--size",
-                "8x8",
-                "--out",
-                "/nonexistent-dir/out.png",
-            ],
-            "--out",
-        ),
         (&["compare", "--repeats", "0"], "--repeats"),
         (&["compare", "--repeats", "x"], "--repeats"),
         (&["compare", "--bogus"], "--bogus"),

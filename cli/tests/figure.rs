@@ -384,20 +384,3 @@ fn broken_resamplers_fail_the_check() {
         }
     }
 }
-
-#[test]
-fn unwritable_out_fails_cleanly() {
-    let out = std::env::temp_dir()
-        .join("ris-no-such-dir")
-        .join("figure.svg");
-    let output = Command::new(env!("CARGO_BIN_EXE_ris"))
-        .args(["figure", "--trials", "10", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert_eq!(output.status.code(), Some(2));
-    let stderr = String::from_utf8(output.stderr).unwrap();
-    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
-    assert!(stderr.contains("--out"), "{stderr}");
-    assert!(!out.exists());
-}

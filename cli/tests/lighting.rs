@@ -78,7 +78,7 @@ fn scenes() -> [(&'static str, Scene); 2] {
 #[test]
 fn unbiased_estimators_converge_to_the_reference() {
     for (scene_name, scene) in scenes() {
-        let exact = scene.reference_with_strata(SIZE, SIZE, 64);
+        let exact = scene.reference_with_strata(SIZE, SIZE, 64, &|_, _| {});
         let renders = 400;
         for (name, method) in methods() {
             // Constant weights need every source to reach every light, and

@@ -5,7 +5,7 @@
 //!   small emitting spheres;
 //! - [`Method`]: how a pixel estimates its direct light (light sampling,
 //!   RIS, RIS with K draws, spatial reuse, light + BSDF candidates under
-//!   MIS), and [`Scene::render`];
+//!   MIS), and [`Scene::render`] (with a [`Progress`] report, or without);
 //! - [`ShadingPoint`]: one pixel's lighting as a [`Problem`](ris::Problem)
 //!   and as [`Sources`](ris::Sources), for the tuner and the estimators.
 
@@ -18,6 +18,12 @@ pub use light::{Light, LightPoint};
 pub use point::ShadingPoint;
 pub use render::Method;
 pub use scene::{Image, Scene, Sphere};
+
+/// How a render reports its progress: `progress(rows, total)` each time
+/// `rows` more rows of pixels are done, of `total` in the whole render (a
+/// reuse render counts each pass's rows). It is called from rayon's
+/// threads, in any order.
+pub type Progress<'a> = &'a (dyn Fn(u64, u64) + Sync);
 
 /// A 3-vector: a point, a direction or an RGB colour.
 pub type Vec3 = [f64; 3];

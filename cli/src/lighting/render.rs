@@ -3,7 +3,7 @@
 use rand::{Rng, RngExt};
 use rayon::prelude::*;
 
-use super::{Image, LightPoint, Scene, Vec3, add, scale};
+use super::{Image, LightPoint, Progress, Scene, Vec3, add, scale};
 use ris::{MisWeights, MultiReservoir, Reservoir};
 
 /// How a pixel estimates its direct light.
@@ -245,6 +245,23 @@ impl Scene {
         spp: usize,
         seed: u64,
     ) -> Image {
+        self.render_with_progress(method, (width, height), spp, seed, &|_, _| {})
+    }
+
+    /// [`render`](Self::render), telling `progress` of each finished row
+    /// (of each pass, for `Reuse`); the same image.
+    ///
+    /// # Panics
+    ///
+    /// As [`render`](Self::render).
+    pub fn render_with_progress(
+        &self,
+        method: Method,
+        (width, height): (usize, usize),
+        spp: usize,
+        seed: u64,
+        progress: Progress<'_>,
+    ) -> Image {
         if let Method::RisK { draws, .. } = method {
             assert!([1, 2, 4, 8].contains(&draws), "K must be 1, 2, 4 or 8");
         }
@@ -260,9 +277,9 @@ impl Scene {
             );
         }
         if let Method::Reuse { .. } = method {
-            return self.render_reuse(method, width, height, spp, seed);
+            return self.render_reuse(method, (width, height), spp, seed, progress);
         }
-        self.per_pixel(width, height, seed, |x, rays, rng| {
+        self.per_pixel((width, height), seed, progress, |x, rays, rng| {
             let mut sum = [0.0; 3];
             for _ in 0..spp {
                 sum = add(sum, self.estimate(x, method, rays, rng));
@@ -275,10 +292,10 @@ impl Scene {
     fn render_reuse(
         &self,
         method: Method,
-        width: usize,
-        height: usize,
+        (width, height): (usize, usize),
         spp: usize,
         seed: u64,
+        progress: Progress<'_>,
     ) -> Image {
         let Method::Reuse {
             candidates,
@@ -377,6 +394,7 @@ impl Scene {
                             scale(self.unshadowed(x, &y), w)
                         })
                         .collect();
+                    progress(1, (height * spp) as u64);
                     (row, rays)
                 })
                 .collect();

@@ -8,7 +8,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
 
 use super::light::{Cone, cosine_direction, first_hit};
-use super::{Light, LightPoint, Vec3, add, dot, luminance, scale, sub};
+use super::{Light, LightPoint, Progress, Vec3, add, dot, luminance, scale, sub};
 use ris::cdf::AliasTable;
 
 /// A sphere that casts shadows.
@@ -463,22 +463,46 @@ impl Scene {
     /// pixel, with 16 × 16 strata per partially occluded spherical light;
     /// exact for point lights.
     pub fn reference(&self, width: usize, height: usize) -> Image {
-        self.reference_with_strata(width, height, REFERENCE_STRATA)
+        self.reference_with_progress(width, height, &|_, _| {})
+    }
+
+    /// [`reference`](Self::reference), telling `progress` of each finished
+    /// row; the same image.
+    pub fn reference_with_progress(
+        &self,
+        width: usize,
+        height: usize,
+        progress: Progress<'_>,
+    ) -> Image {
+        self.reference_with_strata(width, height, REFERENCE_STRATA, progress)
     }
 
     /// The reference image with `strata × strata` cells per partially
     /// occluded spherical light, its jitter from a stream apart from any
     /// render's.
-    pub fn reference_with_strata(&self, width: usize, height: usize, strata: usize) -> Image {
-        self.per_pixel(width, height, REFERENCE_SEED, |x, rays, rng| {
+    pub fn reference_with_strata(
+        &self,
+        width: usize,
+        height: usize,
+        strata: usize,
+        progress: Progress<'_>,
+    ) -> Image {
+        self.per_pixel((width, height), REFERENCE_SEED, progress, |x, rays, rng| {
             self.direct_light(x, strata, rays, rng)
         })
     }
 
     /// `shade(x, rays, rng)` at every pixel's shading point (black where
     /// the ground is not seen), in parallel over rows, row `py` drawing
-    /// from stream `py` of `seed`, with the shadow rays summed.
-    pub(super) fn per_pixel<F>(&self, width: usize, height: usize, seed: u64, shade: F) -> Image
+    /// from stream `py` of `seed`, with the shadow rays summed; `progress`
+    /// hears of each row as it ends.
+    pub(super) fn per_pixel<F>(
+        &self,
+        (width, height): (usize, usize),
+        seed: u64,
+        progress: Progress<'_>,
+        shade: F,
+    ) -> Image
     where
         F: Fn(Vec3, &mut u64, &mut Xoshiro256PlusPlus) -> Vec3 + Sync,
     {
@@ -493,6 +517,7 @@ impl Scene {
                         None => [0.0; 3],
                     })
                     .collect();
+                progress(1, height as u64);
                 (row, rays)
             })
             .collect();

@@ -1,11 +1,17 @@
 //! `ris book`: the book's chapter-2 table on this machine.
 
+use std::io::{self, Write};
+
 use ris::problems::book::{Book, MultiSource, Source};
 use ris::{
-    Estimator, ImportanceSampling, MisRis, MisWeights, Primaries, Resampler, Ris, StratifiedRis,
-    Summary,
+    Estimator, ImportanceSampling, MisRis, MisWeights, ParamError, Primaries, Resampler, Ris,
+    StratifiedRis, Summary,
 };
 use serde::Serialize;
+
+use crate::error::CliError;
+use crate::output::{self, Channel};
+use crate::progress;
 
 /// Flags of `ris book`.
 #[derive(Debug, clap::Args)]
@@ -107,58 +113,59 @@ fn row(method: &'static str, summary: Summary) -> Row {
     }
 }
 
-/// Runs the six rows and prints them.
-pub fn run(args: &Args) -> Result<(), String> {
+/// One row to run: its name, the candidates it draws (the progress bar's
+/// steps) and the batch.
+type Plan<'a> = (
+    &'static str,
+    u64,
+    Box<dyn Fn() -> Result<Summary, ParamError> + 'a>,
+);
+
+/// Runs the six rows (and those the flags add) and prints them.
+pub fn run(args: &Args) -> Result<(), CliError> {
     let samples = args
         .n
         .checked_mul(10)
-        .ok_or("--n is too large: the sampling rows take 10·N samples")?;
-    let error = |e: ris::ParamError| e.to_string();
+        .ok_or_else(|| CliError::usage("--n is too large: the sampling rows take 10·N samples"))?;
+    let (n, seed) = (args.n, args.seed);
     let uniform = Book::with_source(Source::Uniform);
     let linear = Book::new();
-    let one = Ris::new(args.m, 1).map_err(error)?;
-    let many = Ris::new(args.m, args.draws).map_err(error)?;
+    let one = Ris::new(args.m, 1)?;
+    let many = Ris::new(args.m, args.draws)?;
     let cdf = Resampler::CdfScan;
-    let rows = vec![
-        row(
+    let drawn =
+        |estimates: usize, candidates: usize| (estimates as u64).saturating_mul(candidates as u64);
+    let ris_row = |name, ris: Ris| -> Plan<'_> {
+        (
+            name,
+            drawn(n, args.m),
+            Box::new(move || ris.run(&linear, n, seed)),
+        )
+    };
+    let mut plan: Vec<Plan> = vec![
+        (
             "uniform",
-            ImportanceSampling
-                .run(&uniform, samples, args.seed)
-                .map_err(error)?,
+            drawn(samples, 1),
+            Box::new(move || ImportanceSampling.run(&uniform, samples, seed)),
         ),
-        row(
+        (
             "importance",
-            ImportanceSampling
-                .run(&linear, samples, args.seed)
-                .map_err(error)?,
+            drawn(samples, 1),
+            Box::new(move || ImportanceSampling.run(&linear, samples, seed)),
         ),
-        row(
-            "ris-cdf",
-            one.with_resampler(cdf)
-                .run(&linear, args.n, args.seed)
-                .map_err(error)?,
-        ),
-        row(
-            "ris-reservoir",
-            one.run(&linear, args.n, args.seed).map_err(error)?,
-        ),
-        row(
-            "ris-cdf-k",
-            many.with_resampler(cdf)
-                .run(&linear, args.n, args.seed)
-                .map_err(error)?,
-        ),
-        row(
-            "ris-reservoir-k",
-            many.run(&linear, args.n, args.seed).map_err(error)?,
-        ),
+        ris_row("ris-cdf", one.with_resampler(cdf)),
+        ris_row("ris-reservoir", one),
+        ris_row("ris-cdf-k", many.with_resampler(cdf)),
+        ris_row("ris-reservoir-k", many),
     ];
-    let mut rows = rows;
     if args.stratified {
-        let strata =
-            |ris: Ris| StratifiedRis::new(ris, Primaries::Strata).run(&linear, args.n, args.seed);
-        rows.push(row("ris-stratified", strata(one).map_err(error)?));
-        rows.push(row("ris-stratified-k", strata(many).map_err(error)?));
+        for (name, ris) in [("ris-stratified", one), ("ris-stratified-k", many)] {
+            plan.push((
+                name,
+                drawn(n, args.m),
+                Box::new(move || StratifiedRis::new(ris, Primaries::Strata).run(&linear, n, seed)),
+            ));
+        }
     }
     if let Some(SourceList(list)) = &args.sources {
         let (sources, counts): (Vec<Source>, Vec<usize>) = list.iter().copied().unzip();
@@ -166,32 +173,48 @@ pub fn run(args: &Args) -> Result<(), String> {
             Mis::Balance => ("ris-mis-balance", MisWeights::Balance),
             Mis::Constant => ("ris-mis-constant", MisWeights::Constant),
         };
-        let ris = MisRis::new(&counts, 1, weights).map_err(error)?;
-        rows.push(row(
+        let ris = MisRis::new(&counts, 1, weights)?;
+        let problem = MultiSource::new(sources);
+        plan.push((
             name,
-            ris.run(&MultiSource::new(sources), args.n, args.seed)
-                .map_err(error)?,
+            drawn(n, counts.iter().sum()),
+            Box::new(move || ris.run(&problem, n, seed)),
         ));
     }
+    // A bar over the candidates, moved on as each row ends (the batch
+    // runner reports no progress within a row); the elapsed time ticks.
+    let total = plan.iter().fold(0u64, |sum, p| sum.saturating_add(p.1));
+    let bar = progress::bar(
+        args.json,
+        total,
+        "{msg:<15} {wide_bar} {percent:>3}% of the candidates, {elapsed} (~{eta} left)",
+    )?;
+    let mut rows = Vec::with_capacity(plan.len());
+    for (name, candidates, batch) in plan {
+        bar.set_message(name);
+        rows.push(row(name, batch()?));
+        bar.inc(candidates);
+    }
+    bar.finish_and_clear();
     let report = Report {
         problem: "book",
         exact: Book::EXACT,
         rows,
     };
     if args.json {
-        super::output::print_json(&report)?;
+        output::print_json(&report)
     } else {
-        print_table(&report);
+        Channel::Stdout.print(|out| print_table(&report, out))
     }
-    Ok(())
 }
 
-fn print_table(report: &Report) {
-    println!("∫₀² x² sin x dx = {:.7} (exact)", report.exact);
-    println!(
+fn print_table(report: &Report, out: &mut impl Write) -> io::Result<()> {
+    writeln!(out, "∫₀² x² sin x dx = {:.7} (exact)", report.exact)?;
+    writeln!(
+        out,
         "{:<16} {:>6} {:>9} {:>4} {:>10} {:>10} {:>8} {:>8} {:>8}",
         "method", "M", "N", "K", "mean", "std err", "|err|/σ", "seconds", "ns/cand"
-    );
+    )?;
     for r in &report.rows {
         let (std_error, deviation) = match r.std_error {
             Some(s) if s > 0.0 => (
@@ -201,7 +224,8 @@ fn print_table(report: &Report) {
             Some(s) => (format!("{s:.2e}"), "-".into()),
             None => ("-".into(), "-".into()),
         };
-        println!(
+        writeln!(
+            out,
             "{:<16} {:>6} {:>9} {:>4} {:>10.6} {:>10} {:>8} {:>8.3} {:>8.2}",
             r.method,
             r.candidates,
@@ -212,6 +236,7 @@ fn print_table(report: &Report) {
             deviation,
             r.seconds,
             r.ns_per_candidate
-        );
+        )?;
     }
+    Ok(())
 }

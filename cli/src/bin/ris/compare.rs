@@ -2,6 +2,7 @@
 //! their limits, timed in one process.
 
 use std::hint::black_box;
+use std::io::{self, Write};
 use std::time::Instant;
 
 use rand::SeedableRng;
@@ -9,6 +10,9 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use ris::{Resampler, Workspace};
 use ris_kernels as kernels;
 use serde::Serialize;
+
+use crate::error::CliError;
+use crate::output::{self, Channel};
 
 /// Flags of `ris compare`.
 #[derive(Debug, clap::Args)]
@@ -61,7 +65,7 @@ struct Case<'a> {
 const REPEAT_SECONDS: f64 = 2e-3;
 
 /// Runs the comparison and prints it.
-pub fn run(args: &Args) -> Result<(), String> {
+pub fn run(args: &Args) -> Result<(), CliError> {
     let weights: Vec<Vec<f64>> = kernels::SIZES
         .iter()
         .map(|&m| kernels::weights(m))
@@ -184,20 +188,21 @@ pub fn run(args: &Args) -> Result<(), String> {
         .collect();
     let report = Report { rows };
     if args.json {
-        super::output::print_json(&report)?;
+        output::print_json(&report)
     } else {
-        print_table(&report, args.repeats);
+        Channel::Stdout.print(|out| print_table(&report, args.repeats, out))
     }
-    Ok(())
 }
 
-fn print_table(report: &Report, repeats: usize) {
-    println!(
+fn print_table(report: &Report, repeats: usize, out: &mut impl Write) -> io::Result<()> {
+    writeln!(
+        out,
         "median of {repeats} interleaved repeats, ns per candidate; every table built from the weights on each call"
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "ratio: to the limit (bare-sum, or book-bare-loop) at the same M; vs CDF: to the best CDF way at the same M and K (*)"
-    );
+    )?;
     let mut last = (0, 0, "");
     for row in &report.rows {
         let section = if row.best_cdf.is_none() {
@@ -206,14 +211,15 @@ fn print_table(report: &Report, repeats: usize) {
             "resampling weights in memory"
         };
         if (row.candidates, section) != (last.0, last.2) {
-            println!();
-            println!("{section}, M = {}", row.candidates);
-            println!(
+            writeln!(out)?;
+            writeln!(out, "{section}, M = {}", row.candidates)?;
+            writeln!(
+                out,
                 "{:<22} {:>4} {:>12} {:>9} {:>9}",
                 "method", "K", "ns/cand", "ratio", "vs CDF"
-            );
+            )?;
         } else if row.draws != last.1 && row.best_cdf.is_some() {
-            println!();
+            writeln!(out)?;
         }
         last = (row.candidates, row.draws, section);
         let versus = match (&row.best_cdf, row.ratio_to_best_cdf) {
@@ -221,9 +227,11 @@ fn print_table(report: &Report, repeats: usize) {
             (Some(_), Some(r)) => format!("{r:.2} "),
             _ => String::new(),
         };
-        println!(
+        writeln!(
+            out,
             "{:<22} {:>4} {:>12.3} {:>9.2} {:>9}",
             row.method, row.draws, row.ns_per_candidate, row.ratio_to_limit, versus
-        );
+        )?;
     }
+    Ok(())
 }

@@ -11,14 +11,20 @@
 //! (it has about 1/M of a histogram's variance, so the distances to g are
 //! not lost in noise at large M) and the reservoir's histogram as dots.
 
+use std::io::{self, Write};
 use std::path::PathBuf;
 
+use indicatif::ProgressBar;
 use plotters::prelude::*;
 use rand::Rng;
 use rayon::prelude::*;
 use ris::problems::cos_sin4::CosSin4;
 use ris::{Candidate, Problem, Reservoir};
 use serde::Serialize;
+
+use crate::error::CliError;
+use crate::output::{self, Channel, Target};
+use crate::progress;
 
 /// The candidate counts the figure shows.
 const CANDIDATES: [usize; 5] = [1, 2, 8, 32, 256];
@@ -32,7 +38,8 @@ const UNIT: f64 = 1.0 / (1u64 << 53) as f64;
 /// Flags of `ris figure`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Where to write the SVG figure.
+    /// Where to write the SVG figure; `-` for standard output (the table
+    /// then goes to standard error).
     #[arg(long, default_value = "figure.svg")]
     out: PathBuf,
     /// Candidate sets per M.
@@ -120,8 +127,9 @@ impl Laws {
 /// Each set draws its M candidates, then pushes them through a reservoir,
 /// then draws the scan's uniform, all from the set's chunk's stream: the
 /// two selections use different random numbers, and the chunks are merged
-/// in order, so the result is independent of the thread count.
-fn selection_laws(m: usize, trials: usize, seed: u64) -> Laws {
+/// in order, so the result is independent of the thread count. `bar`
+/// moves on by one per chunk.
+fn selection_laws(m: usize, trials: usize, seed: u64, bar: &ProgressBar) -> Laws {
     let problem = CosSin4;
     let chunks = trials.div_ceil(CHUNK);
     let parts: Vec<Laws> = ris::batch::streams(seed, chunks)
@@ -155,6 +163,7 @@ fn selection_laws(m: usize, trials: usize, seed: u64) -> Laws {
                     laws.cdf[bins[j]] += 1;
                 }
             }
+            bar.inc(1);
             laws
         })
         .collect();
@@ -191,14 +200,24 @@ fn tv_source_to_target() -> f64 {
 }
 
 /// Runs the experiment, writes the figure and prints the distances.
-pub fn run(args: &Args) -> Result<(), String> {
+pub fn run(args: &Args) -> Result<(), CliError> {
+    let out = Target::new("--out", &args.out);
+    output::json_alone(args.json, &[&out])?;
+    out.check()?;
     let masses = target_masses();
     let width = CosSin4::END / BINS as f64;
     let n = args.trials as f64;
+    let chunks = args.trials.div_ceil(CHUNK) as u64;
+    let bar = progress::bar(
+        args.json,
+        chunks * CANDIDATES.len() as u64,
+        "{msg:<7} {wide_bar} {pos}/{len} chunks of candidate sets, {elapsed} (~{eta} left)",
+    )?;
     let rows: Vec<Row> = CANDIDATES
         .iter()
         .map(|&m| {
-            let laws = selection_laws(m, args.trials, args.seed.wrapping_add(m as u64));
+            bar.set_message(format!("M = {m}"));
+            let laws = selection_laws(m, args.trials, args.seed.wrapping_add(m as u64), &bar);
             let law: Vec<f64> = laws.reference.iter().map(|&r| r / n).collect();
             let tv = 0.5
                 * law
@@ -223,6 +242,7 @@ pub fn run(args: &Args) -> Result<(), String> {
             }
         })
         .collect();
+    bar.finish_and_clear();
     let report = Report {
         problem: "cos_sin4",
         sets: args.trials,
@@ -230,47 +250,57 @@ pub fn run(args: &Args) -> Result<(), String> {
         tv_source_to_target: tv_source_to_target(),
     };
     let svg = plot(&report)?;
-    super::output::write_whole(&args.out, svg.as_bytes())?;
+    out.write(svg.as_bytes())?;
     if args.json {
-        super::output::print_json(&report)?;
+        output::print_json(&report)
     } else {
-        println!(
-            "law of Y for g = cos θ + sin⁴ θ, uniform p on [0, 2]; {} candidate sets per M, {BINS} bins",
-            args.trials
-        );
-        println!(
-            "RB: Rao–Blackwellised law Σ w/Σw; reservoir, CDF: histograms of the Y they select"
-        );
-        println!(
-            "{:>5} {:>14} {:>18} {:>13}",
-            "M", "TV(RB, g/∫g)", "TV(reservoir, RB)", "TV(CDF, RB)"
-        );
-        for row in &report.rows {
-            println!(
-                "{:>5} {:>14.4} {:>18.4} {:>13.4}",
-                row.candidates,
-                row.tv_to_target,
-                row.tv_reservoir_to_reference,
-                row.tv_cdf_to_reference
-            );
-        }
-        println!(
-            "TV(p, g/∫g) = {:.4}; figure written to {}",
-            report.tv_source_to_target,
-            args.out.display()
-        );
+        Channel::beside(&[&out]).print(|text| print_table(&report, &out, text))
     }
-    Ok(())
+}
+
+/// The distances, one row per M, and where the figure went.
+fn print_table(report: &Report, out: &Target, text: &mut impl Write) -> io::Result<()> {
+    writeln!(
+        text,
+        "law of Y for g = cos θ + sin⁴ θ, uniform p on [0, 2]; {} candidate sets per M, {BINS} bins",
+        report.sets
+    )?;
+    writeln!(
+        text,
+        "RB: Rao–Blackwellised law Σ w/Σw; reservoir, CDF: histograms of the Y they select"
+    )?;
+    writeln!(
+        text,
+        "{:>5} {:>14} {:>18} {:>13}",
+        "M", "TV(RB, g/∫g)", "TV(reservoir, RB)", "TV(CDF, RB)"
+    )?;
+    for row in &report.rows {
+        writeln!(
+            text,
+            "{:>5} {:>14.4} {:>18.4} {:>13.4}",
+            row.candidates,
+            row.tv_to_target,
+            row.tv_reservoir_to_reference,
+            row.tv_cdf_to_reference
+        )?;
+    }
+    writeln!(
+        text,
+        "TV(p, g/∫g) = {:.4}; figure written to {}",
+        report.tv_source_to_target,
+        out.place()
+    )
 }
 
 /// The SVG: for each M, the Rao–Blackwellised density of Y as a line and
 /// the reservoir's histogram of the selected Y as dots; the target density
 /// and the source.
-fn plot(report: &Report) -> Result<String, String> {
+fn plot(report: &Report) -> Result<String, CliError> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (800, 500)).into_drawing_area();
-        let error = |e: &dyn std::fmt::Display| format!("drawing the figure: {e}");
+        let error =
+            |e: &dyn std::fmt::Display| CliError::failed(format!("drawing the figure: {e}"));
         root.fill(&WHITE).map_err(|e| error(&e))?;
         let top = report
             .rows

@@ -6,8 +6,11 @@
 mod args;
 mod book;
 mod compare;
+mod error;
 mod figure;
+mod image;
 mod output;
+mod progress;
 mod render;
 mod tune;
 
@@ -51,11 +54,12 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        // Every failure left is one of the flags' (an unwritable --out, a
-        // count too large): a usage error, status 2 like clap's own.
-        Err(message) => {
-            eprintln!("error: {message}");
-            ExitCode::from(2)
+        // One line, and the status of its kind: 2 for a flag's value that
+        // cannot work (like clap's own), 1 for an output that could not be
+        // written or made.
+        Err(err) => {
+            eprintln!("error: {err}");
+            ExitCode::from(err.status())
         }
     }
 }

@@ -1,9 +1,9 @@
 //! `ris tune`: measure the speed–accuracy trade and recommend M and K.
 
+use std::io::{self, Write};
 use std::path::PathBuf;
 use std::time::Duration;
 
-use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
 use ris::problems::book::Book;
 use ris::problems::cos_sin4::CosSin4;
@@ -11,6 +11,10 @@ use ris::tune::{Interval, TuneOptions, TuneReport, WallClock, tune};
 use ris_cli::costly::WithIntegrandCost;
 use ris_cli::lighting::{Scene, ShadingPoint};
 use serde::Serialize;
+
+use crate::error::CliError;
+use crate::output::{self, Channel, Target};
+use crate::progress;
 
 /// The problems `ris tune` knows.
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -44,7 +48,8 @@ pub struct Args {
     /// The seed of every measurement.
     #[arg(long, default_value = "1", value_parser = super::args::seed, allow_negative_numbers = true)]
     seed: u64,
-    /// Write an SVG of efficiency against M, one curve per K.
+    /// Write an SVG of efficiency against M, one curve per K; `-` for
+    /// standard output (the table then goes to standard error).
     #[arg(long)]
     plot: Option<PathBuf>,
     /// Print one JSON object instead of the table.
@@ -136,10 +141,13 @@ fn ends(i: &Interval, scale: f64) -> [f64; 2] {
 }
 
 /// Runs the tuner and prints its table and recommendation.
-pub fn run(args: &Args) -> Result<(), String> {
+pub fn run(args: &Args) -> Result<(), CliError> {
+    let plot_to = args.plot.as_deref().map(|path| Target::new("--plot", path));
+    let targets: Vec<&Target> = plot_to.iter().collect();
+    output::json_alone(args.json, &targets)?;
     // Check the plot path before spending the budget.
-    if let Some(path) = &args.plot {
-        super::output::check_writable(path)?;
+    if let Some(target) = &plot_to {
+        target.check()?;
     }
     let options = TuneOptions {
         budget: args.budget,
@@ -147,11 +155,11 @@ pub fn run(args: &Args) -> Result<(), String> {
         seed: args.seed,
         ..TuneOptions::default()
     };
-    let bar = ProgressBar::new(1);
-    bar.set_style(
-        ProgressStyle::with_template("tuning {bar:40} {pos}/{len} grid points, {elapsed}")
-            .map_err(|e| e.to_string())?,
-    );
+    let bar = progress::bar(
+        args.json,
+        1,
+        "tuning {wide_bar} {pos}/{len} grid points, {elapsed}",
+    )?;
     let progress = |done: usize, of: usize| {
         bar.set_length(of as u64);
         bar.set_position(done as u64);
@@ -192,16 +200,15 @@ pub fn run(args: &Args) -> Result<(), String> {
         }
     };
     bar.finish_and_clear();
-    let report = report.map_err(|e| e.to_string())?;
-    if let Some(path) = &args.plot {
-        super::output::write_whole(path, plot(&report, name)?.as_bytes())?;
+    let report = report?;
+    if let Some(target) = &plot_to {
+        target.write(plot(&report, name)?.as_bytes())?;
     }
     if args.json {
-        super::output::print_json(&json(&report, name))?;
+        output::print_json(&json(&report, name))
     } else {
-        print_table(&report, name, args);
+        Channel::beside(&targets).print(|out| print_table(&report, name, args, out))
     }
-    Ok(())
 }
 
 fn json(r: &TuneReport, name: &'static str) -> Report {
@@ -252,7 +259,7 @@ fn json(r: &TuneReport, name: &'static str) -> Report {
     }
 }
 
-fn print_table(r: &TuneReport, name: &str, args: &Args) {
+fn print_table(r: &TuneReport, name: &str, args: &Args, out: &mut impl Write) -> io::Result<()> {
     let ns = |i: &Interval| {
         format!(
             "{:.1} [{:.1}, {:.1}]",
@@ -261,21 +268,25 @@ fn print_table(r: &TuneReport, name: &str, args: &Args) {
             i.high * 1e9
         )
     };
-    println!(
+    writeln!(
+        out,
         "problem {name}, integrand cost +{} ns, budget {:?}",
         args.integrand_cost_ns, args.budget
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "T_X = {} ns per candidate, T_Y = {} ns per integrand (95% intervals)",
         ns(&r.draw_seconds),
         ns(&r.integrand_seconds)
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "{:>5} {:>3} {:>26} {:>14} {:>14} {:>30}",
         "M", "K", "variance [95%]", "ns/estimate", "model ns", "efficiency 1/(σ²t) [95%]"
-    );
+    )?;
     for row in &r.rows {
-        println!(
+        writeln!(
+            out,
             "{:>5} {:>3} {:>26} {:>14.1} {:>14.1} {:>30}",
             row.candidates,
             row.draws,
@@ -289,38 +300,44 @@ fn print_table(r: &TuneReport, name: &str, args: &Args) {
                 "{:.3e} [{:.3e}, {:.3e}]",
                 row.efficiency.value, row.efficiency.low, row.efficiency.high
             ),
-        );
+        )?;
     }
     let best = r.best_row();
     let e = &r.efficiency_vs_is;
     if best.candidates == 1 && best.draws == 1 {
-        println!("RIS does not pay here: use M = 1, K = 1 (plain importance sampling).");
+        writeln!(
+            out,
+            "RIS does not pay here: use M = 1, K = 1 (plain importance sampling)."
+        )?;
     } else {
-        println!(
+        writeln!(
+            out,
             "Use M = {}, K = {}: {:.2}× [{:.2}, {:.2}] the efficiency of importance sampling (M = K = 1).",
             best.candidates, best.draws, e.value, e.low, e.high
-        );
+        )?;
     }
     let n = &r.estimates_needed_interval;
     let t = &r.predicted_seconds;
-    println!(
+    writeln!(
+        out,
         "For a standard error of {:e}: N = {} [{}, {}] estimates, about {:.2} [{:.2}, {:.2}] s on one thread.",
         r.target_error, r.estimates_needed, n.low, n.high, t.value, t.low, t.high
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "The model t = c + M·T_X + K·(T_Y + T_S) + K·(H_M−1)·T_A + M·[K>1]·T_M (fitted, ns: c = {}, T_S = {}, T_A = {}, T_M = {}) is within {:.0}% of the measured t over the grid.",
         ns(&r.overhead_seconds),
         ns(&r.slot_seconds),
         ns(&r.acceptance_seconds),
         ns(&r.multi_seconds),
         r.model_error * 100.0
-    );
+    )
 }
 
 /// The SVG: efficiency against M (log scale), one curve per K, and the
 /// importance-sampling level.
-fn plot(r: &TuneReport, name: &str) -> Result<String, String> {
-    let error = |e: &dyn std::fmt::Display| format!("drawing the plot: {e}");
+fn plot(r: &TuneReport, name: &str) -> Result<String, CliError> {
+    let error = |e: &dyn std::fmt::Display| CliError::failed(format!("drawing the plot: {e}"));
     let is = r
         .rows
         .iter()

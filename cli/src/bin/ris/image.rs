@@ -1,0 +1,132 @@
+//! The PNG files of `ris render`: 8-bit tone-mapped images, and 16-bit
+//! linear references that a later run reads back.
+
+use std::fs::File;
+use std::path::Path;
+
+use ris_cli::lighting::{Image, luminance};
+
+use crate::error::CliError;
+
+/// The exposure that maps an image's mean luminance to mid-grey.
+pub fn exposure_of(image: &Image) -> f64 {
+    let mean =
+        image.pixels.iter().map(|&p| luminance(p)).sum::<f64>() / image.pixels.len().max(1) as f64;
+    if mean > 0.0 { 0.5 / mean } else { 1.0 }
+}
+
+/// 8-bit sRGB-ish PNG: Reinhard tone mapping of the exposed radiance.
+pub fn encode_8bit(image: &Image, exposure: f64) -> Result<Vec<u8>, CliError> {
+    let data: Vec<u8> = image
+        .pixels
+        .iter()
+        .flat_map(|p| {
+            p.map(|c| {
+                let v = c * exposure;
+                ((v / (1.0 + v)).max(0.0).powf(1.0 / 2.2) * 255.0 + 0.5) as u8
+            })
+        })
+        .collect();
+    encode(image.width, image.height, png::BitDepth::Eight, &data, None)
+}
+
+/// 16-bit linear PNG with its scale and its scene in text chunks: a
+/// reference that can be read back to 1/65535 of its brightest pixel.
+pub fn encode_16bit(image: &Image, scene: &str) -> Result<Vec<u8>, CliError> {
+    let top = image
+        .pixels
+        .iter()
+        .flat_map(|p| p.iter().copied())
+        .fold(0.0f64, f64::max)
+        .max(1e-300);
+    let data: Vec<u8> = image
+        .pixels
+        .iter()
+        .flat_map(|p| p.map(|c| ((c / top).clamp(0.0, 1.0) * 65535.0).round() as u16))
+        .flat_map(u16::to_be_bytes)
+        .collect();
+    encode(
+        image.width,
+        image.height,
+        png::BitDepth::Sixteen,
+        &data,
+        Some((top, scene)),
+    )
+}
+
+fn encode(
+    width: usize,
+    height: usize,
+    depth: png::BitDepth,
+    data: &[u8],
+    reference: Option<(f64, &str)>,
+) -> Result<Vec<u8>, CliError> {
+    let error = |e: png::EncodingError| CliError::failed(format!("encoding the PNG: {e}"));
+    let mut bytes = Vec::new();
+    {
+        let mut encoder = png::Encoder::new(&mut bytes, width as u32, height as u32);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(depth);
+        if let Some((top, scene)) = reference {
+            encoder
+                .add_text_chunk("ris-scale".into(), format!("{top:e}"))
+                .map_err(error)?;
+            encoder
+                .add_text_chunk("ris-scene".into(), scene.into())
+                .map_err(error)?;
+        }
+        let mut writer = encoder.write_header().map_err(error)?;
+        writer.write_image_data(data).map_err(error)?;
+    }
+    Ok(bytes)
+}
+
+/// A reference and the scene it was made for. A file that is not one is
+/// the flag's fault: a usage error.
+pub fn decode_16bit(path: &Path) -> Result<(Image, String), CliError> {
+    let error =
+        |e: &dyn std::fmt::Display| CliError::usage(format!("--reference {}: {e}", path.display()));
+    let file = File::open(path).map_err(|e| error(&e))?;
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .map_err(|e| error(&e))?;
+    let top: f64 = reader
+        .info()
+        .uncompressed_latin1_text
+        .iter()
+        .find(|t| t.keyword == "ris-scale")
+        .and_then(|t| t.text.parse().ok())
+        .ok_or_else(|| error(&"not a reference written by ris render"))?;
+    let scene = reader
+        .info()
+        .uncompressed_latin1_text
+        .iter()
+        .find(|t| t.keyword == "ris-scene")
+        .map(|t| t.text.clone())
+        .ok_or_else(|| error(&"a reference without its scene: delete it to render it anew"))?;
+    let (width, height) = (reader.info().width as usize, reader.info().height as usize);
+    let mut data = vec![
+        0;
+        reader
+            .output_buffer_size()
+            .ok_or_else(|| error(&"too large"))?
+    ];
+    reader.next_frame(&mut data).map_err(|e| error(&e))?;
+    let pixels = data
+        .chunks_exact(6)
+        .map(|px| {
+            let c =
+                |i: usize| u16::from_be_bytes([px[2 * i], px[2 * i + 1]]) as f64 / 65535.0 * top;
+            [c(0), c(1), c(2)]
+        })
+        .collect();
+    Ok((
+        Image {
+            width,
+            height,
+            pixels,
+            shadow_rays: 0,
+        },
+        scene,
+    ))
+}

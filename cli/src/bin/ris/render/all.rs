@@ -1,0 +1,280 @@
+//! `ris render --method all`: every method at equal time and at equal
+//! shadow-ray count, against the exact reference.
+
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+
+use indicatif::ProgressBar;
+use ris_cli::lighting::{Image, Method, Scene};
+use serde::Serialize;
+
+use super::{Args, MethodName, label, timed};
+use crate::error::CliError;
+use crate::image::{decode_16bit, encode_8bit, encode_16bit, exposure_of};
+use crate::output::{self, Channel, Target};
+
+/// One row of `--method all`: a method at one budget.
+#[derive(Debug, Serialize)]
+struct Row {
+    method: &'static str,
+    /// "time" or "rays": which budget the row is matched to.
+    equal: &'static str,
+    spp: usize,
+    seconds: f64,
+    shadow_rays: u64,
+    mse: f64,
+    relative_mse: f64,
+    mse_vs_is: f64,
+}
+
+/// The report of `--method all`.
+#[derive(Debug, Serialize)]
+struct Report {
+    lights: usize,
+    light_radius: f64,
+    rows: Vec<Row>,
+}
+
+/// Every method at equal time and at equal shadow-ray count against the
+/// reference, each image written beside `--out`.
+pub fn run_all(
+    scene: &Scene,
+    args: &Args,
+    out: &Target,
+    bar: &ProgressBar,
+) -> Result<(), CliError> {
+    let Some(out_path) = out.path() else {
+        return Err(CliError::usage(
+            "--out -: --method all writes several images beside --out; give it a file path",
+        ));
+    };
+    let image_at = |suffix: &str| Target::new("--out", &beside(out_path, suffix));
+    // Every image's path, checked before the long run.
+    let mut names = vec![
+        MethodName::Is,
+        MethodName::Ris,
+        MethodName::RisK,
+        MethodName::Reuse,
+    ];
+    // BSDF candidates never meet a point light.
+    if scene.has_area_lights() {
+        names.push(MethodName::Mis);
+    }
+    image_at("reference").check()?;
+    for &name in &names {
+        image_at(label(name, args.biased)).check()?;
+    }
+    let reference_to = args
+        .reference
+        .as_deref()
+        .map(|path| Target::new("--reference", path));
+    if let Some(target) = &reference_to {
+        if target.is_stdout() {
+            return Err(CliError::usage("--reference -: give it a file path"));
+        }
+        target.check()?;
+    }
+    let reference = reference(scene, args, reference_to.as_ref(), bar)?;
+    let exposure = exposure_of(&reference);
+    image_at("reference").write(&encode_8bit(&reference, exposure)?)?;
+    // Light sampling at --spp sets both budgets.
+    let (is_image, is_seconds) = timed(
+        scene,
+        Method::LightSampling,
+        args,
+        (args.spp, args.seed),
+        (bar, "is, the budgets"),
+    );
+    let rays_budget = is_image.shadow_rays;
+    let mut rows = Vec::new();
+    let mut push =
+        |name: MethodName, equal: &'static str, spp: usize, image: &Image, seconds: f64| {
+            let mse = image.mse(&reference);
+            rows.push((name, equal, spp, seconds, image.shadow_rays, mse));
+        };
+    for name in names {
+        let method = args.method(name);
+        let label = label(name, args.biased);
+        // Equal time: time one spp, then take as many as fit the budget.
+        let spp = if name == MethodName::Is {
+            args.spp
+        } else {
+            // The faster of two timings of one spp: the first may be slowed
+            // by cold caches.
+            let message = format!("{label}, timing 1 spp");
+            let one = (0..2)
+                .map(|i| {
+                    timed(
+                        scene,
+                        method,
+                        args,
+                        (1, args.seed ^ (1 + i)),
+                        (bar, &message),
+                    )
+                    .1
+                })
+                .fold(f64::INFINITY, f64::min);
+            ((is_seconds / one.max(1e-9)).round() as usize).max(1)
+        };
+        let (image, seconds) = if name == MethodName::Is {
+            (is_image.clone(), is_seconds)
+        } else {
+            let message = format!("{label}, equal time");
+            timed(
+                scene,
+                method,
+                args,
+                (spp, args.seed.wrapping_add(7)),
+                (bar, &message),
+            )
+        };
+        image_at(label).write(&encode_8bit(&image, exposure)?)?;
+        push(name, "time", spp, &image, seconds);
+        // Equal shadow rays: spp · K per pixel against light sampling's spp.
+        let per = match method {
+            Method::RisK { draws, .. } => draws,
+            _ => 1,
+        };
+        if args.spp.is_multiple_of(per) {
+            let spp = args.spp / per;
+            let message = format!("{label}, equal rays");
+            let (image, seconds) = timed(
+                scene,
+                method,
+                args,
+                (spp, args.seed.wrapping_add(11)),
+                (bar, &message),
+            );
+            debug_assert_eq!(image.shadow_rays, rays_budget);
+            push(name, "rays", spp, &image, seconds);
+        }
+    }
+    bar.finish_and_clear();
+    let is_mse = |equal: &str| {
+        rows.iter()
+            .find(|r| r.0 == MethodName::Is && r.1 == equal)
+            .map(|r| r.5)
+            .unwrap_or(f64::NAN)
+    };
+    let mean_square: f64 = reference
+        .pixels
+        .iter()
+        .map(|p| p.iter().map(|c| c * c).sum::<f64>())
+        .sum::<f64>()
+        / (3 * reference.pixels.len()) as f64;
+    let report = Report {
+        lights: args.lights,
+        light_radius: args.light_radius,
+        rows: rows
+            .iter()
+            .map(|&(name, equal, spp, seconds, shadow_rays, mse)| Row {
+                method: label(name, args.biased),
+                equal,
+                spp,
+                seconds,
+                shadow_rays,
+                mse,
+                relative_mse: mse / mean_square,
+                mse_vs_is: mse / is_mse(equal),
+            })
+            .collect(),
+    };
+    if args.json {
+        output::print_json(&report)
+    } else {
+        Channel::Stdout.print(|text| print_table(&report, scene, args, text))
+    }
+}
+
+fn print_table(
+    report: &Report,
+    scene: &Scene,
+    args: &Args,
+    out: &mut impl Write,
+) -> io::Result<()> {
+    let (kind, reference) = if scene.has_area_lights() {
+        (
+            format!("spherical lights of radius {}", args.light_radius),
+            "exact where unoccluded, 16x16 strata per penumbra",
+        )
+    } else {
+        ("point lights".to_string(), "every light at every pixel")
+    };
+    writeln!(
+        out,
+        "{} {kind}, {}x{}, +{} ns per shadow ray; reference: {reference}; light sampling at {} spp sets the budgets",
+        args.lights, args.size.0, args.size.1, args.shadow_ray_ns, args.spp
+    )?;
+    writeln!(
+        out,
+        "{:<13} {:>5} {:>5} {:>9} {:>12} {:>11} {:>9}",
+        "method", "equal", "spp", "seconds", "shadow rays", "MSE", "MSE/IS"
+    )?;
+    for r in &report.rows {
+        writeln!(
+            out,
+            "{:<13} {:>5} {:>5} {:>9.3} {:>12} {:>11.4e} {:>9.3}",
+            r.method, r.equal, r.spp, r.seconds, r.shadow_rays, r.mse, r.mse_vs_is
+        )?;
+    }
+    Ok(())
+}
+
+/// `out.png` → `out-<suffix>.png`.
+fn beside(out: &Path, suffix: &str) -> PathBuf {
+    let stem = out
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    out.with_file_name(format!("{stem}-{suffix}.png"))
+}
+
+/// The exact reference, loaded from `--reference` when it exists there,
+/// else rendered (and written there).
+fn reference(
+    scene: &Scene,
+    args: &Args,
+    target: Option<&Target>,
+    bar: &ProgressBar,
+) -> Result<Image, CliError> {
+    let (w, h) = args.size;
+    if let Some(path) = target.and_then(Target::path)
+        && path.exists()
+    {
+        let (image, made_for) = decode_16bit(path)?;
+        if (image.width, image.height) != (w, h) {
+            return Err(CliError::usage(format!(
+                "--reference {}: its size differs from --size",
+                path.display()
+            )));
+        }
+        if made_for != scene_key(args) {
+            return Err(CliError::usage(format!(
+                "--reference {}: made for another scene ({made_for}), not {}",
+                path.display(),
+                scene_key(args)
+            )));
+        }
+        return Ok(image);
+    }
+    bar.reset();
+    bar.set_message("the reference");
+    let progress = |rows: u64, total: u64| {
+        bar.set_length(total);
+        bar.inc(rows);
+    };
+    let image = scene.reference_with_progress(w, h, &progress);
+    if let Some(target) = target {
+        target.write(&encode_16bit(&image, &scene_key(args))?)?;
+    }
+    Ok(image)
+}
+
+/// What a reference depends on besides its size: the lights' number,
+/// radius and placement.
+fn scene_key(args: &Args) -> String {
+    format!(
+        "lights={} light-radius={} seed={}",
+        args.lights, args.light_radius, args.seed
+    )
+}

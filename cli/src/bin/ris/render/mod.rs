@@ -1,0 +1,279 @@
+//! `ris render`: direct lighting from many lights, RIS against light
+//! sampling at equal time and at equal shadow-ray count.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use indicatif::ProgressBar;
+use ris_cli::lighting::{Image, Method, Scene};
+use serde::Serialize;
+
+use crate::error::CliError;
+use crate::image::{encode_8bit, exposure_of};
+use crate::output::{self, Channel, Target};
+use crate::progress;
+
+mod all;
+
+/// The methods `ris render` knows.
+#[derive(Debug, Clone, Copy, PartialEq, clap::ValueEnum)]
+enum MethodName {
+    /// Light sampling: one light ∝ power, one shadow ray.
+    Is,
+    /// RIS over M candidate lights, one shadow ray.
+    Ris,
+    /// RIS with K draws, K shadow rays.
+    RisK,
+    /// RIS then spatial reuse over neighbouring pixels.
+    Reuse,
+    /// RIS over light and BSDF candidates, balance heuristic (spherical
+    /// lights: --light-radius).
+    Mis,
+    /// Every method, at equal time and at equal shadow-ray count.
+    All,
+}
+
+/// Flags of `ris render`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// L, the number of lights.
+    #[arg(long, default_value = "1000", value_parser = super::args::positive, allow_negative_numbers = true)]
+    lights: usize,
+    /// Make every light a sphere of this radius (0 to 0.25; 0 for point
+    /// lights), so that BSDF candidates can hit them; at most 64 lights.
+    #[arg(long, default_value = "0", value_parser = light_radius, allow_negative_numbers = true)]
+    light_radius: f64,
+    /// The estimator, or `all` to compare them.
+    #[arg(long, value_enum, default_value = "ris")]
+    method: MethodName,
+    /// M, candidate lights per estimate.
+    #[arg(long, default_value = "32", value_parser = super::args::positive, allow_negative_numbers = true)]
+    m: usize,
+    /// BSDF candidates per estimate for `mis`, beside the --m light
+    /// candidates.
+    #[arg(long, default_value = "8", value_parser = super::args::positive, allow_negative_numbers = true)]
+    bsdf_m: usize,
+    /// K, draws per candidate set for `ris-k`: 1, 2, 4 or 8.
+    #[arg(long, default_value = "4", value_parser = draws, allow_negative_numbers = true)]
+    draws: usize,
+    /// Estimates per pixel (for `all`: light sampling's, which sets the
+    /// time and shadow-ray budgets).
+    #[arg(long, default_value = "64", value_parser = super::args::positive, allow_negative_numbers = true)]
+    spp: usize,
+    /// Neighbours merged per pixel by `reuse`.
+    #[arg(long, default_value = "5", value_parser = super::args::positive, allow_negative_numbers = true)]
+    neighbours: usize,
+    /// The reuse radius in pixels.
+    #[arg(long, default_value = "10")]
+    radius: f64,
+    /// Normalise reuse by 1/ΣM (biased) instead of 1/Z.
+    #[arg(long)]
+    biased: bool,
+    /// Extra busy work per shadow ray, in nanoseconds: a stand-in for
+    /// tracing against real geometry (the scene's five spheres cost little).
+    #[arg(long, default_value = "0", value_parser = nanoseconds, allow_negative_numbers = true)]
+    shadow_ray_ns: f64,
+    /// The image size, as WIDTHxHEIGHT.
+    #[arg(long, default_value = "256x256", value_parser = size)]
+    size: (usize, usize),
+    /// The seed of the lights' placement and of the estimates.
+    #[arg(long, default_value = "1", value_parser = super::args::seed, allow_negative_numbers = true)]
+    seed: u64,
+    /// Where to write the PNG, `-` for standard output (the table then
+    /// goes to standard error); for `all`, a file path: the equal-time
+    /// images and the tone-mapped reference go beside it, suffixed with the
+    /// method.
+    #[arg(long, default_value = "out.png")]
+    out: PathBuf,
+    /// A reference image made by an earlier `--method all` (16-bit PNG
+    /// with its scale); rendered and written there when it does not exist.
+    #[arg(long)]
+    reference: Option<PathBuf>,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    json: bool,
+}
+
+fn nanoseconds(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(x) if x >= 0.0 && x.is_finite() => Ok(x),
+        _ => Err("must be a number of nanoseconds, 0 or more".into()),
+    }
+}
+
+fn light_radius(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(r) if (0.0..=MAX_LIGHT_RADIUS).contains(&r) => Ok(r),
+        _ => Err(format!("must be a radius from 0 to {MAX_LIGHT_RADIUS}")),
+    }
+}
+
+/// The largest --light-radius: lights stand at least 0.3 above the ground.
+const MAX_LIGHT_RADIUS: f64 = 0.25;
+/// The most spherical lights: they are intersected one by one.
+const MAX_AREA_LIGHTS: usize = 64;
+
+fn draws(text: &str) -> Result<usize, String> {
+    match text.trim().parse::<usize>() {
+        Ok(k @ (1 | 2 | 4 | 8)) => Ok(k),
+        _ => Err("must be 1, 2, 4 or 8".into()),
+    }
+}
+
+fn size(text: &str) -> Result<(usize, usize), String> {
+    let parse = |s: &str| {
+        s.trim()
+            .parse::<usize>()
+            .ok()
+            .filter(|&n| (1..=8192).contains(&n))
+    };
+    match text.split_once(['x', 'X']) {
+        Some((w, h)) => match (parse(w), parse(h)) {
+            (Some(w), Some(h)) => Ok((w, h)),
+            _ => Err("each side must be 1 to 8192 pixels".into()),
+        },
+        None => Err("must be WIDTHxHEIGHT, such as 256x256".into()),
+    }
+}
+
+/// The report of one method's render.
+#[derive(Debug, Serialize)]
+struct Single {
+    method: &'static str,
+    lights: usize,
+    light_radius: f64,
+    width: usize,
+    height: usize,
+    spp: usize,
+    seconds: f64,
+    shadow_rays: u64,
+    /// Where the PNG went: its path, or `-` for standard output.
+    out: String,
+}
+
+impl Args {
+    fn method(&self, name: MethodName) -> Method {
+        match name {
+            MethodName::Is => Method::LightSampling,
+            MethodName::Ris => Method::Ris { candidates: self.m },
+            MethodName::RisK => Method::RisK {
+                candidates: self.m,
+                draws: self.draws,
+            },
+            MethodName::Mis => Method::Mis {
+                light_candidates: self.m,
+                bsdf_candidates: self.bsdf_m,
+                weights: ris::MisWeights::Balance,
+            },
+            MethodName::Reuse | MethodName::All => Method::Reuse {
+                candidates: self.m,
+                neighbours: self.neighbours,
+                radius: self.radius,
+                cap: 20 * self.m as u64,
+                biased: self.biased,
+            },
+        }
+    }
+}
+
+fn label(name: MethodName, biased: bool) -> &'static str {
+    match (name, biased) {
+        (MethodName::Is, _) => "is",
+        (MethodName::Ris, _) => "ris",
+        (MethodName::RisK, _) => "ris-k",
+        (MethodName::Mis, _) => "mis",
+        (MethodName::Reuse | MethodName::All, false) => "reuse",
+        (MethodName::Reuse | MethodName::All, true) => "reuse-biased",
+    }
+}
+
+/// Renders and times one image, its rows counted on `bar` under `message`.
+fn timed(
+    scene: &Scene,
+    method: Method,
+    args: &Args,
+    (spp, seed): (usize, u64),
+    (bar, message): (&ProgressBar, &str),
+) -> (Image, f64) {
+    bar.reset();
+    bar.set_message(message.to_string());
+    let progress = |rows: u64, total: u64| {
+        bar.set_length(total);
+        bar.inc(rows);
+    };
+    let start = Instant::now();
+    let image = scene.render_with_progress(method, args.size, spp, seed, &progress);
+    (image, start.elapsed().as_secs_f64())
+}
+
+/// Runs the command.
+pub fn run(args: &Args) -> Result<(), CliError> {
+    if !(args.radius >= 0.0 && args.radius.is_finite()) {
+        return Err(CliError::usage(
+            "--radius must be a number of pixels, 0 or more",
+        ));
+    }
+    if args.light_radius > 0.0 && args.lights > MAX_AREA_LIGHTS {
+        return Err(CliError::usage(format!(
+            "--light-radius needs --lights {MAX_AREA_LIGHTS} or fewer: spherical lights are intersected one by one"
+        )));
+    }
+    let out = Target::new("--out", &args.out);
+    output::json_alone(args.json, &[&out])?;
+    let scene = Scene::new(args.lights, args.seed)
+        .with_light_radius(args.light_radius)
+        .with_shadow_ray_cost(args.shadow_ray_ns);
+    let bar = progress::bar(
+        args.json,
+        0,
+        "{msg:<19} {wide_bar} {pos}/{len} rows, {elapsed}",
+    )?;
+    let result = if args.method == MethodName::All {
+        all::run_all(&scene, args, &out, &bar)
+    } else {
+        run_one(&scene, args, &out, &bar)
+    };
+    bar.finish_and_clear();
+    result
+}
+
+/// One method's image, written to `--out`.
+fn run_one(scene: &Scene, args: &Args, out: &Target, bar: &ProgressBar) -> Result<(), CliError> {
+    out.check()?;
+    let name = label(args.method, args.biased);
+    let (image, seconds) = timed(
+        scene,
+        args.method(args.method),
+        args,
+        (args.spp, args.seed),
+        (bar, name),
+    );
+    bar.finish_and_clear();
+    out.write(&encode_8bit(&image, exposure_of(&image))?)?;
+    let report = Single {
+        method: name,
+        lights: args.lights,
+        light_radius: args.light_radius,
+        width: image.width,
+        height: image.height,
+        spp: args.spp,
+        seconds,
+        shadow_rays: image.shadow_rays,
+        out: out.to_string(),
+    };
+    if args.json {
+        return output::print_json(&report);
+    }
+    Channel::beside(&[out]).print(|text| {
+        writeln!(
+            text,
+            "{}: {} spp, {:.3} s, {} shadow rays, written to {}",
+            report.method,
+            report.spp,
+            report.seconds,
+            report.shadow_rays,
+            out.place()
+        )
+    })
+}
