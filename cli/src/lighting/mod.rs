@@ -9,15 +9,17 @@
 //! - [`ShadingPoint`]: one pixel's lighting as a [`Problem`](ris::Problem)
 //!   and as [`Sources`](ris::Sources), for the tuner and the estimators.
 
+mod image;
 mod light;
 mod point;
 mod render;
 mod scene;
 
+pub use image::Image;
 pub use light::{Light, LightPoint};
 pub use point::ShadingPoint;
 pub use render::Method;
-pub use scene::{Image, Scene, Sphere};
+pub use scene::{Scene, Sphere};
 
 /// How a render reports its progress: `progress(rows, total)` each time
 /// `rows` more rows of pixels are done, of `total` in the whole render (a

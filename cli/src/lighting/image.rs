@@ -1,0 +1,123 @@
+//! An image of the scene: its pixels, the parallel per-row loop that
+//! fills one, and the exact reference.
+
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rayon::prelude::*;
+
+use super::{Progress, Scene, Vec3};
+
+/// A rendered image: linear RGB per pixel, row by row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Image {
+    /// Its width in pixels.
+    pub width: usize,
+    /// Its height in pixels.
+    pub height: usize,
+    /// Linear RGB radiance, row-major.
+    pub pixels: Vec<Vec3>,
+    /// Shadow rays traced.
+    pub shadow_rays: u64,
+}
+
+impl Image {
+    /// The mean squared error against `reference`, over pixels and
+    /// channels.
+    ///
+    /// # Panics
+    ///
+    /// When the sizes differ.
+    pub fn mse(&self, reference: &Image) -> f64 {
+        assert_eq!(self.pixels.len(), reference.pixels.len(), "same size");
+        let sum: f64 = self
+            .pixels
+            .iter()
+            .zip(&reference.pixels)
+            .map(|(a, b)| (0..3).map(|c| (a[c] - b[c]).powi(2)).sum::<f64>())
+            .sum();
+        sum / (3 * self.pixels.len()) as f64
+    }
+}
+
+/// Strata per side of a partially occluded spherical light in
+/// [`Scene::reference`].
+const REFERENCE_STRATA: usize = 16;
+/// The seed of the reference's jitter, apart from any render's.
+const REFERENCE_SEED: u64 = 0x7265_6665_7265_6e63;
+
+impl Scene {
+    /// The reference image: [`direct_light`](Self::direct_light) at every
+    /// pixel, with 16 × 16 strata per partially occluded spherical light;
+    /// exact for point lights.
+    pub fn reference(&self, width: usize, height: usize) -> Image {
+        self.reference_with_progress(width, height, &|_, _| {})
+    }
+
+    /// [`reference`](Self::reference), telling `progress` of each finished
+    /// row; the same image.
+    pub fn reference_with_progress(
+        &self,
+        width: usize,
+        height: usize,
+        progress: Progress<'_>,
+    ) -> Image {
+        self.reference_with_strata(width, height, REFERENCE_STRATA, progress)
+    }
+
+    /// The reference image with `strata × strata` cells per partially
+    /// occluded spherical light, its jitter from a stream apart from any
+    /// render's.
+    pub fn reference_with_strata(
+        &self,
+        width: usize,
+        height: usize,
+        strata: usize,
+        progress: Progress<'_>,
+    ) -> Image {
+        self.per_pixel((width, height), REFERENCE_SEED, progress, |x, rays, rng| {
+            self.direct_light(x, strata, rays, rng)
+        })
+    }
+
+    /// `shade(x, rays, rng)` at every pixel's shading point (black where
+    /// the ground is not seen), in parallel over rows, row `py` drawing
+    /// from stream `py` of `seed`, with the shadow rays summed; `progress`
+    /// hears of each row as it ends.
+    pub(super) fn per_pixel<F>(
+        &self,
+        (width, height): (usize, usize),
+        seed: u64,
+        progress: Progress<'_>,
+        shade: F,
+    ) -> Image
+    where
+        F: Fn(Vec3, &mut u64, &mut Xoshiro256PlusPlus) -> Vec3 + Sync,
+    {
+        let rows: Vec<(Vec<Vec3>, u64)> = ris::batch::streams(seed, height)
+            .into_par_iter()
+            .enumerate()
+            .map(|(py, mut rng)| {
+                let mut rays = 0;
+                let row = (0..width)
+                    .map(|px| match self.shading_point(px, py, width, height) {
+                        Some(x) => shade(x, &mut rays, &mut rng),
+                        None => [0.0; 3],
+                    })
+                    .collect();
+                progress(1, height as u64);
+                (row, rays)
+            })
+            .collect();
+        collect(rows, width, height)
+    }
+}
+
+/// Rows of pixels with their shadow rays, as one image.
+pub(super) fn collect(rows: Vec<(Vec<Vec3>, u64)>, width: usize, height: usize) -> Image {
+    let shadow_rays = rows.iter().map(|(_, r)| r).sum();
+    Image {
+        width,
+        height,
+        pixels: rows.into_iter().flat_map(|(row, _)| row).collect(),
+        shadow_rays,
+    }
+}
