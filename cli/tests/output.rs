@@ -82,7 +82,7 @@ fn assert_still_dev_full() {
 /// with "No space left on device", status 1, and `/dev/full` stays the
 /// device (before, the figure said "written" and exited 0, and as root the
 /// rename replaced the device with a regular file). A report on standard
-/// output that fails is a write error too.
+/// output that fails is a write error too, and so is the help.
 #[test]
 fn dev_full_is_a_write_error() {
     for args in writers("/dev/full") {
@@ -95,6 +95,7 @@ fn dev_full_is_a_write_error() {
         &["book", "--n", "10"][..],
         &["book", "--n", "10", "--json"],
         &["figure", "--trials", "100", "--out", "-"],
+        &["--help"],
     ] {
         let out = ris()
             .args(args)

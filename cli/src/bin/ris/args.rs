@@ -5,7 +5,8 @@ use std::process::ExitCode;
 use clap::error::ErrorKind;
 
 /// Prints a clap error as one line (help and version as they are) and
-/// returns the exit status: 2 for a usage error, 0 for help or version.
+/// returns the exit status: 2 for a usage error, 0 for help or version (1
+/// when they cannot be written).
 pub fn report(err: clap::Error) -> ExitCode {
     match err.kind() {
         ErrorKind::DisplayHelp
@@ -17,7 +18,12 @@ pub fn report(err: clap::Error) -> ExitCode {
             } else {
                 0
             };
-            let _ = err.print();
+            // The help itself is output: a failure to print it is a write
+            // error, status 1.
+            if let Err(source) = err.print() {
+                eprintln!("error: writing standard output: {source}");
+                return ExitCode::from(1);
+            }
             ExitCode::from(code)
         }
         _ => {
