@@ -4,6 +4,7 @@
 
 #![cfg(target_os = "linux")]
 
+use std::io::Write;
 use std::process::{Command, Output};
 
 /// Runs that last long enough (a second or so) for the bar to be drawn,
@@ -48,18 +49,30 @@ fn with_out(args: &[&str], test: &str, i: usize) -> Vec<String> {
 
 /// Runs `ris args` on a pseudo-terminal (util-linux `script`), returning
 /// everything the terminal received, standard output and standard error
-/// alike, and the exit status.
-fn on_a_terminal(args: &[String]) -> Output {
+/// alike, and the exit status; `None`, said on standard error, where
+/// `script` is not installed.
+fn on_a_terminal(args: &[String]) -> Option<Output> {
     let mut line = shell_quote(env!("CARGO_BIN_EXE_ris"));
     for a in args {
         line.push(' ');
         line.push_str(&shell_quote(a));
     }
-    Command::new("script")
+    match Command::new("script")
         .args(["--quiet", "--return", "--command", &line, "/dev/null"])
         .env("TERM", "xterm")
         .output()
-        .expect("util-linux script runs")
+    {
+        Ok(out) => Some(out),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            // Past the harness's capture, so that the skip shows.
+            let _ = writeln!(
+                std::io::stderr(),
+                "skipped a terminal test: util-linux `script`, which makes the terminal, is not installed"
+            );
+            None
+        }
+        Err(e) => panic!("script: {e}"),
+    }
 }
 
 fn shell_quote(s: &str) -> String {
@@ -71,7 +84,9 @@ fn shell_quote(s: &str) -> String {
 fn long_runs_show_progress_on_a_terminal() {
     for (i, (args, phrase)) in RUNS.iter().enumerate() {
         let args = with_out(args, "terminal", i);
-        let out = on_a_terminal(&args);
+        let Some(out) = on_a_terminal(&args) else {
+            return;
+        };
         let seen = String::from_utf8_lossy(&out.stdout);
         assert!(out.status.success(), "{args:?}: {seen}");
         assert!(
@@ -88,7 +103,9 @@ fn json_runs_are_silent_on_a_terminal() {
     for (i, (args, phrase)) in RUNS.iter().enumerate() {
         let mut args = with_out(args, "json", i);
         args.push("--json".into());
-        let out = on_a_terminal(&args);
+        let Some(out) = on_a_terminal(&args) else {
+            return;
+        };
         let seen = String::from_utf8_lossy(&out.stdout);
         assert!(out.status.success(), "{args:?}: {seen}");
         assert!(!seen.contains(phrase), "{args:?}: a bar in {seen:?}");
