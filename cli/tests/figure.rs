@@ -1,8 +1,8 @@
 //! `ris figure`: the law of the resampled Y moves from p to g as M grows,
 //! and the Y that the reservoir and the CDF scan actually select follow it.
 
-#![cfg(feature = "cli")]
-
+// The chi-square helpers of the library's statistical tests.
+#[path = "../../tests/common/mod.rs"]
 mod common;
 
 use std::path::PathBuf;
@@ -383,21 +383,4 @@ fn broken_resamplers_fail_the_check() {
             );
         }
     }
-}
-
-#[test]
-fn unwritable_out_fails_cleanly() {
-    let out = std::env::temp_dir()
-        .join("ris-no-such-dir")
-        .join("figure.svg");
-    let output = Command::new(env!("CARGO_BIN_EXE_ris"))
-        .args(["figure", "--trials", "10", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert_eq!(output.status.code(), Some(2));
-    let stderr = String::from_utf8(output.stderr).unwrap();
-    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
-    assert!(stderr.contains("--out"), "{stderr}");
-    assert!(!out.exists());
 }

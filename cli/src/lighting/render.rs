@@ -3,8 +3,8 @@
 use rand::{Rng, RngExt};
 use rayon::prelude::*;
 
-use super::{Image, LightPoint, Scene, Vec3, add, scale};
-use crate::{MisWeights, MultiReservoir, Reservoir};
+use super::{Image, LightPoint, Progress, Scene, Vec3, add, scale};
+use ris::{MisWeights, MultiReservoir, Reservoir};
 
 /// How a pixel estimates its direct light.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -57,7 +57,7 @@ pub enum Method {
         biased: bool,
     },
     /// RIS over candidates from two sources, light sampling and BSDF
-    /// (cosine) sampling, as [`MisRis`](crate::MisRis) does: one shadow
+    /// (cosine) sampling, as [`MisRis`](ris::MisRis) does: one shadow
     /// ray. With the balance heuristic a candidate y weighs
     /// `g(y) / ((M_L/M) p_L(y) + (M_B/M) p_B(y))`; with constant weights
     /// `g(y) / p_s(y)` for its own source s. BSDF candidates that meet no
@@ -245,6 +245,23 @@ impl Scene {
         spp: usize,
         seed: u64,
     ) -> Image {
+        self.render_with_progress(method, (width, height), spp, seed, &|_, _| {})
+    }
+
+    /// [`render`](Self::render), telling `progress` of each finished row
+    /// (of each pass, for `Reuse`); the same image.
+    ///
+    /// # Panics
+    ///
+    /// As [`render`](Self::render).
+    pub fn render_with_progress(
+        &self,
+        method: Method,
+        (width, height): (usize, usize),
+        spp: usize,
+        seed: u64,
+        progress: Progress<'_>,
+    ) -> Image {
         if let Method::RisK { draws, .. } = method {
             assert!([1, 2, 4, 8].contains(&draws), "K must be 1, 2, 4 or 8");
         }
@@ -260,9 +277,9 @@ impl Scene {
             );
         }
         if let Method::Reuse { .. } = method {
-            return self.render_reuse(method, width, height, spp, seed);
+            return self.render_reuse(method, (width, height), spp, seed, progress);
         }
-        self.per_pixel(width, height, seed, |x, rays, rng| {
+        self.per_pixel((width, height), seed, progress, |x, rays, rng| {
             let mut sum = [0.0; 3];
             for _ in 0..spp {
                 sum = add(sum, self.estimate(x, method, rays, rng));
@@ -275,10 +292,10 @@ impl Scene {
     fn render_reuse(
         &self,
         method: Method,
-        width: usize,
-        height: usize,
+        (width, height): (usize, usize),
         spp: usize,
         seed: u64,
+        progress: Progress<'_>,
     ) -> Image {
         let Method::Reuse {
             candidates,
@@ -300,7 +317,7 @@ impl Scene {
             let pass_seed = seed.wrapping_add((pass as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
             // Pass 1: a reservoir per pixel; (sample, W, M) kept.
             let initial: Vec<Option<(LightPoint, f64, u64)>> =
-                crate::batch::streams(pass_seed, height)
+                ris::batch::streams(pass_seed, height)
                     .into_par_iter()
                     .enumerate()
                     .flat_map_iter(|(py, mut rng)| {
@@ -316,7 +333,7 @@ impl Scene {
                     })
                     .collect();
             // Pass 2: merge k neighbours, then shade with one shadow ray.
-            let rows: Vec<(Vec<Vec3>, u64)> = crate::batch::streams(pass_seed ^ 0x5eed, height)
+            let rows: Vec<(Vec<Vec3>, u64)> = ris::batch::streams(pass_seed ^ 0x5eed, height)
                 .into_par_iter()
                 .enumerate()
                 .map(|(py, mut rng)| {
@@ -377,6 +394,7 @@ impl Scene {
                             scale(self.unshadowed(x, &y), w)
                         })
                         .collect();
+                    progress(1, (height * spp) as u64);
                     (row, rays)
                 })
                 .collect();
