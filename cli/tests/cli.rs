@@ -228,7 +228,8 @@ fn bad_flags_give_one_line_and_status_2() {
 }
 
 /// `ris compare --json` prints one object with a row per method, M and K,
-/// each limit row at ratio 1 and every time positive; every row on weights
+/// each limit row at ratio 1 and every time positive; every end-to-end row
+/// of RIS has its ratio to RIS by CDF at its M and K; every row on weights
 /// in memory names the fastest CDF way at its M and K, which is one of the
 /// CDF ways, is measured at that M and K, and has ratio 1 to itself. (A
 /// timing run, but the test asserts only the report's shape, never a speed.)
@@ -281,9 +282,22 @@ fn compare_reports_every_method() {
             }
         }
     }
-    for (m, k) in [(8, 1), (100, 1), (100, 10), (10_000, 10)] {
-        for method in ["book-bare-loop", "ris-cdf", "ris-reservoir"] {
-            assert!(has(method, m, k), "{method} M={m} K={k}");
+    for m in [8, 32, 100, 10_000] {
+        for k in [1, 4, 10, 16] {
+            for method in ["book-bare-loop", "ris-cdf", "ris-reservoir"] {
+                assert!(has(method, m, k), "{method} M={m} K={k}");
+            }
+            // The end-to-end rows compare with RIS by CDF at the same M, K.
+            let versus = |method: &str| find(method, m, k).unwrap()["ratio_to_ris_cdf"].as_f64();
+            assert_eq!(versus("ris-cdf"), Some(1.0));
+            let ns = |method: &str| {
+                find(method, m, k).unwrap()["ns_per_candidate"]
+                    .as_f64()
+                    .unwrap()
+            };
+            let ratio = versus("ris-reservoir").expect("a ratio to ris-cdf");
+            // serde_json parses floats to within an ulp or so, not exactly.
+            assert!((ratio / (ns("ris-reservoir") / ns("ris-cdf")) - 1.0).abs() < 1e-12);
         }
     }
     for row in rows {

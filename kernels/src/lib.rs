@@ -23,14 +23,25 @@ use ris::{Estimator, MultiReservoir, Problem, Resampler, Reservoir, Ris, Workspa
 /// The candidate counts of the resampling comparison.
 pub const SIZES: [usize; 7] = [1, 8, 32, 128, 1024, 10_000, 1_000_000];
 
-/// The (M, K) pairs of the end-to-end comparison.
-pub const END_TO_END: [(usize, usize); 6] = [
+/// The (M, K) pairs of the end-to-end comparison: the candidate counts
+/// renderers use (8 to 100) and a large one, each with K = 1, 4, 10 and 16.
+pub const END_TO_END: [(usize, usize); 16] = [
     (8, 1),
+    (8, 4),
     (8, 10),
+    (8, 16),
+    (32, 1),
+    (32, 4),
+    (32, 10),
+    (32, 16),
     (100, 1),
+    (100, 4),
     (100, 10),
+    (100, 16),
     (10_000, 1),
+    (10_000, 4),
     (10_000, 10),
+    (10_000, 16),
 ];
 
 /// M uniform weights in [0, 1), fixed by M.

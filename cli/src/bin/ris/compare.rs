@@ -36,6 +36,9 @@ struct Row {
     /// K draws at the same M in this run, and this row's time over its.
     best_cdf: Option<String>,
     ratio_to_best_cdf: Option<f64>,
+    /// For end-to-end rows: this row's time over `ris-cdf`'s (RIS with
+    /// `Resampler::CdfScan`) at the same M and K in this run.
+    ratio_to_ris_cdf: Option<f64>,
 }
 
 #[derive(Debug, Serialize)]
@@ -170,11 +173,25 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             .min_by(|a, b| a.1.total_cmp(b.1))
             .map(|(c, &ns)| (c.method.clone(), ns))
     };
+    // RIS by CDF at each (M, K) of the end-to-end rows.
+    let ris_cdf = |case: &Case| {
+        if case.cdf_way.is_some() {
+            return None;
+        }
+        cases
+            .iter()
+            .zip(&medians)
+            .find(|(c, _)| {
+                c.method == "ris-cdf" && (c.candidates, c.draws) == (case.candidates, case.draws)
+            })
+            .map(|(_, &ns)| ns)
+    };
     let rows: Vec<Row> = cases
         .iter()
         .zip(&medians)
         .map(|(case, &ns)| {
             let best = best_cdf(case);
+            let by_cdf = ris_cdf(case);
             Row {
                 method: case.method.clone(),
                 candidates: case.candidates,
@@ -183,6 +200,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
                 ratio_to_limit: ns / medians[case.limit],
                 ratio_to_best_cdf: best.as_ref().map(|(_, b)| ns / b),
                 best_cdf: best.map(|(name, _)| name),
+                ratio_to_ris_cdf: by_cdf.map(|cdf| ns / cdf),
             }
         })
         .collect();
@@ -201,7 +219,7 @@ fn print_table(report: &Report, repeats: usize, out: &mut impl Write) -> io::Res
     )?;
     writeln!(
         out,
-        "ratio: to the limit (bare-sum, or book-bare-loop) at the same M; vs CDF: to the best CDF way at the same M and K (*)"
+        "ratio: to the limit (bare-sum, or book-bare-loop) at the same M; vs CDF: to the best CDF way at the same M and K (*), end to end to ris-cdf"
     )?;
     let mut last = (0, 0, "");
     for row in &report.rows {
@@ -225,7 +243,10 @@ fn print_table(report: &Report, repeats: usize, out: &mut impl Write) -> io::Res
         let versus = match (&row.best_cdf, row.ratio_to_best_cdf) {
             (Some(best), Some(r)) if *best == row.method => format!("{r:.2}*"),
             (Some(_), Some(r)) => format!("{r:.2} "),
-            _ => String::new(),
+            _ => match row.ratio_to_ris_cdf {
+                Some(r) if row.method != "book-bare-loop" => format!("{r:.2} "),
+                _ => String::new(),
+            },
         };
         writeln!(
             out,
