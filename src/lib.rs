@@ -83,3 +83,23 @@ pub use stratified::{Primaries, PrimarySample, PrimarySequence, StratifiedRis, V
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]
 struct ReadmeExamples;
+
+/// The code blocks of the pages under `docs/` that the README links, run
+/// as doctests like the README's.
+#[cfg(doctest)]
+mod docs_pages {
+    #[doc = include_str!("../docs/book.md")]
+    struct Book;
+    #[doc = include_str!("../docs/correctness.md")]
+    struct Correctness;
+    #[doc = include_str!("../docs/robustness.md")]
+    struct Robustness;
+    #[doc = include_str!("../docs/performance.md")]
+    struct Performance;
+    #[doc = include_str!("../docs/tradeoff.md")]
+    struct Tradeoff;
+    #[doc = include_str!("../docs/combining.md")]
+    struct Combining;
+    #[doc = include_str!("../docs/lighting.md")]
+    struct Lighting;
+}
