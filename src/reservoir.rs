@@ -581,6 +581,7 @@ pub(crate) fn probability(weight: f64, sum: &WeightSum) -> f64 {
 
 /// `W = Σw / (M · g)`, exact to a few ulps and finite whenever the true
 /// value is, however large Σw or small g; 0 when g is not positive.
+#[inline]
 pub(crate) fn contribution_weight(sum: &WeightSum, candidates: u64, target: f64) -> f64 {
     if !(target > 0.0) || target == f64::INFINITY || sum.scaled() == 0.0 {
         return 0.0;

@@ -85,13 +85,14 @@ pub(crate) fn slice_sum(weights: &[f64]) -> Option<(WeightSum, u64)> {
 #[inline]
 pub(crate) fn select_in_slice(weights: &[f64], total: f64, u: f64) -> usize {
     let mut chosen = 0;
-    select_sorted(weights, total, &[u], |_, i| chosen = i);
+    select_sorted(weights, total, (1, |_| u), |_, i| chosen = i);
     chosen
 }
 
-/// For each uniform `us[t] ∈ (0, 1]`, in ascending order, the index whose
-/// interval of [`slice_sum`]'s running sums holds `us[t] · Σ` (`total`
-/// that sum), reported as `chosen(t, index)` in the order of `t`.
+/// For each of `n` uniforms `u(t) ∈ (0, 1]`, `t < n`, in ascending order,
+/// the index whose interval of [`slice_sum`]'s running sums holds
+/// `u(t) · Σ` (`total` that sum), reported as `chosen(t, index)` in the
+/// order of `t`.
 ///
 /// An index is the first running sum `q` with `u · Σ ≤ q`, decided
 /// exactly. Inside a valid block, reached when `u · Σ` is at most the
@@ -105,13 +106,12 @@ pub(crate) fn select_in_slice(weights: &[f64], total: f64, u: f64) -> usize {
 pub(crate) fn select_sorted(
     weights: &[f64],
     total: f64,
-    us: &[f64],
+    (n, u): (usize, impl Fn(usize) -> f64),
     mut chosen: impl FnMut(usize, usize),
 ) {
-    debug_assert!(us.is_sorted());
-    // `beyond(t, q)`: us[t]·Σ > q exactly, so its index lies past q.
-    let beyond = |t: usize, q: f64| product_exceeds(total, us[t], q);
-    let n = us.len();
+    debug_assert!((1..n).all(|t| u(t - 1) <= u(t)));
+    // `beyond(t, q)`: u(t)·Σ > q exactly, so its index lies past q.
+    let beyond = |t: usize, q: f64| product_exceeds(total, u(t), q);
     let mut t = 0;
     let mut sum = WeightSum::ZERO;
     // Weight by weight, as `slice_sum` adds them: the first positive weight

@@ -189,12 +189,10 @@ impl<S> Draws<S> {
                 .sum::<usize>();
             sorted[rank] = key;
         }
-        let mut us = [0.0; 64];
-        for (u, key) in us.iter_mut().zip(&sorted[..k]) {
-            *u = ((key >> 6) + 1) as f64 * UNIT;
-        }
+        // The uniform of rank t, as `open_closed` makes it from its bits.
+        let u = |t: usize| ((sorted[t] >> 6) + 1) as f64 * UNIT;
         let mut built: Option<(usize, T)> = None;
-        select_sorted(weights, total, &us[..k], |t, index| {
+        select_sorted(weights, total, (k, u), |t, index| {
             let sample = match &built {
                 Some((i, sample)) if *i == index => sample.clone(),
                 _ => {
