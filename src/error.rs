@@ -60,16 +60,8 @@ impl WeightError {
     }
 }
 
-/// Whether `w` is a valid weight: finite and `>= 0`, `-0.0` included.
-#[inline]
-pub(crate) fn is_valid_weight(w: f64) -> bool {
-    // Adding +0.0 turns −0.0 into +0.0 and leaves everything else as it
-    // is; then the valid weights are exactly the bit patterns of +0.0 up
-    // to f64::MAX, below those of +inf, while NaN and the negatives (sign
-    // bit set) lie above. One integer compare, where two float compares
-    // are rewritten by the compiler into a longer class test.
-    (w + 0.0).to_bits() < f64::INFINITY.to_bits()
-}
+/// The weight check the reservoirs share, written once in `weight`.
+pub(crate) use crate::weight::is_valid_weight;
 
 impl fmt::Display for WeightError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -141,22 +133,6 @@ mod tests {
             WeightError::check(f64::INFINITY),
             Err(WeightError::Infinite)
         );
-    }
-
-    #[test]
-    fn is_valid_matches_check() {
-        for w in [
-            0.0,
-            -0.0,
-            1.0,
-            -1.0,
-            f64::NAN,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            5e-324,
-        ] {
-            assert_eq!(is_valid_weight(w), WeightError::check(w).is_ok(), "{w}");
-        }
     }
 
     #[test]

@@ -1,143 +1,11 @@
-//! The RIS estimator and what it asks of a problem.
+//! The estimator trait, and the buffers an estimate reuses.
 
 use rand::Rng;
 
-use crate::cdf::scan_below;
 use crate::error::ParamError;
-use crate::multi::{Draws, Slot};
-use crate::reservoir::Reservoir;
-use crate::sum::BLOCK;
-
-/// Candidates per block handed to the reservoirs: four of the sums'
-/// [`BLOCK`]s, so that the first block of an estimate, through the
-/// two-pass slice path, covers the candidate counts renderers use.
-/// Chosen by measurement (`callgrind` of the book's problem: against 16,
-/// 20% fewer instructions at M = 100 and K = 10).
-const CHUNK: usize = 4 * BLOCK;
-use crate::uniform::closed_open;
-
-/// A candidate drawn from a source: the sample with its density `p(x)`.
-///
-/// Like pbrt's samplers, every draw carries the probability density with
-/// which it was drawn, in the same measure as the integral.
-///
-/// # Example
-///
-/// ```
-/// use rand::SeedableRng;
-/// use ris::{problems::book::Book, Candidate, Problem};
-///
-/// let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
-/// let Candidate { sample: x, pdf } = Book::new().draw(&mut rng);
-/// assert_eq!(pdf, x / 2.0);
-/// ```
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Candidate<T> {
-    /// The candidate x.
-    pub sample: T,
-    /// Its source density p(x), which must be positive.
-    pub pdf: f64,
-}
-
-/// What an estimator needs from a scene or integrand: a source to draw
-/// candidates from, a cheap target `g`, and the integrand `f`.
-///
-/// The estimator evaluates [`target`](Self::target) once per candidate, and
-/// [`integrand`](Self::integrand) only on the K selected samples, so the
-/// integrand's expensive parts (visibility, in a renderer) are never paid
-/// per candidate.
-///
-/// # Example
-///
-/// ```
-/// use rand::{Rng, RngExt};
-/// use ris::{Candidate, Problem};
-///
-/// /// ∫₀¹ 3x² dx = 1, with a uniform source and target g(x) = x.
-/// struct Cubic;
-///
-/// impl Problem for Cubic {
-///     type Sample = f64;
-///     fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> Candidate<f64> {
-///         Candidate { sample: rng.random::<f64>(), pdf: 1.0 }
-///     }
-///     fn target(&self, x: &f64) -> f64 {
-///         *x
-///     }
-///     fn integrand(&self, x: &f64) -> f64 {
-///         3.0 * x * x
-///     }
-/// }
-/// # let _ = Cubic;
-/// ```
-pub trait Problem {
-    /// A candidate's type.
-    type Sample: Clone;
-
-    /// Draws a candidate from the source, with its density `p(x) > 0`.
-    fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> Candidate<Self::Sample>;
-
-    /// The target `g(x) ≥ 0`, an unnormalised density close to `|f|`. RIS is
-    /// unbiased where `g > 0` wherever `f ≠ 0`.
-    fn target(&self, sample: &Self::Sample) -> f64;
-
-    /// The integrand `f(x)`.
-    fn integrand(&self, sample: &Self::Sample) -> f64;
-}
-
-/// How RIS picks its samples among the candidates.
-///
-/// Both have the same law; they differ in memory and speed.
-///
-/// # Example
-///
-/// ```
-/// use ris::{problems::book::Book, Estimator, Resampler, Ris};
-///
-/// let ris = Ris::new(16, 1)?;
-/// let by_reservoir = ris.run(&Book::new(), 2000, 1)?;
-/// let by_scan = ris.with_resampler(Resampler::CdfScan).run(&Book::new(), 2000, 1)?;
-/// let sigma = by_reservoir.std_error.unwrap().hypot(by_scan.std_error.unwrap());
-/// assert!((by_reservoir.mean - by_scan.mean).abs() < 5.0 * sigma);
-/// # Ok::<(), ris::ParamError>(())
-/// ```
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum Resampler {
-    /// Stream the candidates through a [`Reservoir`] (K = 1) or K reservoir
-    /// slots: O(K) memory.
-    #[default]
-    Reservoir,
-    /// Store the M candidates and scan their CDF once per draw, the book's
-    /// method ([`cdf::scan`](crate::cdf::scan)): O(M) memory.
-    CdfScan,
-}
-
-/// The outcome of one estimate.
-///
-/// # Example
-///
-/// ```
-/// use rand::SeedableRng;
-/// use ris::{problems::book::Book, Estimator, Ris, Workspace};
-///
-/// let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
-/// let estimate = Ris::new(8, 1)?.estimate(&Book::new(), &mut Workspace::new(), &mut rng);
-/// assert!(estimate.value > 0.0);
-/// assert_eq!((estimate.invalid, estimate.support_violations), (0, 0));
-/// # Ok::<(), ris::ParamError>(())
-/// ```
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Estimate {
-    /// The estimate of `∫ f`.
-    pub value: f64,
-    /// Candidates whose resampling weight was NaN, negative or infinite (a
-    /// target that is NaN or negative, or a density that is not positive);
-    /// they count as weight 0.
-    pub invalid: u64,
-    /// Candidates where `g = 0` but `f ≠ 0`, when
-    /// [`Ris::check_support`] is on; otherwise 0.
-    pub support_violations: u64,
-}
+use crate::multi::Slot;
+use crate::runner::run_chunks;
+use crate::summary::{Estimate, Summary};
 
 /// Reusable buffers, so that repeated estimates do not allocate.
 ///
@@ -162,11 +30,11 @@ pub struct Estimate {
 /// ```
 #[derive(Debug, Clone)]
 pub struct Workspace<T> {
-    slots: Vec<Slot<(T, f64)>>,
-    /// The reservoirs' block of candidates, [`CHUNK`] long once used.
-    block: Vec<Option<(T, f64)>>,
-    stored: Vec<(T, f64)>,
-    weights: Vec<f64>,
+    pub(crate) slots: Vec<Slot<(T, f64)>>,
+    /// The reservoirs' block of candidates, [`CHUNK`](crate::ris) long once used.
+    pub(crate) block: Vec<Option<(T, f64)>>,
+    pub(crate) stored: Vec<(T, f64)>,
+    pub(crate) weights: Vec<f64>,
 }
 
 impl<T> Default for Workspace<T> {
@@ -187,589 +55,153 @@ impl<T> Workspace<T> {
     }
 }
 
-/// An estimator of `∫ f` from a [`Problem`].
+/// An estimator of `∫ f` from a problem of type `P`, in the manner of
+/// rand's `Distribution<T>`: one estimator type serves every problem it
+/// can read, and the problems it accepts are the `P` it is implemented
+/// for.
 ///
-/// [`estimate`](Self::estimate) makes one estimate; [`run`](Self::run)
-/// makes N in parallel and summarises them.
+/// - [`Ris`](crate::Ris) and [`ImportanceSampling`](crate::ImportanceSampling)
+///   accept every [`Problem`](crate::Problem);
+/// - [`StratifiedRis`](crate::StratifiedRis) a problem whose source is a
+///   function of a primary uniform,
+///   [`PrimarySample`](crate::stratified::PrimarySample);
+/// - [`MisRis`](crate::MisRis) a problem with several sources,
+///   [`Sources`](crate::mis::Sources).
+///
+/// An implementation provides [`estimate`](Self::estimate) (one estimate)
+/// and M and K; [`run`](Self::run) makes N estimates in parallel and
+/// summarises them, the same for every estimator.
 ///
 /// # Example
 ///
 /// ```
-/// use ris::{problems::book::Book, Estimator, ImportanceSampling, Ris};
+/// use ris::problems::book::Book;
+/// use ris::{Estimator, ImportanceSampling, Ris, StratifiedRis};
+/// use ris::stratified::Primaries;
 ///
-/// fn error_in_sigmas(e: &(impl Estimator + Sync)) -> f64 {
+/// fn error_in_sigmas(e: &(impl Estimator<Book, Sample = f64> + Sync)) -> f64 {
 ///     let s = e.run(&Book::new(), 10_000, 2).unwrap();
 ///     s.deviation(Book::EXACT).unwrap()
 /// }
 /// assert!(error_in_sigmas(&ImportanceSampling) < 5.0);
 /// assert!(error_in_sigmas(&Ris::new(8, 2).unwrap()) < 5.0);
+/// assert!(error_in_sigmas(&StratifiedRis::new(Ris::new(8, 1).unwrap(), Primaries::Strata)) < 5.0);
 /// ```
-pub trait Estimator {
+pub trait Estimator<P> {
+    /// The type of the problem's candidates, which the workspace holds.
+    type Sample;
+
     /// M, the candidates drawn per estimate.
     fn candidates(&self) -> usize;
 
-    /// K, the integrand evaluations per estimate.
+    /// K, the draws (integrand evaluations) per estimate.
     fn draws(&self) -> usize;
 
-    /// One estimate of `∫ f`.
-    fn estimate<P, R>(
-        &self,
-        problem: &P,
-        workspace: &mut Workspace<P::Sample>,
-        rng: &mut R,
-    ) -> Estimate
-    where
-        P: Problem,
-        R: Rng + ?Sized;
-
-    /// N estimates in parallel, summarised; see [`run`](crate::batch::run).
+    /// Whether the estimator can estimate `problem` at all; [`run`](Self::run)
+    /// asks before it starts. Every problem of type `P`, unless the
+    /// estimator says otherwise.
     ///
     /// # Errors
     ///
-    /// [`ParamError::ZeroEstimates`] when `estimates` is 0.
-    fn run<P>(&self, problem: &P, estimates: usize, seed: u64) -> Result<crate::Summary, ParamError>
-    where
-        Self: Sized + Sync,
-        P: Problem + Sync,
-        P::Sample: Send,
-    {
-        crate::batch::run(self, problem, estimates, seed)
-    }
-}
-
-/// Plain importance sampling: `f(x) / p(x)` for one candidate from the
-/// source. RIS with M = 1 has the same law.
-///
-/// # Algorithm
-///
-/// The importance-sampling estimator `f(X)/p(X)`, `X ~ p`, unbiased where
-/// `p > 0` wherever `f ≠ 0`.
-///
-/// # Performance
-///
-/// One draw, one integrand evaluation, and no memory per estimate.
-///
-/// # Example
-///
-/// ```
-/// # use rand::SeedableRng;
-/// use ris::{problems::book::Book, Estimator, ImportanceSampling};
-///
-/// let summary = ImportanceSampling.run(&Book::new(), 10_000, 1)?;
-/// assert!((summary.mean - Book::EXACT).abs() < 5.0 * summary.std_error.unwrap());
-/// # Ok::<(), ris::ParamError>(())
-/// ```
-///
-/// # Errors
-///
-/// A density that is not positive and finite gives the value 0 and counts
-/// in [`Estimate::invalid`].
-///
-/// # Panics
-///
-/// Never, unless the problem does.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct ImportanceSampling;
-
-impl Estimator for ImportanceSampling {
-    fn candidates(&self) -> usize {
-        1
+    /// The [`ParamError`] that makes the pair unusable, for example
+    /// [`ParamError::SourceCount`] for a [`MisRis`](crate::MisRis) with a
+    /// count per source for another number of sources.
+    fn check(&self, problem: &P) -> Result<(), ParamError> {
+        let _ = problem;
+        Ok(())
     }
 
-    fn draws(&self) -> usize {
-        1
-    }
+    /// One estimate of `∫ f`, reusing `workspace`'s buffers.
+    ///
+    /// # Panics
+    ///
+    /// Where [`check`](Self::check) fails, if the estimator says so.
+    fn estimate<R: Rng + ?Sized>(
+        &self,
+        problem: &P,
+        workspace: &mut Workspace<Self::Sample>,
+        rng: &mut R,
+    ) -> Estimate;
 
-    fn estimate<P, R>(&self, problem: &P, _: &mut Workspace<P::Sample>, rng: &mut R) -> Estimate
-    where
-        P: Problem,
-        R: Rng + ?Sized,
-    {
-        let candidate = problem.draw(rng);
-        // `p > 0` is false for NaN too.
-        if candidate.pdf > 0.0 && candidate.pdf < f64::INFINITY {
-            Estimate {
-                value: problem.integrand(&candidate.sample) / candidate.pdf,
-                ..Estimate::default()
-            }
-        } else {
-            Estimate {
-                invalid: 1,
-                ..Estimate::default()
-            }
-        }
-    }
-}
-
-/// Resampled importance sampling: M candidates, K resampled draws, and the
-/// estimate `(1/K) Σ_k f(y_k) · W_k`.
-///
-/// # Algorithm
-///
-/// Talbot et al. (2005): draw `x₁ … x_M ~ p`, weigh each by
-/// `w_j = g(x_j)/p(x_j)`, pick `y` with probability `w_j / Σw`, and estimate
-/// `f(y)/g(y) · (1/M) Σw`, which is `f(y) · W` with the contribution weight
-/// `W = Σw / (M · g(y))` (Bitterli et al. 2020). It is unbiased wherever
-/// `g > 0` covers `f ≠ 0`. With K draws, the K samples are drawn
-/// independently, with replacement, from the same candidates, and their
-/// estimates averaged (the book's §2.5).
-///
-/// The selection is made by a [`Reservoir`] (K = 1) or K reservoir slots as
-/// in [`MultiReservoir`](crate::MultiReservoir), in one pass and O(K)
-/// memory; or, for comparison, by [`Resampler::CdfScan`], which stores the
-/// candidates and scans their CDF.
-///
-/// # Performance
-///
-/// Per estimate: M draws and target evaluations, K integrand evaluations,
-/// and about `K ln M` random numbers for the reservoir (K for the CDF scan,
-/// which reads the M weights again per draw). Repeated estimates reuse a
-/// [`Workspace`] and do not allocate.
-///
-/// # Example
-///
-/// ```
-/// use ris::{problems::book::Book, Estimator, Ris};
-///
-/// let summary = Ris::new(32, 1)?.run(&Book::new(), 20_000, 7)?;
-/// let sigma = summary.std_error.unwrap();
-/// assert!((summary.mean - Book::EXACT).abs() < 4.0 * sigma);
-/// # Ok::<(), ris::ParamError>(())
-/// ```
-///
-/// # Errors
-///
-/// [`Ris::new`] rejects M = 0 or K = 0 with a [`ParamError`]. A candidate
-/// whose target is NaN or negative, or whose density is not positive,
-/// counts as weight 0 and in [`Estimate::invalid`]; an estimate with no
-/// positive weight is exactly 0.
-///
-/// # Panics
-///
-/// Never, unless the problem does.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Ris {
-    candidates: usize,
-    draws: usize,
-    resampler: Resampler,
-    check_support: bool,
-}
-
-impl Ris {
-    /// RIS with `candidates` (M) candidates and `draws` (K) draws per
-    /// estimate, resampled by reservoir.
+    /// N estimates in parallel, summarised.
+    ///
+    /// The estimates are cut into chunks of `C = max(1, ⌊2¹⁴ / M⌋)`
+    /// estimates; chunk `c` takes its random numbers from the stream
+    /// `Xoshiro256PlusPlus::seed_from_u64(seed)` advanced by `c` calls of
+    /// `jump()` (2¹²⁸ steps each, so the streams never overlap; see
+    /// [`batch::streams`](crate::batch::streams)), and estimate `i` is the
+    /// `(i mod C)`-th estimate of chunk `i / C`. The chunks run in parallel
+    /// with rayon (with the default `parallel` feature; without it, on the
+    /// calling thread), and their moments are merged in chunk order. For a
+    /// given seed, estimator and N, the summary, but for `seconds`, is
+    /// therefore bit-identical whatever the thread count.
     ///
     /// # Errors
     ///
-    /// [`ParamError::ZeroCandidates`] or [`ParamError::ZeroDraws`].
-    pub fn new(candidates: usize, draws: usize) -> Result<Ris, ParamError> {
-        if candidates == 0 {
-            return Err(ParamError::ZeroCandidates);
-        }
-        if draws == 0 {
-            return Err(ParamError::ZeroDraws);
-        }
-        Ok(Ris {
-            candidates,
-            draws,
-            resampler: Resampler::Reservoir,
-            check_support: false,
-        })
-    }
-
-    /// The same estimator with another resampler.
-    pub fn with_resampler(self, resampler: Resampler) -> Ris {
-        Ris { resampler, ..self }
-    }
-
-    /// The resampler in use.
-    pub fn resampler(&self) -> Resampler {
-        self.resampler
-    }
-
-    /// M, without naming the [`Estimator`] trait.
-    pub(crate) fn candidates_per_estimate(&self) -> usize {
-        self.candidates
-    }
-
-    /// K, without naming the [`Estimator`] trait.
-    pub(crate) fn draws_per_estimate(&self) -> usize {
-        self.draws
-    }
-
-    /// Counts the candidates where `g = 0` but `f ≠ 0`, where RIS is biased.
+    /// [`ParamError::ZeroEstimates`] when `estimates` is 0, and what
+    /// [`check`](Self::check) returns.
     ///
-    /// This costs one integrand evaluation per candidate, so it is off by
-    /// default; use it to validate a target, not in production.
-    pub fn check_support(self, check: bool) -> Ris {
-        Ris {
-            check_support: check,
-            ..self
-        }
-    }
-
-    /// One estimate from a candidate set, with no support check: what the
-    /// stratified and multiple-source estimators return.
-    pub(crate) fn estimate_set<C, R>(
-        &self,
-        set: &mut C,
-        workspace: &mut Workspace<C::Sample>,
-        rng: &mut R,
-    ) -> Estimate
+    /// # Example
+    ///
+    /// ```
+    /// use ris::{problems::book::Book, Estimator, Ris};
+    ///
+    /// let a = Ris::new(4, 2)?.run(&Book::new(), 500, 9)?;
+    /// let b = Ris::new(4, 2)?.run(&Book::new(), 500, 9)?;
+    /// assert_eq!(a.mean.to_bits(), b.mean.to_bits());
+    /// # Ok::<(), ris::ParamError>(())
+    /// ```
+    fn run(&self, problem: &P, estimates: usize, seed: u64) -> Result<Summary, ParamError>
     where
-        C: CandidateSet,
-        R: Rng + ?Sized,
+        Self: Sync,
+        P: Sync,
+        Self::Sample: Send,
     {
-        let (value, invalid) = self.resample(set, workspace, rng);
-        Estimate {
-            value,
-            invalid,
-            support_violations: 0,
-        }
+        self.run_with_progress(problem, estimates, seed, &|_| {})
     }
 
-    /// One estimate from any candidate set: the resampling shared by every
-    /// RIS estimator of the crate. Returns the estimate and the number of
-    /// invalid weights.
-    pub(crate) fn resample<C, R>(
-        &self,
-        set: &mut C,
-        workspace: &mut Workspace<C::Sample>,
-        rng: &mut R,
-    ) -> (f64, u64)
-    where
-        C: CandidateSet,
-        R: Rng + ?Sized,
-    {
-        match (self.resampler, self.draws) {
-            (Resampler::Reservoir, 1) => {
-                let mut reservoir = Reservoir::new();
-                self.blocks(set, &mut workspace.block, rng, |weights, samples, rng| {
-                    reservoir.extend_with(weights, |j| samples[j].take().expect("filled"), rng);
-                });
-                let value = match reservoir.sample() {
-                    Some((y, g)) => set.integrand(y) * reservoir.contribution_weight(*g),
-                    None => 0.0,
-                };
-                (value, reservoir.invalid())
-            }
-            (Resampler::Reservoir, draws) => {
-                let mut slots = core::mem::take(&mut workspace.slots);
-                slots.clear();
-                slots.resize_with(draws, || Slot::EMPTY);
-                let mut state = Draws::with_slots(slots);
-                self.blocks(set, &mut workspace.block, rng, |weights, samples, rng| {
-                    state.extend_with(weights, |j| samples[j].clone().expect("filled"), rng);
-                });
-                let mut sum = 0.0;
-                for slot in &state.slots {
-                    if let Some((y, g)) = &slot.sample {
-                        sum += set.integrand(y) * state.contribution_weight(*g);
-                    }
-                }
-                workspace.slots = state.slots;
-                (sum / draws as f64, state.invalid)
-            }
-            (Resampler::CdfScan, draws) => {
-                let Workspace {
-                    stored, weights, ..
-                } = workspace;
-                stored.clear();
-                weights.clear();
-                let (mut total, mut invalid) = (0.0, 0);
-                for j in 0..self.candidates {
-                    let (sample, target, mut weight) = set.candidate(j, rng);
-                    if !crate::error::is_valid_weight(weight) {
-                        invalid += 1;
-                        weight = 0.0;
-                    }
-                    total += weight;
-                    stored.push((sample, target));
-                    weights.push(weight);
-                }
-                let mut sum = 0.0;
-                for _ in 0..draws {
-                    if let Some(i) = scan_below(weights, total, closed_open(rng)) {
-                        let (y, g) = &stored[i];
-                        sum += set.integrand(y) * total / (self.candidates as f64 * g);
-                    }
-                }
-                (sum / draws as f64, invalid)
-            }
-        }
-    }
-
-    /// Draws the M candidates in blocks of [`CHUNK`] (their weights on the
-    /// stack, their `(sample, target)` pairs in `samples`, a workspace
-    /// buffer reused from estimate to estimate) and hands each block to
-    /// `resample`: a reservoir takes the first block, all of M when
-    /// M ≤ [`CHUNK`], by its two-pass slice path, and then skips whole
-    /// sub-blocks that cannot reach its next acceptance, so resampling
-    /// costs about a vector add per candidate.
-    #[inline]
-    fn blocks<C, R, F>(
-        &self,
-        set: &mut C,
-        samples: &mut Vec<Option<(C::Sample, f64)>>,
-        rng: &mut R,
-        mut resample: F,
-    ) where
-        C: CandidateSet,
-        R: Rng + ?Sized,
-        F: FnMut(&[f64], &mut [Option<(C::Sample, f64)>], &mut R),
-    {
-        if samples.len() < CHUNK {
-            samples.resize_with(CHUNK, || None);
-        }
-        let mut weights = [0.0; CHUNK];
-        let mut done = 0;
-        while done < self.candidates {
-            let n = (self.candidates - done).min(CHUNK);
-            for (j, (sample, weight)) in samples.iter_mut().zip(&mut weights).take(n).enumerate() {
-                let (x, target, w) = set.candidate(done + j, rng);
-                *sample = Some((x, target));
-                *weight = w;
-            }
-            resample(&weights[..n], samples, rng);
-            done += n;
-        }
-    }
-}
-
-/// The M candidates of one estimate, however they are drawn: candidate `j`
-/// with its target `g` and resampling weight `w = g / p`, where `p` is the
-/// density that makes `Σw / M` unbiased for `∫ g` (the source density for
-/// independent candidates, the mixture density for stratified or
-/// multiple-source ones).
-pub(crate) trait CandidateSet {
-    type Sample: Clone;
-
-    /// Candidate `j` of M, its target and its resampling weight.
-    fn candidate<R: Rng + ?Sized>(&mut self, j: usize, rng: &mut R) -> (Self::Sample, f64, f64);
-
-    /// The integrand at a selected sample.
-    fn integrand(&self, sample: &Self::Sample) -> f64;
-}
-
-/// Independent candidates from a problem's source, counting support
-/// violations when asked.
-struct Independent<'a, P> {
-    problem: &'a P,
-    check_support: bool,
-    violations: u64,
-}
-
-impl<P: Problem> CandidateSet for Independent<'_, P> {
-    type Sample = P::Sample;
-
-    #[inline]
-    fn candidate<R: Rng + ?Sized>(&mut self, _: usize, rng: &mut R) -> (P::Sample, f64, f64) {
-        let Candidate { sample, pdf } = self.problem.draw(rng);
-        let target = self.problem.target(&sample);
-        if self.check_support && !(target > 0.0) && self.problem.integrand(&sample) != 0.0 {
-            self.violations += 1;
-        }
-        (sample, target, resampling_weight(target, pdf))
-    }
-
-    fn integrand(&self, sample: &P::Sample) -> f64 {
-        self.problem.integrand(sample)
-    }
-}
-
-/// `w = g/p`, or NaN (an invalid weight) when `p` is not positive: a NaN or
-/// negative `g` already makes `g/p` invalid, and a weight must never be
-/// made valid by two wrong signs.
-#[inline]
-pub(crate) fn resampling_weight(target: f64, pdf: f64) -> f64 {
-    let weight = target / pdf;
-    if pdf > 0.0 { weight } else { f64::NAN }
-}
-
-impl Estimator for Ris {
-    fn candidates(&self) -> usize {
-        self.candidates
-    }
-
-    fn draws(&self) -> usize {
-        self.draws
-    }
-
-    fn estimate<P, R>(
+    /// [`run`](Self::run), calling `progress(n)` as each chunk's `n`
+    /// estimates finish (from the thread that ran them): the calls add up
+    /// to N, and the results are those of [`run`](Self::run).
+    ///
+    /// # Errors
+    ///
+    /// As [`run`](Self::run).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use std::sync::atomic::{AtomicU64, Ordering};
+    /// use ris::{problems::book::Book, Estimator, Ris};
+    ///
+    /// let finished = AtomicU64::new(0);
+    /// let ris = Ris::new(4096, 1)?;
+    /// let counted = ris.run_with_progress(&Book::new(), 10, 3, &|n| {
+    ///     finished.fetch_add(n, Ordering::Relaxed);
+    /// })?;
+    /// assert_eq!(finished.into_inner(), 10);
+    /// assert_eq!(counted.mean, ris.run(&Book::new(), 10, 3)?.mean);
+    /// # Ok::<(), ris::ParamError>(())
+    /// ```
+    fn run_with_progress(
         &self,
         problem: &P,
-        workspace: &mut Workspace<P::Sample>,
-        rng: &mut R,
-    ) -> Estimate
+        estimates: usize,
+        seed: u64,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<Summary, ParamError>
     where
-        P: Problem,
-        R: Rng + ?Sized,
+        Self: Sync,
+        P: Sync,
+        Self::Sample: Send,
     {
-        let mut set = Independent {
-            problem,
-            check_support: self.check_support,
-            violations: 0,
-        };
-        let (value, invalid) = self.resample(&mut set, workspace, rng);
-        Estimate {
-            value,
-            invalid,
-            support_violations: set.violations,
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use rand::SeedableRng;
-    use rand_xoshiro::Xoshiro256PlusPlus;
-
-    /// A source over {0, 1, 2, 3} with scripted targets and integrand.
-    struct Table {
-        pdf: [f64; 4],
-        target: [f64; 4],
-        integrand: [f64; 4],
-    }
-
-    impl Problem for Table {
-        type Sample = usize;
-        fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> Candidate<usize> {
-            let i = (rng.next_u64() % 4) as usize;
-            Candidate {
-                sample: i,
-                pdf: self.pdf[i],
-            }
-        }
-        fn target(&self, i: &usize) -> f64 {
-            self.target[*i]
-        }
-        fn integrand(&self, i: &usize) -> f64 {
-            self.integrand[*i]
-        }
-    }
-
-    fn rng() -> Xoshiro256PlusPlus {
-        Xoshiro256PlusPlus::seed_from_u64(11)
-    }
-
-    #[test]
-    fn new_rejects_zero() {
-        assert_eq!(Ris::new(0, 1), Err(ParamError::ZeroCandidates));
-        assert_eq!(Ris::new(1, 0), Err(ParamError::ZeroDraws));
-        let ris = Ris::new(3, 2).unwrap();
-        assert_eq!((ris.candidates(), ris.draws()), (3, 2));
-        assert_eq!(ris.resampler(), Resampler::Reservoir);
-        assert_eq!(
-            ris.with_resampler(Resampler::CdfScan).resampler(),
-            Resampler::CdfScan
-        );
-    }
-
-    #[test]
-    fn resampling_weight_rejects_wrong_signs() {
-        assert_eq!(resampling_weight(1.0, 0.5), 2.0);
-        assert_eq!(resampling_weight(0.0, 0.5), 0.0);
-        assert!(resampling_weight(-1.0, -1.0).is_nan());
-        assert!(resampling_weight(f64::NAN, 1.0).is_nan());
-        assert!(resampling_weight(1.0, 0.0).is_nan());
-        assert!(resampling_weight(0.0, 0.0).is_nan());
-    }
-
-    #[test]
-    fn target_proportional_to_integrand_is_exact() {
-        // g = f makes f(y)·W = Σw/M whatever y is: the estimate is the mean
-        // weight, for every resampler and K.
-        let problem = Table {
-            pdf: [0.25; 4],
-            target: [1.0, 2.0, 3.0, 4.0],
-            integrand: [1.0, 2.0, 3.0, 4.0],
-        };
-        for resampler in [Resampler::Reservoir, Resampler::CdfScan] {
-            for draws in [1, 3] {
-                let ris = Ris::new(5, draws).unwrap().with_resampler(resampler);
-                let mut ws = Workspace::new();
-                let mut rng = rng();
-                let e = ris.estimate(&problem, &mut ws, &mut rng);
-                assert!(e.value > 0.0 && e.value <= 16.0, "{e:?}");
-                assert_eq!(e.invalid, 0);
-            }
-        }
-    }
-
-    #[test]
-    fn invalid_targets_and_pdfs_are_counted() {
-        let problem = Table {
-            pdf: [0.25, 0.0, 0.25, 0.25],
-            target: [f64::NAN, 1.0, -1.0, 0.0],
-            integrand: [1.0; 4],
-        };
-        for resampler in [Resampler::Reservoir, Resampler::CdfScan] {
-            for draws in [1, 2] {
-                let ris = Ris::new(40, draws).unwrap().with_resampler(resampler);
-                let e = ris.estimate(&problem, &mut Workspace::new(), &mut rng());
-                // Every candidate is invalid but those of index 3 (weight 0):
-                // no positive weight, so the estimate is exactly 0.
-                assert_eq!(e.value, 0.0);
-                assert!(e.invalid > 20 && e.invalid < 40, "{e:?}");
-            }
-        }
-    }
-
-    #[test]
-    fn support_violations_are_counted_only_when_asked() {
-        let problem = Table {
-            pdf: [0.25; 4],
-            target: [1.0, 1.0, 0.0, 1.0],
-            integrand: [1.0; 4],
-        };
-        let ris = Ris::new(100, 1).unwrap();
-        let e = ris.estimate(&problem, &mut Workspace::new(), &mut rng());
-        assert_eq!(e.support_violations, 0);
-        let e = ris
-            .check_support(true)
-            .estimate(&problem, &mut Workspace::new(), &mut rng());
-        assert!(e.support_violations > 0);
-    }
-
-    #[test]
-    fn importance_sampling_is_f_over_p() {
-        let problem = Table {
-            pdf: [0.5, 0.0, 0.25, 0.25],
-            target: [1.0; 4],
-            integrand: [3.0; 4],
-        };
-        let mut rng = rng();
-        for _ in 0..100 {
-            let e = ImportanceSampling.estimate(&problem, &mut Workspace::new(), &mut rng);
-            assert!(
-                [(6.0, 0), (12.0, 0), (0.0, 1)].contains(&(e.value, e.invalid)),
-                "{e:?}"
-            );
-        }
-        assert_eq!(
-            (ImportanceSampling.candidates(), ImportanceSampling.draws()),
-            (1, 1)
-        );
-    }
-
-    #[test]
-    fn workspace_is_reused() {
-        let problem = Table {
-            pdf: [0.25; 4],
-            target: [1.0; 4],
-            integrand: [1.0; 4],
-        };
-        let mut ws = Workspace::new();
-        let mut rng = rng();
-        Ris::new(8, 3)
-            .unwrap()
-            .estimate(&problem, &mut ws, &mut rng);
-        let slots = ws.slots.as_ptr();
-        Ris::new(8, 3)
-            .unwrap()
-            .estimate(&problem, &mut ws, &mut rng);
-        assert_eq!(ws.slots.as_ptr(), slots);
-        assert_eq!(ws.slots.len(), 3);
+        self.check(problem)?;
+        run_chunks(
+            (self.candidates(), self.draws()),
+            estimates,
+            seed,
+            progress,
+            |workspace, rng| self.estimate(problem, workspace, rng),
+        )
     }
 }

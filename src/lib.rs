@@ -15,11 +15,13 @@
 //!   acceptance (about `ln M`), mergeable across streams;
 //! - [`MultiReservoir`]: K independent draws with replacement from one pass;
 //! - [`cdf`]: the classic resamplers it is measured against;
-//! - [`Ris`] and [`ImportanceSampling`]: estimators over a [`Problem`], run
-//!   in parallel batches by [`batch::run`] with bit-identical results on
-//!   any thread count;
-//! - [`StratifiedRis`] and [`MisRis`]: RIS with stratified candidates and
-//!   with candidates from several sources (multiple importance sampling);
+//! - [`Ris`] and [`ImportanceSampling`]: estimators over a [`Problem`];
+//! - [`StratifiedRis`] and [`MisRis`]: RIS with stratified candidates
+//!   ([`stratified`]) and with candidates from several sources, multiple
+//!   importance sampling ([`mis`]);
+//! - [`Estimator`]: the trait they all implement, whose
+//!   [`run`](Estimator::run) makes parallel batches ([`batch`]) with
+//!   bit-identical results on any thread count;
 //! - [`tune`]: the speed–accuracy trade of M and K, measured on a problem;
 //! - [`problems`]: integrals with known values.
 //!
@@ -59,25 +61,32 @@ pub mod cdf;
 mod error;
 mod estimator;
 mod float;
-mod mis;
+pub mod mis;
+mod moments;
 mod multi;
+mod problem;
 pub mod problems;
 mod reservoir;
+mod ris;
+mod runner;
 mod slice;
-mod stratified;
+pub mod stratified;
+mod stream;
 mod sum;
+mod summary;
 pub mod tune;
 mod uniform;
+mod weight;
 
-pub use batch::Summary;
 pub use error::{ParamError, WeightError};
-pub use estimator::{
-    Candidate, Estimate, Estimator, ImportanceSampling, Problem, Resampler, Ris, Workspace,
-};
-pub use mis::{MisRis, MisWeights, Sources};
+pub use estimator::{Estimator, Workspace};
+pub use mis::MisRis;
 pub use multi::MultiReservoir;
+pub use problem::{Candidate, Problem};
 pub use reservoir::Reservoir;
-pub use stratified::{Primaries, PrimarySample, PrimarySequence, StratifiedRis, VanDerCorput};
+pub use ris::{ImportanceSampling, Resampler, Ris};
+pub use stratified::StratifiedRis;
+pub use summary::{Estimate, Summary};
 
 /// The README's examples, compiled and run as doctests.
 #[cfg(doctest)]

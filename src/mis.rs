@@ -2,9 +2,10 @@
 
 use rand::Rng;
 
-use crate::batch::{Summary, run_with};
 use crate::error::ParamError;
-use crate::estimator::{CandidateSet, Estimate, Resampler, Ris, Workspace, resampling_weight};
+use crate::estimator::{Estimator, Workspace};
+use crate::ris::{CandidateSet, Resampler, Ris};
+use crate::summary::Estimate;
 
 /// A problem whose candidates come from several sources, each with a
 /// density it can evaluate at any point: light and BSDF sampling in a
@@ -14,7 +15,7 @@ use crate::estimator::{CandidateSet, Estimate, Resampler, Ris, Workspace, resamp
 ///
 /// ```
 /// use ris::problems::book::{MultiSource, Source};
-/// use ris::Sources;
+/// use ris::mis::Sources;
 ///
 /// let book = MultiSource::new(vec![Source::Uniform, Source::Linear]);
 /// assert_eq!(book.sources(), 2);
@@ -46,7 +47,7 @@ pub trait Sources {
 /// # Example
 ///
 /// ```
-/// assert_eq!(ris::MisWeights::default(), ris::MisWeights::Balance);
+/// assert_eq!(ris::mis::MisWeights::default(), ris::mis::MisWeights::Balance);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum MisWeights {
@@ -72,7 +73,7 @@ impl MisWeights {
     /// # Example
     ///
     /// ```
-    /// use ris::MisWeights;
+    /// use ris::mis::MisWeights;
     ///
     /// // Three candidates from source 0 (p₀ = 0.5), one from source 1 (p₁ = 2).
     /// let pdf = |s: usize| [0.5, 2.0][s];
@@ -124,7 +125,8 @@ impl MisWeights {
 ///
 /// ```
 /// use ris::problems::book::{Book, MultiSource, Source};
-/// use ris::{MisRis, MisWeights};
+/// use ris::mis::MisWeights;
+/// use ris::{Estimator, MisRis};
 ///
 /// let book = MultiSource::new(vec![Source::Uniform, Source::Linear]);
 /// let ris = MisRis::new(&[4, 4], 1, MisWeights::Balance)?;
@@ -136,12 +138,12 @@ impl MisWeights {
 /// # Errors
 ///
 /// [`MisRis::new`] rejects counts that sum to 0 and K = 0;
-/// [`run`](Self::run) rejects N = 0 and a problem whose number of sources
-/// differs from the number of counts ([`ParamError::SourceCount`]).
+/// [`run`](Estimator::run) rejects N = 0 and a problem whose number of
+/// sources differs from the number of counts ([`ParamError::SourceCount`]).
 ///
 /// # Panics
 ///
-/// [`estimate`](Self::estimate) panics when the problem's number of sources
+/// [`estimate`](Estimator::estimate) panics when the problem's number of sources
 /// differs from the number of counts.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct MisRis {
@@ -180,29 +182,50 @@ impl MisRis {
 
     /// M, the candidates per estimate.
     pub fn candidates(&self) -> usize {
-        self.ris.candidates_per_estimate()
+        self.ris.candidates()
+    }
+
+    /// K, the draws per estimate.
+    pub fn draws(&self) -> usize {
+        self.ris.draws()
     }
 
     /// The candidates per source, `M_1 … M_S`.
     pub fn counts(&self) -> &[usize] {
         &self.counts
     }
+}
 
-    /// One estimate of `∫ f`.
-    ///
+impl<P: Sources> Estimator<P> for MisRis {
+    type Sample = P::Sample;
+
+    fn candidates(&self) -> usize {
+        self.ris.candidates()
+    }
+
+    fn draws(&self) -> usize {
+        self.ris.draws()
+    }
+
+    /// [`ParamError::SourceCount`] when the problem's number of sources
+    /// differs from the number of counts.
+    fn check(&self, problem: &P) -> Result<(), ParamError> {
+        if problem.sources() == self.counts.len() {
+            Ok(())
+        } else {
+            Err(ParamError::SourceCount)
+        }
+    }
+
     /// # Panics
     ///
     /// When `problem.sources()` differs from the number of counts.
-    pub fn estimate<P, R>(
+    fn estimate<R: Rng + ?Sized>(
         &self,
         problem: &P,
         workspace: &mut Workspace<P::Sample>,
         rng: &mut R,
-    ) -> Estimate
-    where
-        P: Sources,
-        R: Rng + ?Sized,
-    {
+    ) -> Estimate {
         assert_eq!(problem.sources(), self.counts.len(), "one count per source");
         let mut set = FromSources {
             problem,
@@ -210,29 +233,6 @@ impl MisRis {
             weights: self.weights,
         };
         self.ris.estimate_set(&mut set, workspace, rng)
-    }
-
-    /// N estimates in parallel, summarised, bit-identical on any thread
-    /// count, as [`batch::run`](crate::batch::run).
-    ///
-    /// # Errors
-    ///
-    /// [`ParamError::ZeroEstimates`] for N = 0, [`ParamError::SourceCount`]
-    /// when the problem's number of sources differs from the counts'.
-    pub fn run<P>(&self, problem: &P, estimates: usize, seed: u64) -> Result<Summary, ParamError>
-    where
-        P: Sources + Sync,
-    {
-        if problem.sources() != self.counts.len() {
-            return Err(ParamError::SourceCount);
-        }
-        run_with(
-            self.candidates(),
-            self.ris.draws_per_estimate(),
-            estimates,
-            seed,
-            |workspace, rng| self.estimate(problem, workspace, rng),
-        )
     }
 }
 
@@ -258,7 +258,7 @@ impl<P: Sources> CandidateSet for FromSources<'_, P> {
         let pdf = self
             .weights
             .density(self.counts, source, |s| self.problem.pdf(s, &x));
-        (x, g, resampling_weight(g, pdf))
+        (x, g, pdf)
     }
 
     fn integrand(&self, sample: &P::Sample) -> f64 {
@@ -269,6 +269,7 @@ impl<P: Sources> CandidateSet for FromSources<'_, P> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Estimator;
     use crate::problems::book::{Book, MultiSource, Source};
 
     #[test]
@@ -311,15 +312,20 @@ mod tests {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(2);
         for _ in 0..200 {
             for j in 0..2 {
-                let (x, g, w) = set.candidate(j, &mut rng);
+                let (x, g, pdf) = set.candidate(j, &mut rng);
                 assert!(x <= 1.0, "candidate {j} from the left source: {x}");
-                assert!((w - g / 1.0).abs() < 1e-15);
+                assert_eq!(g, book.target(&x));
+                assert!((pdf - 1.0).abs() < 1e-15, "{pdf}");
             }
         }
         set.weights = MisWeights::Balance;
-        let (x, g, w) = set.candidate(4, &mut rng);
+        let (x, g, pdf) = set.candidate(4, &mut rng);
         let mixture = 0.4 * Source::Left.pdf(x) + 0.6 * Source::Linear.pdf(x);
-        assert!((w - g / mixture).abs() <= 1e-15 * w.abs());
+        assert_eq!(g, book.target(&x));
+        assert!(
+            (pdf - mixture).abs() <= 1e-15 * mixture,
+            "{pdf} vs {mixture}"
+        );
         assert_eq!(
             set.integrand(&1.0),
             crate::Problem::integrand(&Book::new(), &1.0)

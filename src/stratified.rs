@@ -5,11 +5,10 @@ use std::sync::Arc;
 
 use rand::Rng;
 
-use crate::batch::{Summary, run_with};
-use crate::error::ParamError;
-use crate::estimator::{
-    Candidate, CandidateSet, Estimate, Problem, Ris, Workspace, resampling_weight,
-};
+use crate::estimator::{Estimator, Workspace};
+use crate::problem::{Candidate, Problem};
+use crate::ris::{CandidateSet, Ris};
+use crate::summary::Estimate;
 use crate::uniform::closed_open;
 
 /// A problem whose source is a pure function of a primary uniform, in the
@@ -20,7 +19,7 @@ use crate::uniform::closed_open;
 ///
 /// ```
 /// use rand::SeedableRng;
-/// use ris::{problems::book::Book, PrimarySample};
+/// use ris::{problems::book::Book, stratified::PrimarySample};
 ///
 /// let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
 /// // Book's source p(x) = x/2 is x = 2√u.
@@ -45,7 +44,7 @@ pub trait PrimarySequence: Send + Sync {
 /// # Example
 ///
 /// ```
-/// use ris::{PrimarySequence, VanDerCorput};
+/// use ris::stratified::{PrimarySequence, VanDerCorput};
 ///
 /// let points: Vec<f64> = (0..4).map(|j| VanDerCorput.point(j, 4)).collect();
 /// assert_eq!(points, [0.0, 0.5, 0.25, 0.75]);
@@ -105,7 +104,7 @@ impl fmt::Debug for Primaries {
 /// # Example
 ///
 /// ```
-/// use ris::{problems::book::Book, Estimator, Primaries, Ris, StratifiedRis};
+/// use ris::{problems::book::Book, stratified::Primaries, Estimator, Ris, StratifiedRis};
 ///
 /// let iid = Ris::new(8, 1)?.run(&Book::new(), 50_000, 1)?;
 /// let stratified = StratifiedRis::new(Ris::new(8, 1)?, Primaries::Strata).run(&Book::new(), 50_000, 1)?;
@@ -116,8 +115,9 @@ impl fmt::Debug for Primaries {
 ///
 /// # Errors
 ///
-/// [`run`](Self::run) returns [`ParamError::ZeroEstimates`] for N = 0;
-/// invalid weights count as in [`Ris`].
+/// [`run`](Estimator::run) returns
+/// [`ParamError::ZeroEstimates`](crate::ParamError::ZeroEstimates) for
+/// N = 0; invalid weights count as in [`Ris`].
 ///
 /// # Panics
 ///
@@ -136,20 +136,32 @@ impl StratifiedRis {
 
     /// M, the candidates per estimate.
     pub fn candidates(&self) -> usize {
-        self.ris.candidates_per_estimate()
+        self.ris.candidates()
     }
 
-    /// One estimate of `∫ f`.
-    pub fn estimate<P, R>(
+    /// K, the draws per estimate.
+    pub fn draws(&self) -> usize {
+        self.ris.draws()
+    }
+}
+
+impl<P: PrimarySample> Estimator<P> for StratifiedRis {
+    type Sample = P::Sample;
+
+    fn candidates(&self) -> usize {
+        self.ris.candidates()
+    }
+
+    fn draws(&self) -> usize {
+        self.ris.draws()
+    }
+
+    fn estimate<R: Rng + ?Sized>(
         &self,
         problem: &P,
         workspace: &mut Workspace<P::Sample>,
         rng: &mut R,
-    ) -> Estimate
-    where
-        P: PrimarySample,
-        R: Rng + ?Sized,
-    {
+    ) -> Estimate {
         let shift = match self.primaries {
             Primaries::Strata => 0.0,
             Primaries::Rotated(_) => closed_open(rng),
@@ -157,29 +169,10 @@ impl StratifiedRis {
         let mut set = Stratified {
             problem,
             primaries: &self.primaries,
-            candidates: self.candidates(),
+            candidates: self.ris.candidates(),
             shift,
         };
         self.ris.estimate_set(&mut set, workspace, rng)
-    }
-
-    /// N estimates in parallel, summarised, as [`batch::run`](crate::batch::run)
-    /// does for [`Ris`]: bit-identical on any thread count.
-    ///
-    /// # Errors
-    ///
-    /// [`ParamError::ZeroEstimates`] when `estimates` is 0.
-    pub fn run<P>(&self, problem: &P, estimates: usize, seed: u64) -> Result<Summary, ParamError>
-    where
-        P: PrimarySample + Sync,
-    {
-        run_with(
-            self.candidates(),
-            self.ris.draws_per_estimate(),
-            estimates,
-            seed,
-            |workspace, rng| self.estimate(problem, workspace, rng),
-        )
     }
 }
 
@@ -207,7 +200,7 @@ impl<P: PrimarySample> CandidateSet for Stratified<'_, P> {
         };
         let Candidate { sample, pdf } = self.problem.draw_at(u, rng);
         let target = self.problem.target(&sample);
-        (sample, target, resampling_weight(target, pdf))
+        (sample, target, pdf)
     }
 
     fn integrand(&self, sample: &P::Sample) -> f64 {
@@ -219,7 +212,7 @@ impl<P: PrimarySample> CandidateSet for Stratified<'_, P> {
 mod tests {
     use super::*;
     use crate::problems::book::Book;
-    use crate::{Estimator, Resampler};
+    use crate::{ParamError, Resampler};
 
     #[test]
     fn van_der_corput_fills_the_unit_interval() {
@@ -262,7 +255,7 @@ mod tests {
         for j in 0..5 {
             let (u, g, w) = set.candidate(j, &mut rng);
             assert!(u >= j as f64 / 5.0 && u < (j + 1) as f64 / 5.0, "{j}: {u}");
-            assert_eq!((g, w), (1.0, 1.0));
+            assert_eq!((g, w), (1.0, 1.0), "target and density");
         }
         assert_eq!(set.integrand(&0.3), 1.0);
     }

@@ -9,10 +9,10 @@
 
 use std::sync::Arc;
 
+use ris::mis::MisWeights;
 use ris::problems::book::{Book, MultiSource, Source};
-use ris::{
-    Estimator, MisRis, MisWeights, Primaries, Resampler, Ris, StratifiedRis, Summary, VanDerCorput,
-};
+use ris::stratified::{Primaries, VanDerCorput};
+use ris::{Estimator, MisRis, Resampler, Ris, StratifiedRis, Summary};
 
 const N: usize = 400_000;
 

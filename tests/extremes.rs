@@ -389,52 +389,48 @@ enum Feed {
 /// Selected deciles of `streams` drift streams of `len` candidates, fed
 /// by `feed`, one random stream each (so independent of the thread count).
 fn drift_deciles(len: usize, streams: usize, feed: Feed, seed: u64) -> Vec<u64> {
-    use rayon::prelude::*;
     let weight = |i: usize| drift_weight(i, len);
-    let picks: Vec<Vec<usize>> = ris::batch::streams(seed, streams)
-        .into_par_iter()
-        .map(|mut rng| match feed {
-            Feed::Push => {
-                let mut r = Reservoir::new();
-                for i in 0..len {
-                    r.push(i, weight(i), &mut rng);
-                }
-                vec![r.into_sample().unwrap()]
+    let picks: Vec<Vec<usize>> = ris::batch::per_stream(seed, streams, |_, mut rng| match feed {
+        Feed::Push => {
+            let mut r = Reservoir::new();
+            for i in 0..len {
+                r.push(i, weight(i), &mut rng);
             }
-            Feed::Extend => {
-                // In pieces of 1007, so that blocks of 16 straddle calls.
-                let mut r = Reservoir::new();
-                let mut piece = Vec::with_capacity(1007);
-                for start in (0..len).step_by(1007) {
-                    piece.clear();
-                    piece.extend((start..len.min(start + 1007)).map(weight));
-                    r.extend_with(&piece, |j| start + j, &mut rng);
-                }
-                vec![r.into_sample().unwrap()]
+            vec![r.into_sample().unwrap()]
+        }
+        Feed::Extend => {
+            // In pieces of 1007, so that blocks of 16 straddle calls.
+            let mut r = Reservoir::new();
+            let mut piece = Vec::with_capacity(1007);
+            for start in (0..len).step_by(1007) {
+                piece.clear();
+                piece.extend((start..len.min(start + 1007)).map(weight));
+                r.extend_with(&piece, |j| start + j, &mut rng);
             }
-            Feed::Multi => {
-                let mut r = MultiReservoir::<usize, 16>::new();
-                for i in 0..len {
-                    r.push(i, weight(i), &mut rng);
-                }
-                r.samples().copied().collect()
+            vec![r.into_sample().unwrap()]
+        }
+        Feed::Multi => {
+            let mut r = MultiReservoir::<usize, 16>::new();
+            for i in 0..len {
+                r.push(i, weight(i), &mut rng);
             }
-            Feed::Shifted => {
-                let mut r = MultiReservoir::<usize, 16>::new();
-                for i in 0..len {
-                    r.push(i, weight(i), &mut rng);
-                }
-                let last = len - len / 10..len;
-                let mut picks: Vec<usize> = r.samples().copied().collect();
-                for pick in &mut picks {
-                    if rng.random_range(0..40) == 0 {
-                        *pick = rng.random_range(last.clone());
-                    }
-                }
-                picks
+            r.samples().copied().collect()
+        }
+        Feed::Shifted => {
+            let mut r = MultiReservoir::<usize, 16>::new();
+            for i in 0..len {
+                r.push(i, weight(i), &mut rng);
             }
-        })
-        .collect();
+            let last = len - len / 10..len;
+            let mut picks: Vec<usize> = r.samples().copied().collect();
+            for pick in &mut picks {
+                if rng.random_range(0..40) == 0 {
+                    *pick = rng.random_range(last.clone());
+                }
+            }
+            picks
+        }
+    });
     let mut counts = vec![0; 10];
     for i in picks.into_iter().flatten() {
         counts[i * 10 / len] += 1;

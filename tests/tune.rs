@@ -11,7 +11,7 @@ use ris::problems::book::Book;
 use ris::tune::{CostModel, Stopwatch, TuneOptions, TuneReport, Work, tune};
 use ris::{Candidate, Problem};
 
-fn run(problem: &impl Problem, draw: f64, integrand: f64, seed: u64) -> TuneReport {
+fn run(problem: &impl Problem, candidate: f64, integrand: f64, seed: u64) -> TuneReport {
     let options = TuneOptions {
         budget: Duration::from_secs(1),
         seed,
@@ -20,7 +20,10 @@ fn run(problem: &impl Problem, draw: f64, integrand: f64, seed: u64) -> TuneRepo
     tune(
         problem,
         &options,
-        &mut CostModel { draw, integrand },
+        &mut CostModel {
+            candidate,
+            integrand,
+        },
         |_, _| {},
     )
     .unwrap()
@@ -104,11 +107,14 @@ fn terrible_target_gets_m_equal_one() {
 }
 
 /// The tuner with a cost-model clock and the given options.
-fn run_options(draw: f64, integrand: f64, options: &TuneOptions) -> TuneReport {
+fn run_options(candidate: f64, integrand: f64, options: &TuneOptions) -> TuneReport {
     tune(
         &Book::new(),
         options,
-        &mut CostModel { draw, integrand },
+        &mut CostModel {
+            candidate,
+            integrand,
+        },
         |_, _| {},
     )
     .unwrap()
@@ -134,7 +140,7 @@ fn run_options(draw: f64, integrand: f64, options: &TuneOptions) -> TuneReport {
 /// a tuner that stopped at some n instead of at the precision fails.
 #[test]
 fn figures_have_intervals() {
-    let (draw, integrand) = (2e-8, 2e-7);
+    let (candidate, integrand) = (2e-8, 2e-7);
     for precision in [0.05, 0.02] {
         let options = TuneOptions {
             budget: Duration::from_secs(1),
@@ -142,13 +148,14 @@ fn figures_have_intervals() {
             variance_precision: precision,
             ..TuneOptions::default()
         };
-        let report = run_options(draw, integrand, &options);
+        let report = run_options(candidate, integrand, &options);
         let cells = options.candidates.len() * options.draws.len();
         let share = 0.8 * options.budget.as_secs_f64() / cells as f64;
         let contains =
             |i: &ris::tune::Interval| i.low <= i.value && i.value <= i.high && i.low < i.high;
         assert!(
-            contains(&report.draw_seconds) || report.draw_seconds.low == report.draw_seconds.high
+            contains(&report.candidate_seconds)
+                || report.candidate_seconds.low == report.candidate_seconds.high
         );
         let mut on_budget = 0;
         for row in &report.rows {
@@ -158,7 +165,7 @@ fn figures_have_intervals() {
             );
             assert!(row.seconds.low <= row.seconds.value && row.seconds.value <= row.seconds.high);
             let half = (row.variance.high - row.variance.value) / row.variance.value;
-            let t = row.candidates as f64 * draw + row.draws as f64 * integrand;
+            let t = row.candidates as f64 * candidate + row.draws as f64 * integrand;
             let spent = row.estimates as f64 * t;
             let budget_spent = spent >= share * (1.0 - 1e-9);
             on_budget += usize::from(budget_spent);
@@ -199,7 +206,7 @@ fn figures_have_intervals() {
 /// sections threefold (about 6% of sections), as other work on a shared
 /// machine does.
 struct Bursty {
-    draw: f64,
+    candidate: f64,
     integrand: f64,
     estimate: f64,
     rng: Xoshiro256PlusPlus,
@@ -213,7 +220,7 @@ impl Stopwatch for Bursty {
 
     fn seconds(&mut self, work: Work) -> f64 {
         self.sections += 1;
-        let base = work.draws as f64 * self.draw
+        let base = work.candidates as f64 * self.candidate
             + work.integrands as f64 * self.integrand
             + work.estimates as f64 * self.estimate;
         if self.burst_left == 0 && self.rng.random::<f64>() < 1.0 / 100.0 {
@@ -244,7 +251,7 @@ impl Stopwatch for Bursty {
 #[test]
 fn model_predicts_the_measured_time() {
     let mut clock = Bursty {
-        draw: 15e-9,
+        candidate: 15e-9,
         integrand: 10e-9,
         estimate: 40e-9,
         rng: Xoshiro256PlusPlus::seed_from_u64(11),
@@ -274,6 +281,6 @@ fn model_predicts_the_measured_time() {
         "c = {:?}",
         report.overhead_seconds
     );
-    assert!((report.draw_seconds.value - 15e-9).abs() <= 0.15 * 15e-9);
+    assert!((report.candidate_seconds.value - 15e-9).abs() <= 0.15 * 15e-9);
     assert!((report.integrand_seconds.value - 10e-9).abs() <= 0.15 * 10e-9);
 }

@@ -4,7 +4,7 @@
 
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use ris::MisWeights;
+use ris::mis::MisWeights;
 use ris_cli::lighting::{Method, Scene, luminance};
 
 const SIZE: usize = 8;

@@ -2,8 +2,8 @@
 
 use rand::Rng;
 
-use crate::estimator::{Candidate, Problem};
 use crate::mis::Sources;
+use crate::problem::{Candidate, Problem};
 use crate::stratified::PrimarySample;
 use crate::uniform::open_closed;
 
@@ -130,7 +130,7 @@ const NARROW_TAIL: f64 = 0.025;
 ///
 /// ```
 /// use ris::problems::book::{MultiSource, Source};
-/// use ris::Sources;
+/// use ris::mis::Sources;
 ///
 /// let book = MultiSource::new(vec![Source::Uniform, Source::Narrow]);
 /// assert_eq!(book.pdf(1, &0.05), 9.525);

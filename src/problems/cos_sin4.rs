@@ -3,7 +3,7 @@
 
 use rand::Rng;
 
-use crate::estimator::{Candidate, Problem};
+use crate::problem::{Candidate, Problem};
 use crate::uniform::closed_open;
 
 /// The target `g(θ) = cos θ + sin⁴ θ` with a uniform source `p = 1/2` on

@@ -2,7 +2,6 @@
 //! fills one, and the exact reference.
 
 use rand_xoshiro::Xoshiro256PlusPlus;
-use rayon::prelude::*;
 
 use super::{Progress, Scene, Vec3};
 
@@ -92,21 +91,17 @@ impl Scene {
     where
         F: Fn(Vec3, &mut u64, &mut Xoshiro256PlusPlus) -> Vec3 + Sync,
     {
-        let rows: Vec<(Vec<Vec3>, u64)> = ris::batch::streams(seed, height)
-            .into_par_iter()
-            .enumerate()
-            .map(|(py, mut rng)| {
-                let mut rays = 0;
-                let row = (0..width)
-                    .map(|px| match self.shading_point(px, py, width, height) {
-                        Some(x) => shade(x, &mut rays, &mut rng),
-                        None => [0.0; 3],
-                    })
-                    .collect();
-                progress(1, height as u64);
-                (row, rays)
-            })
-            .collect();
+        let rows: Vec<(Vec<Vec3>, u64)> = ris::batch::per_stream(seed, height, |py, mut rng| {
+            let mut rays = 0;
+            let row = (0..width)
+                .map(|px| match self.shading_point(px, py, width, height) {
+                    Some(x) => shade(x, &mut rays, &mut rng),
+                    None => [0.0; 3],
+                })
+                .collect();
+            progress(1, height as u64);
+            (row, rays)
+        });
         collect(rows, width, height)
     }
 }

@@ -7,7 +7,7 @@
 //!   RIS, RIS with K draws, spatial reuse, light + BSDF candidates under
 //!   MIS), and [`Scene::render`] (with a [`Progress`] report, or without);
 //! - [`ShadingPoint`]: one pixel's lighting as a [`Problem`](ris::Problem)
-//!   and as [`Sources`](ris::Sources), for the tuner and the estimators.
+//!   and as [`Sources`](ris::mis::Sources), for the tuner and the estimators.
 
 mod image;
 mod light;

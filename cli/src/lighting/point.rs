@@ -15,7 +15,7 @@ const EXACT_STRATA: usize = 64;
 /// (the shadow ray), so that the tuner and the estimators can work on the
 /// lighting problem of a single pixel.
 ///
-/// It is also [`Sources`](ris::Sources): source 0 is light sampling,
+/// It is also [`Sources`](ris::mis::Sources): source 0 is light sampling,
 /// source 1 BSDF sampling, whose sample is `None` when its direction meets
 /// no light (target 0), so that [`MisRis`](ris::MisRis) runs on it.
 ///
@@ -23,7 +23,8 @@ const EXACT_STRATA: usize = 64;
 ///
 /// ```
 /// use ris_cli::lighting::{Scene, ShadingPoint};
-/// use ris::{Estimator, MisRis, MisWeights, Ris};
+/// use ris::mis::MisWeights;
+/// use ris::{Estimator, MisRis, Ris};
 ///
 /// let scene = Scene::new(100, 1);
 /// let point = ShadingPoint::centre(&scene, 64, 64);
@@ -107,7 +108,7 @@ impl ris::Problem for ShadingPoint<'_> {
     }
 }
 
-impl ris::Sources for ShadingPoint<'_> {
+impl ris::mis::Sources for ShadingPoint<'_> {
     type Sample = Option<LightPoint>;
 
     fn sources(&self) -> usize {

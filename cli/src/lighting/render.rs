@@ -1,10 +1,10 @@
 //! The estimators of a pixel's direct light, and rendering with them.
 
 use rand::{Rng, RngExt};
-use rayon::prelude::*;
 
 use super::{Image, LightPoint, Progress, Scene, Vec3, add, scale};
-use ris::{MisWeights, MultiReservoir, Reservoir};
+use ris::mis::MisWeights;
+use ris::{MultiReservoir, Reservoir};
 
 /// How a pixel estimates its direct light.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -317,26 +317,22 @@ impl Scene {
             let pass_seed = seed.wrapping_add((pass as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
             // Pass 1: a reservoir per pixel; (sample, W, M) kept.
             let initial: Vec<Option<(LightPoint, f64, u64)>> =
-                ris::batch::streams(pass_seed, height)
-                    .into_par_iter()
-                    .enumerate()
-                    .flat_map_iter(|(py, mut rng)| {
-                        let points = &points;
-                        (0..width)
-                            .map(move |px| {
-                                let x = points[py * width + px]?;
-                                let r = self.candidates(x, candidates, &mut rng);
-                                let &(y, g) = r.sample()?;
-                                Some((y, r.contribution_weight(g), r.candidates()))
-                            })
-                            .collect::<Vec<_>>()
-                    })
-                    .collect();
+                ris::batch::per_stream(pass_seed, height, |py, mut rng| {
+                    (0..width)
+                        .map(|px| {
+                            let x = points[py * width + px]?;
+                            let r = self.candidates(x, candidates, &mut rng);
+                            let &(y, g) = r.sample()?;
+                            Some((y, r.contribution_weight(g), r.candidates()))
+                        })
+                        .collect::<Vec<_>>()
+                })
+                .into_iter()
+                .flatten()
+                .collect();
             // Pass 2: merge k neighbours, then shade with one shadow ray.
-            let rows: Vec<(Vec<Vec3>, u64)> = ris::batch::streams(pass_seed ^ 0x5eed, height)
-                .into_par_iter()
-                .enumerate()
-                .map(|(py, mut rng)| {
+            let rows: Vec<(Vec<Vec3>, u64)> =
+                ris::batch::per_stream(pass_seed ^ 0x5eed, height, |py, mut rng| {
                     let mut rays = 0;
                     let row = (0..width)
                         .map(|px| {
@@ -396,8 +392,7 @@ impl Scene {
                         .collect();
                     progress(1, (height * spp) as u64);
                     (row, rays)
-                })
-                .collect();
+                });
             for (py, (row, r)) in rows.into_iter().enumerate() {
                 rays += r;
                 for (px, c) in row.into_iter().enumerate() {

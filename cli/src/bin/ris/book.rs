@@ -2,10 +2,11 @@
 
 use std::io::{self, Write};
 
+use ris::mis::MisWeights;
 use ris::problems::book::{Book, MultiSource, Source};
+use ris::stratified::Primaries;
 use ris::{
-    Estimator, ImportanceSampling, MisRis, MisWeights, ParamError, Primaries, Resampler, Ris,
-    StratifiedRis, Summary,
+    Estimator, ImportanceSampling, MisRis, ParamError, Resampler, Ris, StratifiedRis, Summary,
 };
 use serde::Serialize;
 
@@ -113,12 +114,17 @@ fn row(method: &'static str, summary: Summary) -> Row {
     }
 }
 
-/// One row to run: its name, the candidates it draws (the progress bar's
-/// steps) and the batch.
+/// How a row reports progress: called with the estimates just finished.
+type Progress<'p> = &'p (dyn Fn(u64) + Sync);
+
+/// One row to run: its name, the candidates it samples (the progress bar's
+/// steps), the candidates per estimate, and the batch, which reports its
+/// finished estimates to the callback it is given.
 type Plan<'a> = (
     &'static str,
     u64,
-    Box<dyn Fn() -> Result<Summary, ParamError> + 'a>,
+    u64,
+    Box<dyn Fn(Progress<'_>) -> Result<Summary, ParamError> + 'a>,
 );
 
 /// Runs the six rows (and those the flags add) and prints them.
@@ -139,19 +145,26 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         (
             name,
             drawn(n, args.m),
-            Box::new(move || ris.run(&linear, n, seed)),
+            args.m as u64,
+            Box::new(move |progress| ris.run_with_progress(&linear, n, seed, progress)),
         )
     };
     let mut plan: Vec<Plan> = vec![
         (
             "uniform",
             drawn(samples, 1),
-            Box::new(move || ImportanceSampling.run(&uniform, samples, seed)),
+            1,
+            Box::new(move |progress| {
+                ImportanceSampling.run_with_progress(&uniform, samples, seed, progress)
+            }),
         ),
         (
             "importance",
             drawn(samples, 1),
-            Box::new(move || ImportanceSampling.run(&linear, samples, seed)),
+            1,
+            Box::new(move |progress| {
+                ImportanceSampling.run_with_progress(&linear, samples, seed, progress)
+            }),
         ),
         ris_row("ris-cdf", one.with_resampler(cdf)),
         ris_row("ris-reservoir", one),
@@ -163,7 +176,11 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             plan.push((
                 name,
                 drawn(n, args.m),
-                Box::new(move || StratifiedRis::new(ris, Primaries::Strata).run(&linear, n, seed)),
+                args.m as u64,
+                Box::new(move |progress| {
+                    StratifiedRis::new(ris, Primaries::Strata)
+                        .run_with_progress(&linear, n, seed, progress)
+                }),
             ));
         }
     }
@@ -178,11 +195,12 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         plan.push((
             name,
             drawn(n, counts.iter().sum()),
-            Box::new(move || ris.run(&problem, n, seed)),
+            ris.candidates() as u64,
+            Box::new(move |progress| ris.run_with_progress(&problem, n, seed, progress)),
         ));
     }
-    // A bar over the candidates, moved on as each row ends (the batch
-    // runner reports no progress within a row); the elapsed time ticks.
+    // A bar over the candidates, moved on within a row as the batch
+    // runner's chunks of estimates finish; the elapsed time ticks.
     let total = plan.iter().fold(0u64, |sum, p| sum.saturating_add(p.1));
     let bar = progress::bar(
         args.json,
@@ -190,10 +208,10 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         "{msg:<15} {wide_bar} {percent:>3}% of the candidates, {elapsed} (~{eta} left)",
     )?;
     let mut rows = Vec::with_capacity(plan.len());
-    for (name, candidates, batch) in plan {
+    for (name, _, per_estimate, batch) in plan {
         bar.set_message(name);
-        rows.push(row(name, batch()?));
-        bar.inc(candidates);
+        let progress = |estimates: u64| bar.inc(estimates.saturating_mul(per_estimate));
+        rows.push(row(name, batch(&progress)?));
     }
     bar.finish_and_clear();
     let report = Report {

@@ -17,7 +17,6 @@ use std::path::PathBuf;
 use indicatif::ProgressBar;
 use plotters::prelude::*;
 use rand::Rng;
-use rayon::prelude::*;
 use ris::problems::cos_sin4::CosSin4;
 use ris::{Candidate, Problem, Reservoir};
 use serde::Serialize;
@@ -132,41 +131,37 @@ impl Laws {
 fn selection_laws(m: usize, trials: usize, seed: u64, bar: &ProgressBar) -> Laws {
     let problem = CosSin4;
     let chunks = trials.div_ceil(CHUNK);
-    let parts: Vec<Laws> = ris::batch::streams(seed, chunks)
-        .into_par_iter()
-        .enumerate()
-        .map(|(c, mut rng)| {
-            let mut laws = Laws::new();
-            let mut bins = Vec::with_capacity(m);
-            let mut weights = Vec::with_capacity(m);
-            for _ in 0..CHUNK.min(trials - c * CHUNK) {
-                bins.clear();
-                weights.clear();
-                for _ in 0..m {
-                    let Candidate { sample, pdf } = problem.draw(&mut rng);
-                    weights.push(problem.target(&sample) / pdf);
-                    bins.push(((sample / CosSin4::END * BINS as f64) as usize).min(BINS - 1));
-                }
-                let sum: f64 = weights.iter().sum();
-                for (&bin, &w) in bins.iter().zip(&weights) {
-                    laws.reference[bin] += w / sum;
-                }
-                let mut reservoir = Reservoir::new();
-                for (&bin, &w) in bins.iter().zip(&weights) {
-                    reservoir.push(bin, w, &mut rng);
-                }
-                if let Some(&bin) = reservoir.sample() {
-                    laws.reservoir[bin] += 1;
-                }
-                let u = (rng.next_u64() >> 11) as f64 * UNIT;
-                if let Some(j) = ris::cdf::scan(&weights, u) {
-                    laws.cdf[bins[j]] += 1;
-                }
+    let parts: Vec<Laws> = ris::batch::per_stream(seed, chunks, |c, mut rng| {
+        let mut laws = Laws::new();
+        let mut bins = Vec::with_capacity(m);
+        let mut weights = Vec::with_capacity(m);
+        for _ in 0..CHUNK.min(trials - c * CHUNK) {
+            bins.clear();
+            weights.clear();
+            for _ in 0..m {
+                let Candidate { sample, pdf } = problem.draw(&mut rng);
+                weights.push(problem.target(&sample) / pdf);
+                bins.push(((sample / CosSin4::END * BINS as f64) as usize).min(BINS - 1));
             }
-            bar.inc(1);
-            laws
-        })
-        .collect();
+            let sum: f64 = weights.iter().sum();
+            for (&bin, &w) in bins.iter().zip(&weights) {
+                laws.reference[bin] += w / sum;
+            }
+            let mut reservoir = Reservoir::new();
+            for (&bin, &w) in bins.iter().zip(&weights) {
+                reservoir.push(bin, w, &mut rng);
+            }
+            if let Some(&bin) = reservoir.sample() {
+                laws.reservoir[bin] += 1;
+            }
+            let u = (rng.next_u64() >> 11) as f64 * UNIT;
+            if let Some(j) = ris::cdf::scan(&weights, u) {
+                laws.cdf[bins[j]] += 1;
+            }
+        }
+        bar.inc(1);
+        laws
+    });
     parts.into_iter().fold(Laws::new(), Laws::add)
 }
 

@@ -215,8 +215,8 @@ fn json(r: &TuneReport, name: &'static str) -> Report {
     let best = r.best_row();
     Report {
         problem: name,
-        t_x_ns: r.draw_seconds.value * 1e9,
-        t_x_ns_interval: ends(&r.draw_seconds, 1e9),
+        t_x_ns: r.candidate_seconds.value * 1e9,
+        t_x_ns_interval: ends(&r.candidate_seconds, 1e9),
         t_y_ns: r.integrand_seconds.value * 1e9,
         t_y_ns_interval: ends(&r.integrand_seconds, 1e9),
         overhead_ns: r.overhead_seconds.value * 1e9,
@@ -276,7 +276,7 @@ fn print_table(r: &TuneReport, name: &str, args: &Args, out: &mut impl Write) ->
     writeln!(
         out,
         "T_X = {} ns per candidate, T_Y = {} ns per integrand (95% intervals)",
-        ns(&r.draw_seconds),
+        ns(&r.candidate_seconds),
         ns(&r.integrand_seconds)
     )?;
     writeln!(

@@ -164,7 +164,7 @@ impl Args {
             MethodName::Mis => Method::Mis {
                 light_candidates: self.m,
                 bsdf_candidates: self.bsdf_m,
-                weights: ris::MisWeights::Balance,
+                weights: ris::mis::MisWeights::Balance,
             },
             MethodName::Reuse | MethodName::All => Method::Reuse {
                 candidates: self.m,
