@@ -253,9 +253,9 @@ mod tests {
             shift: 0.0,
         };
         for j in 0..5 {
-            let (u, g, w) = set.candidate(j, &mut rng);
+            let (u, g, pdf) = set.candidate(j, &mut rng);
             assert!(u >= j as f64 / 5.0 && u < (j + 1) as f64 / 5.0, "{j}: {u}");
-            assert_eq!((g, w), (1.0, 1.0), "target and density");
+            assert_eq!((g, pdf), (1.0, 1.0), "target and density");
         }
         assert_eq!(set.integrand(&0.3), 1.0);
     }
