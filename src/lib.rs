@@ -25,6 +25,15 @@
 //! - [`tune`]: the speed–accuracy trade of M and K, measured on a problem;
 //! - [`problems`]: integrals with known values.
 //!
+//! # Value stability
+//!
+//! For a given seed and input, the samplers return the same values from
+//! release to release: `tests/value_stability.rs` pins the exact outputs of
+//! [`Reservoir`], [`MultiReservoir`], [`cdf::Cdf`], [`cdf::AliasTable`] and
+//! [`Ris`] estimates, and a change to any of them is a breaking change,
+//! made only with a new major version (a new minor one before 1.0) and
+//! said in the release notes, as rand does for its distributions.
+//!
 //! The crate is the sampling core only: its dependencies are `rand`,
 //! `rand_xoshiro` and, behind the default `parallel` feature, `rayon`. The
 //! `ris` command-line tool and its direct-lighting demonstration scene are
