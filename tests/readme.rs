@@ -1,0 +1,74 @@
+//! The README's `[dependencies]` snippets name this crate's version and
+//! the versions of rand and rand_xoshiro it is built with, so that copying
+//! them gives a build that works.
+
+/// The `toml` code blocks of the README.
+fn toml_blocks() -> Vec<String> {
+    let readme = include_str!("../README.md");
+    let mut blocks = Vec::new();
+    let mut current: Option<String> = None;
+    for line in readme.lines() {
+        match (&mut current, line.trim_end()) {
+            (None, "```toml") => current = Some(String::new()),
+            (Some(_), "```") => blocks.extend(current.take()),
+            (Some(block), _) => {
+                block.push_str(line);
+                block.push('\n');
+            }
+            (None, _) => {}
+        }
+    }
+    blocks
+}
+
+/// The version requirement of `name` in a block of `[dependencies]` lines:
+/// `name = "v"` or `name = { version = "v", … }`.
+fn requirement<'a>(block: &'a str, name: &str) -> Option<&'a str> {
+    let line = block
+        .lines()
+        .find(|l| l.split('=').next().is_some_and(|key| key.trim() == name))?;
+    let value = &line[line.find('=')? + 1..];
+    let value = match value.find("version") {
+        Some(at) => &value[at + "version".len()..],
+        None => value,
+    };
+    let start = value.find('"')? + 1;
+    let end = start + value[start..].find('"')?;
+    Some(&value[start..end])
+}
+
+/// Whether requirement `req` ("0.1", "0.10") admits version `version`
+/// under cargo's caret rule for 0.x versions: the same major and minor.
+fn admits(req: &str, version: &str) -> bool {
+    let parts = |v: &str| v.split('.').map(str::to_owned).collect::<Vec<_>>();
+    let (r, v) = (parts(req), parts(version));
+    r.len() >= 2 && v.len() >= 2 && r[0] == v[0] && r[1] == v[1]
+}
+
+/// Every snippet's `ris` admits this version, and its rand and
+/// rand_xoshiro those of Cargo.toml.
+#[test]
+fn dependency_snippets_match_the_manifest() {
+    let manifest = include_str!("../Cargo.toml");
+    let dependencies = &manifest[manifest
+        .find("[dependencies]")
+        .expect("a [dependencies] table")..];
+    let blocks = toml_blocks();
+    assert!(blocks.len() >= 2, "both snippets: {blocks:?}");
+    for block in &blocks {
+        assert!(block.contains("[dependencies]"), "{block}");
+        let ris = requirement(block, "ris").expect("a ris line");
+        assert!(admits(ris, env!("CARGO_PKG_VERSION")), "ris = {ris}");
+        for name in ["rand", "rand_xoshiro"] {
+            if let Some(wanted) = requirement(block, name) {
+                let ours = requirement(dependencies, name).expect("in Cargo.toml");
+                assert_eq!(wanted, ours, "{name}");
+            }
+        }
+    }
+    assert!(
+        blocks
+            .iter()
+            .any(|b| b.contains("default-features = false"))
+    );
+}
