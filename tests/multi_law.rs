@@ -32,6 +32,12 @@ const TRIALS: usize = 20_000;
 /// An invalid weight's index: it must never be selected.
 const INVALID: usize = usize::MAX;
 
+/// What candidate `i` of weight `w` is pushed as: its index, or
+/// [`INVALID`] for a NaN or negative weight.
+fn label(i: usize, w: f64) -> usize {
+    if w.is_nan() || w < 0.0 { INVALID } else { i }
+}
+
 fn rng(seed: u64) -> Xoshiro256PlusPlus {
     Xoshiro256PlusPlus::seed_from_u64(seed)
 }
@@ -106,7 +112,7 @@ const HEAVY_TESTED: [usize; 7] = [0, 1, 17, 100, 150, 198, 199];
 fn by_push<const K: usize>(weights: &[f64], rng: &mut Xoshiro256PlusPlus) -> Vec<usize> {
     let mut r = MultiReservoir::<usize, K>::new();
     for (i, &w) in weights.iter().enumerate() {
-        r.push(if w.is_nan() || w < 0.0 { INVALID } else { i }, w, rng);
+        r.push(label(i, w), w, rng);
     }
     r.samples().copied().collect()
 }
@@ -146,7 +152,7 @@ fn by_extend_then_push<const K: usize>(
     let indices: Vec<usize> = (0..cut).collect();
     r.extend(&indices, &weights[..cut], rng);
     for (i, &w) in weights.iter().enumerate().skip(cut) {
-        r.push(if w.is_nan() || w < 0.0 { INVALID } else { i }, w, rng);
+        r.push(label(i, w), w, rng);
     }
     r.samples().copied().collect()
 }
@@ -328,7 +334,7 @@ fn merged<const K: usize>(
         .map(|range| {
             let mut part = MultiReservoir::new();
             for (i, &w) in weights.iter().enumerate().take(range[1]).skip(range[0]) {
-                part.push(if w.is_nan() || w < 0.0 { INVALID } else { i }, w, rng);
+                part.push(label(i, w), w, rng);
             }
             part
         })
@@ -340,7 +346,7 @@ fn merged<const K: usize>(
         merged = part;
     }
     for (i, &w) in weights.iter().enumerate().skip(tail) {
-        merged.push(if w.is_nan() || w < 0.0 { INVALID } else { i }, w, rng);
+        merged.push(label(i, w), w, rng);
     }
     merged.samples().copied().collect()
 }

@@ -73,16 +73,17 @@ impl<S> Draws<S> {
                 let running = next.scaled();
                 let w = weight * next.scale();
                 self.sum = next;
-                let taken = w > 0.0 && direct(slots, w, running, make, weight, rng);
-                if w > 0.0 {
-                    self.threshold = Threshold::after(self.candidates, running, slots.len(), rng);
+                if !(w > 0.0) {
+                    return false;
                 }
+                let taken = direct(slots, w, running, make, weight, rng);
+                self.threshold = Threshold::after(self.candidates, running, slots.len(), rng);
                 return taken;
             }
             // The sum and threshold go by value and only the slots by
             // reference, so the hot fields can stay in registers.
             let (sum, threshold, taken) = cross(
-                self.slots.as_mut(),
+                slots,
                 (self.sum, next),
                 self.threshold,
                 make,

@@ -18,6 +18,17 @@ use crate::uniform::open_closed;
 /// K = 16; 3 gains nothing more).
 const DIRECT: f64 = 2.0;
 
+/// The root `v` of a [`Threshold::deferred`] threshold: never a drawn root,
+/// which lies in (0, 1], and reached by every push of a positive sum.
+const DEFERRED: f64 = f64::INFINITY;
+
+/// Whether the candidate after the `seen`-th of K slots is still decided
+/// directly: the first `DIRECT · K` are.
+#[inline]
+fn in_direct_phase(seen: u64, k: usize) -> bool {
+    (seen as f64) < DIRECT * k as f64
+}
+
 /// The K up to which a crossing with `K p ≥ 1` draws its slots by coins
 /// (K/4 random words a round) rather than by inversion.
 const COINS_UP_TO: usize = 64;
@@ -176,7 +187,7 @@ impl Threshold {
         k: usize,
         rng: &mut R,
     ) -> Threshold {
-        if (seen as f64) < DIRECT * k as f64 {
+        if in_direct_phase(seen, k) {
             return Threshold::direct(running);
         }
         Threshold::draw(running, k, rng)
@@ -190,12 +201,12 @@ impl Threshold {
     /// does.
     #[inline]
     pub(super) fn deferred(seen: u64, running: f64, k: usize) -> Threshold {
-        if (seen as f64) < DIRECT * k as f64 {
+        if in_direct_phase(seen, k) {
             return Threshold::direct(running);
         }
         Threshold {
             accepted_sum: running,
-            v: f64::INFINITY,
+            v: DEFERRED,
             direct: false,
         }
     }
@@ -236,7 +247,7 @@ where
         threshold.accepted_sum *= sum.rescale();
         next = sum.plus(weight * sum.scale());
     }
-    if threshold.v == f64::INFINITY {
+    if threshold.v == DEFERRED {
         // A deferred threshold, drawn from the sum it was marked at.
         threshold = Threshold::draw(threshold.accepted_sum, slots.len(), rng);
     }
