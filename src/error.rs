@@ -113,6 +113,56 @@ impl fmt::Display for ParamError {
 
 impl std::error::Error for ParamError {}
 
+/// Why a finished reservoir or a combination of them was rejected.
+///
+/// # Example
+///
+/// ```
+/// use ris::reuse::{Finished, Reuse, ReuseWeights};
+/// use ris::ReuseError;
+///
+/// assert_eq!(
+///     Finished::new(1u32, f64::NAN, 4).unwrap_err(),
+///     ReuseError::InvalidContributionWeight
+/// );
+/// let inputs = [Finished::new(1u32, 0.5, 4)?];
+/// let mut rng = <rand_xoshiro::Xoshiro256PlusPlus as rand::SeedableRng>::seed_from_u64(1);
+/// let mut reuse = Reuse::new(ReuseWeights::Pairwise);
+/// let error = reuse.combine(&inputs, 3, |_, _| 1.0, &mut rng).unwrap_err();
+/// assert_eq!(error, ReuseError::NoCanonical);
+/// # Ok::<(), ReuseError>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum ReuseError {
+    /// A contribution weight W was NaN, negative or infinite, or its true
+    /// value exceeds `f64::MAX`.
+    InvalidContributionWeight,
+    /// The index of the canonical input (this domain's own reservoir) is
+    /// not an index of the inputs.
+    NoCanonical,
+    /// Pairwise MIS was asked of a canonical input of confidence 0: the
+    /// canonical input must cover this domain's target, so it must stand
+    /// for at least one candidate.
+    CanonicalWithoutConfidence,
+}
+
+impl fmt::Display for ReuseError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            ReuseError::InvalidContributionWeight => {
+                "a contribution weight must be finite and non-negative"
+            }
+            ReuseError::NoCanonical => "the canonical input's index is out of range",
+            ReuseError::CanonicalWithoutConfidence => {
+                "pairwise MIS needs a canonical input of confidence at least 1"
+            }
+        })
+    }
+}
+
+impl std::error::Error for ReuseError {}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -154,5 +204,13 @@ mod tests {
             assert!(e.to_string().contains("at least 1"));
         }
         assert!(ParamError::SourceCount.to_string().contains("per source"));
+        for e in [
+            ReuseError::InvalidContributionWeight,
+            ReuseError::NoCanonical,
+            ReuseError::CanonicalWithoutConfidence,
+        ] {
+            let s = e.to_string();
+            assert!(!s.is_empty() && !s.contains('\n'));
+        }
     }
 }

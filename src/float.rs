@@ -54,6 +54,27 @@ pub(crate) fn frexp(x: f64) -> (f64, i32) {
     (mantissa, exponent + offset)
 }
 
+/// `n · 2^e / (a · b)` for finite `n ≥ 0` and finite `a, b > 0`, whatever
+/// their magnitudes: the mantissas divide in [0.25, 4) and the exponents
+/// add, so only the last `ldexp` rounds (to 0 or `+inf` only when the true
+/// quotient lies beyond `f64`'s range).
+pub(crate) fn scaled_quotient(n: f64, e: i32, a: f64, b: f64) -> f64 {
+    let (nm, ne) = frexp(n);
+    let (am, ae) = frexp(a);
+    let (bm, be) = frexp(b);
+    ldexp(nm / (am * bm), ne + e - ae - be)
+}
+
+/// `(m, e)` with `a · b · c = m · 2^e` to one rounding and `m` in
+/// [0.125, 1), for finite `a, b, c > 0`: a product that `f64` may not hold
+/// (up to 2³⁰⁷²), kept apart from its exponent.
+pub(crate) fn scaled_product(a: f64, b: f64, c: f64) -> (f64, i32) {
+    let (am, ae) = frexp(a);
+    let (bm, be) = frexp(b);
+    let (cm, ce) = frexp(c);
+    (am * bm * cm, ae + be + ce)
+}
+
 /// Whether `a · b > c` exactly, for finite `a, b, c ≥ 0`.
 ///
 /// Exact whatever the magnitudes: the operands are split into mantissas in

@@ -76,6 +76,7 @@ mod multi;
 mod problem;
 pub mod problems;
 mod reservoir;
+pub mod reuse;
 mod ris;
 mod runner;
 mod slice;
@@ -87,7 +88,7 @@ pub mod tune;
 mod uniform;
 mod weight;
 
-pub use error::{ParamError, WeightError};
+pub use error::{ParamError, ReuseError, WeightError};
 pub use estimator::{Estimator, Workspace};
 pub use mis::MisRis;
 pub use multi::MultiReservoir;

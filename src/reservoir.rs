@@ -3,7 +3,7 @@
 use rand::Rng;
 
 use crate::error::{WeightError, is_valid_weight};
-use crate::float::{frexp, ldexp, product_exceeds};
+use crate::float::{product_exceeds, scaled_quotient};
 use crate::slice::{select_in_slice, slice_sum, two_pass};
 use crate::sum::{BLOCK, LIMIT, WeightSum, block_sum};
 use crate::uniform::open_closed;
@@ -592,10 +592,7 @@ pub(crate) fn contribution_weight(sum: &WeightSum, candidates: u64, target: f64)
     if sum.exponent() == 0 && SAFE.contains(&sum.scaled()) && SAFE.contains(&target) {
         return sum.scaled() / (candidates as f64 * target);
     }
-    let (sm, se) = frexp(sum.scaled());
-    let (gm, ge) = frexp(target);
-    let (mm, me) = frexp(candidates as f64);
-    ldexp(sm / (gm * mm), se + sum.exponent() - ge - me)
+    scaled_quotient(sum.scaled(), sum.exponent(), target, candidates as f64)
 }
 
 #[cfg(test)]
