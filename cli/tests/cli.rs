@@ -100,10 +100,34 @@ fn every_subcommand_and_method_prints_one_json_object() {
         ],
         vec!["tune", "--budget", "50ms"],
     ];
-    for method in ["is", "ris", "ris-k", "reuse", "mis", "all"] {
+    for method in [
+        "is",
+        "ris",
+        "ris-k",
+        "reuse",
+        "spatiotemporal",
+        "mis",
+        "all",
+    ] {
         cases.push(vec![
-            "render", "--method", method, "--size", "8x6", "--lights", "4", "--spp", "4", "--m",
-            "4", "--out", out,
+            "render",
+            "--method",
+            method,
+            "--size",
+            "8x6",
+            "--lights",
+            "4",
+            "--spp",
+            "4",
+            "--m",
+            "4",
+            "--frames",
+            "3",
+            "--motion",
+            "--reuse-weights",
+            "balance",
+            "--out",
+            out,
         ]);
     }
     for mut args in cases {
@@ -114,6 +138,30 @@ fn every_subcommand_and_method_prints_one_json_object() {
             assert_eq!(report["method"], args[2], "{report}");
             assert_eq!(report["out"], out, "{report}");
             assert!(report["shadow_rays"].as_u64().unwrap() > 0, "{report}");
+            assert!(report["mse"].as_f64().unwrap().is_finite(), "{report}");
+            assert_eq!(report["frames"], 3, "{report}");
+            assert_eq!(report["motion"], true, "{report}");
+            let reuses = ["reuse", "spatiotemporal"].contains(&args[2]);
+            let weights = if reuses {
+                "balance".into()
+            } else {
+                serde_json::Value::Null
+            };
+            assert_eq!(report["reuse_weights"], weights, "{report}");
+            let evaluations = report["target_evaluations"].as_u64().unwrap();
+            assert_eq!(evaluations == 0, args[2] == "is", "{report}");
+        }
+        if args[0] == "render" && args[2] == "all" {
+            let rows = report["rows"].as_array().unwrap();
+            let st: Vec<_> = rows
+                .iter()
+                .filter(|r| r["method"] == "spatiotemporal")
+                .collect();
+            assert_eq!(st.len(), 2, "{report}");
+            assert!(
+                st.iter().all(|r| r["reuse_weights"] == "balance"),
+                "{report}"
+            );
         }
     }
 }
@@ -212,6 +260,11 @@ fn bad_flags_give_one_line_and_status_2() {
             "--light-radius",
         ),
         (&["render", "--bsdf-m", "0"], "--bsdf-m"),
+        (&["render", "--reuse-weights", "bogus"], "--reuse-weights"),
+        (&["render", "--biased"], "--biased"),
+        (&["render", "--cap", "0"], "--cap"),
+        (&["render", "--cap", "x"], "--cap"),
+        (&["render", "--frames", "0"], "--frames"),
         (&["compare", "--repeats", "0"], "--repeats"),
         (&["compare", "--repeats", "x"], "--repeats"),
         (&["compare", "--bogus"], "--bogus"),
@@ -472,14 +525,14 @@ fn render_all_accounts_for_shadow_rays() {
             .filter(|r| r["equal"] == "rays")
             .map(|r| r["shadow_rays"].as_u64().unwrap())
             .collect();
-        assert_eq!(rays.len(), 4);
+        assert_eq!(rays.len(), 5);
         assert!(rays.iter().all(|&r| r == 16 * 12 * 8), "{rays:?}");
         for row in rows {
             assert!(row["mse"].as_f64().unwrap().is_finite(), "{row}");
             assert!(row["seconds"].as_f64().unwrap() > 0.0);
         }
         assert!(reference.exists());
-        for method in ["is", "ris", "ris-k", "reuse"] {
+        for method in ["is", "ris", "ris-k", "reuse", "spatiotemporal"] {
             assert!(dir.join(format!("out-{method}.png")).exists(), "{method}");
         }
     }

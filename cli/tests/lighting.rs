@@ -5,6 +5,7 @@
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use ris::mis::MisWeights;
+use ris::reuse::ReuseWeights;
 use ris_cli::lighting::{Method, Scene, luminance};
 
 const SIZE: usize = 8;
@@ -26,8 +27,8 @@ fn methods() -> [(&'static str, Method); 6] {
                 candidates: 8,
                 neighbours: 3,
                 radius: 2.0,
-                cap: 160,
-                biased: false,
+                cap: 20,
+                weights: ReuseWeights::Z,
             },
         ),
         (
@@ -229,8 +230,8 @@ fn ris_lowers_the_error_at_equal_shadow_rays() {
                 candidates: 32,
                 neighbours: 5,
                 radius: 10.0,
-                cap: 640,
-                biased: false,
+                cap: 20,
+                weights: ReuseWeights::Z,
             },
             64,
             64,
@@ -263,8 +264,12 @@ fn biased_reuse_darkens_spherical_lights() {
             candidates: 8,
             neighbours: 5,
             radius: 10.0,
-            cap: 160,
-            biased,
+            cap: 20,
+            weights: if biased {
+                ReuseWeights::Constant
+            } else {
+                ReuseWeights::Z
+            },
         };
         let ratios: Vec<f64> = (0..40)
             .map(|seed| total(&scene.render(method, size, size, 4, seed)) / reference_total)

@@ -14,8 +14,11 @@ pub struct Image {
     pub height: usize,
     /// Linear RGB radiance, row-major.
     pub pixels: Vec<Vec3>,
-    /// Shadow rays traced.
+    /// Shadow rays traced (in the last frame, for a render of several).
     pub shadow_rays: u64,
+    /// Calls of the target g: one per candidate, plus those of every
+    /// reuse's MIS weights ([`ris::reuse::ReuseWeights`]), over all frames.
+    pub target_evaluations: u64,
 }
 
 impl Image {
@@ -72,15 +75,18 @@ impl Scene {
         strata: usize,
         progress: Progress<'_>,
     ) -> Image {
-        self.per_pixel((width, height), REFERENCE_SEED, progress, |x, rays, rng| {
-            self.direct_light(x, strata, rays, rng)
-        })
+        self.per_pixel(
+            (width, height),
+            REFERENCE_SEED,
+            progress,
+            |x, counts, rng| self.direct_light(x, strata, &mut counts.rays, rng),
+        )
     }
 
-    /// `shade(x, rays, rng)` at every pixel's shading point (black where
+    /// `shade(x, counts, rng)` at every pixel's shading point (black where
     /// the ground is not seen), in parallel over rows, row `py` drawing
-    /// from stream `py` of `seed`, with the shadow rays summed; `progress`
-    /// hears of each row as it ends.
+    /// from stream `py` of `seed`, with the shadow rays and target
+    /// evaluations summed; `progress` hears of each row as it ends.
     pub(super) fn per_pixel<F>(
         &self,
         (width, height): (usize, usize),
@@ -89,30 +95,38 @@ impl Scene {
         shade: F,
     ) -> Image
     where
-        F: Fn(Vec3, &mut u64, &mut Xoshiro256PlusPlus) -> Vec3 + Sync,
+        F: Fn(Vec3, &mut Counts, &mut Xoshiro256PlusPlus) -> Vec3 + Sync,
     {
-        let rows: Vec<(Vec<Vec3>, u64)> = ris::batch::per_stream(seed, height, |py, mut rng| {
-            let mut rays = 0;
+        let rows: Vec<(Vec<Vec3>, Counts)> = ris::batch::per_stream(seed, height, |py, mut rng| {
+            let mut counts = Counts::default();
             let row = (0..width)
                 .map(|px| match self.shading_point(px, py, width, height) {
-                    Some(x) => shade(x, &mut rays, &mut rng),
+                    Some(x) => shade(x, &mut counts, &mut rng),
                     None => [0.0; 3],
                 })
                 .collect();
             progress(1, height as u64);
-            (row, rays)
+            (row, counts)
         });
-        collect(rows, width, height)
+        let total = rows.iter().fold(Counts::default(), |a, (_, c)| Counts {
+            rays: a.rays + c.rays,
+            targets: a.targets + c.targets,
+        });
+        Image {
+            width,
+            height,
+            pixels: rows.into_iter().flat_map(|(row, _)| row).collect(),
+            shadow_rays: total.rays,
+            target_evaluations: total.targets,
+        }
     }
 }
 
-/// Rows of pixels with their shadow rays, as one image.
-pub(super) fn collect(rows: Vec<(Vec<Vec3>, u64)>, width: usize, height: usize) -> Image {
-    let shadow_rays = rows.iter().map(|(_, r)| r).sum();
-    Image {
-        width,
-        height,
-        pixels: rows.into_iter().flat_map(|(row, _)| row).collect(),
-        shadow_rays,
-    }
+/// What a render counts as it goes: shadow rays and target evaluations.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct Counts {
+    /// Shadow rays traced.
+    pub rays: u64,
+    /// Calls of the target g.
+    pub targets: u64,
 }

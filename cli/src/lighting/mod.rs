@@ -6,19 +6,24 @@
 //! - [`Method`]: how a pixel estimates its direct light (light sampling,
 //!   RIS, RIS with K draws, spatial reuse, light + BSDF candidates under
 //!   MIS), and [`Scene::render`] (with a [`Progress`] report, or without);
+//! - [`Frames`] and [`Scene::at_frame`]: several frames, with lights that
+//!   move, for temporal reuse ([`Method::Spatiotemporal`]);
 //! - [`ShadingPoint`]: one pixel's lighting as a [`Problem`](ris::Problem)
 //!   and as [`Sources`](ris::mis::Sources), for the tuner and the estimators.
 
 mod image;
 mod light;
+mod motion;
 mod point;
 mod render;
+mod reuse;
 mod scene;
 
 pub use image::Image;
 pub use light::{Light, LightPoint};
 pub use point::ShadingPoint;
 pub use render::Method;
+pub use reuse::Frames;
 pub use scene::{Scene, Sphere};
 
 /// How a render reports its progress: `progress(rows, total)` each time

@@ -1,9 +1,14 @@
 //! The estimators of a pixel's direct light, and rendering with them.
 
-use rand::{Rng, RngExt};
+use std::borrow::Cow;
 
+use rand::Rng;
+
+use super::image::Counts;
+use super::reuse::{Frames, ReuseParams};
 use super::{Image, LightPoint, Progress, Scene, Vec3, add, scale};
 use ris::mis::MisWeights;
+use ris::reuse::ReuseWeights;
 use ris::{MultiReservoir, Reservoir};
 
 /// How a pixel estimates its direct light.
@@ -26,35 +31,50 @@ pub enum Method {
         /// K (1 to 8).
         draws: usize,
     },
-    /// RIS, then spatial reuse (ReSTIR): every pixel merges the reservoirs
-    /// of `neighbours` random pixels within `radius`, re-weighing their
-    /// samples by its own target; one shadow ray for the final sample.
+    /// RIS, then spatial reuse (ReSTIR): every pixel combines its
+    /// reservoir with those of `neighbours` random pixels within `radius`
+    /// ([`ris::reuse::Reuse`]), each sample re-weighed by this pixel's
+    /// target, under the MIS weights `weights`; one shadow ray for the
+    /// final sample.
     ///
-    /// A neighbour's sample y, with contribution weight W and candidate
-    /// count M, enters with weight `g_here(y) · W · M`, M capped at `cap`
-    /// (the M-cap that bounds how far old or distant samples dominate).
-    /// With `biased: false` the result is normalised by `1/Z`, Z the summed
-    /// M of the reservoirs whose target is positive at the selected sample
-    /// (Bitterli et al. 2020), which is unbiased; with `biased: true` by
-    /// `1/ΣM`, which is biased wherever some neighbour's target vanishes at
-    /// a sample this pixel could use, and cheaper. With point lights above
-    /// an upward-facing plane every target is positive everywhere, so the
-    /// two coincide; with spherical lights a neighbour may see a point of a
-    /// light from behind (`cos θ_y ≤ 0`), its target is 0 there, and the
-    /// biased normalisation darkens the image. Reuse trades variance for
-    /// correlation between neighbouring pixels: noise turns into blotches
-    /// of the radius' size.
+    /// The unbiased weightings (`Z`, `Balance`, `Pairwise`) converge to
+    /// the reference; `Constant` (1/ΣM) does where every neighbour's target
+    /// is positive wherever this pixel's is (point lights above the
+    /// ground), and is darker where it is not: with spherical lights a
+    /// neighbour may see a point of a light from behind (`cos θ_y ≤ 0`),
+    /// or a sphere's pixel may face away from a light the ground sees.
+    /// Reuse trades variance for correlation between neighbouring pixels:
+    /// noise turns into blotches of the radius' size.
     Reuse {
-        /// M of the initial per-pixel reservoirs.
+        /// M of the fresh per-pixel reservoirs.
         candidates: usize,
-        /// k, the neighbours merged per pixel.
+        /// k, the neighbours combined per pixel.
         neighbours: usize,
         /// The neighbourhood's radius, in pixels.
         radius: f64,
-        /// The M-cap of a neighbour's reservoir.
-        cap: u64,
-        /// Normalise by 1/ΣM (biased) instead of 1/Z.
-        biased: bool,
+        /// The M-cap of every combination, in units of M.
+        cap: u32,
+        /// The MIS weights of the combination.
+        weights: ReuseWeights,
+    },
+    /// Spatiotemporal reuse (ReSTIR): as [`Reuse`](Self::Reuse), but
+    /// first each pixel combines its fresh reservoir with its own from the
+    /// previous frame (its sample moved with its light, its confidence
+    /// capped at `cap · M`), and the spatial result is kept for the next
+    /// frame. Over [`Frames`](super::Frames) it gathers up to `cap · M`
+    /// candidates' worth of samples per pixel for the price of M.
+    Spatiotemporal {
+        /// M of the fresh per-pixel reservoirs.
+        candidates: usize,
+        /// k, the neighbours combined per pixel.
+        neighbours: usize,
+        /// The neighbourhood's radius, in pixels.
+        radius: f64,
+        /// The M-cap of the previous frame's reservoir and of every
+        /// combination, in units of M.
+        cap: u32,
+        /// The MIS weights of both combinations.
+        weights: ReuseWeights,
     },
     /// RIS over candidates from two sources, light sampling and BSDF
     /// (cosine) sampling, as [`MisRis`](ris::MisRis) does: one shadow
@@ -98,37 +118,52 @@ impl Scene {
         &self,
         x: Vec3,
         method: Method,
-        rays: &mut u64,
+        counts: &mut Counts,
         rng: &mut R,
     ) -> Vec3 {
         match method {
             Method::LightSampling => {
                 let y = self.sample_light(x, rng);
-                if !self.visible(x, &y, rays) {
+                if !self.visible(x, &y, &mut counts.rays) {
                     return [0.0; 3];
                 }
                 scale(self.unshadowed(x, &y), 1.0 / self.light_pdf(x, &y))
             }
             Method::Ris { candidates } => {
                 let r = self.candidates(x, candidates, rng);
-                self.shade(x, &r, rays)
+                counts.targets += candidates as u64;
+                self.shade(x, &r, &mut counts.rays)
             }
-            Method::RisK { candidates, draws } => match draws {
-                1 => self.estimate(x, Method::Ris { candidates }, rays, rng),
-                2 => self.shade_k::<2, R>(x, candidates, rays, rng),
-                4 => self.shade_k::<4, R>(x, candidates, rays, rng),
-                8 => self.shade_k::<8, R>(x, candidates, rays, rng),
-                _ => unreachable!("render checks K"),
-            },
+            Method::RisK { candidates, draws } => {
+                counts.targets += candidates as u64;
+                match draws {
+                    1 => {
+                        let r = self.candidates(x, candidates, rng);
+                        self.shade(x, &r, &mut counts.rays)
+                    }
+                    2 => self.shade_k::<2, R>(x, candidates, &mut counts.rays, rng),
+                    4 => self.shade_k::<4, R>(x, candidates, &mut counts.rays, rng),
+                    8 => self.shade_k::<8, R>(x, candidates, &mut counts.rays, rng),
+                    _ => unreachable!("render checks K"),
+                }
+            }
             Method::Mis {
                 light_candidates,
                 bsdf_candidates,
                 weights,
             } => {
-                let r = self.mis_candidates(x, light_candidates, bsdf_candidates, weights, rng);
-                self.shade(x, &r, rays)
+                let r = self.mis_candidates(
+                    x,
+                    (light_candidates, bsdf_candidates),
+                    weights,
+                    &mut counts.targets,
+                    rng,
+                );
+                self.shade(x, &r, &mut counts.rays)
             }
-            Method::Reuse { .. } => unreachable!("reuse renders whole images"),
+            Method::Reuse { .. } | Method::Spatiotemporal { .. } => {
+                unreachable!("reuse renders whole images")
+            }
         }
     }
 
@@ -148,8 +183,14 @@ impl Scene {
         }
     }
 
-    /// A reservoir over `m` light-sampled candidates at `x`, with target g.
-    fn candidates<R: Rng + ?Sized>(&self, x: Vec3, m: usize, rng: &mut R) -> Reservoir<Sample> {
+    /// A reservoir over `m` light-sampled candidates at `x`, with target g:
+    /// m target evaluations.
+    pub(super) fn candidates<R: Rng + ?Sized>(
+        &self,
+        x: Vec3,
+        m: usize,
+        rng: &mut R,
+    ) -> Reservoir<Sample> {
         let mut r = Reservoir::new();
         self.offer(x, m, rng, |sample, w, rng| {
             r.push(sample, w, rng);
@@ -158,13 +199,14 @@ impl Scene {
     }
 
     /// A reservoir over `light` light-sampled and `bsdf` BSDF-sampled
-    /// candidates at `x`, weighted by `weights`.
+    /// candidates at `x`, weighted by `weights`; `targets` counts the
+    /// target evaluations (one per candidate that meets a light).
     fn mis_candidates<R: Rng + ?Sized>(
         &self,
         x: Vec3,
-        light: usize,
-        bsdf: usize,
+        (light, bsdf): (usize, usize),
         weights: MisWeights,
+        targets: &mut u64,
         rng: &mut R,
     ) -> Reservoir<Sample> {
         // Source 0 is light sampling, source 1 BSDF sampling.
@@ -183,6 +225,7 @@ impl Scene {
                 match drawn {
                     Some(y) => {
                         let g = self.target(x, &y);
+                        *targets += 1;
                         let density = weights.density(&counts, source, |s| pdf(s, &y));
                         r.push((y, g), weight(g, density), rng);
                     }
@@ -230,8 +273,8 @@ impl Scene {
 
     /// Renders `width × height` pixels at `spp` estimates per pixel, in
     /// parallel over rows; bit-identical for a seed on any thread count.
-    /// Every pixel sees the ground, so the shadow rays number exactly
-    /// pixels × spp × K (K = 1 but for `RisK`).
+    /// Every pixel that shows a surface traces exactly spp × K shadow rays
+    /// (K = 1 but for `RisK`).
     ///
     /// # Panics
     ///
@@ -245,11 +288,11 @@ impl Scene {
         spp: usize,
         seed: u64,
     ) -> Image {
-        self.render_with_progress(method, (width, height), spp, seed, &|_, _| {})
+        self.render_frames(method, (width, height), spp, Frames::ONE, seed, &|_, _| {})
     }
 
     /// [`render`](Self::render), telling `progress` of each finished row
-    /// (of each pass, for `Reuse`); the same image.
+    /// (of each pass, for reuse); the same image.
     ///
     /// # Panics
     ///
@@ -257,8 +300,30 @@ impl Scene {
     pub fn render_with_progress(
         &self,
         method: Method,
+        size: (usize, usize),
+        spp: usize,
+        seed: u64,
+        progress: Progress<'_>,
+    ) -> Image {
+        self.render_frames(method, size, spp, Frames::ONE, seed, progress)
+    }
+
+    /// The last of `frames` frames (the lights moved to it, with motion).
+    /// Only [`Method::Spatiotemporal`] carries anything from one frame to
+    /// the next, so it renders them all, `spp` chains of reservoirs per
+    /// pixel; every other method renders the last frame's scene alone,
+    /// which is the same image. The shadow rays are the last frame's, the
+    /// target evaluations those of every frame rendered.
+    ///
+    /// # Panics
+    ///
+    /// As [`render`](Self::render).
+    pub fn render_frames(
+        &self,
+        method: Method,
         (width, height): (usize, usize),
         spp: usize,
+        frames: Frames,
         seed: u64,
         progress: Progress<'_>,
     ) -> Image {
@@ -276,138 +341,52 @@ impl Scene {
                 "MIS needs candidates"
             );
         }
-        if let Method::Reuse { .. } = method {
-            return self.render_reuse(method, (width, height), spp, seed, progress);
-        }
-        self.per_pixel((width, height), seed, progress, |x, rays, rng| {
-            let mut sum = [0.0; 3];
-            for _ in 0..spp {
-                sum = add(sum, self.estimate(x, method, rays, rng));
-            }
-            scale(sum, 1.0 / spp as f64)
-        })
-    }
-
-    /// RIS then one pass of spatial reuse, `spp` times.
-    fn render_reuse(
-        &self,
-        method: Method,
-        (width, height): (usize, usize),
-        spp: usize,
-        seed: u64,
-        progress: Progress<'_>,
-    ) -> Image {
-        let Method::Reuse {
+        let reuse = |candidates, neighbours, radius, cap, weights, temporal| ReuseParams {
             candidates,
             neighbours,
             radius,
             cap,
-            biased,
-        } = method
-        else {
-            unreachable!()
+            weights,
+            temporal,
         };
-        let points: Vec<Option<Vec3>> = (0..height)
-            .flat_map(|py| (0..width).map(move |px| (px, py)))
-            .map(|(px, py)| self.shading_point(px, py, width, height))
-            .collect();
-        let mut total = vec![[0.0; 3]; width * height];
-        let mut rays = 0;
-        for pass in 0..spp {
-            let pass_seed = seed.wrapping_add((pass as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
-            // Pass 1: a reservoir per pixel; (sample, W, M) kept.
-            let initial: Vec<Option<(LightPoint, f64, u64)>> =
-                ris::batch::per_stream(pass_seed, height, |py, mut rng| {
-                    (0..width)
-                        .map(|px| {
-                            let x = points[py * width + px]?;
-                            let r = self.candidates(x, candidates, &mut rng);
-                            let &(y, g) = r.sample()?;
-                            Some((y, r.contribution_weight(g), r.candidates()))
-                        })
-                        .collect::<Vec<_>>()
-                })
-                .into_iter()
-                .flatten()
-                .collect();
-            // Pass 2: merge k neighbours, then shade with one shadow ray.
-            let rows: Vec<(Vec<Vec3>, u64)> =
-                ris::batch::per_stream(pass_seed ^ 0x5eed, height, |py, mut rng| {
-                    let mut rays = 0;
-                    let row = (0..width)
-                        .map(|px| {
-                            let Some(x) = points[py * width + px] else {
-                                return [0.0; 3];
-                            };
-                            let mut picks = Vec::with_capacity(neighbours + 1);
-                            picks.push(py * width + px);
-                            for _ in 0..neighbours {
-                                let (r, a) = (
-                                    radius * rng.random::<f64>().sqrt(),
-                                    rng.random::<f64>() * std::f64::consts::TAU,
-                                );
-                                let qx = (px as f64 + r * a.cos())
-                                    .round()
-                                    .clamp(0.0, (width - 1) as f64)
-                                    as usize;
-                                let qy = (py as f64 + r * a.sin())
-                                    .round()
-                                    .clamp(0.0, (height - 1) as f64)
-                                    as usize;
-                                picks.push(qy * width + qx);
-                            }
-                            let mut merged = Reservoir::new();
-                            let mut counts = Vec::with_capacity(picks.len());
-                            for &q in &picks {
-                                if let Some((y, w, m)) = initial[q] {
-                                    let m = m.min(cap);
-                                    let g = self.target(x, &y);
-                                    merged.push((y, g), g * w * m as f64, &mut rng);
-                                    counts.push((q, m));
-                                }
-                            }
-                            let Some(&(y, g)) = merged.sample() else {
-                                return [0.0; 3];
-                            };
-                            // Z: the M of the reservoirs whose own target is
-                            // positive at the selected sample.
-                            let total_m: u64 = counts.iter().map(|&(_, m)| m).sum();
-                            let z: u64 = if biased {
-                                total_m
-                            } else {
-                                counts
-                                    .iter()
-                                    .filter(|&&(q, _)| {
-                                        points[q].is_some_and(|xq| self.target(xq, &y) > 0.0)
-                                    })
-                                    .map(|&(_, m)| m)
-                                    .sum()
-                            };
-                            if z == 0 || !(g > 0.0) || !self.visible(x, &y, &mut rays) {
-                                return [0.0; 3];
-                            }
-                            let w = merged.weight_sum() / (z as f64 * g);
-                            scale(self.unshadowed(x, &y), w)
-                        })
-                        .collect();
-                    progress(1, (height * spp) as u64);
-                    (row, rays)
-                });
-            for (py, (row, r)) in rows.into_iter().enumerate() {
-                rays += r;
-                for (px, c) in row.into_iter().enumerate() {
-                    total[py * width + px] = add(total[py * width + px], c);
-                }
+        let last = || {
+            if frames.motion && frames.count > 1 {
+                Cow::Owned(self.at_frame(frames.count - 1))
+            } else {
+                Cow::Borrowed(self)
             }
-        }
-        Image {
-            width,
-            height,
-            pixels: total
-                .into_iter()
-                .map(|c| scale(c, 1.0 / spp as f64))
-                .collect(),
-            shadow_rays: rays,
+        };
+        match method {
+            Method::Spatiotemporal {
+                candidates,
+                neighbours,
+                radius,
+                cap,
+                weights,
+            } => {
+                let params = reuse(candidates, neighbours, radius, cap, weights, true);
+                self.render_reuse(params, (width, height), spp, frames, seed, progress)
+            }
+            Method::Reuse {
+                candidates,
+                neighbours,
+                radius,
+                cap,
+                weights,
+            } => {
+                let params = reuse(candidates, neighbours, radius, cap, weights, false);
+                last().render_reuse(params, (width, height), spp, Frames::ONE, seed, progress)
+            }
+            _ => {
+                let scene = last();
+                scene.per_pixel((width, height), seed, progress, |x, counts, rng| {
+                    let mut sum = [0.0; 3];
+                    for _ in 0..spp {
+                        sum = add(sum, scene.estimate(x, method, counts, rng));
+                    }
+                    scale(sum, 1.0 / spp as f64)
+                })
+            }
         }
     }
 }

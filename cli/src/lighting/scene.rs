@@ -59,7 +59,7 @@ pub struct Sphere {
 /// ```
 #[derive(Debug, Clone)]
 pub struct Scene {
-    lights: Vec<Light>,
+    pub(super) lights: Vec<Light>,
     pub(super) source: AliasTable,
     spheres: Vec<Sphere>,
     albedo: f64,
@@ -162,6 +162,14 @@ impl Scene {
             shadow_spins: spins,
             ..self
         }
+    }
+
+    /// The same scene without its sphere occluders: the camera then sees
+    /// only the ground, and nothing casts a shadow but the lights
+    /// themselves (spheres).
+    pub fn without_occluders(mut self) -> Scene {
+        self.spheres.clear();
+        self
     }
 
     /// The lights.

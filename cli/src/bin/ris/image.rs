@@ -126,6 +126,7 @@ pub fn decode_16bit(path: &Path) -> Result<(Image, String), CliError> {
             height,
             pixels,
             shadow_rays: 0,
+            target_evaluations: 0,
         },
         scene,
     ))

@@ -17,11 +17,17 @@ use crate::output::{self, Channel, Target};
 #[derive(Debug, Serialize)]
 struct Row {
     method: &'static str,
+    /// The MIS weights of reuse; `null` for a method without reuse.
+    reuse_weights: Option<&'static str>,
     /// "time" or "rays": which budget the row is matched to.
     equal: &'static str,
     spp: usize,
+    /// Seconds per frame.
     seconds: f64,
+    /// The last frame's shadow rays.
     shadow_rays: u64,
+    /// Target evaluations over every frame rendered.
+    target_evaluations: u64,
     mse: f64,
     relative_mse: f64,
     mse_vs_is: f64,
@@ -32,6 +38,8 @@ struct Row {
 struct Report {
     lights: usize,
     light_radius: f64,
+    frames: usize,
+    motion: bool,
     rows: Vec<Row>,
 }
 
@@ -55,6 +63,7 @@ pub fn run_all(
         MethodName::Ris,
         MethodName::RisK,
         MethodName::Reuse,
+        MethodName::Spatiotemporal,
     ];
     // BSDF candidates never meet a point light.
     if scene.has_area_lights() {
@@ -62,18 +71,9 @@ pub fn run_all(
     }
     image_at("reference").check()?;
     for &name in &names {
-        image_at(label(name, args.biased)).check()?;
+        image_at(label(name)).check()?;
     }
-    let reference_to = args
-        .reference
-        .as_deref()
-        .map(|path| Target::new("--reference", path));
-    if let Some(target) = &reference_to {
-        if target.is_stdout() {
-            return Err(CliError::usage("--reference -: give it a file path"));
-        }
-        target.check()?;
-    }
+    let reference_to = reference_target(args)?;
     let reference = reference(scene, args, reference_to.as_ref(), bar)?;
     let exposure = exposure_of(&reference);
     image_at("reference").write(&encode_8bit(&reference, exposure)?)?;
@@ -90,11 +90,19 @@ pub fn run_all(
     let mut push =
         |name: MethodName, equal: &'static str, spp: usize, image: &Image, seconds: f64| {
             let mse = image.mse(&reference);
-            rows.push((name, equal, spp, seconds, image.shadow_rays, mse));
+            rows.push((
+                name,
+                equal,
+                spp,
+                seconds,
+                image.shadow_rays,
+                image.target_evaluations,
+                mse,
+            ));
         };
     for name in names {
         let method = args.method(name);
-        let label = label(name, args.biased);
+        let label = label(name);
         // Equal time: time one spp, then take as many as fit the budget.
         let spp = if name == MethodName::Is {
             args.spp
@@ -153,7 +161,7 @@ pub fn run_all(
     let is_mse = |equal: &str| {
         rows.iter()
             .find(|r| r.0 == MethodName::Is && r.1 == equal)
-            .map(|r| r.5)
+            .map(|r| r.6)
             .unwrap_or(f64::NAN)
     };
     let mean_square: f64 = reference
@@ -165,18 +173,24 @@ pub fn run_all(
     let report = Report {
         lights: args.lights,
         light_radius: args.light_radius,
+        frames: args.frames,
+        motion: args.motion,
         rows: rows
             .iter()
-            .map(|&(name, equal, spp, seconds, shadow_rays, mse)| Row {
-                method: label(name, args.biased),
-                equal,
-                spp,
-                seconds,
-                shadow_rays,
-                mse,
-                relative_mse: mse / mean_square,
-                mse_vs_is: mse / is_mse(equal),
-            })
+            .map(
+                |&(name, equal, spp, seconds, shadow_rays, evaluations, mse)| Row {
+                    method: label(name),
+                    reuse_weights: args.reuse_weights_of(name),
+                    target_evaluations: evaluations,
+                    equal,
+                    spp,
+                    seconds,
+                    shadow_rays,
+                    mse,
+                    relative_mse: mse / mean_square,
+                    mse_vs_is: mse / is_mse(equal),
+                },
+            )
             .collect(),
     };
     if args.json {
@@ -200,21 +214,37 @@ fn print_table(
     } else {
         ("point lights".to_string(), "every light at every pixel")
     };
+    let motion = if args.motion { ", lights moving" } else { "" };
     writeln!(
         out,
-        "{} {kind}, {}x{}, +{} ns per shadow ray; reference: {reference}; light sampling at {} spp sets the budgets",
-        args.lights, args.size.0, args.size.1, args.shadow_ray_ns, args.spp
+        "{} {kind}, {}x{}, +{} ns per shadow ray; frame {} of {}{motion}; reuse weights {}, cap {} M; reference: {reference}; light sampling at {} spp sets the budgets per frame",
+        args.lights,
+        args.size.0,
+        args.size.1,
+        args.shadow_ray_ns,
+        args.frames,
+        args.frames,
+        args.reuse_weights.weights().name(),
+        args.cap,
+        args.spp
     )?;
     writeln!(
         out,
-        "{:<13} {:>5} {:>5} {:>9} {:>12} {:>11} {:>9}",
-        "method", "equal", "spp", "seconds", "shadow rays", "MSE", "MSE/IS"
+        "{:<15} {:>5} {:>5} {:>9} {:>12} {:>14} {:>11} {:>9}",
+        "method", "equal", "spp", "s/frame", "shadow rays", "target evals", "MSE", "MSE/IS"
     )?;
     for r in &report.rows {
         writeln!(
             out,
-            "{:<13} {:>5} {:>5} {:>9.3} {:>12} {:>11.4e} {:>9.3}",
-            r.method, r.equal, r.spp, r.seconds, r.shadow_rays, r.mse, r.mse_vs_is
+            "{:<15} {:>5} {:>5} {:>9.3} {:>12} {:>14} {:>11.4e} {:>9.3}",
+            r.method,
+            r.equal,
+            r.spp,
+            r.seconds,
+            r.shadow_rays,
+            r.target_evaluations,
+            r.mse,
+            r.mse_vs_is
         )?;
     }
     Ok(())
@@ -229,9 +259,22 @@ fn beside(out: &Path, suffix: &str) -> PathBuf {
     out.with_file_name(format!("{stem}-{suffix}.png"))
 }
 
-/// The exact reference, loaded from `--reference` when it exists there,
-/// else rendered (and written there).
-fn reference(
+/// `--reference` as an output, checked; `None` without the flag.
+pub(super) fn reference_target(args: &Args) -> Result<Option<Target>, CliError> {
+    let Some(path) = args.reference.as_deref() else {
+        return Ok(None);
+    };
+    let target = Target::new("--reference", path);
+    if target.is_stdout() {
+        return Err(CliError::usage("--reference -: give it a file path"));
+    }
+    target.check()?;
+    Ok(Some(target))
+}
+
+/// The exact reference of the last frame, loaded from `--reference` when
+/// it exists there, else rendered (and written there).
+pub(super) fn reference(
     scene: &Scene,
     args: &Args,
     target: Option<&Target>,
@@ -263,7 +306,12 @@ fn reference(
         bar.set_length(total);
         bar.inc(rows);
     };
-    let image = scene.reference_with_progress(w, h, &progress);
+    let last = if args.motion && args.frames > 1 {
+        scene.at_frame(args.frames - 1)
+    } else {
+        scene.clone()
+    };
+    let image = last.reference_with_progress(w, h, &progress);
     if let Some(target) = target {
         target.write(&encode_16bit(&image, &scene_key(args))?)?;
     }
@@ -271,10 +319,11 @@ fn reference(
 }
 
 /// What a reference depends on besides its size: the lights' number,
-/// radius and placement.
+/// radius and placement, and the frame they moved to.
 fn scene_key(args: &Args) -> String {
+    let frame = if args.motion { args.frames - 1 } else { 0 };
     format!(
-        "lights={} light-radius={} seed={}",
+        "lights={} light-radius={} seed={} frame={frame}",
         args.lights, args.light_radius, args.seed
     )
 }

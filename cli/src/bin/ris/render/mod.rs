@@ -6,7 +6,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use indicatif::ProgressBar;
-use ris_cli::lighting::{Image, Method, Scene};
+use ris::reuse::ReuseWeights;
+use ris_cli::lighting::{Frames, Image, Method, Scene};
 use serde::Serialize;
 
 use crate::error::CliError;
@@ -27,6 +28,9 @@ enum MethodName {
     RisK,
     /// RIS then spatial reuse over neighbouring pixels.
     Reuse,
+    /// RIS, temporal reuse of the pixel's previous frame, then spatial
+    /// reuse (over --frames).
+    Spatiotemporal,
     /// RIS over light and BSDF candidates, balance heuristic (spherical
     /// lights: --light-radius).
     Mis,
@@ -67,9 +71,23 @@ pub struct Args {
     /// The reuse radius in pixels.
     #[arg(long, default_value = "10")]
     radius: f64,
-    /// Normalise reuse by 1/ΣM (biased) instead of 1/Z.
+    /// The MIS weights of every reuse: constant (1/ΣM, biased where
+    /// targets differ in support), z (1/Z), balance (O(k²) evaluations) or
+    /// pairwise (O(k)).
+    #[arg(long, value_enum, default_value = "pairwise")]
+    reuse_weights: WeightsName,
+    /// The M-cap of reuse, in units of --m: a previous frame's reservoir,
+    /// and every combination, stands for at most this many times M
+    /// candidates.
+    #[arg(long, default_value = "20", value_parser = cap, allow_negative_numbers = true)]
+    cap: u32,
+    /// F, the frames rendered; the image and its error are the last
+    /// frame's. Only `spatiotemporal` carries anything between frames.
+    #[arg(long, default_value = "1", value_parser = super::args::positive, allow_negative_numbers = true)]
+    frames: usize,
+    /// Move every light along a seeded path between frames.
     #[arg(long)]
-    biased: bool,
+    motion: bool,
     /// Extra busy work per shadow ray, in nanoseconds: a stand-in for
     /// tracing against real geometry (the scene's five spheres cost little).
     #[arg(long, default_value = "0", value_parser = nanoseconds, allow_negative_numbers = true)]
@@ -93,6 +111,38 @@ pub struct Args {
     /// Print one JSON object instead of the table.
     #[arg(long)]
     json: bool,
+}
+
+/// The names of the MIS weights of reuse.
+#[derive(Debug, Clone, Copy, PartialEq, clap::ValueEnum)]
+enum WeightsName {
+    /// 1/ΣM: the cheapest; biased where the pixels' targets differ in
+    /// support.
+    Constant,
+    /// 1/Z: unbiased.
+    Z,
+    /// The generalised balance heuristic: unbiased, O(k²) evaluations.
+    Balance,
+    /// Pairwise MIS with the pixel as canonical: unbiased, O(k).
+    Pairwise,
+}
+
+impl WeightsName {
+    fn weights(self) -> ReuseWeights {
+        match self {
+            WeightsName::Constant => ReuseWeights::Constant,
+            WeightsName::Z => ReuseWeights::Z,
+            WeightsName::Balance => ReuseWeights::Balance,
+            WeightsName::Pairwise => ReuseWeights::Pairwise,
+        }
+    }
+}
+
+fn cap(text: &str) -> Result<u32, String> {
+    match text.trim().parse::<u32>() {
+        Ok(c) if c >= 1 => Ok(c),
+        _ => Err("must be a whole number from 1 to 4294967295".into()),
+    }
 }
 
 fn nanoseconds(text: &str) -> Result<f64, String> {
@@ -146,14 +196,26 @@ struct Single {
     width: usize,
     height: usize,
     spp: usize,
+    frames: usize,
+    motion: bool,
+    /// The MIS weights of reuse; `null` for a method without reuse.
+    reuse_weights: Option<&'static str>,
+    /// Seconds per frame.
     seconds: f64,
+    /// The last frame's shadow rays.
     shadow_rays: u64,
+    /// Target evaluations over every frame rendered.
+    target_evaluations: u64,
+    /// The mean squared error of the last frame against the exact
+    /// reference.
+    mse: f64,
     /// Where the PNG went: its path, or `-` for standard output.
     out: String,
 }
 
 impl Args {
     fn method(&self, name: MethodName) -> Method {
+        let weights = self.reuse_weights.weights();
         match name {
             MethodName::Is => Method::LightSampling,
             MethodName::Ris => Method::Ris { candidates: self.m },
@@ -170,25 +232,46 @@ impl Args {
                 candidates: self.m,
                 neighbours: self.neighbours,
                 radius: self.radius,
-                cap: 20 * self.m as u64,
-                biased: self.biased,
+                cap: self.cap,
+                weights,
+            },
+            MethodName::Spatiotemporal => Method::Spatiotemporal {
+                candidates: self.m,
+                neighbours: self.neighbours,
+                radius: self.radius,
+                cap: self.cap,
+                weights,
             },
         }
     }
-}
 
-fn label(name: MethodName, biased: bool) -> &'static str {
-    match (name, biased) {
-        (MethodName::Is, _) => "is",
-        (MethodName::Ris, _) => "ris",
-        (MethodName::RisK, _) => "ris-k",
-        (MethodName::Mis, _) => "mis",
-        (MethodName::Reuse | MethodName::All, false) => "reuse",
-        (MethodName::Reuse | MethodName::All, true) => "reuse-biased",
+    fn frames(&self) -> Frames {
+        Frames {
+            count: self.frames,
+            motion: self.motion,
+        }
+    }
+
+    /// The MIS weights' name for a method that reuses, else `None`.
+    fn reuse_weights_of(&self, name: MethodName) -> Option<&'static str> {
+        matches!(name, MethodName::Reuse | MethodName::Spatiotemporal)
+            .then(|| self.reuse_weights.weights().name())
     }
 }
 
-/// Renders and times one image, its rows counted on `bar` under `message`.
+fn label(name: MethodName) -> &'static str {
+    match name {
+        MethodName::Is => "is",
+        MethodName::Ris => "ris",
+        MethodName::RisK => "ris-k",
+        MethodName::Mis => "mis",
+        MethodName::Reuse | MethodName::All => "reuse",
+        MethodName::Spatiotemporal => "spatiotemporal",
+    }
+}
+
+/// Renders and times one image (the last of --frames), its rows counted
+/// on `bar` under `message`; the seconds are per frame rendered.
 fn timed(
     scene: &Scene,
     method: Method,
@@ -203,8 +286,13 @@ fn timed(
         bar.inc(rows);
     };
     let start = Instant::now();
-    let image = scene.render_with_progress(method, args.size, spp, seed, &progress);
-    (image, start.elapsed().as_secs_f64())
+    let frames = args.frames();
+    let image = scene.render_frames(method, args.size, spp, frames, seed, &progress);
+    let rendered = match method {
+        Method::Spatiotemporal { .. } => frames.count,
+        _ => 1,
+    };
+    (image, start.elapsed().as_secs_f64() / rendered as f64)
 }
 
 /// Runs the command.
@@ -238,10 +326,13 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     result
 }
 
-/// One method's image, written to `--out`.
+/// One method's image, written to `--out`, and its error against the
+/// reference.
 fn run_one(scene: &Scene, args: &Args, out: &Target, bar: &ProgressBar) -> Result<(), CliError> {
     out.check()?;
-    let name = label(args.method, args.biased);
+    let reference_to = all::reference_target(args)?;
+    let reference = all::reference(scene, args, reference_to.as_ref(), bar)?;
+    let name = label(args.method);
     let (image, seconds) = timed(
         scene,
         args.method(args.method),
@@ -258,8 +349,13 @@ fn run_one(scene: &Scene, args: &Args, out: &Target, bar: &ProgressBar) -> Resul
         width: image.width,
         height: image.height,
         spp: args.spp,
+        frames: args.frames,
+        motion: args.motion,
+        reuse_weights: args.reuse_weights_of(args.method),
         seconds,
         shadow_rays: image.shadow_rays,
+        target_evaluations: image.target_evaluations,
+        mse: image.mse(&reference),
         out: out.to_string(),
     };
     if args.json {
@@ -268,11 +364,15 @@ fn run_one(scene: &Scene, args: &Args, out: &Target, bar: &ProgressBar) -> Resul
     Channel::beside(&[out]).print(|text| {
         writeln!(
             text,
-            "{}: {} spp, {:.3} s, {} shadow rays, written to {}",
+            "{}: {} spp, frame {} of {}, {:.3} s per frame, {} shadow rays, {} target evaluations, MSE {:.4e}, written to {}",
             report.method,
             report.spp,
+            report.frames,
+            report.frames,
             report.seconds,
             report.shadow_rays,
+            report.target_evaluations,
+            report.mse,
             out.place()
         )
     })

@@ -1,0 +1,269 @@
+//! Spatial and spatiotemporal reuse (ReSTIR) in the scene, on the
+//! library's [`ris::reuse`].
+
+use rand::RngExt;
+use ris::reuse::{Finished, Reuse, ReuseWeights};
+
+use super::{Image, LightPoint, Progress, Scene, Vec3, add, scale};
+
+/// The frames of a render: how many, and whether the lights move between
+/// them ([`Scene::at_frame`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Frames {
+    /// F, the frames rendered; the image is the last one's.
+    pub count: usize,
+    /// Whether every light moves along its path between frames.
+    pub motion: bool,
+}
+
+impl Frames {
+    /// One frame, no motion.
+    pub const ONE: Frames = Frames {
+        count: 1,
+        motion: false,
+    };
+}
+
+/// How a reuse render combines reservoirs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct ReuseParams {
+    /// M of the fresh per-pixel reservoirs.
+    pub candidates: usize,
+    /// k, the neighbours combined per pixel.
+    pub neighbours: usize,
+    /// The neighbourhood's radius, in pixels.
+    pub radius: f64,
+    /// The M-cap, in units of M.
+    pub cap: u32,
+    /// The MIS weights of every combination.
+    pub weights: ReuseWeights,
+    /// Whether each pixel first combines its fresh reservoir with its own
+    /// from the previous frame.
+    pub temporal: bool,
+}
+
+/// A pixel's finished reservoir; `None` where the pixel shows no surface.
+type Stored = Option<Finished<LightPoint>>;
+
+/// What one pass over a row returns: its reservoirs (or colours), its
+/// shadow rays and its target evaluations.
+type Row<T> = (Vec<T>, u64, u64);
+
+impl Scene {
+    /// `spp` independent chains of reuse per pixel over `frames`, the last
+    /// frame's shading averaged over the chains. Each frame, each chain:
+    /// a fresh RIS reservoir per pixel; with `temporal`, combined with the
+    /// pixel's reservoir from the previous frame (moved with its light,
+    /// capped at `cap · M`); then combined with `neighbours` random pixels'
+    /// reservoirs within `radius`; the result shaded with one shadow ray
+    /// and kept for the next frame. Every combination's confidence is
+    /// capped at `cap · M`.
+    pub(super) fn render_reuse(
+        &self,
+        params: ReuseParams,
+        (width, height): (usize, usize),
+        spp: usize,
+        frames: Frames,
+        seed: u64,
+        progress: Progress<'_>,
+    ) -> Image {
+        let frames = Frames {
+            count: frames.count.max(1),
+            ..frames
+        };
+        let scenes: Vec<Scene> = (0..frames.count)
+            .map(|f| {
+                if frames.motion {
+                    self.at_frame(f)
+                } else {
+                    self.clone()
+                }
+            })
+            .collect();
+        let points: Vec<Option<Vec3>> = (0..height)
+            .flat_map(|py| (0..width).map(move |px| (px, py)))
+            .map(|(px, py)| self.shading_point(px, py, width, height))
+            .collect();
+        let cap = params
+            .cap
+            .saturating_mul(u32::try_from(params.candidates).unwrap_or(u32::MAX));
+        let total_rows = (height * 2 * frames.count * spp) as u64;
+        let mut sum = vec![[0.0; 3]; width * height];
+        let (mut rays, mut evaluations) = (0, 0);
+        for chain in 0..spp {
+            let mut history: Vec<Stored> = vec![None; width * height];
+            for (frame, scene) in scenes.iter().enumerate() {
+                let previous = (frame > 0 && params.temporal).then(|| &scenes[frame - 1]);
+                let pass = (chain * frames.count + frame) as u64;
+                let pass_seed = seed.wrapping_add(pass.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+                let temporal = scene.fresh_and_temporal(
+                    (&points, &history, previous),
+                    (width, height),
+                    (params, cap),
+                    pass_seed,
+                    progress,
+                    total_rows,
+                );
+                let (stored, colours, r, e) = scene.spatial(
+                    (&points, &temporal.0),
+                    (width, height),
+                    (params, cap),
+                    pass_seed ^ 0x5eed,
+                    progress,
+                    total_rows,
+                );
+                evaluations += temporal.1 + e;
+                history = stored;
+                if frame + 1 == frames.count {
+                    rays += r;
+                    for (total, c) in sum.iter_mut().zip(colours) {
+                        *total = add(*total, c);
+                    }
+                }
+            }
+        }
+        Image {
+            width,
+            height,
+            pixels: sum
+                .into_iter()
+                .map(|c| scale(c, 1.0 / spp as f64))
+                .collect(),
+            shadow_rays: rays,
+            target_evaluations: evaluations,
+        }
+    }
+
+    /// Pass 1 of a frame: every pixel's fresh reservoir, combined with its
+    /// previous one when `previous` is the previous frame's scene; the
+    /// reservoirs and the target evaluations.
+    fn fresh_and_temporal(
+        &self,
+        (points, history, previous): (&[Option<Vec3>], &[Stored], Option<&Scene>),
+        (width, height): (usize, usize),
+        (params, cap): (ReuseParams, u32),
+        seed: u64,
+        progress: Progress<'_>,
+        total_rows: u64,
+    ) -> (Vec<Stored>, u64) {
+        let rows: Vec<Row<Stored>> = ris::batch::per_stream(seed, height, |py, mut rng| {
+            let mut reuse = Reuse::new(params.weights).with_cap(cap);
+            let mut evaluations = 0;
+            let row = (0..width)
+                .map(|px| {
+                    let p = py * width + px;
+                    let x = points[p]?;
+                    let r = self.candidates(x, params.candidates, &mut rng);
+                    evaluations += params.candidates as u64;
+                    let g = r.sample().map_or(0.0, |s| s.1);
+                    let fresh = Finished::from_reservoir(r, g)
+                        .expect("W = Σ(g/p) / (M g(y)) stays far below f64::MAX here")
+                        .shifted(|(y, _)| y, 1.0)
+                        .expect("a Jacobian of 1 keeps W");
+                    let (Some(before), Some(old)) = (previous, history[p]) else {
+                        return Some(fresh);
+                    };
+                    // The previous sample moves with its light; its domain
+                    // is this pixel in the previous frame, whose target is
+                    // read at the point before the move.
+                    let moved = old
+                        .capped(cap)
+                        .shifted(|y| self.follow(before, &y), 1.0)
+                        .expect("a Jacobian of 1 keeps W");
+                    let inputs = [fresh, moved];
+                    let target = |domain: usize, y: &LightPoint| match domain {
+                        0 => self.target(x, y),
+                        _ => before.target(x, &before.follow(self, y)),
+                    };
+                    let c = reuse
+                        .combine(&inputs, 0, target, &mut rng)
+                        .expect("the fresh reservoir is canonical, of confidence M ≥ 1");
+                    evaluations += c.evaluations;
+                    Some(c.reservoir)
+                })
+                .collect();
+            progress(1, total_rows);
+            (row, 0, evaluations)
+        });
+        let evaluations = rows.iter().map(|r| r.2).sum();
+        (rows.into_iter().flat_map(|r| r.0).collect(), evaluations)
+    }
+
+    /// Pass 2 of a frame: every pixel combines its reservoir with those of
+    /// `neighbours` random pixels within `radius` that show a surface, and
+    /// shades the result with one shadow ray. Returns the reservoirs, the
+    /// colours, the shadow rays and the target evaluations.
+    fn spatial(
+        &self,
+        (points, reservoirs): (&[Option<Vec3>], &[Stored]),
+        (width, height): (usize, usize),
+        (params, cap): (ReuseParams, u32),
+        seed: u64,
+        progress: Progress<'_>,
+        total_rows: u64,
+    ) -> (Vec<Stored>, Vec<Vec3>, u64, u64) {
+        let rows: Vec<Row<(Stored, Vec3)>> = ris::batch::per_stream(seed, height, |py, mut rng| {
+            let mut reuse = Reuse::new(params.weights).with_cap(cap);
+            let (mut rays, mut evaluations) = (0, 0);
+            let mut inputs = Vec::with_capacity(params.neighbours + 1);
+            let mut domains = Vec::with_capacity(params.neighbours + 1);
+            let row = (0..width)
+                .map(|px| {
+                    let p = py * width + px;
+                    let (Some(x), Some(own)) = (points[p], reservoirs[p]) else {
+                        return (None, [0.0; 3]);
+                    };
+                    inputs.clear();
+                    domains.clear();
+                    inputs.push(own);
+                    domains.push(x);
+                    for _ in 0..params.neighbours {
+                        let q = neighbour((px, py), (width, height), params.radius, &mut rng);
+                        if let (Some(xq), Some(rq)) = (points[q], reservoirs[q]) {
+                            inputs.push(rq);
+                            domains.push(xq);
+                        }
+                    }
+                    let target = |domain: usize, y: &LightPoint| self.target(domains[domain], y);
+                    let c = reuse
+                        .combine(&inputs, 0, target, &mut rng)
+                        .expect("the pixel's own reservoir is canonical, of confidence M ≥ 1");
+                    evaluations += c.evaluations;
+                    let colour = match c.reservoir.sample() {
+                        Some(y) if self.visible(x, y, &mut rays) => {
+                            scale(self.unshadowed(x, y), c.reservoir.contribution_weight())
+                        }
+                        _ => [0.0; 3],
+                    };
+                    (Some(c.reservoir), colour)
+                })
+                .collect();
+            progress(1, total_rows);
+            (row, rays, evaluations)
+        });
+        let (rays, evaluations) = rows.iter().fold((0, 0), |(a, b), r| (a + r.1, b + r.2));
+        let (stored, colours) = rows.into_iter().flat_map(|r| r.0).unzip();
+        (stored, colours, rays, evaluations)
+    }
+}
+
+/// A pixel uniform in the disc of `radius` about (px, py), rounded and
+/// clamped to the image: two uniforms.
+fn neighbour<R: rand::Rng + ?Sized>(
+    (px, py): (usize, usize),
+    (width, height): (usize, usize),
+    radius: f64,
+    rng: &mut R,
+) -> usize {
+    let (r, a) = (
+        radius * rng.random::<f64>().sqrt(),
+        rng.random::<f64>() * std::f64::consts::TAU,
+    );
+    let qx = (px as f64 + r * a.cos())
+        .round()
+        .clamp(0.0, (width - 1) as f64) as usize;
+    let qy = (py as f64 + r * a.sin())
+        .round()
+        .clamp(0.0, (height - 1) as f64) as usize;
+    qy * width + qx
+}

@@ -1,0 +1,250 @@
+//! Spatial and spatiotemporal reuse in the scene, on `ris::reuse`: every
+//! unbiased weighting converges per pixel to the exact image, with and
+//! without moving lights; the constant weighting is darker; the target
+//! evaluations are exactly those documented.
+
+use ris::reuse::ReuseWeights;
+use ris_cli::lighting::{Frames, Image, Method, Scene, luminance};
+
+const SIZE: usize = 8;
+
+fn spatial(weights: ReuseWeights) -> Method {
+    Method::Reuse {
+        candidates: 8,
+        neighbours: 3,
+        radius: 2.0,
+        cap: 20,
+        weights,
+    }
+}
+
+fn spatiotemporal(weights: ReuseWeights) -> Method {
+    Method::Spatiotemporal {
+        candidates: 8,
+        neighbours: 3,
+        radius: 2.0,
+        cap: 20,
+        weights,
+    }
+}
+
+fn render(scene: &Scene, method: Method, spp: usize, frames: Frames, seed: u64) -> Image {
+    scene.render_frames(method, (SIZE, SIZE), spp, frames, seed, &|_, _| {})
+}
+
+/// Each unbiased weighting (z, balance, pairwise), spatial and
+/// spatiotemporal over 3 frames with and without moving lights, on 16
+/// spherical lights of radius 0.25 (where a neighbour's target, or the
+/// previous frame's, vanishes at samples this pixel can use): every
+/// pixel's mean over 300 independent renders (4 chains each, seeds
+/// 0…299) of an 8×8 image agrees with the last frame's reference within
+/// 4.5 standard errors of the mean. A 4.5σ bound has a false-alarm rate of
+/// 6.8e-6 per pixel; over 64 pixels and 9 configurations, 3.9e-3. Renders
+/// of different seeds are independent, so the per-pixel variance across
+/// them is valid although reuse correlates the pixels of one render. The
+/// reference is stratified over 64 × 64 cells per partially occluded
+/// light, its error far below the bound (see `tests/lighting.rs`).
+#[test]
+fn unbiased_weightings_converge_per_pixel() {
+    let scene = Scene::new(16, 3).with_light_radius(0.25);
+    let renders = 300;
+    for motion in [false, true] {
+        let frames = Frames { count: 3, motion };
+        let last = if motion {
+            scene.at_frame(2)
+        } else {
+            scene.clone()
+        };
+        let exact = last.reference_with_strata(SIZE, SIZE, 64, &|_, _| {});
+        for weights in [
+            ReuseWeights::Z,
+            ReuseWeights::Balance,
+            ReuseWeights::Pairwise,
+        ] {
+            let mut methods = vec![("spatiotemporal", spatiotemporal(weights))];
+            // Spatial reuse renders the last frame alone, so with motion it
+            // is the same test on another scene.
+            if !motion {
+                methods.push(("spatial", spatial(weights)));
+            }
+            for (name, method) in methods {
+                let mut sum = vec![0.0; SIZE * SIZE];
+                let mut squares = vec![0.0; SIZE * SIZE];
+                for seed in 0..renders {
+                    let image = render(&scene, method, 4, frames, seed);
+                    for (p, px) in image.pixels.iter().enumerate() {
+                        let l = luminance(*px);
+                        sum[p] += l;
+                        squares[p] += l * l;
+                    }
+                }
+                for p in 0..SIZE * SIZE {
+                    let n = renders as f64;
+                    let mean = sum[p] / n;
+                    let variance = (squares[p] - n * mean * mean) / (n - 1.0);
+                    let sigma = (variance / n).sqrt();
+                    let truth = luminance(exact.pixels[p]);
+                    assert!(
+                        (mean - truth).abs() <= 4.5 * sigma + 1e-12 * truth,
+                        "{name}, {weights:?}, motion {motion}, pixel {p}: {mean} ± {sigma} against {truth}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// The constant weighting (1/ΣM) is biased where the domains' targets
+/// differ in support: with spherical lights, spatial and spatiotemporal
+/// (moving lights) images are darker than the reference. Over 40 renders
+/// (seeds 0…39, 4 chains, 32×32, 16 lights of radius 0.25, M = 8, 5
+/// neighbours within 10 pixels, 3 frames) the total luminance relative to
+/// the reference's is checked to lie more than 4.5 standard errors below
+/// 1 (false-alarm rate 3.4e-6 each, one-sided); measured 0.853 ± 0.012
+/// (spatial) and 0.698 ± 0.023 (spatiotemporal), 12σ and 13σ below 1,
+/// while the pairwise weighting's ratio, measured 1.004 ± 0.005 and
+/// 0.999 ± 0.007, is checked within 4.5σ of 1.
+#[test]
+fn constant_weights_darken_spherical_lights() {
+    let scene = Scene::new(16, 3).with_light_radius(0.25);
+    let size = 32;
+    let frames = Frames {
+        count: 3,
+        motion: true,
+    };
+    let total = |image: &Image| image.pixels.iter().map(|p| luminance(*p)).sum::<f64>();
+    let reference = total(&scene.at_frame(2).reference(size, size));
+    for weights in [ReuseWeights::Constant, ReuseWeights::Pairwise] {
+        for base in [spatial(weights), spatiotemporal(weights)] {
+            let method = match base {
+                Method::Reuse { weights, .. } => Method::Reuse {
+                    candidates: 8,
+                    neighbours: 5,
+                    radius: 10.0,
+                    cap: 20,
+                    weights,
+                },
+                _ => Method::Spatiotemporal {
+                    candidates: 8,
+                    neighbours: 5,
+                    radius: 10.0,
+                    cap: 20,
+                    weights,
+                },
+            };
+            let ratios: Vec<f64> = (0..40)
+                .map(|seed| {
+                    let image =
+                        scene.render_frames(method, (size, size), 4, frames, seed, &|_, _| {});
+                    total(&image) / reference
+                })
+                .collect();
+            let n = ratios.len() as f64;
+            let mean = ratios.iter().sum::<f64>() / n;
+            let variance = ratios.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (n - 1.0);
+            let error = (variance / n).sqrt();
+            if weights.is_unbiased() {
+                assert!(
+                    (mean - 1.0).abs() <= 4.5 * error,
+                    "{method:?}: {mean} ± {error}"
+                );
+            } else {
+                assert!(mean < 1.0 - 4.5 * error, "{method:?}: {mean} ± {error}");
+            }
+        }
+    }
+}
+
+/// The target evaluations of a render are exactly M per fresh reservoir
+/// plus the documented count of each combination (`ReuseWeights`), with
+/// n = k + 1 inputs to a spatial one and 2 to a temporal one, all of which
+/// bring a sample here: point lights above the ground with no occluders,
+/// so that every pixel shows the ground and every target is positive.
+/// Spatial: constant n, z 2n − 1, balance n², pairwise 3n − 2; temporal:
+/// 2, 3, 4 and 4.
+#[test]
+fn target_evaluations_are_counted_exactly() {
+    let scene = Scene::new(30, 2).without_occluders();
+    let (spp, m, k) = (3u64, 8u64, 3u64);
+    let pixels = (SIZE * SIZE) as u64;
+    let n = k + 1;
+    for weights in ReuseWeights::ALL {
+        let (spatial_count, temporal_count) = match weights {
+            ReuseWeights::Constant => (n, 2),
+            ReuseWeights::Z => (2 * n - 1, 3),
+            ReuseWeights::Balance => (n * n, 4),
+            _ => (3 * n - 2, 4),
+        };
+        for frames in [1u64, 4] {
+            let f = Frames {
+                count: frames as usize,
+                motion: true,
+            };
+            let image = render(&scene, spatiotemporal(weights), spp as usize, f, 1);
+            let per_chain = frames * (m + spatial_count) + (frames - 1) * temporal_count;
+            assert_eq!(
+                image.target_evaluations,
+                pixels * spp * per_chain,
+                "{weights:?}, {frames} frames"
+            );
+            assert_eq!(image.shadow_rays, pixels * spp);
+            let image = render(&scene, spatial(weights), spp as usize, f, 1);
+            assert_eq!(image.target_evaluations, pixels * spp * (m + spatial_count));
+        }
+    }
+    // RIS evaluates the target of every candidate, light sampling none.
+    let ris = render(&scene, Method::Ris { candidates: 8 }, 2, Frames::ONE, 1);
+    assert_eq!(ris.target_evaluations, pixels * 2 * 8);
+    let is = render(&scene, Method::LightSampling, 2, Frames::ONE, 1);
+    assert_eq!(is.target_evaluations, 0);
+}
+
+/// Temporal reuse pays: after 8 frames of moving lights, spatiotemporal
+/// reuse with M = 8 has less than half the MSE of spatial reuse alone at
+/// the same chains per pixel (both one shadow ray per pixel and chain).
+/// Measured on this seed 0.33×; an MSE over 1024 pixels has a
+/// relative standard error of a few percent, so the bound is many
+/// standard errors away. The seed is fixed.
+#[test]
+fn temporal_reuse_lowers_the_error() {
+    let scene = Scene::new(200, 4);
+    let frames = Frames {
+        count: 8,
+        motion: true,
+    };
+    let size = (32, 32);
+    let exact = scene.at_frame(7).reference(size.0, size.1);
+    let weights = ReuseWeights::Pairwise;
+    let mse = |method| {
+        scene
+            .render_frames(method, size, 2, frames, 3, &|_, _| {})
+            .mse(&exact)
+    };
+    let (st, sp) = (mse(spatiotemporal(weights)), mse(spatial(weights)));
+    assert!(st < 0.5 * sp, "{st} vs {sp}");
+}
+
+/// Renders of several frames are bit-identical for a seed on one and two
+/// threads, and frame 0 of a moving scene is the scene itself.
+#[test]
+fn frames_do_not_depend_on_the_thread_count() {
+    let scene = Scene::new(12, 6).with_light_radius(0.2);
+    let frames = Frames {
+        count: 3,
+        motion: true,
+    };
+    for method in [
+        spatiotemporal(ReuseWeights::Balance),
+        Method::Ris { candidates: 4 },
+    ] {
+        let on = |threads| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| render(&scene, method, 2, frames, 8))
+        };
+        assert_eq!(on(1), on(2), "{method:?}");
+    }
+    assert_eq!(scene.at_frame(0).lights(), scene.lights());
+}
