@@ -14,6 +14,9 @@
 //! - [`Reservoir`]: one draw, O(1) memory, one random number per
 //!   acceptance (about `ln M`), mergeable across streams;
 //! - [`MultiReservoir`]: K independent draws with replacement from one pass;
+//! - [`reuse`]: finished reservoirs (sample, W, confidence) and their
+//!   combination across pixels and frames by generalised RIS with the MIS
+//!   weights of ReSTIR (Bitterli et al. 2020; Lin et al. 2022);
 //! - [`cdf`]: the classic resamplers it is measured against;
 //! - [`Ris`] and [`ImportanceSampling`]: estimators over a [`Problem`];
 //! - [`StratifiedRis`] and [`MisRis`]: RIS with stratified candidates
