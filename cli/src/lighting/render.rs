@@ -364,6 +364,13 @@ impl Scene {
                                     let g = self.target(x, &y);
                                     merged.push((y, g), g * w * m as f64, &mut rng);
                                     counts.push((q, m));
+                                } else if points[q].is_some() {
+                                    // An empty reservoir (no candidate with a
+                                    // positive target, as on an occluder's far
+                                    // side) still counts its M in Z (Bitterli
+                                    // et al. 2020, Alg. 6); leaving it out
+                                    // brightens the image.
+                                    counts.push((q, (candidates as u64).min(cap)));
                                 }
                             }
                             let Some(&(y, g)) = merged.sample() else {
