@@ -436,9 +436,11 @@ fn tune_reports_its_grid_and_recommendation() {
 }
 
 /// `ris render --method all --json` renders every method at equal time and
-/// at equal shadow-ray count: the equal-count rows trace exactly light
-/// sampling's rays, and every row's MSE against the exact reference is
-/// finite. It writes the images and a reference that a second run loads.
+/// at equal shadow-ray count: the equal-count rows trace at most light
+/// sampling's rays (fewer where an estimate at an occluder's point selects
+/// nothing, all its candidates below the horizon), light sampling exactly
+/// 8 per pixel (with point lights every pixel sees a surface), and every
+/// row's MSE against the exact reference is finite. It writes the images and a reference that a second run loads.
 #[test]
 fn render_all_accounts_for_shadow_rays() {
     let dir = std::env::temp_dir().join(format!("ris-render-test-{}", std::process::id()));
@@ -473,7 +475,8 @@ fn render_all_accounts_for_shadow_rays() {
             .map(|r| r["shadow_rays"].as_u64().unwrap())
             .collect();
         assert_eq!(rays.len(), 4);
-        assert!(rays.iter().all(|&r| r == 16 * 12 * 8), "{rays:?}");
+        assert_eq!(rays[0], 16 * 12 * 8, "is");
+        assert!(rays.iter().all(|&r| r <= 16 * 12 * 8), "{rays:?}");
         for row in rows {
             assert!(row["mse"].as_f64().unwrap().is_finite(), "{row}");
             assert!(row["seconds"].as_f64().unwrap() > 0.0);
@@ -486,9 +489,10 @@ fn render_all_accounts_for_shadow_rays() {
 }
 
 /// With spherical lights `ris render --method all` adds the MIS row (light
-/// and BSDF candidates, balance heuristic), at equal rays tracing light
-/// sampling's rays like every other row; a cached reference is refused for
-/// another scene, with one line and status 2.
+/// and BSDF candidates, balance heuristic), at equal rays tracing at most
+/// light sampling's rays like every other row (which traces 8 per pixel
+/// that sees a surface rather than a light); a cached reference is refused
+/// for another scene, with one line and status 2.
 #[test]
 fn render_all_with_spherical_lights_adds_mis() {
     let dir = std::env::temp_dir().join(format!("ris-render-mis-test-{}", std::process::id()));
@@ -527,8 +531,16 @@ fn render_all_with_spherical_lights_adds_mis() {
     let rows = report["rows"].as_array().unwrap();
     let mis: Vec<_> = rows.iter().filter(|r| r["method"] == "mis").collect();
     assert_eq!(mis.len(), 2, "{rows:?}");
+    let scene = ris_cli::lighting::Scene::new(8, 3).with_light_radius(0.2);
+    let surfaces = (0..16 * 12)
+        .filter(|p| scene.shading_point(p % 16, p / 16, 16, 12).is_some())
+        .count() as u64;
     for row in rows.iter().filter(|r| r["equal"] == "rays") {
-        assert_eq!(row["shadow_rays"].as_u64().unwrap(), 16 * 12 * 8, "{row}");
+        let rays = row["shadow_rays"].as_u64().unwrap();
+        if row["method"] == "is" {
+            assert_eq!(rays, surfaces * 8, "{row}");
+        }
+        assert!(rays <= surfaces * 8, "{row}");
     }
     assert!(rows.iter().all(|r| r["mse"].as_f64().unwrap().is_finite()));
     assert!(dir.join("out-mis.png").exists());

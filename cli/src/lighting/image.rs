@@ -3,7 +3,7 @@
 
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use super::{Progress, Scene, Vec3};
+use super::{Progress, Scene, Seen, Surface, Vec3};
 
 /// A rendered image: linear RGB per pixel, row by row.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,8 +45,9 @@ const REFERENCE_SEED: u64 = 0x7265_6665_7265_6e63;
 
 impl Scene {
     /// The reference image: [`direct_light`](Self::direct_light) at every
-    /// pixel, with 16 × 16 strata per partially occluded spherical light;
-    /// exact for point lights.
+    /// pixel that sees a surface, with 16 × 16 strata per partially
+    /// occluded spherical light, and the radiance of the lights the camera
+    /// sees; exact for point lights.
     pub fn reference(&self, width: usize, height: usize) -> Image {
         self.reference_with_progress(width, height, &|_, _| {})
     }
@@ -77,8 +78,9 @@ impl Scene {
         })
     }
 
-    /// `shade(x, rays, rng)` at every pixel's shading point (black where
-    /// the ground is not seen), in parallel over rows, row `py` drawing
+    /// `shade(x, rays, rng)` at every pixel's [`Surface`] x, a spherical
+    /// light's radiance where the pixel sees one and black where it sees
+    /// nothing ([`Scene::seen`]), in parallel over rows, row `py` drawing
     /// from stream `py` of `seed`, with the shadow rays summed; `progress`
     /// hears of each row as it ends.
     pub(super) fn per_pixel<F>(
@@ -89,14 +91,15 @@ impl Scene {
         shade: F,
     ) -> Image
     where
-        F: Fn(Vec3, &mut u64, &mut Xoshiro256PlusPlus) -> Vec3 + Sync,
+        F: Fn(Surface, &mut u64, &mut Xoshiro256PlusPlus) -> Vec3 + Sync,
     {
         let rows: Vec<(Vec<Vec3>, u64)> = ris::batch::per_stream(seed, height, |py, mut rng| {
             let mut rays = 0;
             let row = (0..width)
-                .map(|px| match self.shading_point(px, py, width, height) {
-                    Some(x) => shade(x, &mut rays, &mut rng),
-                    None => [0.0; 3],
+                .map(|px| match self.seen(px, py, width, height) {
+                    Seen::Surface(x) => shade(x, &mut rays, &mut rng),
+                    Seen::Light(i) => self.lights()[i].radiance(),
+                    Seen::Nothing => [0.0; 3],
                 })
                 .collect();
             progress(1, height as u64);

@@ -2,19 +2,22 @@
 //! in a renderer.
 //!
 //! - [`Scene`]: a ground plane, sphere occluders and L lights, points or
-//!   small emitting spheres;
+//!   small emitting spheres, and what the camera sees of them
+//!   ([`Seen`]): a [`Surface`] to shade, a light, or nothing;
 //! - [`Method`]: how a pixel estimates its direct light (light sampling,
 //!   RIS, RIS with K draws, spatial reuse, light + BSDF candidates under
 //!   MIS), and [`Scene::render`] (with a [`Progress`] report, or without);
 //! - [`ShadingPoint`]: one pixel's lighting as a [`Problem`](ris::Problem)
 //!   and as [`Sources`](ris::mis::Sources), for the tuner and the estimators.
 
+mod camera;
 mod image;
 mod light;
 mod point;
 mod render;
 mod scene;
 
+pub use camera::{Seen, Surface};
 pub use image::Image;
 pub use light::{Light, LightPoint};
 pub use point::ShadingPoint;

@@ -3,7 +3,7 @@
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use super::{LightPoint, Scene, Vec3, luminance};
+use super::{LightPoint, Scene, Surface, luminance};
 
 /// Strata per side of a partially occluded spherical light in
 /// [`ShadingPoint::exact`]: 4096 cells, one shading point.
@@ -40,24 +40,26 @@ const EXACT_STRATA: usize = 64;
 #[derive(Debug, Clone)]
 pub struct ShadingPoint<'a> {
     scene: &'a Scene,
-    point: Vec3,
+    point: Surface,
 }
 
 impl<'a> ShadingPoint<'a> {
-    /// The point seen through the centre of a `width × height` image.
+    /// The surface seen through the centre of a `width × height` image:
+    /// the ground, or an occluder.
     ///
     /// # Panics
     ///
-    /// Never for the scene's camera, which sees the ground at the centre.
+    /// When a spherical light hides the centre; never with point lights,
+    /// which the camera does not see.
     pub fn centre(scene: &'a Scene, width: usize, height: usize) -> ShadingPoint<'a> {
         let point = scene
             .shading_point(width / 2, height / 2, width, height)
-            .expect("the camera sees the ground at the image centre");
+            .expect("the camera sees a surface, not a light, at the image centre");
         ShadingPoint { scene, point }
     }
 
     /// The shading point seen through pixel (px, py), if the camera sees
-    /// the ground there.
+    /// a surface (the ground or an occluder) there.
     pub fn at(
         scene: &'a Scene,
         (px, py): (usize, usize),

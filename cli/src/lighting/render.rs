@@ -2,7 +2,7 @@
 
 use rand::{Rng, RngExt};
 
-use super::{Image, LightPoint, Progress, Scene, Vec3, add, scale};
+use super::{Image, LightPoint, Progress, Scene, Surface, Vec3, add, scale};
 use ris::mis::MisWeights;
 use ris::{MultiReservoir, Reservoir};
 
@@ -37,11 +37,12 @@ pub enum Method {
     /// M of the reservoirs whose target is positive at the selected sample
     /// (Bitterli et al. 2020), which is unbiased; with `biased: true` by
     /// `1/ΣM`, which is biased wherever some neighbour's target vanishes at
-    /// a sample this pixel could use, and cheaper. With point lights above
-    /// an upward-facing plane every target is positive everywhere, so the
-    /// two coincide; with spherical lights a neighbour may see a point of a
-    /// light from behind (`cos θ_y ≤ 0`), its target is 0 there, and the
-    /// biased normalisation darkens the image. Reuse trades variance for
+    /// a sample this pixel could use, and cheaper. With point lights every
+    /// target on the ground is positive everywhere, so the two coincide
+    /// there; on the occluders some lights lie below a point's horizon, and
+    /// with spherical lights a neighbour may also see a point of a light
+    /// from behind (`cos θ_y ≤ 0`): its target is 0 there, and the biased
+    /// normalisation darkens the image. Reuse trades variance for
     /// correlation between neighbouring pixels: noise turns into blotches
     /// of the radius' size.
     Reuse {
@@ -96,7 +97,7 @@ impl Scene {
     /// MIS.
     fn estimate<R: Rng + ?Sized>(
         &self,
-        x: Vec3,
+        x: Surface,
         method: Method,
         rays: &mut u64,
         rng: &mut R,
@@ -136,7 +137,7 @@ impl Scene {
     /// target and resampling weight g/p.
     fn offer<R: Rng + ?Sized>(
         &self,
-        x: Vec3,
+        x: Surface,
         m: usize,
         rng: &mut R,
         mut push: impl FnMut(Sample, f64, &mut R),
@@ -149,7 +150,7 @@ impl Scene {
     }
 
     /// A reservoir over `m` light-sampled candidates at `x`, with target g.
-    fn candidates<R: Rng + ?Sized>(&self, x: Vec3, m: usize, rng: &mut R) -> Reservoir<Sample> {
+    fn candidates<R: Rng + ?Sized>(&self, x: Surface, m: usize, rng: &mut R) -> Reservoir<Sample> {
         let mut r = Reservoir::new();
         self.offer(x, m, rng, |sample, w, rng| {
             r.push(sample, w, rng);
@@ -161,7 +162,7 @@ impl Scene {
     /// candidates at `x`, weighted by `weights`.
     fn mis_candidates<R: Rng + ?Sized>(
         &self,
-        x: Vec3,
+        x: Surface,
         light: usize,
         bsdf: usize,
         weights: MisWeights,
@@ -198,7 +199,7 @@ impl Scene {
     }
 
     /// f(y)·V(y)·W for a reservoir's sample: one shadow ray.
-    fn shade(&self, x: Vec3, r: &Reservoir<Sample>, rays: &mut u64) -> Vec3 {
+    fn shade(&self, x: Surface, r: &Reservoir<Sample>, rays: &mut u64) -> Vec3 {
         match r.sample() {
             Some((y, g)) if self.visible(x, y, rays) => {
                 scale(self.unshadowed(x, y), r.contribution_weight(*g))
@@ -210,7 +211,7 @@ impl Scene {
 
     fn shade_k<const K: usize, R: Rng + ?Sized>(
         &self,
-        x: Vec3,
+        x: Surface,
         m: usize,
         rays: &mut u64,
         rng: &mut R,
@@ -230,8 +231,16 @@ impl Scene {
 
     /// Renders `width × height` pixels at `spp` estimates per pixel, in
     /// parallel over rows; bit-identical for a seed on any thread count.
-    /// Every pixel sees the ground, so the shadow rays number exactly
-    /// pixels × spp × K (K = 1 but for `RisK`).
+    /// A pixel that sees a spherical light ([`Scene::seen`]) shows its
+    /// radiance and traces no shadow ray; one that sees a surface (the
+    /// ground or an occluder) traces K per estimate (K = 1 but for
+    /// `RisK`) for its selected samples, so that the shadow rays number
+    /// at most surface pixels × spp × K: exactly that for light sampling,
+    /// and wherever every light lies wholly above the surface's tangent
+    /// plane (always on the ground), where every candidate has a positive
+    /// target; an estimate none of whose candidates has one (at a point of
+    /// an occluder that faces away from them) selects nothing and traces
+    /// nothing.
     ///
     /// # Panics
     ///
@@ -277,7 +286,10 @@ impl Scene {
             );
         }
         if let Method::Reuse { .. } = method {
-            return self.render_reuse(method, (width, height), spp, seed, progress);
+            // Reuse shades surfaces only; the lights it sees are added here.
+            let mut image = self.render_reuse(method, (width, height), spp, seed, progress);
+            self.show_lights(&mut image);
+            return image;
         }
         self.per_pixel((width, height), seed, progress, |x, rays, rng| {
             let mut sum = [0.0; 3];
@@ -307,7 +319,7 @@ impl Scene {
         else {
             unreachable!()
         };
-        let points: Vec<Option<Vec3>> = (0..height)
+        let points: Vec<Option<Surface>> = (0..height)
             .flat_map(|py| (0..width).map(move |px| (px, py)))
             .map(|(px, py)| self.shading_point(px, py, width, height))
             .collect();

@@ -6,8 +6,8 @@ use std::f64::consts::PI;
 use rand::{Rng, RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use super::light::{Cone, cosine_direction, first_hit};
-use super::{Light, LightPoint, Vec3, add, dot, luminance, scale, sub};
+use super::light::{Cone, cosine_direction, first_hit, frame};
+use super::{Light, LightPoint, Surface, Vec3, add, dot, luminance, scale, sub};
 use ris::cdf::AliasTable;
 
 /// A sphere that casts shadows.
@@ -19,13 +19,18 @@ pub struct Sphere {
     pub radius: f64,
 }
 
-/// The scene: a Lambertian ground plane z = 0 seen by a pinhole camera from
-/// above at an angle, sphere occluders, and L lights with seeded random
-/// positions, colours and powers spanning three orders of magnitude:
-/// points, or spheres of one radius ([`Scene::with_light_radius`]).
+/// The scene: a Lambertian ground plane z = 0 and Lambertian sphere
+/// occluders seen by a pinhole camera from above at an angle, and L lights
+/// with seeded random positions, colours and powers spanning three orders
+/// of magnitude: points, or spheres of one radius
+/// ([`Scene::with_light_radius`]). The camera sees the nearest of the
+/// ground, the occluders and the spherical lights ([`Scene::seen`]); a
+/// light it sees shows its radiance, and the ground and the occluders are
+/// shaded alike, each point x as a [`Surface`] with its normal n.
 ///
 /// At a shading point x, a point `y` on light `i` contributes, per unit of
-/// the light's measure (a count for point lights, area for spheres),
+/// the light's measure (a count for point lights, area for spheres), with
+/// `cos θ_x = n · (y − x) / d`,
 ///
 /// - point light: `f = (ρ/π) · I_i · cos θ_x / d² · V(x, y)`;
 /// - sphere: `f = (ρ/π) · L_i · cos θ_x cos θ_y / d² · V(x, y)`, θ_y at the
@@ -68,10 +73,6 @@ pub struct Scene {
     shadow_spins: u64,
 }
 
-/// The camera: a pinhole at `EYE` looking at the origin.
-const EYE: Vec3 = [0.0, -7.0, 5.0];
-/// Half the field of view's tangent.
-const HALF_FOV_TAN: f64 = 0.45;
 /// The lowest a light's centre is placed; spherical lights stay below this
 /// radius so that they never touch the ground.
 const LOWEST_LIGHT: f64 = 0.3;
@@ -174,35 +175,22 @@ impl Scene {
         self.lights[0].radius > 0.0
     }
 
-    /// The point of the ground plane seen through the centre of pixel
-    /// (px, py), or `None` where the ray misses it.
-    pub fn shading_point(&self, px: usize, py: usize, width: usize, height: usize) -> Option<Vec3> {
-        let aspect = width as f64 / height as f64;
-        let sx = ((px as f64 + 0.5) / width as f64 * 2.0 - 1.0) * HALF_FOV_TAN * aspect;
-        let sy = (1.0 - (py as f64 + 0.5) / height as f64 * 2.0) * HALF_FOV_TAN;
-        // Camera frame: forward towards the origin, right along +x, up.
-        let forward = scale(sub([0.0; 3], EYE), 1.0 / dot(EYE, EYE).sqrt());
-        let right = [1.0, 0.0, 0.0];
-        let up = [0.0, -forward[2], forward[1]];
-        let dir = add(add(forward, scale(right, sx)), scale(up, sy));
-        if dir[2] >= 0.0 {
-            return None;
-        }
-        let t = -EYE[2] / dir[2];
-        Some(add(EYE, scale(dir, t)))
+    /// The occluders.
+    pub fn occluders(&self) -> &[Sphere] {
+        &self.spheres
     }
 
     /// The cone light `light`'s sphere subtends from a shading point.
-    fn cone(&self, x: Vec3, light: usize) -> Cone {
+    fn cone(&self, x: Surface, light: usize) -> Cone {
         self.lights[light]
-            .cone(x)
-            .expect("shading points lie on the ground, outside every light")
+            .cone(x.point)
+            .expect("surfaces lie outside every light (Scene::seen)")
     }
 
     /// Light sampling: a light in proportion to its power and, for a
     /// sphere, a point uniform in the solid angle it subtends from `x`.
     /// Draws one alias-table sample, plus two uniforms for a sphere.
-    pub fn sample_light<R: Rng + ?Sized>(&self, x: Vec3, rng: &mut R) -> LightPoint {
+    pub fn sample_light<R: Rng + ?Sized>(&self, x: Surface, rng: &mut R) -> LightPoint {
         let i = self.source.sample(rng);
         let light = &self.lights[i];
         if light.radius == 0.0 {
@@ -219,41 +207,49 @@ impl Scene {
         }
     }
 
-    /// BSDF sampling: a cosine-distributed direction about the ground's
-    /// normal and the first light it meets, ignoring the occluders; `None`
-    /// when it meets none (always, for point lights). Draws two uniforms.
-    pub fn sample_bsdf<R: Rng + ?Sized>(&self, x: Vec3, rng: &mut R) -> Option<LightPoint> {
+    /// BSDF sampling: a cosine-distributed direction about the surface's
+    /// normal and the first light it meets, ignoring the occluders (which
+    /// visibility accounts for); `None` when it meets none (always, for
+    /// point lights). Draws two uniforms.
+    pub fn sample_bsdf<R: Rng + ?Sized>(&self, x: Surface, rng: &mut R) -> Option<LightPoint> {
         let u = [rng.random::<f64>(), rng.random::<f64>()];
         if !self.has_area_lights() {
             return None;
         }
-        let direction = cosine_direction(u);
+        // `frame` of +z is (+x, +y): on the ground this is the local
+        // direction itself.
+        let local = cosine_direction(u);
+        let (e1, e2) = frame(x.normal);
+        let direction = add(
+            add(scale(e1, local[0]), scale(e2, local[1])),
+            scale(x.normal, local[2]),
+        );
         let (light, t) = self
             .lights
             .iter()
             .enumerate()
-            .filter_map(|(i, l)| l.hit(x, direction).map(|t| (i, t)))
+            .filter_map(|(i, l)| l.hit(x.point, direction).map(|t| (i, t)))
             .min_by(|a, b| a.1.total_cmp(&b.1))?;
         Some(LightPoint {
             light,
-            point: add(x, scale(direction, t)),
+            point: add(x.point, scale(direction, t)),
         })
     }
 
     /// The density of light sampling at `y`, seen from `x`: `P(i)` for a
     /// point light; `P(i) · cos θ_y / (Ω d²)` per unit area for a sphere,
     /// 0 where `x` does not see `y`.
-    pub fn light_pdf(&self, x: Vec3, y: &LightPoint) -> f64 {
+    pub fn light_pdf(&self, x: Surface, y: &LightPoint) -> f64 {
         let light = &self.lights[y.light];
         let p = self.source.probability(y.light);
         if light.radius == 0.0 {
             return p;
         }
-        let cos_y = light.cos_at(y.point, x);
+        let cos_y = light.cos_at(y.point, x.point);
         if !(cos_y > 0.0) {
             return 0.0;
         }
-        let to = sub(y.point, x);
+        let to = sub(y.point, x.point);
         p * cos_y / (self.cone(x, y.light).solid_angle() * dot(to, to))
     }
 
@@ -262,7 +258,7 @@ impl Scene {
     /// does not see `y`. It does not check that `y` is the first light on
     /// its ray: where another light hides it, the integrand is 0 (the
     /// lights occlude each other), which is all that the MIS weights need.
-    pub fn bsdf_pdf(&self, x: Vec3, y: &LightPoint) -> f64 {
+    pub fn bsdf_pdf(&self, x: Surface, y: &LightPoint) -> f64 {
         let light = &self.lights[y.light];
         if light.radius == 0.0 {
             return 0.0;
@@ -274,21 +270,22 @@ impl Scene {
         cos_x / PI * cos_y / d2
     }
 
-    /// cos θ_x, cos θ_y and d² between `x` and a point `y` of a sphere.
-    fn cosines(&self, x: Vec3, light: &Light, y: Vec3) -> (f64, f64, f64) {
-        let to = sub(y, x);
+    /// cos θ_x (about x's normal), cos θ_y and d² between `x` and a point
+    /// `y` of a sphere.
+    fn cosines(&self, x: Surface, light: &Light, y: Vec3) -> (f64, f64, f64) {
+        let to = sub(y, x.point);
         let d2 = dot(to, to);
-        (to[2] / d2.sqrt(), light.cos_at(y, x), d2)
+        (dot(to, x.normal) / d2.sqrt(), light.cos_at(y, x.point), d2)
     }
 
     /// The unshadowed contribution of `y` at `x`, RGB, per unit of the
     /// light's measure (see the type's docs).
-    pub fn unshadowed(&self, x: Vec3, y: &LightPoint) -> Vec3 {
+    pub fn unshadowed(&self, x: Surface, y: &LightPoint) -> Vec3 {
         let light = &self.lights[y.light];
         if light.radius == 0.0 {
-            let d = sub(light.position, x);
+            let d = sub(light.position, x.point);
             let d2 = dot(d, d);
-            let cos = d[2] / d2.sqrt();
+            let cos = dot(d, x.normal) / d2.sqrt();
             if !(cos > 0.0) {
                 return [0.0; 3];
             }
@@ -302,7 +299,7 @@ impl Scene {
     }
 
     /// g: the luminance of the unshadowed contribution.
-    pub fn target(&self, x: Vec3, y: &LightPoint) -> f64 {
+    pub fn target(&self, x: Surface, y: &LightPoint) -> f64 {
         luminance(self.unshadowed(x, y))
     }
 
@@ -311,20 +308,28 @@ impl Scene {
         self.source.probability(i)
     }
 
-    /// Whether `x` sees `y`: one shadow ray against the occluders (and the
-    /// other lights, when they are spheres), counted in `rays`.
-    pub fn visible(&self, x: Vec3, y: &LightPoint, rays: &mut u64) -> bool {
+    /// Whether `x` sees `y`: one shadow ray against the occluders but the
+    /// one `x` lies on (which cannot block a direction `x` lights from,
+    /// see [`Surface`]), and the other lights, when they are spheres,
+    /// counted in `rays`. The ground never blocks: `x` and `y` both lie
+    /// on or above it.
+    pub fn visible(&self, x: Surface, y: &LightPoint, rays: &mut u64) -> bool {
         *rays += 1;
         if self.shadow_spins > 0 {
             std::hint::black_box(crate::costly::spin(self.shadow_spins));
         }
-        let to = sub(y.point, x);
+        let to = sub(y.point, x.point);
         let length = dot(to, to).sqrt();
         let dir = scale(to, 1.0 / length);
         let blocks = |centre: Vec3, radius: f64| {
-            first_hit(x, dir, centre, radius).is_some_and(|t| t < length)
+            first_hit(x.point, dir, centre, radius).is_some_and(|t| t < length)
         };
-        if self.spheres.iter().any(|s| blocks(s.centre, s.radius)) {
+        if self
+            .spheres
+            .iter()
+            .enumerate()
+            .any(|(i, s)| x.occluder != Some(i) && blocks(s.centre, s.radius))
+        {
             return false;
         }
         // Points cannot occlude; spheres occlude each other, but y's own
@@ -339,14 +344,16 @@ impl Scene {
     }
 
     /// The direct light at `x`, for reference: the exact sum over point
-    /// lights; for a sphere, the exact `(ρ/π) I cos α / d²` when it lies
-    /// above the horizon and no occluder or other light can block any of
-    /// it, else a stratified estimate over `strata × strata` jittered
-    /// cells of its cone, `(ρ/π) L Ω ⟨cos θ_x V⟩`, unbiased, whose error
-    /// comes only from penumbrae.
+    /// lights; for a sphere, the exact `(ρ/π) I cos α / d²`, `cos α = n · a`
+    /// for the axis a of its cone, when it lies wholly above x's tangent
+    /// plane (its centre further than r from it, `n · (c − x) > r`) and no
+    /// occluder or other light can block any of it, else a stratified
+    /// estimate over `strata × strata` jittered cells of its cone,
+    /// `(ρ/π) L Ω ⟨cos θ_x V⟩`, unbiased, whose error comes only from
+    /// penumbrae and the horizon.
     pub fn direct_light<R: Rng + ?Sized>(
         &self,
-        x: Vec3,
+        x: Surface,
         strata: usize,
         rays: &mut u64,
         rng: &mut R,
@@ -364,8 +371,9 @@ impl Scene {
                 continue;
             }
             let cone = self.cone(x, i);
-            if light.position[2] - x[2] > light.radius && !self.may_block(x, i, &cone) {
-                let cos_alpha = cone.axis[2];
+            let height = dot(sub(light.position, x.point), x.normal);
+            if height > light.radius && !self.may_block(x, i, &cone) {
+                let cos_alpha = dot(cone.axis, x.normal);
                 let c = self.albedo / PI * cos_alpha / (cone.distance * cone.distance);
                 total = add(total, scale(light.intensity, c));
                 continue;
@@ -382,8 +390,8 @@ impl Scene {
                         light: i,
                         point: light.sample_cone(&cone, u),
                     };
-                    let to = sub(y.point, x);
-                    let cos_x = to[2] / dot(to, to).sqrt();
+                    let to = sub(y.point, x.point);
+                    let cos_x = dot(to, x.normal) / dot(to, to).sqrt();
                     if cos_x > 0.0 && self.visible(x, &y, rays) {
                         sum += cos_x;
                     }
@@ -396,11 +404,14 @@ impl Scene {
     }
 
     /// Whether an occluder or another light may block part of light `i`'s
-    /// cone from `x`: a conservative test of the blockers' own cones.
-    fn may_block(&self, x: Vec3, i: usize, cone: &Cone) -> bool {
+    /// cone from `x`: a conservative test of the blockers' own cones. The
+    /// occluder `x` lies on is left out: it lies below x's tangent plane,
+    /// and [`direct_light`](Self::direct_light) asks only for lights
+    /// wholly above it.
+    fn may_block(&self, x: Surface, i: usize, cone: &Cone) -> bool {
         let light_angle = cone.sin_max.asin();
         let overlaps = |centre: Vec3, radius: f64| {
-            let to = sub(centre, x);
+            let to = sub(centre, x.point);
             let d = dot(to, to).sqrt();
             if d <= radius {
                 return true;
@@ -412,7 +423,10 @@ impl Scene {
             let between = (dot(to, cone.axis) / d).clamp(-1.0, 1.0).acos();
             between < light_angle + (radius / d).asin() + 1e-9
         };
-        self.spheres.iter().any(|s| overlaps(s.centre, s.radius))
+        self.spheres
+            .iter()
+            .enumerate()
+            .any(|(j, s)| x.occluder != Some(j) && overlaps(s.centre, s.radius))
             || self
                 .lights
                 .iter()
@@ -425,41 +439,74 @@ impl Scene {
 mod tests {
     use super::*;
 
+    /// Checks that light 0 takes the closed form at `x` and that it
+    /// matches a midpoint estimate over 64 × 64 cells of its cone of
+    /// `(ρ/π) L Ω ⟨cos θ_x⟩`, cos θ_x about x's normal (the integrand is
+    /// smooth there, so the error is far below 1e-4 of the value).
+    fn closed_form_matches_the_cone(scene: &Scene, x: Surface) {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+        let cone = scene.cone(x, 0);
+        let light = scene.lights[0];
+        assert!(dot(sub(light.position, x.point), x.normal) > light.radius);
+        assert!(!scene.may_block(x, 0, &cone));
+        let exact = luminance(scene.direct_light(x, 64, &mut 0, &mut rng));
+        let cos_x_mean = {
+            let n = 64;
+            let mut sum = 0.0;
+            for a in 0..n {
+                for b in 0..n {
+                    let u = [(a as f64 + 0.5) / n as f64, (b as f64 + 0.5) / n as f64];
+                    let y = light.sample_cone(&cone, u);
+                    let d = sub(y, x.point);
+                    sum += dot(d, x.normal) / dot(d, d).sqrt();
+                }
+            }
+            sum / (n * n) as f64
+        };
+        let stratified =
+            luminance(light.radiance()) * scene.albedo / PI * cone.solid_angle() * cos_x_mean;
+        assert!(
+            (exact - stratified).abs() <= 1e-4 * exact,
+            "{x:?}: {exact} vs {stratified}"
+        );
+    }
+
     #[test]
     fn the_exact_and_the_stratified_reference_agree_without_occluders() {
-        // One light, the occluders removed: every shading point takes the
-        // closed form, which the stratified estimate over the cone must
-        // match (the integrand is smooth there, so 64 × 64 cells leave an
-        // error far below 1e-4 of the value).
+        // One light, the occluders removed: every shading point is on the
+        // ground and takes the closed form.
         let mut scene = Scene::new(1, 5).with_light_radius(0.25);
         scene.spheres.clear();
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
         for (px, py) in [(0, 0), (3, 5), (7, 7)] {
             let x = scene.shading_point(px, py, 8, 8).unwrap();
-            let cone = scene.cone(x, 0);
-            assert!(!scene.may_block(x, 0, &cone));
-            let exact = luminance(scene.direct_light(x, 64, &mut 0, &mut rng));
-            let light = scene.lights[0];
-            let cos_x_mean = {
-                let n = 64;
-                let mut sum = 0.0;
-                for a in 0..n {
-                    for b in 0..n {
-                        let u = [(a as f64 + 0.5) / n as f64, (b as f64 + 0.5) / n as f64];
-                        let y = light.sample_cone(&cone, u);
-                        let d = sub(y, x);
-                        sum += d[2] / dot(d, d).sqrt();
-                    }
-                }
-                sum / (n * n) as f64
-            };
-            let stratified =
-                luminance(light.radiance()) * scene.albedo / PI * cone.solid_angle() * cos_x_mean;
-            assert!(
-                (exact - stratified).abs() <= 1e-4 * exact,
-                "{exact} vs {stratified}"
-            );
+            assert_eq!(x.occluder, None);
+            closed_form_matches_the_cone(&scene, x);
         }
+    }
+
+    #[test]
+    fn the_exact_and_the_stratified_reference_agree_on_an_occluder() {
+        // One light high above the one occluder left: the points of the
+        // occluder that see all of it take the closed form, with cos α
+        // about their own normal, and their own sphere does not block it.
+        let mut scene = Scene::new(1, 5).with_light_radius(0.25);
+        scene.spheres = vec![scene.spheres[2]];
+        scene.lights[0].position = [0.3, 0.5, 2.9];
+        let light = scene.lights[0];
+        let mut checked = 0;
+        for py in 0..16 {
+            for px in 0..16 {
+                let Some(x) = scene.shading_point(px, py, 16, 16) else {
+                    continue;
+                };
+                let height = dot(sub(light.position, x.point), x.normal);
+                if x.occluder == Some(0) && height > light.radius {
+                    closed_form_matches_the_cone(&scene, x);
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked >= 3, "{checked}");
     }
 
     #[test]

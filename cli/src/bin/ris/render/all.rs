@@ -145,7 +145,9 @@ pub fn run_all(
                 (spp, args.seed.wrapping_add(11)),
                 (bar, &message),
             );
-            debug_assert_eq!(image.shadow_rays, rays_budget);
+            // At most: an estimate whose candidates all lie below an
+            // occluder point's horizon selects nothing and traces nothing.
+            debug_assert!(image.shadow_rays <= rays_budget);
             push(name, "rays", spp, &image, seconds);
         }
     }

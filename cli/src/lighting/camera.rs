@@ -1,0 +1,191 @@
+//! The camera and what its primary rays see: the ground, the occluders
+//! and the spherical lights, nearest hit first.
+
+use super::light::first_hit;
+use super::{Image, Scene, Vec3, add, dot, normalize, scale, sub};
+
+/// The camera: a pinhole at `EYE` looking at the origin.
+const EYE: Vec3 = [0.0, -7.0, 5.0];
+/// Half the field of view's tangent.
+const HALF_FOV_TAN: f64 = 0.45;
+
+/// A Lambertian point the camera sees, where the estimators shade: on the
+/// ground or on an occluder, with its normal, which gives every cosine at
+/// the point, `cos θ_x = n · (y − x) / |y − x|`.
+///
+/// It records the occluder it lies on so that its own shadow rays ignore
+/// that sphere: a ray leaving a sphere through its surface towards
+/// `n · dir > 0` never meets it again (a line crosses a sphere in one
+/// interval), and towards `n · dir ≤ 0` the integrand is 0 anyway. That
+/// is exact, with no epsilon to fit to the scene's scale, where an offset
+/// origin would be an approximation that rounding can still defeat.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Surface {
+    /// The point.
+    pub point: Vec3,
+    /// The unit outward normal: +z on the ground, `(x − c)/r` on an
+    /// occluder of centre c and radius r.
+    pub normal: Vec3,
+    /// The occluder the point lies on (its index in
+    /// [`Scene::occluders`]), `None` on the ground.
+    pub occluder: Option<usize>,
+}
+
+impl Surface {
+    /// The point `point` of the ground plane z = 0, normal +z.
+    pub fn ground(point: Vec3) -> Surface {
+        Surface {
+            point,
+            normal: [0.0, 0.0, 1.0],
+            occluder: None,
+        }
+    }
+}
+
+/// What the camera sees through a pixel's centre.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Seen {
+    /// The ground or an occluder, shaded by the estimators.
+    Surface(Surface),
+    /// Spherical light `i`, seen as its radiance `L_i = I_i / (π r²)`; no
+    /// shadow ray is traced there. (Point lights have no area, so that no
+    /// ray sees them.)
+    Light(usize),
+    /// Nothing: black.
+    Nothing,
+}
+
+impl Scene {
+    /// The nearest of the ground, the occluders and the spherical lights
+    /// on the primary ray through the centre of pixel (px, py) of a
+    /// `width × height` image.
+    ///
+    /// An occluder's point that lies inside a light (where the two
+    /// spheres overlap, so that the light hides it from the camera, but
+    /// for rounding at the curve where they meet) is reported as the
+    /// light: every [`Surface`] lies outside every light, where light
+    /// sampling's cone exists.
+    pub fn seen(&self, px: usize, py: usize, width: usize, height: usize) -> Seen {
+        let aspect = width as f64 / height as f64;
+        let sx = ((px as f64 + 0.5) / width as f64 * 2.0 - 1.0) * HALF_FOV_TAN * aspect;
+        let sy = (1.0 - (py as f64 + 0.5) / height as f64 * 2.0) * HALF_FOV_TAN;
+        // Camera frame: forward towards the origin, right along +x, up.
+        let forward = scale(sub([0.0; 3], EYE), 1.0 / dot(EYE, EYE).sqrt());
+        let right = [1.0, 0.0, 0.0];
+        let up = [0.0, -forward[2], forward[1]];
+        let dir = normalize(add(add(forward, scale(right, sx)), scale(up, sy)));
+        // The ground, if the ray goes down, as (distance, what).
+        let mut nearest = (dir[2] < 0.0).then(|| (-EYE[2] / dir[2], Hit::Ground));
+        let mut closer = |t: f64, hit: Hit| {
+            if nearest.is_none_or(|(best, _)| t < best) {
+                nearest = Some((t, hit));
+            }
+        };
+        for (i, s) in self.occluders().iter().enumerate() {
+            if let Some(t) = first_hit(EYE, dir, s.centre, s.radius) {
+                closer(t, Hit::Occluder(i));
+            }
+        }
+        if self.has_area_lights() {
+            for (i, l) in self.lights().iter().enumerate() {
+                if let Some(t) = l.hit(EYE, dir) {
+                    closer(t, Hit::Light(i));
+                }
+            }
+        }
+        let Some((t, hit)) = nearest else {
+            return Seen::Nothing;
+        };
+        let point = add(EYE, scale(dir, t));
+        let surface = match hit {
+            Hit::Light(i) => return Seen::Light(i),
+            Hit::Ground => Surface::ground(point),
+            Hit::Occluder(i) => Surface {
+                point,
+                normal: normalize(sub(point, self.occluders()[i].centre)),
+                occluder: Some(i),
+            },
+        };
+        let inside = |centre: Vec3, radius: f64| {
+            let to = sub(point, centre);
+            dot(to, to) <= radius * radius
+        };
+        match self
+            .lights()
+            .iter()
+            .position(|l| l.radius > 0.0 && inside(l.position, l.radius))
+        {
+            Some(i) => Seen::Light(i),
+            None => Seen::Surface(surface),
+        }
+    }
+
+    /// The surface seen through the centre of pixel (px, py), or `None`
+    /// where the ray meets a light or nothing.
+    pub fn shading_point(
+        &self,
+        px: usize,
+        py: usize,
+        width: usize,
+        height: usize,
+    ) -> Option<Surface> {
+        match self.seen(px, py, width, height) {
+            Seen::Surface(s) => Some(s),
+            _ => None,
+        }
+    }
+
+    /// Sets every pixel of `image` that sees a spherical light to the
+    /// light's radiance: the emission that an estimator which shades only
+    /// surfaces leaves black.
+    pub(super) fn show_lights(&self, image: &mut Image) {
+        let (width, height) = (image.width, image.height);
+        for py in 0..height {
+            for px in 0..width {
+                if let Seen::Light(i) = self.seen(px, py, width, height) {
+                    image.pixels[py * width + px] = self.lights()[i].radiance();
+                }
+            }
+        }
+    }
+}
+
+/// What a primary ray meets, before its point is computed.
+#[derive(Debug, Clone, Copy)]
+enum Hit {
+    Ground,
+    Occluder(usize),
+    Light(usize),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn occluder_points_lie_on_their_sphere_and_face_the_camera() {
+        let scene = Scene::new(4, 2).with_light_radius(0.2);
+        let (w, h) = (48, 48);
+        let mut on_occluders = 0;
+        for py in 0..h {
+            for px in 0..w {
+                let Some(s) = scene.shading_point(px, py, w, h) else {
+                    continue;
+                };
+                assert!((dot(s.normal, s.normal) - 1.0).abs() < 1e-12);
+                // The camera is on the normal's side.
+                assert!(dot(s.normal, sub(EYE, s.point)) > 0.0, "{px}, {py}");
+                match s.occluder {
+                    Some(i) => {
+                        on_occluders += 1;
+                        let o = scene.occluders()[i];
+                        let r = dot(sub(s.point, o.centre), sub(s.point, o.centre)).sqrt();
+                        assert!((r - o.radius).abs() < 1e-12);
+                    }
+                    None => assert!(s.point[2] == 0.0 || s.point[2].abs() < 1e-12),
+                }
+            }
+        }
+        assert!(on_occluders > 0);
+    }
+}
