@@ -19,6 +19,9 @@ const HALF_FOV_TAN: f64 = 0.45;
 /// interval), and towards `n · dir ≤ 0` the integrand is 0 anyway. That
 /// is exact, with no epsilon to fit to the scene's scale, where an offset
 /// origin would be an approximation that rounding can still defeat.
+/// (Without it the sphere's entering root would be ≤ 0 for such a ray,
+/// below the `1e-9` a hit needs, but for rounding at grazing angles; the
+/// tests cannot tell the two apart, the skip states the intent.)
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Surface {
     /// The point.
@@ -179,8 +182,11 @@ mod tests {
                     Some(i) => {
                         on_occluders += 1;
                         let o = scene.occluders()[i];
-                        let r = dot(sub(s.point, o.centre), sub(s.point, o.centre)).sqrt();
-                        assert!((r - o.radius).abs() < 1e-12);
+                        let out = sub(s.point, o.centre);
+                        assert!((dot(out, out).sqrt() - o.radius).abs() < 1e-12);
+                        // The normal is the sphere's, not the ground's.
+                        let n = scale(out, 1.0 / o.radius);
+                        assert!(dot(sub(n, s.normal), sub(n, s.normal)) < 1e-20);
                     }
                     None => assert!(s.point[2] == 0.0 || s.point[2].abs() < 1e-12),
                 }

@@ -510,6 +510,44 @@ mod tests {
     }
 
     #[test]
+    fn point_and_spherical_lights_agree_on_an_occluder() {
+        // One light above the one occluder left: where the sphere lies
+        // wholly above a point's tangent plane, the sphere's closed form
+        // `(ρ/π) I cos α / d²` and the point light's `(ρ/π) I cos θ / d²`
+        // (two code paths, both about the point's normal) agree; where it
+        // lies wholly below, both are 0.
+        let mut point = Scene::new(1, 5);
+        point.spheres = vec![point.spheres[2]];
+        point.lights[0].position = [0.3, 0.5, 2.9];
+        let sphere = point.clone().with_light_radius(0.1);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
+        let (mut above, mut below) = (0, 0);
+        for py in 0..32 {
+            for px in 0..32 {
+                let Some(x) = point.shading_point(px, py, 32, 32) else {
+                    continue;
+                };
+                let height = dot(sub(point.lights[0].position, x.point), x.normal);
+                let lit = |scene: &Scene, rng: &mut Xoshiro256PlusPlus| {
+                    luminance(scene.direct_light(x, 4, &mut 0, rng))
+                };
+                if x.occluder.is_none() {
+                    continue;
+                }
+                let (p, s) = (lit(&point, &mut rng), lit(&sphere, &mut rng));
+                if height > 0.1 {
+                    above += 1;
+                    assert!(p > 0.0 && (p - s).abs() <= 1e-12 * p, "{x:?}: {p} vs {s}");
+                } else if height < -0.1 {
+                    below += 1;
+                    assert!(p == 0.0 && s == 0.0, "{x:?}: {p}, {s}");
+                }
+            }
+        }
+        assert!(above >= 3 && below >= 3, "{above}, {below}");
+    }
+
+    #[test]
     #[should_panic(expected = "radius")]
     fn a_light_may_not_reach_the_ground() {
         let _ = Scene::new(1, 1).with_light_radius(0.3);
