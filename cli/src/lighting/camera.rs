@@ -194,4 +194,45 @@ mod tests {
         }
         assert!(on_occluders > 0);
     }
+
+    #[test]
+    fn a_light_sunk_into_an_occluder_hides_the_points_inside_it() {
+        // A light centred on an occluder's surface, facing the camera: half
+        // of it lies inside the occluder. The camera sees the rest of it,
+        // never a surface point inside it, so that light sampling's cone
+        // exists at every surface and every method renders.
+        let mut scene = Scene::new(1, 5).with_light_radius(0.25);
+        let o = scene.occluders()[2];
+        let out = normalize(sub(EYE, o.centre));
+        scene.lights[0].position = add(o.centre, scale(out, o.radius));
+        let light = scene.lights()[0];
+        let (w, h) = (32, 32);
+        let mut seen_light = 0;
+        for py in 0..h {
+            for px in 0..w {
+                match scene.seen(px, py, w, h) {
+                    Seen::Surface(s) => {
+                        let to = sub(s.point, light.position);
+                        assert!(dot(to, to) > light.radius * light.radius);
+                    }
+                    Seen::Light(_) => seen_light += 1,
+                    Seen::Nothing => {}
+                }
+            }
+        }
+        assert!(seen_light > 0);
+        for method in [
+            crate::lighting::Method::LightSampling,
+            crate::lighting::Method::Mis {
+                light_candidates: 2,
+                bsdf_candidates: 2,
+                weights: ris::mis::MisWeights::Balance,
+            },
+        ] {
+            let image = scene.render(method, w, h, 1, 3);
+            assert!(image.pixels.iter().flatten().all(|c| c.is_finite()));
+        }
+        let reference = scene.reference(w, h);
+        assert!(reference.pixels.iter().flatten().all(|c| c.is_finite()));
+    }
 }

@@ -64,7 +64,7 @@ pub struct Sphere {
 /// ```
 #[derive(Debug, Clone)]
 pub struct Scene {
-    lights: Vec<Light>,
+    pub(super) lights: Vec<Light>,
     pub(super) source: AliasTable,
     spheres: Vec<Sphere>,
     albedo: f64,
@@ -78,6 +78,13 @@ pub struct Scene {
 const LOWEST_LIGHT: f64 = 0.3;
 impl Scene {
     /// The scene with `lights` point lights placed by `seed`.
+    ///
+    /// The placement may sink a light wholly or partly into an occluder
+    /// (of 16 lights with seed 3, one lies inside one). Whatever of it is
+    /// inside then lights nothing: from outside, the occluder blocks it;
+    /// from the occluder's own surface it lies below the tangent plane, a
+    /// sphere lying below all of its tangent planes. The camera sees only
+    /// the part outside, and light sampling still picks the light, in vain.
     pub fn new(lights: usize, seed: u64) -> Scene {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
         let lights: Vec<Light> = (0..lights.max(1))
