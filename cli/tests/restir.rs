@@ -9,8 +9,12 @@ use ris_cli::lighting::{Frames, Image, Method, Scene, luminance};
 const SIZE: usize = 8;
 
 fn spatial(weights: ReuseWeights) -> Method {
+    spatial_with(8, weights)
+}
+
+fn spatial_with(candidates: usize, weights: ReuseWeights) -> Method {
     Method::Reuse {
-        candidates: 8,
+        candidates,
         neighbours: 3,
         radius: 2.0,
         cap: 20,
@@ -19,8 +23,12 @@ fn spatial(weights: ReuseWeights) -> Method {
 }
 
 fn spatiotemporal(weights: ReuseWeights) -> Method {
+    spatiotemporal_with(8, weights)
+}
+
+fn spatiotemporal_with(candidates: usize, weights: ReuseWeights) -> Method {
     Method::Spatiotemporal {
-        candidates: 8,
+        candidates,
         neighbours: 3,
         radius: 2.0,
         cap: 20,
@@ -34,20 +42,26 @@ fn render(scene: &Scene, method: Method, spp: usize, frames: Frames, seed: u64) 
 
 /// Each unbiased weighting (z, balance, pairwise), spatial and
 /// spatiotemporal over 3 frames with and without moving lights, on 16
-/// spherical lights of radius 0.25 (where a neighbour's target, or the
-/// previous frame's, vanishes at samples this pixel can use): every
-/// pixel's mean over 300 independent renders (4 chains each, seeds
-/// 0…299) of an 8×8 image agrees with the last frame's reference within
-/// 4.5 standard errors of the mean. A 4.5σ bound has a false-alarm rate of
-/// 6.8e-6 per pixel; over 64 pixels and 9 configurations, 3.9e-3. Renders
-/// of different seeds are independent, so the per-pixel variance across
-/// them is valid although reuse correlates the pixels of one render. The
-/// reference is stratified over 64 × 64 cells per partially occluded
-/// light, its error far below the bound (see `tests/lighting.rs`).
+/// spherical lights of radius 0.25 (where a neighbour's target, or that
+/// of a point of an occluder facing away, vanishes at samples this pixel
+/// can use): every pixel's mean over 1000 independent renders (8 chains of
+/// M = 16 each, seeds 0…999) of an 8×8 image agrees with the last frame's
+/// reference within 4.5 standard errors of the mean. A 4.5σ bound has a
+/// false-alarm rate of 6.8e-6 per pixel; over 64 pixels and 9
+/// configurations, 3.9e-3. Renders of different seeds are independent, so
+/// the per-pixel variance across them is valid although reuse correlates
+/// the pixels of one render. The reference is exact or stratified over
+/// 64 × 64 cells per partially occluded light, its error far below the
+/// bound (see `tests/lighting.rs`). The estimates are heavy-tailed (a
+/// near, dim light is rarely a candidate), so the normal bound needs many
+/// samples per pixel: with 4 chains of M = 8 over 300 renders, or 8 chains
+/// of M = 8 over 1000 renders at seeds from 5000, a pixel fell 4.6σ and 5σ
+/// low from tails not yet sampled; these settings also passed at seeds
+/// from 5000 and 9000.
 #[test]
 fn unbiased_weightings_converge_per_pixel() {
     let scene = Scene::new(16, 3).with_light_radius(0.25);
-    let renders = 300;
+    let renders = 1000;
     for motion in [false, true] {
         let frames = Frames { count: 3, motion };
         let last = if motion {
@@ -61,17 +75,17 @@ fn unbiased_weightings_converge_per_pixel() {
             ReuseWeights::Balance,
             ReuseWeights::Pairwise,
         ] {
-            let mut methods = vec![("spatiotemporal", spatiotemporal(weights))];
+            let mut methods = vec![("spatiotemporal", spatiotemporal_with(16, weights))];
             // Spatial reuse renders the last frame alone, so with motion it
             // is the same test on another scene.
             if !motion {
-                methods.push(("spatial", spatial(weights)));
+                methods.push(("spatial", spatial_with(16, weights)));
             }
             for (name, method) in methods {
                 let mut sum = vec![0.0; SIZE * SIZE];
                 let mut squares = vec![0.0; SIZE * SIZE];
                 for seed in 0..renders {
-                    let image = render(&scene, method, 4, frames, seed);
+                    let image = render(&scene, method, 8, frames, seed);
                     for (p, px) in image.pixels.iter().enumerate() {
                         let l = luminance(*px);
                         sum[p] += l;

@@ -2,7 +2,8 @@
 //! in a renderer.
 //!
 //! - [`Scene`]: a ground plane, sphere occluders and L lights, points or
-//!   small emitting spheres;
+//!   small emitting spheres, and what the camera sees of them
+//!   ([`Seen`]): a [`Surface`] to shade, a light, or nothing;
 //! - [`Method`]: how a pixel estimates its direct light (light sampling,
 //!   RIS, RIS with K draws, spatial reuse, light + BSDF candidates under
 //!   MIS), and [`Scene::render`] (with a [`Progress`] report, or without);
@@ -11,6 +12,7 @@
 //! - [`ShadingPoint`]: one pixel's lighting as a [`Problem`](ris::Problem)
 //!   and as [`Sources`](ris::mis::Sources), for the tuner and the estimators.
 
+mod camera;
 mod image;
 mod light;
 mod motion;
@@ -19,6 +21,7 @@ mod render;
 mod reuse;
 mod scene;
 
+pub use camera::{Seen, Surface};
 pub use image::Image;
 pub use light::{Light, LightPoint};
 pub use point::ShadingPoint;

@@ -6,7 +6,7 @@ use rand::Rng;
 
 use super::image::Counts;
 use super::reuse::{Frames, ReuseParams};
-use super::{Image, LightPoint, Progress, Scene, Vec3, add, scale};
+use super::{Image, LightPoint, Progress, Scene, Surface, Vec3, add, scale};
 use ris::mis::MisWeights;
 use ris::reuse::ReuseWeights;
 use ris::{MultiReservoir, Reservoir};
@@ -116,7 +116,7 @@ impl Scene {
     /// MIS.
     fn estimate<R: Rng + ?Sized>(
         &self,
-        x: Vec3,
+        x: Surface,
         method: Method,
         counts: &mut Counts,
         rng: &mut R,
@@ -171,7 +171,7 @@ impl Scene {
     /// target and resampling weight g/p.
     fn offer<R: Rng + ?Sized>(
         &self,
-        x: Vec3,
+        x: Surface,
         m: usize,
         rng: &mut R,
         mut push: impl FnMut(Sample, f64, &mut R),
@@ -187,7 +187,7 @@ impl Scene {
     /// m target evaluations.
     pub(super) fn candidates<R: Rng + ?Sized>(
         &self,
-        x: Vec3,
+        x: Surface,
         m: usize,
         rng: &mut R,
     ) -> Reservoir<Sample> {
@@ -203,7 +203,7 @@ impl Scene {
     /// target evaluations (one per candidate that meets a light).
     fn mis_candidates<R: Rng + ?Sized>(
         &self,
-        x: Vec3,
+        x: Surface,
         (light, bsdf): (usize, usize),
         weights: MisWeights,
         targets: &mut u64,
@@ -241,7 +241,7 @@ impl Scene {
     }
 
     /// f(y)·V(y)·W for a reservoir's sample: one shadow ray.
-    fn shade(&self, x: Vec3, r: &Reservoir<Sample>, rays: &mut u64) -> Vec3 {
+    fn shade(&self, x: Surface, r: &Reservoir<Sample>, rays: &mut u64) -> Vec3 {
         match r.sample() {
             Some((y, g)) if self.visible(x, y, rays) => {
                 scale(self.unshadowed(x, y), r.contribution_weight(*g))
@@ -253,7 +253,7 @@ impl Scene {
 
     fn shade_k<const K: usize, R: Rng + ?Sized>(
         &self,
-        x: Vec3,
+        x: Surface,
         m: usize,
         rays: &mut u64,
         rng: &mut R,
@@ -273,8 +273,16 @@ impl Scene {
 
     /// Renders `width × height` pixels at `spp` estimates per pixel, in
     /// parallel over rows; bit-identical for a seed on any thread count.
-    /// Every pixel that shows a surface traces exactly spp × K shadow rays
-    /// (K = 1 but for `RisK`).
+    /// A pixel that sees a spherical light ([`Scene::seen`]) shows its
+    /// radiance and traces no shadow ray; one that sees a surface (the
+    /// ground or an occluder) traces K per estimate (K = 1 but for
+    /// `RisK`) for its selected samples, so that the shadow rays number
+    /// at most surface pixels × spp × K: exactly that for light sampling,
+    /// and wherever every light lies wholly above the surface's tangent
+    /// plane (always on the ground), where every candidate has a positive
+    /// target; an estimate none of whose candidates has one (at a point of
+    /// an occluder that faces away from them) selects nothing and traces
+    /// nothing.
     ///
     /// # Panics
     ///
@@ -365,7 +373,11 @@ impl Scene {
                 weights,
             } => {
                 let params = reuse(candidates, neighbours, radius, cap, weights, true);
-                self.render_reuse(params, (width, height), spp, frames, seed, progress)
+                let mut image =
+                    self.render_reuse(params, (width, height), spp, frames, seed, progress);
+                // Reuse shades surfaces only; the lights it sees are added here.
+                last().show_lights(&mut image);
+                image
             }
             Method::Reuse {
                 candidates,
@@ -375,7 +387,11 @@ impl Scene {
                 weights,
             } => {
                 let params = reuse(candidates, neighbours, radius, cap, weights, false);
-                last().render_reuse(params, (width, height), spp, Frames::ONE, seed, progress)
+                let scene = last();
+                let mut image =
+                    scene.render_reuse(params, (width, height), spp, Frames::ONE, seed, progress);
+                scene.show_lights(&mut image);
+                image
             }
             _ => {
                 let scene = last();

@@ -4,7 +4,7 @@
 use rand::RngExt;
 use ris::reuse::{Finished, Reuse, ReuseWeights};
 
-use super::{Image, LightPoint, Progress, Scene, Vec3, add, scale};
+use super::{Image, LightPoint, Progress, Scene, Surface, Vec3, add, scale};
 
 /// The frames of a render: how many, and whether the lights move between
 /// them ([`Scene::at_frame`]).
@@ -80,9 +80,16 @@ impl Scene {
                 }
             })
             .collect();
-        let points: Vec<Option<Vec3>> = (0..height)
-            .flat_map(|py| (0..width).map(move |px| (px, py)))
-            .map(|(px, py)| self.shading_point(px, py, width, height))
+        // What each pixel sees, per frame: a moving spherical light may
+        // cover or uncover a surface.
+        let points: Vec<Vec<Option<Surface>>> = scenes
+            .iter()
+            .map(|scene| {
+                (0..height)
+                    .flat_map(|py| (0..width).map(move |px| (px, py)))
+                    .map(|(px, py)| scene.shading_point(px, py, width, height))
+                    .collect()
+            })
             .collect();
         let cap = params
             .cap
@@ -93,11 +100,12 @@ impl Scene {
         for chain in 0..spp {
             let mut history: Vec<Stored> = vec![None; width * height];
             for (frame, scene) in scenes.iter().enumerate() {
-                let previous = (frame > 0 && params.temporal).then(|| &scenes[frame - 1]);
+                let previous = (frame > 0 && params.temporal)
+                    .then(|| (&scenes[frame - 1], points[frame - 1].as_slice()));
                 let pass = (chain * frames.count + frame) as u64;
                 let pass_seed = seed.wrapping_add(pass.wrapping_mul(0x9e37_79b9_7f4a_7c15));
                 let temporal = scene.fresh_and_temporal(
-                    (&points, &history, previous),
+                    (&points[frame], &history, previous),
                     (width, height),
                     (params, cap),
                     pass_seed,
@@ -105,7 +113,7 @@ impl Scene {
                     total_rows,
                 );
                 let (stored, colours, r, e) = scene.spatial(
-                    (&points, &temporal.0),
+                    (&points[frame], &temporal.0),
                     (width, height),
                     (params, cap),
                     pass_seed ^ 0x5eed,
@@ -135,11 +143,15 @@ impl Scene {
     }
 
     /// Pass 1 of a frame: every pixel's fresh reservoir, combined with its
-    /// previous one when `previous` is the previous frame's scene; the
-    /// reservoirs and the target evaluations.
+    /// previous one when `previous` holds the previous frame's scene and
+    /// surfaces; the reservoirs and the target evaluations.
     fn fresh_and_temporal(
         &self,
-        (points, history, previous): (&[Option<Vec3>], &[Stored], Option<&Scene>),
+        (points, history, previous): (
+            &[Option<Surface>],
+            &[Stored],
+            Option<(&Scene, &[Option<Surface>])>,
+        ),
         (width, height): (usize, usize),
         (params, cap): (ReuseParams, u32),
         seed: u64,
@@ -160,12 +172,13 @@ impl Scene {
                         .expect("W = Σ(g/p) / (M g(y)) stays far below f64::MAX here")
                         .shifted(|(y, _)| y, 1.0)
                         .expect("a Jacobian of 1 keeps W");
-                    let (Some(before), Some(old)) = (previous, history[p]) else {
+                    let (Some((before, seen_before)), Some(old)) = (previous, history[p]) else {
                         return Some(fresh);
                     };
                     // The previous sample moves with its light; its domain
-                    // is this pixel in the previous frame, whose target is
-                    // read at the point before the move.
+                    // is this pixel's surface in the previous frame, whose
+                    // target is read at the point before the move.
+                    let x_before = seen_before[p].expect("a pixel with history showed a surface");
                     let moved = old
                         .capped(cap)
                         .shifted(|y| self.follow(before, &y), 1.0)
@@ -173,7 +186,7 @@ impl Scene {
                     let inputs = [fresh, moved];
                     let target = |domain: usize, y: &LightPoint| match domain {
                         0 => self.target(x, y),
-                        _ => before.target(x, &before.follow(self, y)),
+                        _ => before.target(x_before, &before.follow(self, y)),
                     };
                     let c = reuse
                         .combine(&inputs, 0, target, &mut rng)
@@ -195,7 +208,7 @@ impl Scene {
     /// colours, the shadow rays and the target evaluations.
     fn spatial(
         &self,
-        (points, reservoirs): (&[Option<Vec3>], &[Stored]),
+        (points, reservoirs): (&[Option<Surface>], &[Stored]),
         (width, height): (usize, usize),
         (params, cap): (ReuseParams, u32),
         seed: u64,
