@@ -45,6 +45,9 @@ pub(super) struct ReuseParams {
 /// A pixel's finished reservoir; `None` where the pixel shows no surface.
 type Stored = Option<Finished<LightPoint>>;
 
+/// The previous frame: its scene and what each pixel saw.
+type Previous<'a> = (&'a Scene, &'a [Option<Surface>]);
+
 /// What one pass over a row returns: its reservoirs (or colours), its
 /// shadow rays and its target evaluations.
 type Row<T> = (Vec<T>, u64, u64);
@@ -147,11 +150,7 @@ impl Scene {
     /// surfaces; the reservoirs and the target evaluations.
     fn fresh_and_temporal(
         &self,
-        (points, history, previous): (
-            &[Option<Surface>],
-            &[Stored],
-            Option<(&Scene, &[Option<Surface>])>,
-        ),
+        (points, history, previous): (&[Option<Surface>], &[Stored], Option<Previous<'_>>),
         (width, height): (usize, usize),
         (params, cap): (ReuseParams, u32),
         seed: u64,
