@@ -30,6 +30,12 @@ pub fn encode_8bit(image: &Image, exposure: f64) -> Result<Vec<u8>, CliError> {
     encode(image.width, image.height, png::BitDepth::Eight, &data, None)
 }
 
+/// 8-bit RGB PNG of ready-made colours, three bytes a pixel, row by row:
+/// the false-colour error images.
+pub fn encode_rgb8(width: usize, height: usize, data: &[u8]) -> Result<Vec<u8>, CliError> {
+    encode(width, height, png::BitDepth::Eight, data, None)
+}
+
 /// 16-bit linear PNG with its scale and its scene in text chunks: a
 /// reference that can be read back to 1/65535 of its brightest pixel.
 pub fn encode_16bit(image: &Image, scene: &str) -> Result<Vec<u8>, CliError> {

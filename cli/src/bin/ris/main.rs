@@ -5,6 +5,7 @@
 
 mod args;
 mod book;
+mod colormap;
 mod compare;
 mod error;
 mod figure;

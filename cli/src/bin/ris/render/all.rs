@@ -8,6 +8,7 @@ use indicatif::ProgressBar;
 use ris_cli::lighting::{Image, Method, Scene};
 use serde::Serialize;
 
+use super::error_image::{self, encode_error};
 use super::{Args, MethodName, label, timed};
 use crate::error::CliError;
 use crate::image::{decode_16bit, encode_8bit, encode_16bit, exposure_of};
@@ -32,7 +33,43 @@ struct Row {
 struct Report {
     lights: usize,
     light_radius: f64,
+    /// The top of the error images' colour scale, shared by every method:
+    /// `|lum(pixel) − lum(reference)|` at yellow, the 99th percentile of
+    /// light sampling's equal-time errors (see [`error_image`]).
+    error_scale: f64,
     rows: Vec<Row>,
+}
+
+/// The methods of `--method all` and `--convergence`, light sampling (the
+/// baseline) first: one list, so that a method added here shows up in both.
+pub(super) fn methods(scene: &Scene) -> Vec<MethodName> {
+    let mut names = vec![
+        MethodName::Is,
+        MethodName::Ris,
+        MethodName::RisK,
+        MethodName::Reuse,
+    ];
+    // BSDF candidates never meet a point light.
+    if scene.has_area_lights() {
+        names.push(MethodName::Mis);
+    }
+    names
+}
+
+/// `--reference` as a target, checked: `-` is refused (it is read back
+/// later, so it must be a file).
+pub(super) fn reference_target(args: &Args) -> Result<Option<Target>, CliError> {
+    let target = args
+        .reference
+        .as_deref()
+        .map(|path| Target::new("--reference", path));
+    if let Some(target) = &target {
+        if target.is_stdout() {
+            return Err(CliError::usage("--reference -: give it a file path"));
+        }
+        target.check()?;
+    }
+    Ok(target)
 }
 
 /// Every method at equal time and at equal shadow-ray count against the
@@ -50,30 +87,13 @@ pub fn run_all(
     };
     let image_at = |suffix: &str| Target::new("--out", &beside(out_path, suffix));
     // Every image's path, checked before the long run.
-    let mut names = vec![
-        MethodName::Is,
-        MethodName::Ris,
-        MethodName::RisK,
-        MethodName::Reuse,
-    ];
-    // BSDF candidates never meet a point light.
-    if scene.has_area_lights() {
-        names.push(MethodName::Mis);
-    }
+    let names = methods(scene);
     image_at("reference").check()?;
     for &name in &names {
         image_at(label(name, args.biased)).check()?;
+        image_at(&format!("{}-error", label(name, args.biased))).check()?;
     }
-    let reference_to = args
-        .reference
-        .as_deref()
-        .map(|path| Target::new("--reference", path));
-    if let Some(target) = &reference_to {
-        if target.is_stdout() {
-            return Err(CliError::usage("--reference -: give it a file path"));
-        }
-        target.check()?;
-    }
+    let reference_to = reference_target(args)?;
     let reference = reference(scene, args, reference_to.as_ref(), bar)?;
     let exposure = exposure_of(&reference);
     image_at("reference").write(&encode_8bit(&reference, exposure)?)?;
@@ -86,6 +106,7 @@ pub fn run_all(
         (bar, "is, the budgets"),
     );
     let rays_budget = is_image.shadow_rays;
+    let error_scale = error_image::scale_of(&error_image::luminance_errors(&is_image, &reference));
     let mut rows = Vec::new();
     let mut push =
         |name: MethodName, equal: &'static str, spp: usize, image: &Image, seconds: f64| {
@@ -129,6 +150,11 @@ pub fn run_all(
             )
         };
         image_at(label).write(&encode_8bit(&image, exposure)?)?;
+        image_at(&format!("{label}-error")).write(&encode_error(
+            &image,
+            &reference,
+            error_scale,
+        )?)?;
         push(name, "time", spp, &image, seconds);
         // Equal shadow rays: spp · K per pixel against light sampling's spp.
         let per = match method {
@@ -165,6 +191,7 @@ pub fn run_all(
     let report = Report {
         lights: args.lights,
         light_radius: args.light_radius,
+        error_scale,
         rows: rows
             .iter()
             .map(|&(name, equal, spp, seconds, shadow_rays, mse)| Row {
@@ -192,18 +219,17 @@ fn print_table(
     args: &Args,
     out: &mut impl Write,
 ) -> io::Result<()> {
-    let (kind, reference) = if scene.has_area_lights() {
-        (
-            format!("spherical lights of radius {}", args.light_radius),
-            "exact where unoccluded, 16x16 strata per penumbra",
-        )
-    } else {
-        ("point lights".to_string(), "every light at every pixel")
-    };
+    let (kind, reference) = describe(scene, args);
     writeln!(
         out,
         "{} {kind}, {}x{}, +{} ns per shadow ray; reference: {reference}; light sampling at {} spp sets the budgets",
         args.lights, args.size.0, args.size.1, args.shadow_ray_ns, args.spp
+    )?;
+    writeln!(
+        out,
+        "error images ({}): |lum(pixel) - lum(reference)| on viridis, linear from 0 to {:.4e} (the 99th percentile of is at equal time; larger errors saturate)",
+        beside(&args.out, "<method>-error").display(),
+        report.error_scale
     )?;
     writeln!(
         out,
@@ -220,8 +246,20 @@ fn print_table(
     Ok(())
 }
 
+/// The lights' kind and how the reference is made, for a table's header.
+pub(super) fn describe(scene: &Scene, args: &Args) -> (String, &'static str) {
+    if scene.has_area_lights() {
+        (
+            format!("spherical lights of radius {}", args.light_radius),
+            "exact where unoccluded, 16x16 strata per penumbra",
+        )
+    } else {
+        ("point lights".to_string(), "every light at every pixel")
+    }
+}
+
 /// `out.png` → `out-<suffix>.png`.
-fn beside(out: &Path, suffix: &str) -> PathBuf {
+pub(super) fn beside(out: &Path, suffix: &str) -> PathBuf {
     let stem = out
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -231,7 +269,7 @@ fn beside(out: &Path, suffix: &str) -> PathBuf {
 
 /// The exact reference, loaded from `--reference` when it exists there,
 /// else rendered (and written there).
-fn reference(
+pub(super) fn reference(
     scene: &Scene,
     args: &Args,
     target: Option<&Target>,

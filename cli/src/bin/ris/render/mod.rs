@@ -15,6 +15,8 @@ use crate::output::{self, Channel, Target};
 use crate::progress;
 
 mod all;
+mod convergence;
+mod error_image;
 
 /// The methods `ris render` knows.
 #[derive(Debug, Clone, Copy, PartialEq, clap::ValueEnum)]
@@ -93,6 +95,11 @@ pub struct Args {
     /// Print one JSON object instead of the table.
     #[arg(long)]
     json: bool,
+    /// Render every method of `all` at 1, 2, 4, … spp up to --spp, each
+    /// timed and its MSE against the reference (as for `all`), and plot MSE
+    /// against seconds, log–log, to `<out>-convergence.svg` beside --out.
+    #[arg(long, conflicts_with = "method")]
+    convergence: bool,
 }
 
 fn nanoseconds(text: &str) -> Result<f64, String> {
@@ -229,7 +236,9 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         0,
         "{msg:<19} {wide_bar} {pos}/{len} rows, {elapsed}",
     )?;
-    let result = if args.method == MethodName::All {
+    let result = if args.convergence {
+        convergence::run(&scene, args, &out, &bar)
+    } else if args.method == MethodName::All {
         all::run_all(&scene, args, &out, &bar)
     } else {
         run_one(&scene, args, &out, &bar)
