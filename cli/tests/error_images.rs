@@ -37,7 +37,7 @@ fn listing(dir: &Path) -> Vec<String> {
     names
 }
 
-/// A PNG's width, height, bytes per sample and samples, and its text
+/// A PNG: its size, its samples scaled to [0, 1], and its text
 /// chunks.
 struct Png {
     width: usize,

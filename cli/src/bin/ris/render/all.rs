@@ -1,5 +1,11 @@
 //! `ris render --method all`: every method at equal time and at equal
 //! shadow-ray count, against the exact reference.
+//!
+//! Beside `--out` go the tone-mapped reference (`out-reference.png`), each
+//! method's equal-time image (`out-<method>.png`) and its false-colour
+//! error image (`out-<method>-error.png`, see [`error_image`]: absolute
+//! luminance error on one viridis scale for the whole run, stated in the
+//! table's header and as `error_scale` in `--json`).
 
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
