@@ -259,3 +259,52 @@ fn ticks_are_scientific_and_apart() {
         }
     }
 }
+
+/// Without `--json` the report is a table: a header naming the scene, one
+/// row per render (method, spp, seconds, shadow rays, MSE), the slopes,
+/// and where the plot went.
+#[test]
+fn the_table_lists_every_render() {
+    let dir = scratch("table");
+    let out = dir.join("out.png");
+    let run = ris(&[
+        "render",
+        "--convergence",
+        "--size",
+        "8x6",
+        "--lights",
+        "4",
+        "--spp",
+        "4",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let text = String::from_utf8(run.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(
+        lines[0].starts_with("convergence: 4 point lights, 8x6"),
+        "{text}"
+    );
+    let header: Vec<&str> = lines[1].split_whitespace().collect();
+    assert_eq!(
+        header,
+        ["method", "spp", "seconds", "shadow", "rays", "MSE"]
+    );
+    // 4 methods × budgets 1, 2, 4.
+    assert_eq!(lines.len(), 2 + 12 + 2, "{text}");
+    for (i, row) in lines[2..14].iter().enumerate() {
+        let cells: Vec<&str> = row.split_whitespace().collect();
+        assert_eq!(cells.len(), 5, "{row}");
+        assert_eq!(cells[1], ["1", "2", "4"][i % 3], "{row}");
+        assert!(cells[4].parse::<f64>().unwrap() > 0.0, "{row}");
+    }
+    assert!(lines[14].starts_with("slope of log MSE"), "{text}");
+    let plot = dir.join("out-convergence.svg");
+    assert!(lines[15].ends_with(plot.to_str().unwrap()), "{text}");
+    assert!(plot.exists());
+}
