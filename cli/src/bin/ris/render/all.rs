@@ -1,5 +1,11 @@
 //! `ris render --method all`: every method at equal time and at equal
 //! shadow-ray count, against the exact reference.
+//!
+//! Beside `--out` go the tone-mapped reference (`out-reference.png`), each
+//! method's equal-time image (`out-<method>.png`) and its false-colour
+//! error image (`out-<method>-error.png`, see [`error_image`]: absolute
+//! luminance error on one viridis scale for the whole run, stated in the
+//! table's header and as `error_scale` in `--json`).
 
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
@@ -8,6 +14,7 @@ use indicatif::ProgressBar;
 use ris_cli::lighting::{Image, Method, Scene};
 use serde::Serialize;
 
+use super::error_image::{self, encode_error};
 use super::{Args, MethodName, label, timed};
 use crate::error::CliError;
 use crate::image::{decode_16bit, encode_8bit, encode_16bit, exposure_of};
@@ -40,7 +47,44 @@ struct Report {
     light_radius: f64,
     frames: usize,
     motion: bool,
+    /// The top of the error images' colour scale, shared by every method:
+    /// `|lum(pixel) − lum(reference)|` at yellow, the 99th percentile of
+    /// light sampling's equal-time errors (see [`error_image`]).
+    error_scale: f64,
     rows: Vec<Row>,
+}
+
+/// The methods of `--method all` and `--convergence`, light sampling (the
+/// baseline) first: one list, so that a method added here shows up in both.
+pub(super) fn methods(scene: &Scene) -> Vec<MethodName> {
+    let mut names = vec![
+        MethodName::Is,
+        MethodName::Ris,
+        MethodName::RisK,
+        MethodName::Reuse,
+        MethodName::Spatiotemporal,
+    ];
+    // BSDF candidates never meet a point light.
+    if scene.has_area_lights() {
+        names.push(MethodName::Mis);
+    }
+    names
+}
+
+/// `--reference` as a target, checked: `-` is refused (it is read back
+/// later, so it must be a file).
+pub(super) fn reference_target(args: &Args) -> Result<Option<Target>, CliError> {
+    let target = args
+        .reference
+        .as_deref()
+        .map(|path| Target::new("--reference", path));
+    if let Some(target) = &target {
+        if target.is_stdout() {
+            return Err(CliError::usage("--reference -: give it a file path"));
+        }
+        target.check()?;
+    }
+    Ok(target)
 }
 
 /// Every method at equal time and at equal shadow-ray count against the
@@ -58,20 +102,11 @@ pub fn run_all(
     };
     let image_at = |suffix: &str| Target::new("--out", &beside(out_path, suffix));
     // Every image's path, checked before the long run.
-    let mut names = vec![
-        MethodName::Is,
-        MethodName::Ris,
-        MethodName::RisK,
-        MethodName::Reuse,
-        MethodName::Spatiotemporal,
-    ];
-    // BSDF candidates never meet a point light.
-    if scene.has_area_lights() {
-        names.push(MethodName::Mis);
-    }
+    let names = methods(scene);
     image_at("reference").check()?;
     for &name in &names {
         image_at(label(name)).check()?;
+        image_at(&format!("{}-error", label(name))).check()?;
     }
     let reference_to = reference_target(args)?;
     let reference = reference(scene, args, reference_to.as_ref(), bar)?;
@@ -86,6 +121,7 @@ pub fn run_all(
         (bar, "is, the budgets"),
     );
     let rays_budget = is_image.shadow_rays;
+    let error_scale = error_image::scale_of(&error_image::luminance_errors(&is_image, &reference));
     let mut rows = Vec::new();
     let mut push =
         |name: MethodName, equal: &'static str, spp: usize, image: &Image, seconds: f64| {
@@ -137,6 +173,11 @@ pub fn run_all(
             )
         };
         image_at(label).write(&encode_8bit(&image, exposure)?)?;
+        image_at(&format!("{label}-error")).write(&encode_error(
+            &image,
+            &reference,
+            error_scale,
+        )?)?;
         push(name, "time", spp, &image, seconds);
         // Equal shadow rays: spp · K per pixel against light sampling's spp.
         let per = match method {
@@ -177,6 +218,7 @@ pub fn run_all(
         light_radius: args.light_radius,
         frames: args.frames,
         motion: args.motion,
+        error_scale,
         rows: rows
             .iter()
             .map(
@@ -208,14 +250,7 @@ fn print_table(
     args: &Args,
     out: &mut impl Write,
 ) -> io::Result<()> {
-    let (kind, reference) = if scene.has_area_lights() {
-        (
-            format!("spherical lights of radius {}", args.light_radius),
-            "exact where unoccluded, 16x16 strata per penumbra",
-        )
-    } else {
-        ("point lights".to_string(), "every light at every pixel")
-    };
+    let (kind, reference) = describe(scene, args);
     let motion = if args.motion { ", lights moving" } else { "" };
     writeln!(
         out,
@@ -229,6 +264,12 @@ fn print_table(
         args.reuse_weights.weights().name(),
         args.cap,
         args.spp
+    )?;
+    writeln!(
+        out,
+        "error images ({}): |lum(pixel) - lum(reference)| on viridis, linear from 0 to {:.4e} (the 99th percentile of is at equal time; larger errors saturate)",
+        beside(&args.out, "<method>-error").display(),
+        report.error_scale
     )?;
     writeln!(
         out,
@@ -252,26 +293,25 @@ fn print_table(
     Ok(())
 }
 
+/// The lights' kind and how the reference is made, for a table's header.
+pub(super) fn describe(scene: &Scene, args: &Args) -> (String, &'static str) {
+    if scene.has_area_lights() {
+        (
+            format!("spherical lights of radius {}", args.light_radius),
+            "exact where unoccluded, 16x16 strata per penumbra",
+        )
+    } else {
+        ("point lights".to_string(), "every light at every pixel")
+    }
+}
+
 /// `out.png` → `out-<suffix>.png`.
-fn beside(out: &Path, suffix: &str) -> PathBuf {
+pub(super) fn beside(out: &Path, suffix: &str) -> PathBuf {
     let stem = out
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
     out.with_file_name(format!("{stem}-{suffix}.png"))
-}
-
-/// `--reference` as an output, checked; `None` without the flag.
-pub(super) fn reference_target(args: &Args) -> Result<Option<Target>, CliError> {
-    let Some(path) = args.reference.as_deref() else {
-        return Ok(None);
-    };
-    let target = Target::new("--reference", path);
-    if target.is_stdout() {
-        return Err(CliError::usage("--reference -: give it a file path"));
-    }
-    target.check()?;
-    Ok(Some(target))
 }
 
 /// The exact reference of the last frame, loaded from `--reference` when
