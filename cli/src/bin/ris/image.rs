@@ -8,12 +8,23 @@ use ris_cli::lighting::{Image, luminance};
 
 use crate::error::CliError;
 
-/// The exposure that maps an image's mean luminance to mid-grey.
+/// The exposure that maps an image's median lit luminance to mid-grey:
+/// the median of the pixels with a positive luminance, so that a few
+/// pixels that show a light (radiance in the hundreds) do not darken the
+/// surfaces, as a mean would.
 pub fn exposure_of(image: &Image) -> f64 {
-    let mean =
-        image.pixels.iter().map(|&p| luminance(p)).sum::<f64>() / image.pixels.len().max(1) as f64;
-    if mean > 0.0 { 0.5 / mean } else { 1.0 }
+    let mut lit: Vec<f64> = (image.pixels.iter())
+        .map(|&p| luminance(p))
+        .filter(|&l| l > 0.0 && l.is_finite())
+        .collect();
+    if lit.is_empty() {
+        return 1.0;
+    }
+    let middle = lit.len() / 2;
+    let (_, median, _) = lit.select_nth_unstable_by(middle, f64::total_cmp);
+    0.5 / *median
 }
+
 
 /// 8-bit sRGB-ish PNG: Reinhard tone mapping of the exposed radiance.
 pub fn encode_8bit(image: &Image, exposure: f64) -> Result<Vec<u8>, CliError> {
@@ -136,4 +147,30 @@ pub fn decode_16bit(path: &Path) -> Result<(Image, String), CliError> {
         },
         scene,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn image(values: &[f64]) -> Image {
+        Image {
+            width: values.len(),
+            height: 1,
+            pixels: values.iter().map(|&v| [v; 3]).collect(),
+            shadow_rays: 0,
+            target_evaluations: 0,
+        }
+    }
+
+    /// A bright light pixel does not move the exposure; black pixels do
+    /// not count; an all-black image keeps exposure 1.
+    #[test]
+    fn exposure_follows_the_median_lit_pixel() {
+        let e = exposure_of(&image(&[0.0, 1.0, 2.0, 4.0, 500.0]));
+        assert!((e - 0.5 / 4.0).abs() < 1e-12, "{e}");
+        let e = exposure_of(&image(&[0.0, 1.0, 2.0, 4.0]));
+        assert!((e - 0.5 / 2.0).abs() < 1e-12, "{e}");
+        assert_eq!(exposure_of(&image(&[0.0, 0.0])), 1.0);
+    }
 }
