@@ -102,7 +102,7 @@ fn colour_to_t(pixel: &[f64], table: &[[u8; 3]]) -> f64 {
 /// `out-<method>.png`, the same size, and every one of them is
 /// `viridis(|lum(pixel) − lum(reference)| / scale)` with the one scale the
 /// JSON states: the test undoes the equal-time image's tone mapping
-/// (Reinhard, gamma 2.2, the reference's exposure 0.5 / mean luminance),
+/// (Reinhard, gamma 2.2, the reference's exposure 0.5 / its median lit luminance),
 /// takes its luminance error against the 16-bit linear reference, and
 /// compares it with the colour read back from the error image. Away from
 /// near-white pixels (where 8 bits say little about the radiance) the
@@ -157,8 +157,12 @@ fn every_error_image_is_on_the_stated_scale() {
         .chunks_exact(3)
         .map(|c| c.iter().map(|v| v * top).collect())
         .collect();
-    let mean = reference_pixels.iter().map(|c| lum(c)).sum::<f64>() / reference_pixels.len() as f64;
-    let exposure = 0.5 / mean;
+    // The median lit luminance of the reference sets the exposure.
+    let mut lit: Vec<f64> = (reference_pixels.iter().map(|c| lum(c)))
+        .filter(|&l| l > 0.0)
+        .collect();
+    lit.sort_by(f64::total_cmp);
+    let exposure = 0.5 / lit[lit.len() / 2];
     let table: Vec<[u8; 3]> = (0..=900)
         .map(|i| colormap::viridis(i as f64 / 900.0))
         .collect();

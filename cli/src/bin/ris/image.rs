@@ -25,7 +25,6 @@ pub fn exposure_of(image: &Image) -> f64 {
     0.5 / *median
 }
 
-
 /// 8-bit sRGB-ish PNG: Reinhard tone mapping of the exposed radiance.
 pub fn encode_8bit(image: &Image, exposure: f64) -> Result<Vec<u8>, CliError> {
     let data: Vec<u8> = image
