@@ -113,11 +113,13 @@ impl Scene {
             let to = sub(point, centre);
             dot(to, to) <= radius * radius
         };
-        match self
-            .lights()
-            .iter()
-            .position(|l| l.radius > 0.0 && inside(l.position, l.radius))
-        {
+        // Point lights contain no point: skip the O(L) test for them.
+        let within = self.has_area_lights().then(|| {
+            self.lights()
+                .iter()
+                .position(|l| inside(l.position, l.radius))
+        });
+        match within.flatten() {
             Some(i) => Seen::Light(i),
             None => Seen::Surface(surface),
         }
