@@ -32,7 +32,7 @@
 //!
 //! For a given seed and input, the samplers return the same values from
 //! release to release: `tests/value_stability.rs` pins the exact outputs of
-//! [`Reservoir`], [`MultiReservoir`], [`cdf::Cdf`], [`cdf::AliasTable`] and
+//! [`Reservoir`], [`MultiReservoir`], [`cdf::Cdf`], [`cdf::AliasTable`], [`reuse::Reuse`] and
 //! [`Ris`] estimates, and a change to any of them is a breaking change,
 //! made only with a new major version (a new minor one before 1.0) and
 //! said in the release notes, as rand does for its distributions.

@@ -166,3 +166,66 @@ const MULTI_SIXTEEN: [[usize; 16]; 4] = [
 const CDF: [usize; 12] = [1, 19, 30, 27, 24, 27, 30, 30, 30, 36, 30, 3];
 const ALIAS: [usize; 12] = [32, 41, 24, 48, 30, 37, 47, 13, 40, 8, 19, 30];
 const RIS: [u64; 2] = [4607121864964212105, 4608768952349078480];
+
+/// `Reuse::combine` under each MIS weighting: the selected input and W's
+/// bits over eight seeds, for seven inputs of three domains (one empty).
+#[test]
+fn reuse_values() {
+    use ris::reuse::{Finished, Reuse, ReuseWeights};
+    let inputs: Vec<Finished<u32>> = (0..7u32)
+        .map(|i| match i {
+            3 => Finished::empty(5),
+            _ => Finished::new(i, 0.1 + f64::from(i) * 0.3, 1 + i % 4).unwrap(),
+        })
+        .collect();
+    let target = |domain: usize, y: &u32| ((domain as u32 * 3 + y) % 5) as f64 * 0.7;
+    let mut values = Vec::new();
+    for weights in ReuseWeights::ALL {
+        let mut reuse = Reuse::new(weights);
+        for seed in 0..8 {
+            let c = reuse
+                .combine(&inputs, 1, |d, y| target(d % 3, y), &mut rng(seed))
+                .unwrap();
+            values.push((
+                c.selected.unwrap(),
+                c.reservoir.contribution_weight().to_bits(),
+            ));
+        }
+    }
+    assert_eq!(values, REUSE);
+}
+/// Constant, z, balance and pairwise, eight seeds each.
+const REUSE: [(usize, u64); 32] = [
+    (5, 4604974771923855400),
+    (4, 4607778483456581150),
+    (6, 4603274883829210654),
+    (6, 4603274883829210654),
+    (6, 4603274883829210654),
+    (4, 4607778483456581150),
+    (5, 4604974771923855400),
+    (6, 4603274883829210654),
+    (5, 4609903343574887083),
+    (4, 4609903343574887083),
+    (6, 4603274883829210654),
+    (6, 4603274883829210654),
+    (6, 4603274883829210654),
+    (4, 4609903343574887083),
+    (5, 4609903343574887083),
+    (6, 4603274883829210654),
+    (6, 4602489266745934236),
+    (5, 4604053650763961961),
+    (5, 4604053650763961961),
+    (1, 4602489266745934236),
+    (5, 4604053650763961961),
+    (6, 4602489266745934236),
+    (6, 4602489266745934236),
+    (1, 4602489266745934236),
+    (6, 4602692325626111755),
+    (6, 4602692325626111755),
+    (5, 4604198027653056868),
+    (1, 4602692325626111755),
+    (6, 4602692325626111755),
+    (1, 4602692325626111755),
+    (6, 4602692325626111755),
+    (1, 4602692325626111755),
+];

@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Regenerates every figure and image the documentation shows, from the
+# current code, with the commands the pages print under them. Each
+# command's printed table goes to docs/runs/<name>.txt beside it, so that
+# a page's numbers can be checked against the run that made its pictures.
+#
+# Usage, from the repository root: bash docs/regenerate.sh [name ...]
+# where a name is one of: figure tune tune-1000ns lit spheres convergence
+# (all of them when none is given). Timings depend on the machine and on
+# what else runs on it: run it on a quiet one.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release --locked -p ris-cli
+ris=target/release/ris
+mkdir -p docs/runs docs/render
+
+run() {
+    local name=$1
+    shift
+    echo "== $name: ris $*" >&2
+    # A failed command fails the script; the table is written whole.
+    "$ris" "$@" >"docs/runs/$name.txt.tmp"
+    mv "docs/runs/$name.txt.tmp" "docs/runs/$name.txt"
+}
+
+wanted() {
+    [ ${#names[@]} -eq 0 ] && return 0
+    local n
+    for n in "${names[@]}"; do [ "$n" = "$1" ] && return 0; done
+    return 1
+}
+
+names=("$@")
+# docs/correctness.md: the law of Y against g and p.
+wanted figure && run figure figure --out docs/figure.svg
+# docs/tradeoff.md: the tuner on the book's problem, cheap and costly.
+wanted tune && run tune tune --plot docs/tune-book.svg
+wanted tune-1000ns && run tune-1000ns tune --integrand-cost-ns 1000 --plot docs/tune-book-1000ns.svg
+# docs/lighting.md: 1000 point lights, 8 frames of moving lights, every
+# method at equal time per frame, with the error images.
+wanted lit && run lit render --method all --frames 8 --motion --shadow-ray-ns 300 \
+    --out docs/render/lit.png --reference target/lit-reference.png
+# docs/lighting.md: 16 spherical lights, light and BSDF candidates.
+wanted spheres && run spheres render --lights 16 --light-radius 0.25 --method all \
+    --shadow-ray-ns 300 --out docs/render/spheres.png --reference target/spheres-reference.png
+# docs/lighting.md: MSE against seconds for every method.
+wanted convergence && run convergence render --convergence --frames 8 --motion \
+    --shadow-ray-ns 300 --out docs/render/convergence.png --reference target/lit-reference.png
+echo "done: docs/runs/ holds the tables" >&2
