@@ -102,8 +102,9 @@ pub struct Args {
     seed: u64,
     /// Where to write the PNG, `-` for standard output (the table then
     /// goes to standard error); for `all`, a file path: the equal-time
-    /// images and the tone-mapped reference go beside it, suffixed with the
-    /// method.
+    /// images, their error images (`-<method>-error`) and the tone-mapped
+    /// reference go beside it, suffixed with the method; for
+    /// --convergence, the plot goes beside it (`-convergence.svg`).
     #[arg(long, default_value = "out.png")]
     out: PathBuf,
     /// A reference image made by an earlier `--method all` (16-bit PNG
