@@ -6,7 +6,7 @@ use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use ris::mis::MisWeights;
 use ris::reuse::ReuseWeights;
-use ris_cli::lighting::{Method, Scene, Seen, luminance};
+use ris_cli::lighting::{Method, Reuse, Scene, Seen, luminance};
 
 /// The side of the test images: 10 × 10 sees the ground, four of the five
 /// occluders (13 pixels) and, with spherical lights, three lights.
@@ -25,13 +25,14 @@ fn methods() -> [(&'static str, Method); 6] {
         ),
         (
             "reuse",
-            Method::Reuse {
+            Method::Reuse(Reuse {
                 candidates: 8,
                 neighbours: 3,
                 radius: 2.0,
                 cap: 20,
                 weights: ReuseWeights::Z,
-            },
+                temporal: false,
+            }),
         ),
         (
             "mis balance",
@@ -301,13 +302,14 @@ fn ris_lowers_the_error_at_equal_shadow_rays() {
         .mse(&exact);
     let reuse = scene
         .render(
-            Method::Reuse {
+            Method::Reuse(Reuse {
                 candidates: 32,
                 neighbours: 5,
                 radius: 10.0,
                 cap: 20,
                 weights: ReuseWeights::Z,
-            },
+                temporal: false,
+            }),
             64,
             64,
             16,
@@ -346,7 +348,7 @@ fn biased_reuse_darkens_spherical_lights() {
     };
     let reference_total = total(&reference);
     for biased in [false, true] {
-        let method = Method::Reuse {
+        let method = Method::Reuse(Reuse {
             candidates: 8,
             neighbours: 5,
             radius: 10.0,
@@ -356,7 +358,8 @@ fn biased_reuse_darkens_spherical_lights() {
             } else {
                 ReuseWeights::Z
             },
-        };
+            temporal: false,
+        });
         let ratios: Vec<f64> = (0..40)
             .map(|seed| total(&scene.render(method, size, size, 4, seed)) / reference_total)
             .collect();

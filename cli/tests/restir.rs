@@ -4,7 +4,7 @@
 //! evaluations are exactly those documented.
 
 use ris::reuse::ReuseWeights;
-use ris_cli::lighting::{Frames, Image, Method, Scene, luminance};
+use ris_cli::lighting::{Frames, Image, Method, Reuse, Scene, luminance};
 
 const SIZE: usize = 8;
 
@@ -13,13 +13,18 @@ fn spatial(weights: ReuseWeights) -> Method {
 }
 
 fn spatial_with(candidates: usize, weights: ReuseWeights) -> Method {
-    Method::Reuse {
+    reuse(candidates, weights, false)
+}
+
+fn reuse(candidates: usize, weights: ReuseWeights, temporal: bool) -> Method {
+    Method::Reuse(Reuse {
         candidates,
         neighbours: 3,
         radius: 2.0,
         cap: 20,
         weights,
-    }
+        temporal,
+    })
 }
 
 fn spatiotemporal(weights: ReuseWeights) -> Method {
@@ -27,13 +32,7 @@ fn spatiotemporal(weights: ReuseWeights) -> Method {
 }
 
 fn spatiotemporal_with(candidates: usize, weights: ReuseWeights) -> Method {
-    Method::Spatiotemporal {
-        candidates,
-        neighbours: 3,
-        radius: 2.0,
-        cap: 20,
-        weights,
-    }
+    reuse(candidates, weights, true)
 }
 
 fn render(scene: &Scene, method: Method, spp: usize, frames: Frames, seed: u64) -> Image {
@@ -130,22 +129,14 @@ fn constant_weights_darken_spherical_lights() {
     let reference = total(&scene.at_frame(2).reference(size, size));
     for weights in [ReuseWeights::Constant, ReuseWeights::Pairwise] {
         for base in [spatial(weights), spatiotemporal(weights)] {
-            let method = match base {
-                Method::Reuse { weights, .. } => Method::Reuse {
-                    candidates: 8,
-                    neighbours: 5,
-                    radius: 10.0,
-                    cap: 20,
-                    weights,
-                },
-                _ => Method::Spatiotemporal {
-                    candidates: 8,
-                    neighbours: 5,
-                    radius: 10.0,
-                    cap: 20,
-                    weights,
-                },
+            let Method::Reuse(settings) = base else {
+                unreachable!()
             };
+            let method = Method::Reuse(Reuse {
+                neighbours: 5,
+                radius: 10.0,
+                ..settings
+            });
             let ratios: Vec<f64> = (0..40)
                 .map(|seed| {
                     let image =

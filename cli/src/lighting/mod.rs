@@ -8,7 +8,7 @@
 //!   RIS, RIS with K draws, spatial reuse, light + BSDF candidates under
 //!   MIS), and [`Scene::render`] (with a [`Progress`] report, or without);
 //! - [`Frames`] and [`Scene::at_frame`]: several frames, with lights that
-//!   move, for temporal reuse ([`Method::Spatiotemporal`]);
+//!   move, for temporal reuse ([`Reuse`]);
 //! - [`ShadingPoint`]: one pixel's lighting as a [`Problem`](ris::Problem)
 //!   and as [`Sources`](ris::mis::Sources), for the tuner and the estimators.
 
@@ -26,7 +26,7 @@ pub use image::Image;
 pub use light::{Light, LightPoint};
 pub use point::ShadingPoint;
 pub use render::Method;
-pub use reuse::Frames;
+pub use reuse::{Frames, Reuse};
 pub use scene::{Scene, Sphere};
 
 /// How a render reports its progress: `progress(rows, total)` each time

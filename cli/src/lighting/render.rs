@@ -5,10 +5,9 @@ use std::borrow::Cow;
 use rand::Rng;
 
 use super::image::Counts;
-use super::reuse::{Frames, ReuseParams};
+use super::reuse::{Frames, Reuse};
 use super::{Image, LightPoint, Progress, Scene, Surface, Vec3, add, scale};
 use ris::mis::MisWeights;
-use ris::reuse::ReuseWeights;
 use ris::{MultiReservoir, Reservoir};
 
 /// How a pixel estimates its direct light.
@@ -31,51 +30,15 @@ pub enum Method {
         /// K (1 to 8).
         draws: usize,
     },
-    /// RIS, then spatial reuse (ReSTIR): every pixel combines its
-    /// reservoir with those of `neighbours` random pixels within `radius`
-    /// ([`ris::reuse::Reuse`]), each sample re-weighed by this pixel's
-    /// target, under the MIS weights `weights`; one shadow ray for the
-    /// final sample.
-    ///
-    /// The unbiased weightings (`Z`, `Balance`, `Pairwise`) converge to
-    /// the reference; `Constant` (1/ΣM) does where every neighbour's target
-    /// is positive wherever this pixel's is (point lights above the
-    /// ground), and is darker where it is not: with spherical lights a
-    /// neighbour may see a point of a light from behind (`cos θ_y ≤ 0`),
-    /// or a sphere's pixel may face away from a light the ground sees.
-    /// Reuse trades variance for correlation between neighbouring pixels:
-    /// noise turns into blotches of the radius' size.
-    Reuse {
-        /// M of the fresh per-pixel reservoirs.
-        candidates: usize,
-        /// k, the neighbours combined per pixel.
-        neighbours: usize,
-        /// The neighbourhood's radius, in pixels.
-        radius: f64,
-        /// The M-cap of every combination, in units of M.
-        cap: u32,
-        /// The MIS weights of the combination.
-        weights: ReuseWeights,
-    },
-    /// Spatiotemporal reuse (ReSTIR): as [`Reuse`](Self::Reuse), but
-    /// first each pixel combines its fresh reservoir with its own from the
-    /// previous frame (its sample moved with its light, its confidence
-    /// capped at `cap · M`), and the spatial result is kept for the next
-    /// frame. Over [`Frames`](super::Frames) it gathers up to `cap · M`
-    /// candidates' worth of samples per pixel for the price of M.
-    Spatiotemporal {
-        /// M of the fresh per-pixel reservoirs.
-        candidates: usize,
-        /// k, the neighbours combined per pixel.
-        neighbours: usize,
-        /// The neighbourhood's radius, in pixels.
-        radius: f64,
-        /// The M-cap of the previous frame's reservoir and of every
-        /// combination, in units of M.
-        cap: u32,
-        /// The MIS weights of both combinations.
-        weights: ReuseWeights,
-    },
+    /// RIS, then reuse (ReSTIR): spatial, where every pixel combines its
+    /// reservoir with those of random neighbours ([`ris::reuse::Reuse`]),
+    /// each sample re-weighed by this pixel's target; or spatiotemporal,
+    /// where each pixel first combines its fresh reservoir with its own
+    /// from the previous frame ([`Frames`](super::Frames)), and keeps the
+    /// spatial result for the next. One shadow ray for the final sample.
+    /// See [`Reuse`](super::Reuse) for the settings and the bias of each
+    /// MIS weighting.
+    Reuse(Reuse),
     /// RIS over candidates from two sources, light sampling and BSDF
     /// (cosine) sampling, as [`MisRis`](ris::MisRis) does: one shadow
     /// ray. With the balance heuristic a candidate y weighs
@@ -161,9 +124,7 @@ impl Scene {
                 );
                 self.shade(x, &r, &mut counts.rays)
             }
-            Method::Reuse { .. } | Method::Spatiotemporal { .. } => {
-                unreachable!("reuse renders whole images")
-            }
+            Method::Reuse(_) => unreachable!("reuse renders whole images"),
         }
     }
 
@@ -317,7 +278,7 @@ impl Scene {
     }
 
     /// The last of `frames` frames (the lights moved to it, with motion).
-    /// Only [`Method::Spatiotemporal`] carries anything from one frame to
+    /// Only spatiotemporal [`Method::Reuse`] carries anything from one frame to
     /// the next, so it renders them all, `spp` chains of reservoirs per
     /// pixel; every other method renders the last frame's scene alone,
     /// which is the same image. The shadow rays are the last frame's, the
@@ -349,14 +310,6 @@ impl Scene {
                 "MIS needs candidates"
             );
         }
-        let reuse = |candidates, neighbours, radius, cap, weights, temporal| ReuseParams {
-            candidates,
-            neighbours,
-            radius,
-            cap,
-            weights,
-            temporal,
-        };
         let last = || {
             if frames.motion && frames.count > 1 {
                 Cow::Owned(self.at_frame(frames.count - 1))
@@ -365,32 +318,17 @@ impl Scene {
             }
         };
         match method {
-            Method::Spatiotemporal {
-                candidates,
-                neighbours,
-                radius,
-                cap,
-                weights,
-            } => {
-                let params = reuse(candidates, neighbours, radius, cap, weights, true);
+            Method::Reuse(reuse) => {
+                // Spatial reuse carries nothing between frames: the last
+                // frame's scene alone makes the same image.
+                let (first, frames) = match reuse.temporal {
+                    true => (Cow::Borrowed(self), frames),
+                    false => (last(), Frames::ONE),
+                };
                 let mut image =
-                    self.render_reuse(params, (width, height), spp, frames, seed, progress);
+                    first.render_reuse(reuse, (width, height), spp, frames, seed, progress);
                 // Reuse shades surfaces only; the lights it sees are added here.
                 last().show_lights(&mut image);
-                image
-            }
-            Method::Reuse {
-                candidates,
-                neighbours,
-                radius,
-                cap,
-                weights,
-            } => {
-                let params = reuse(candidates, neighbours, radius, cap, weights, false);
-                let scene = last();
-                let mut image =
-                    scene.render_reuse(params, (width, height), spp, Frames::ONE, seed, progress);
-                scene.show_lights(&mut image);
                 image
             }
             _ => {

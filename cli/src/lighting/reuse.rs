@@ -2,7 +2,7 @@
 //! library's [`ris::reuse`].
 
 use rand::RngExt;
-use ris::reuse::{Finished, Reuse, ReuseWeights};
+use ris::reuse::{Finished, ReuseWeights};
 
 use super::{Image, LightPoint, Progress, Scene, Surface, Vec3, add, scale};
 
@@ -24,9 +24,40 @@ impl Frames {
     };
 }
 
-/// How a reuse render combines reservoirs.
+/// The settings of reuse ([`Method::Reuse`](super::Method::Reuse)): how
+/// each pixel combines reservoirs, with [`ris::reuse::Reuse`].
+///
+/// The unbiased weightings (`Z`, `Balance`, `Pairwise`) converge to the
+/// reference; `Constant` (1/ΣM) does where every neighbour's target is
+/// positive wherever this pixel's is (point lights above the ground), and
+/// is darker where it is not: on an occluder some lights lie below a
+/// point's horizon, with spherical lights a neighbour may see a point of a
+/// light from behind (`cos θ_y ≤ 0`), and with moving lights the previous
+/// frame's target differs from this one's. Reuse trades variance for
+/// correlation between neighbouring pixels: noise turns into blotches of
+/// the radius' size.
+///
+/// # Example
+///
+/// ```
+/// use ris::reuse::ReuseWeights;
+/// use ris_cli::lighting::{Frames, Method, Reuse, Scene};
+///
+/// let scene = Scene::new(16, 1);
+/// let reuse = Reuse {
+///     candidates: 8,
+///     neighbours: 3,
+///     radius: 4.0,
+///     cap: 20,
+///     weights: ReuseWeights::Pairwise,
+///     temporal: true,
+/// };
+/// let frames = Frames { count: 3, motion: true };
+/// let image = scene.render_frames(Method::Reuse(reuse), (8, 8), 1, frames, 2, &|_, _| {});
+/// assert_eq!(image.shadow_rays, 64);
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct ReuseParams {
+pub struct Reuse {
     /// M of the fresh per-pixel reservoirs.
     pub candidates: usize,
     /// k, the neighbours combined per pixel.
@@ -63,7 +94,7 @@ impl Scene {
     /// capped at `cap · M`.
     pub(super) fn render_reuse(
         &self,
-        params: ReuseParams,
+        params: Reuse,
         (width, height): (usize, usize),
         spp: usize,
         frames: Frames,
@@ -152,13 +183,13 @@ impl Scene {
         &self,
         (points, history, previous): (&[Option<Surface>], &[Stored], Option<Previous<'_>>),
         (width, height): (usize, usize),
-        (params, cap): (ReuseParams, u32),
+        (params, cap): (Reuse, u32),
         seed: u64,
         progress: Progress<'_>,
         total_rows: u64,
     ) -> (Vec<Stored>, u64) {
         let rows: Vec<Row<Stored>> = ris::batch::per_stream(seed, height, |py, mut rng| {
-            let mut reuse = Reuse::new(params.weights).with_cap(cap);
+            let mut reuse = ris::reuse::Reuse::new(params.weights).with_cap(cap);
             let mut evaluations = 0;
             let row = (0..width)
                 .map(|px| {
@@ -209,13 +240,13 @@ impl Scene {
         &self,
         (points, reservoirs): (&[Option<Surface>], &[Stored]),
         (width, height): (usize, usize),
-        (params, cap): (ReuseParams, u32),
+        (params, cap): (Reuse, u32),
         seed: u64,
         progress: Progress<'_>,
         total_rows: u64,
     ) -> (Vec<Stored>, Vec<Vec3>, u64, u64) {
         let rows: Vec<Row<(Stored, Vec3)>> = ris::batch::per_stream(seed, height, |py, mut rng| {
-            let mut reuse = Reuse::new(params.weights).with_cap(cap);
+            let mut reuse = ris::reuse::Reuse::new(params.weights).with_cap(cap);
             let (mut rays, mut evaluations) = (0, 0);
             let mut inputs = Vec::with_capacity(params.neighbours + 1);
             let mut domains = Vec::with_capacity(params.neighbours + 1);

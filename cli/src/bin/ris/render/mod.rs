@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use indicatif::ProgressBar;
 use ris::reuse::ReuseWeights;
-use ris_cli::lighting::{Frames, Image, Method, Scene};
+use ris_cli::lighting::{Frames, Image, Method, Reuse, Scene};
 use serde::Serialize;
 
 use crate::error::CliError;
@@ -236,20 +236,16 @@ impl Args {
                 bsdf_candidates: self.bsdf_m,
                 weights: ris::mis::MisWeights::Balance,
             },
-            MethodName::Reuse | MethodName::All => Method::Reuse {
-                candidates: self.m,
-                neighbours: self.neighbours,
-                radius: self.radius,
-                cap: self.cap,
-                weights,
-            },
-            MethodName::Spatiotemporal => Method::Spatiotemporal {
-                candidates: self.m,
-                neighbours: self.neighbours,
-                radius: self.radius,
-                cap: self.cap,
-                weights,
-            },
+            MethodName::Reuse | MethodName::All | MethodName::Spatiotemporal => {
+                Method::Reuse(Reuse {
+                    candidates: self.m,
+                    neighbours: self.neighbours,
+                    radius: self.radius,
+                    cap: self.cap,
+                    weights,
+                    temporal: name == MethodName::Spatiotemporal,
+                })
+            }
         }
     }
 
@@ -297,7 +293,7 @@ fn timed(
     let frames = args.frames();
     let image = scene.render_frames(method, args.size, spp, frames, seed, &progress);
     let rendered = match method {
-        Method::Spatiotemporal { .. } => frames.count,
+        Method::Reuse(Reuse { temporal: true, .. }) => frames.count,
         _ => 1,
     };
     (image, start.elapsed().as_secs_f64() / rendered as f64)
