@@ -331,9 +331,7 @@ fn plot(report: &Report) -> Result<String, CliError> {
                 .draw_series(LineSeries::new(points, colour.stroke_width(2)))
                 .map_err(|e| error(&e))?
                 .label(format!("Y, M = {}", row.candidates))
-                .legend(move |(x, y)| {
-                    PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2))
-                });
+                .legend(line_key(colour.stroke_width(2)));
             let dots = row
                 .reservoir_density
                 .iter()
@@ -346,7 +344,7 @@ fn plot(report: &Report) -> Result<String, CliError> {
             .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
             .map_err(|e| error(&e))?
             .label("lines: Σ w/Σw over the sets (Rao–Blackwellised)")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.mix(0.6)));
+            .legend(line_key(BLACK.mix(0.6)));
         chart
             .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
             .map_err(|e| error(&e))?
@@ -360,13 +358,13 @@ fn plot(report: &Report) -> Result<String, CliError> {
             .draw_series(LineSeries::new(smooth, BLACK.stroke_width(3)))
             .map_err(|e| error(&e))?
             .label("g / ∫g")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.stroke_width(3)));
+            .legend(line_key(BLACK.stroke_width(3)));
         let source = [(0.0, 0.5), (CosSin4::END, 0.5)];
         chart
             .draw_series(LineSeries::new(source, BLACK.mix(0.5).stroke_width(1)))
             .map_err(|e| error(&e))?
             .label("p")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.mix(0.5)));
+            .legend(line_key(BLACK.mix(0.5)));
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::LowerLeft)
@@ -377,4 +375,11 @@ fn plot(report: &Report) -> Result<String, CliError> {
         root.present().map_err(|e| error(&e))?;
     }
     Ok(svg)
+}
+
+/// A legend key for a line: a 20-pixel stroke in the line's style. Shared
+/// with `ris tune`'s plot, so that the two SVGs' keys look alike.
+pub fn line_key(style: impl Into<ShapeStyle>) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    let style = style.into();
+    move |(x, y)| PathElement::new([(x, y), (x + 20, y)], style)
 }
