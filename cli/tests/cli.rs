@@ -265,6 +265,7 @@ fn bad_flags_give_one_line_and_status_2() {
         (&["render", "--cap", "0"], "--cap"),
         (&["render", "--cap", "x"], "--cap"),
         (&["render", "--frames", "0"], "--frames"),
+        (&["render", "--reuse-m", "0"], "--reuse-m"),
         (&["compare", "--repeats", "0"], "--repeats"),
         (&["compare", "--repeats", "x"], "--repeats"),
         (&["compare", "--bogus"], "--bogus"),

@@ -67,7 +67,12 @@ pub struct Args {
     /// time and shadow-ray budgets).
     #[arg(long, default_value = "64", value_parser = super::args::positive, allow_negative_numbers = true)]
     spp: usize,
-    /// Neighbours merged per pixel by `reuse`.
+    /// M of the fresh reservoirs of `reuse` and `spatiotemporal` (--m when
+    /// not given): reuse gathers candidates across pixels and frames, so
+    /// that it needs fewer of its own.
+    #[arg(long, value_parser = super::args::positive, allow_negative_numbers = true)]
+    reuse_m: Option<usize>,
+    /// Neighbours combined per pixel by `reuse` and `spatiotemporal`.
     #[arg(long, default_value = "5", value_parser = super::args::positive, allow_negative_numbers = true)]
     neighbours: usize,
     /// The reuse radius in pixels.
@@ -238,7 +243,7 @@ impl Args {
             },
             MethodName::Reuse | MethodName::All | MethodName::Spatiotemporal => {
                 Method::Reuse(Reuse {
-                    candidates: self.m,
+                    candidates: self.reuse_m.unwrap_or(self.m),
                     neighbours: self.neighbours,
                     radius: self.radius,
                     cap: self.cap,
