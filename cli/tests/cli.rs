@@ -605,3 +605,48 @@ fn render_all_with_spherical_lights_adds_mis() {
     assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
     assert!(stderr.contains("another scene"), "{stderr}");
 }
+
+/// `--frames F` renders F frames for spatiotemporal reuse (its target
+/// evaluations grow about F-fold: more than 2.5× from one frame to three)
+/// and the last frame alone for spatial reuse (without motion, the same
+/// report but for the frame count); `--cap` and `--reuse-m` reach the
+/// render (a cap of 1 M and fewer fresh candidates change the error and
+/// the count).
+#[test]
+fn render_frames_cap_and_reuse_m_reach_the_render() {
+    let dir = std::env::temp_dir().join(format!("ris-frames-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("out.png");
+    let run = |method: &str, extra: &[&str]| {
+        let mut args = vec![
+            "render", "--method", method, "--size", "12x10", "--lights", "20", "--spp", "2", "--m",
+            "8", "--json", "--out",
+        ];
+        args.push(out.to_str().unwrap());
+        args.extend_from_slice(extra);
+        json(&args)
+    };
+    let evaluations = |report: &serde_json::Value| report["target_evaluations"].as_u64().unwrap();
+    let one = run("spatiotemporal", &["--frames", "1", "--motion"]);
+    let three = run("spatiotemporal", &["--frames", "3", "--motion"]);
+    assert!(
+        evaluations(&three) * 2 > evaluations(&one) * 5,
+        "{one} {three}"
+    );
+    let spatial = |frames| run("reuse", &["--frames", frames]);
+    let (a, b) = (spatial("1"), spatial("3"));
+    assert_eq!(
+        (a["mse"].clone(), evaluations(&a)),
+        (b["mse"].clone(), evaluations(&b))
+    );
+    let capped = run(
+        "spatiotemporal",
+        &["--frames", "3", "--motion", "--cap", "1"],
+    );
+    assert_ne!(capped["mse"], three["mse"]);
+    let fewer = run(
+        "spatiotemporal",
+        &["--frames", "3", "--motion", "--reuse-m", "2"],
+    );
+    assert!(evaluations(&fewer) < evaluations(&three), "{fewer} {three}");
+}
