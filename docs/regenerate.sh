@@ -5,7 +5,8 @@
 # a page's numbers can be checked against the run that made its pictures.
 #
 # Usage, from the repository root: bash docs/regenerate.sh [name ...]
-# where a name is one of: figure tune tune-1000ns lit spheres convergence
+# where a name is one of: figure tune tune-1000ns lit lit-3000ns spheres
+# convergence
 # (all of them when none is given). Timings depend on the machine and on
 # what else runs on it: run it on a quiet one.
 set -euo pipefail
@@ -37,13 +38,20 @@ wanted figure && run figure figure --out docs/figure.svg
 wanted tune && run tune tune --plot docs/tune-book.svg
 wanted tune-1000ns && run tune-1000ns tune --integrand-cost-ns 1000 --plot docs/tune-book-1000ns.svg
 # docs/lighting.md: 1000 point lights, 8 frames of moving lights, every
-# method at equal time per frame, with the error images.
-wanted lit && run lit render --method all --frames 8 --motion --shadow-ray-ns 300 \
+# method at equal time per frame, with the error images. Reuse draws 8
+# fresh candidates (--reuse-m): it gathers the rest across pixels and
+# frames, and 32 cost more time for the same error.
+wanted lit && run lit render --method all --frames 8 --motion --reuse-m 8 --shadow-ray-ns 300 \
     --out docs/render/lit.png --reference target/lit-reference.png
+# docs/lighting.md: the same with shadow rays ten times dearer (16 spp,
+# the images left in target/).
+wanted lit-3000ns && run lit-3000ns render --method all --frames 8 --motion --reuse-m 8 \
+    --shadow-ray-ns 3000 --spp 16 --out target/lit-3000ns.png --reference target/lit-reference.png
 # docs/lighting.md: 16 spherical lights, light and BSDF candidates.
 wanted spheres && run spheres render --lights 16 --light-radius 0.25 --method all \
-    --shadow-ray-ns 300 --out docs/render/spheres.png --reference target/spheres-reference.png
+    --frames 8 --motion --reuse-m 8 --shadow-ray-ns 300 --out docs/render/spheres.png \
+    --reference target/spheres-reference.png
 # docs/lighting.md: MSE against seconds for every method.
-wanted convergence && run convergence render --convergence --frames 8 --motion \
-    --shadow-ray-ns 300 --out docs/render/convergence.png --reference target/lit-reference.png
+wanted convergence && run convergence render --convergence --frames 8 --motion --reuse-m 8 \
+    --shadow-ray-ns 300 --out docs/render/lit.png --reference target/lit-reference.png
 echo "done: docs/runs/ holds the tables" >&2

@@ -51,6 +51,11 @@ struct Report {
     light_radius: f64,
     width: usize,
     height: usize,
+    /// The busy work added to each shadow ray, in nanoseconds.
+    shadow_ray_ns: f64,
+    /// Frames rendered; the error is the last one's, the seconds are per
+    /// frame.
+    frames: usize,
     /// Where the SVG went.
     plot: String,
     rows: Vec<Row>,
@@ -133,6 +138,8 @@ pub fn run(scene: &Scene, args: &Args, out: &Target, bar: &ProgressBar) -> Resul
         light_radius: args.light_radius,
         width: args.size.0,
         height: args.size.1,
+        shadow_ray_ns: args.shadow_ray_ns,
+        frames: args.frames,
         plot: plot_to.to_string(),
         rows,
         slopes,
@@ -231,8 +238,8 @@ fn plot(report: &Report, baseline: &str) -> Result<String, CliError> {
         let mut chart = ChartBuilder::on(&root)
             .caption(
                 format!(
-                    "MSE against time: {} lights, {}x{}",
-                    report.lights, report.width, report.height
+                    "MSE against time: {} lights, {}x{}, +{} ns per shadow ray, frame {}",
+                    report.lights, report.width, report.height, report.shadow_ray_ns, report.frames
                 ),
                 ("sans-serif", 20),
             )
@@ -247,7 +254,7 @@ fn plot(report: &Report, baseline: &str) -> Result<String, CliError> {
             .y_labels(10)
             .x_label_formatter(&|v| format!("{v:.0e}"))
             .y_label_formatter(&|v| format!("{v:.0e}"))
-            .x_desc("seconds")
+            .x_desc("seconds per frame")
             .y_desc("MSE against the reference")
             .draw()
             .map_err(|e| error(&e))?;
