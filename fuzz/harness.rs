@@ -809,3 +809,114 @@ pub mod cdf_baselines {
         }
     }
 }
+
+/// Arbitrary finished reservoirs and target values, any bit patterns,
+/// through `Reuse::combine` under each weighting.
+pub mod reuse_combine {
+    use rand::SeedableRng;
+    use rand_xoshiro::Xoshiro256PlusPlus;
+    use ris::ReuseError;
+    use ris::reuse::{Finished, Reuse, ReuseWeights};
+
+    #[derive(Debug, arbitrary::Arbitrary)]
+    pub struct Input {
+        pub seed: u64,
+        /// Which weighting, modulo 4.
+        pub weights: u8,
+        pub canonical: u8,
+        pub cap: u32,
+        /// (W's bits, confidence, sample) per input.
+        pub inputs: Vec<(u64, u32, u8)>,
+        /// Target values' bits, read as `targets[(7·domain + y) % len]`.
+        pub targets: Vec<u64>,
+    }
+
+    /// A target value is usable when finite and ≥ 0.
+    fn valid(x: f64) -> bool {
+        x >= 0.0 && x.is_finite()
+    }
+
+    pub fn run(input: Input) {
+        let weights = ReuseWeights::ALL[usize::from(input.weights % 4)];
+        let mut inputs = Vec::new();
+        for &(bits, confidence, sample) in input.inputs.iter().take(24) {
+            let w = f64::from_bits(bits);
+            match Finished::new(sample, w, confidence) {
+                Ok(f) => inputs.push(f),
+                Err(e) => {
+                    assert!(!valid(w), "{w} rejected");
+                    assert_eq!(e, ReuseError::InvalidContributionWeight);
+                }
+            }
+        }
+        let target = |domain: usize, y: &u8| match input.targets.len() {
+            0 => 1.0,
+            n => f64::from_bits(input.targets[(7 * domain + usize::from(*y)) % n]),
+        };
+        let canonical = usize::from(input.canonical);
+        let mut calls = 0u64;
+        let counted = |d: usize, y: &u8| {
+            calls += 1;
+            target(d, y)
+        };
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(input.seed);
+        let result = Reuse::new(weights)
+            .with_cap(input.cap)
+            .combine(&inputs, canonical, counted, &mut rng);
+        let Some(own) = inputs.get(canonical) else {
+            assert_eq!(result.unwrap_err(), ReuseError::NoCanonical);
+            return;
+        };
+        if weights == ReuseWeights::Pairwise && own.confidence() == 0 {
+            assert_eq!(result.unwrap_err(), ReuseError::CanonicalWithoutConfidence);
+            return;
+        }
+        let c = match result {
+            // Only a true W beyond f64::MAX is refused.
+            Err(e) => {
+                assert_eq!(e, ReuseError::InvalidContributionWeight);
+                return;
+            }
+            Ok(c) => c,
+        };
+        // The documented evaluation counts.
+        let brings = |f: &Finished<u8>| !f.is_empty() && f.confidence() > 0;
+        let s = inputs.iter().filter(|f| brings(f)).count() as u64;
+        let k = (inputs.iter().enumerate())
+            .filter(|&(j, f)| j == canonical || f.confidence() > 0)
+            .count() as u64;
+        let own_sample = u64::from(brings(own));
+        let expected = match weights {
+            ReuseWeights::Constant => s,
+            ReuseWeights::Z => s + if c.selected.is_some() { k - 1 } else { 0 },
+            ReuseWeights::Balance => s * k,
+            _ => 2 * (s - own_sample) + own_sample * k,
+        };
+        assert_eq!((c.evaluations, calls), (expected, expected), "{weights:?}");
+        assert!(u64::from(c.invalid) <= c.evaluations);
+        let total: u64 = inputs.iter().map(|f| u64::from(f.confidence())).sum();
+        let confidence = total.min(u64::from(input.cap)).min(u64::from(u32::MAX));
+        assert_eq!(u64::from(c.reservoir.confidence()), confidence);
+        let w = c.reservoir.contribution_weight();
+        assert!(valid(w), "W = {w}");
+        assert!((0.0..=1.0).contains(&c.sample_probability));
+        assert!(!c.log_weight_sum.is_nan());
+        match c.selected {
+            Some(i) => {
+                let chosen = &inputs[i];
+                assert!(brings(chosen), "selected input {i}: {chosen:?}");
+                let g = target(canonical, chosen.sample().unwrap());
+                assert!(valid(g) && g > 0.0, "selected a target of {g}");
+                assert!(c.sample_probability > 0.0);
+                if !c.reservoir.is_empty() {
+                    assert_eq!(c.target_at_sample.to_bits(), g.to_bits());
+                    assert_eq!(c.reservoir.sample(), chosen.sample());
+                }
+            }
+            None => {
+                assert!(c.reservoir.is_empty());
+                assert_eq!(c.target_at_sample, 0.0);
+            }
+        }
+    }
+}

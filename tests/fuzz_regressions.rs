@@ -272,3 +272,46 @@ fn check_sum_rejects_a_saturated_sum() {
     r.see(2f64.powi(971));
     harness::check_sum(f64::MAX, r.sum.ln(), &r);
 }
+
+/// The `reuse_combine` harness on inputs at the extremes: W near f64::MAX
+/// and subnormal, empty inputs with confidence, NaN, infinite, negative
+/// and subnormal targets, an out-of-range canonical and a canonical of
+/// confidence 0, under each weighting. The harness checks the documented
+/// evaluation counts, the confidence under the cap, a valid W and a
+/// selection of a positive target only.
+#[test]
+fn reuse_combine_extremes() {
+    let targets = vec![
+        f64::NAN.to_bits(),
+        1.0f64.to_bits(),
+        f64::INFINITY.to_bits(),
+        (-2.0f64).to_bits(),
+        5e-324f64.to_bits(),
+        f64::MAX.to_bits(),
+        0.0f64.to_bits(),
+        3.5f64.to_bits(),
+    ];
+    let inputs = vec![
+        (f64::MAX.to_bits(), 3, 1),
+        (0.0f64.to_bits(), 7, 2),
+        (5e-324f64.to_bits(), 1, 5),
+        (2.5f64.to_bits(), 0, 7),
+        (1e-300f64.to_bits(), u32::MAX, 3),
+        (f64::NAN.to_bits(), 2, 1),
+        (0.75f64.to_bits(), 4, 4),
+    ];
+    for weights in 0..4 {
+        for canonical in [0, 1, 3, 9] {
+            for (seed, cap) in [(1, u32::MAX), (2, 5)] {
+                harness::reuse_combine::run(harness::reuse_combine::Input {
+                    seed,
+                    weights,
+                    canonical,
+                    cap,
+                    inputs: inputs.clone(),
+                    targets: targets.clone(),
+                });
+            }
+        }
+    }
+}

@@ -125,7 +125,9 @@ pub struct Combined<T> {
     pub reservoir: Finished<T>,
     /// `p̂(y)`, this domain's target at the selected sample; 0 when empty.
     pub target_at_sample: f64,
-    /// Which input's sample was selected.
+    /// Which input's sample was selected; `None` when no input had a
+    /// positive weight. The result may still be empty after a selection:
+    /// when W underflows to 0, or when no domain of Z can produce y.
     pub selected: Option<usize>,
     /// `w_y / Σw`, the probability with which it was selected; 0 when
     /// empty.
@@ -299,7 +301,13 @@ impl Reuse {
             ReuseWeights::Balance | ReuseWeights::Pairwise => 1.0,
         };
         if !(divisor > 0.0) {
-            return Ok(empty(evaluations, invalid));
+            // No domain could have produced y (targets that contradict
+            // themselves): nothing to reuse, but the selection stands.
+            return Ok(Combined {
+                selected: Some(chosen.input),
+                sample_probability: reservoir.sample_probability(),
+                ..empty(evaluations, invalid)
+            });
         }
         let w = scaled_quotient(reservoir.weight_sum(), top, chosen.target, divisor);
         Ok(Combined {
