@@ -1,349 +1,21 @@
-//! `ris tune`: measure the speed–accuracy trade and recommend M and K.
+//! The plot of `ris tune --plot`: efficiency against M, one line per K,
+//! with 95% interval bars, on an axis sized to what is drawn.
 
-use std::io::{self, Write};
 use std::ops::Range;
-use std::path::PathBuf;
-use std::time::Duration;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use ris::problems::book::Book;
-use ris::problems::cos_sin4::CosSin4;
-use ris::tune::{Interval, TuneOptions, TuneReport, TuneRow, WallClock, tune};
-use ris_cli::costly::WithIntegrandCost;
-use ris_cli::lighting::{Scene, ShadingPoint};
-use serde::Serialize;
+use ris::tune::{Interval, TuneRow};
 
 use crate::error::CliError;
 use crate::figure::line_key;
-use crate::output::{self, Channel, Target};
-use crate::progress;
-
-/// The problems `ris tune` knows.
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
-enum ProblemName {
-    /// ∫₀² x² sin x dx with p(x) = x/2 and g(x) = x sin x.
-    Book,
-    /// g = cos θ + sin⁴ θ with a uniform source on [0, 2].
-    #[value(name = "cos_sin4")]
-    CosSin4,
-    /// The centre pixel of the lighting scene (1 000 lights): candidates
-    /// are lights, the integrand traces the shadow ray.
-    Lighting,
-}
-
-/// Flags of `ris tune`.
-#[derive(Debug, clap::Args)]
-pub struct Args {
-    /// The problem to tune.
-    #[arg(long, value_enum, default_value = "book")]
-    problem: ProblemName,
-    /// The time to spend measuring, as `10s`, `500ms` or `2m`.
-    #[arg(long, default_value = "10s", value_parser = budget)]
-    budget: Duration,
-    /// The standard error ε wanted from the final estimate.
-    #[arg(long, default_value = "1e-3", value_parser = positive_float, allow_negative_numbers = true)]
-    error: f64,
-    /// Extra busy work per integrand evaluation, in nanoseconds: a stand-in
-    /// for a shadow ray.
-    #[arg(long, default_value = "0", value_parser = non_negative_float, allow_negative_numbers = true)]
-    integrand_cost_ns: f64,
-    /// The seed of every measurement.
-    #[arg(long, default_value = "1", value_parser = super::args::seed, allow_negative_numbers = true)]
-    seed: u64,
-    /// Write an SVG of efficiency against M, one curve per K; `-` for
-    /// standard output (the table then goes to standard error).
-    #[arg(long)]
-    plot: Option<PathBuf>,
-    /// Print one JSON object instead of the table.
-    #[arg(long)]
-    json: bool,
-}
-
-fn budget(text: &str) -> Result<Duration, String> {
-    let text = text.trim();
-    let (number, scale) = if let Some(n) = text.strip_suffix("ms") {
-        (n, 1e-3)
-    } else if let Some(n) = text.strip_suffix('s') {
-        (n, 1.0)
-    } else if let Some(n) = text.strip_suffix('m') {
-        (n, 60.0)
-    } else {
-        (text, 1.0)
-    };
-    match number.trim().parse::<f64>() {
-        Ok(x) if x > 0.0 && x * scale <= 86_400.0 => Ok(Duration::from_secs_f64(x * scale)),
-        _ => Err("must be a positive duration up to a day, such as 10s or 500ms".into()),
-    }
-}
-
-fn positive_float(text: &str) -> Result<f64, String> {
-    match text.trim().parse::<f64>() {
-        Ok(x) if x > 0.0 && x.is_finite() => Ok(x),
-        _ => Err("must be a positive number".into()),
-    }
-}
-
-fn non_negative_float(text: &str) -> Result<f64, String> {
-    match text.trim().parse::<f64>() {
-        Ok(x) if x >= 0.0 && x.is_finite() => Ok(x),
-        _ => Err("must be a number of nanoseconds, 0 or more".into()),
-    }
-}
-
-#[derive(Debug, Serialize)]
-struct Best {
-    candidates: usize,
-    draws: usize,
-    efficiency_vs_is: f64,
-    efficiency_vs_is_interval: [f64; 2],
-}
-
-#[derive(Debug, Serialize)]
-struct Row {
-    candidates: usize,
-    draws: usize,
-    variance: f64,
-    variance_interval: [f64; 2],
-    ns_per_estimate: f64,
-    ns_per_estimate_interval: [f64; 2],
-    efficiency: f64,
-    efficiency_interval: [f64; 2],
-    model_ns_per_estimate: f64,
-    model_ns_per_estimate_interval: [f64; 2],
-    estimates: usize,
-}
-
-#[derive(Debug, Serialize)]
-struct Report {
-    problem: &'static str,
-    t_x_ns: f64,
-    t_x_ns_interval: [f64; 2],
-    t_y_ns: f64,
-    t_y_ns_interval: [f64; 2],
-    overhead_ns: f64,
-    overhead_ns_interval: [f64; 2],
-    slot_ns: f64,
-    slot_ns_interval: [f64; 2],
-    acceptance_ns: f64,
-    acceptance_ns_interval: [f64; 2],
-    multi_ns: f64,
-    multi_ns_interval: [f64; 2],
-    best: Best,
-    model_error: f64,
-    target_error: f64,
-    estimates_needed: u64,
-    estimates_needed_interval: [f64; 2],
-    predicted_seconds: f64,
-    predicted_seconds_interval: [f64; 2],
-    rows: Vec<Row>,
-}
-
-fn ends(i: &Interval, scale: f64) -> [f64; 2] {
-    [i.low * scale, i.high * scale]
-}
-
-/// Runs the tuner and prints its table and recommendation.
-pub fn run(args: &Args) -> Result<(), CliError> {
-    let plot_to = args.plot.as_deref().map(|path| Target::new("--plot", path));
-    let targets: Vec<&Target> = plot_to.iter().collect();
-    output::json_alone(args.json, &targets)?;
-    // Check the plot path before spending the budget.
-    if let Some(target) = &plot_to {
-        target.check()?;
-    }
-    let options = TuneOptions {
-        budget: args.budget,
-        target_error: args.error,
-        seed: args.seed,
-        ..TuneOptions::default()
-    };
-    let bar = progress::bar(
-        args.json,
-        1,
-        "tuning {wide_bar} {pos}/{len} grid points, {elapsed}",
-    )?;
-    let progress = |done: usize, of: usize| {
-        bar.set_length(of as u64);
-        bar.set_position(done as u64);
-    };
-    let cost = args.integrand_cost_ns;
-    let mut clock = WallClock::default();
-    let (name, report) = match args.problem {
-        ProblemName::Book => (
-            "book",
-            tune(
-                &WithIntegrandCost::calibrated(Book::new(), cost),
-                &options,
-                &mut clock,
-                progress,
-            ),
-        ),
-        ProblemName::CosSin4 => (
-            "cos_sin4",
-            tune(
-                &WithIntegrandCost::calibrated(CosSin4, cost),
-                &options,
-                &mut clock,
-                progress,
-            ),
-        ),
-        ProblemName::Lighting => {
-            let scene = Scene::new(1000, args.seed);
-            let point = ShadingPoint::centre(&scene, 256, 256);
-            (
-                "lighting",
-                tune(
-                    &WithIntegrandCost::calibrated(point, cost),
-                    &options,
-                    &mut clock,
-                    progress,
-                ),
-            )
-        }
-    };
-    bar.finish_and_clear();
-    let report = report?;
-    if let Some(target) = &plot_to {
-        let points: Vec<Point> = report.rows.iter().map(Point::from).collect();
-        target.write(draw(&points, &title(name, cost))?.as_bytes())?;
-    }
-    if args.json {
-        output::print_json(&json(&report, name))
-    } else {
-        Channel::beside(&targets).print(|out| print_table(&report, name, args, out))
-    }
-}
-
-fn json(r: &TuneReport, name: &'static str) -> Report {
-    let best = r.best_row();
-    Report {
-        problem: name,
-        t_x_ns: r.candidate_seconds.value * 1e9,
-        t_x_ns_interval: ends(&r.candidate_seconds, 1e9),
-        t_y_ns: r.integrand_seconds.value * 1e9,
-        t_y_ns_interval: ends(&r.integrand_seconds, 1e9),
-        overhead_ns: r.overhead_seconds.value * 1e9,
-        overhead_ns_interval: ends(&r.overhead_seconds, 1e9),
-        slot_ns: r.slot_seconds.value * 1e9,
-        slot_ns_interval: ends(&r.slot_seconds, 1e9),
-        acceptance_ns: r.acceptance_seconds.value * 1e9,
-        acceptance_ns_interval: ends(&r.acceptance_seconds, 1e9),
-        multi_ns: r.multi_seconds.value * 1e9,
-        multi_ns_interval: ends(&r.multi_seconds, 1e9),
-        best: Best {
-            candidates: best.candidates,
-            draws: best.draws,
-            efficiency_vs_is: r.efficiency_vs_is.value,
-            efficiency_vs_is_interval: ends(&r.efficiency_vs_is, 1.0),
-        },
-        model_error: r.model_error,
-        target_error: r.target_error,
-        estimates_needed: r.estimates_needed,
-        estimates_needed_interval: ends(&r.estimates_needed_interval, 1.0),
-        predicted_seconds: r.predicted_seconds.value,
-        predicted_seconds_interval: ends(&r.predicted_seconds, 1.0),
-        rows: r
-            .rows
-            .iter()
-            .map(|row| Row {
-                candidates: row.candidates,
-                draws: row.draws,
-                variance: row.variance.value,
-                variance_interval: ends(&row.variance, 1.0),
-                ns_per_estimate: row.seconds.value * 1e9,
-                ns_per_estimate_interval: ends(&row.seconds, 1e9),
-                efficiency: row.efficiency.value,
-                efficiency_interval: ends(&row.efficiency, 1.0),
-                model_ns_per_estimate: row.model_seconds.value * 1e9,
-                model_ns_per_estimate_interval: ends(&row.model_seconds, 1e9),
-                estimates: row.estimates,
-            })
-            .collect(),
-    }
-}
-
-fn print_table(r: &TuneReport, name: &str, args: &Args, out: &mut impl Write) -> io::Result<()> {
-    let ns = |i: &Interval| {
-        format!(
-            "{:.1} [{:.1}, {:.1}]",
-            i.value * 1e9,
-            i.low * 1e9,
-            i.high * 1e9
-        )
-    };
-    writeln!(
-        out,
-        "problem {name}, integrand cost +{} ns, budget {:?}",
-        args.integrand_cost_ns, args.budget
-    )?;
-    writeln!(
-        out,
-        "T_X = {} ns per candidate, T_Y = {} ns per integrand (95% intervals)",
-        ns(&r.candidate_seconds),
-        ns(&r.integrand_seconds)
-    )?;
-    writeln!(
-        out,
-        "{:>5} {:>3} {:>26} {:>14} {:>14} {:>30}",
-        "M", "K", "variance [95%]", "ns/estimate", "model ns", "efficiency 1/(σ²t) [95%]"
-    )?;
-    for row in &r.rows {
-        writeln!(
-            out,
-            "{:>5} {:>3} {:>26} {:>14.1} {:>14.1} {:>30}",
-            row.candidates,
-            row.draws,
-            format!(
-                "{:.4} [{:.4}, {:.4}]",
-                row.variance.value, row.variance.low, row.variance.high
-            ),
-            row.seconds.value * 1e9,
-            row.model_seconds.value * 1e9,
-            format!(
-                "{:.3e} [{:.3e}, {:.3e}]",
-                row.efficiency.value, row.efficiency.low, row.efficiency.high
-            ),
-        )?;
-    }
-    let best = r.best_row();
-    let e = &r.efficiency_vs_is;
-    if best.candidates == 1 && best.draws == 1 {
-        writeln!(
-            out,
-            "RIS does not pay here: use M = 1, K = 1 (plain importance sampling)."
-        )?;
-    } else {
-        writeln!(
-            out,
-            "Use M = {}, K = {}: {:.2}× [{:.2}, {:.2}] the efficiency of importance sampling (M = K = 1).",
-            best.candidates, best.draws, e.value, e.low, e.high
-        )?;
-    }
-    let n = &r.estimates_needed_interval;
-    let t = &r.predicted_seconds;
-    writeln!(
-        out,
-        "For a standard error of {:e}: N = {} [{}, {}] estimates, about {:.2} [{:.2}, {:.2}] s on one thread.",
-        r.target_error, r.estimates_needed, n.low, n.high, t.value, t.low, t.high
-    )?;
-    writeln!(
-        out,
-        "The model t = c + M·T_X + K·(T_Y + T_S) + K·(H_M−1)·T_A + M·[K>1]·T_M (fitted, ns: c = {}, T_S = {}, T_A = {}, T_M = {}) is within {:.0}% of the measured t over the grid.",
-        ns(&r.overhead_seconds),
-        ns(&r.slot_seconds),
-        ns(&r.acceptance_seconds),
-        ns(&r.multi_seconds),
-        r.model_error * 100.0
-    )
-}
 
 /// What the plot draws of one grid point. The library builds
 /// [`TuneRow`]s only inside the tuner, so the plot takes this instead and
 /// a test can draw any report, a wild interval included.
 #[derive(Debug, Clone, Copy)]
-struct Point {
+pub(super) struct Point {
     /// M.
     candidates: usize,
     /// K.
@@ -439,7 +111,7 @@ fn scientific(value: f64) -> String {
 
 /// The plot's title: the problem and the busy work added to its
 /// integrand, which together decide where the curves peak.
-fn title(name: &str, integrand_cost_ns: f64) -> String {
+pub(super) fn title(name: &str, integrand_cost_ns: f64) -> String {
     format!("Efficiency against M: {name} problem, integrand +{integrand_cost_ns} ns")
 }
 
@@ -490,7 +162,7 @@ fn draw_legend<DB: DrawingBackend>(
 /// The SVG: efficiency against M (log scale), one curve per K with its 95%
 /// intervals, and the importance-sampling level; the y-axis by
 /// [`y_range`].
-fn draw(points: &[Point], title: &str) -> Result<String, CliError> {
+pub(super) fn draw(points: &[Point], title: &str) -> Result<String, CliError> {
     let error = |e: &dyn std::fmt::Display| CliError::failed(format!("drawing the plot: {e}"));
     let is = points
         .iter()
