@@ -2,7 +2,7 @@
 //! and the spherical lights, nearest hit first.
 
 use super::light::first_hit;
-use super::{Image, Scene, Vec3, add, dot, normalize, scale, sub};
+use super::{Scene, Vec3, add, dot, normalize, scale, sub};
 
 /// The camera: a pinhole at `EYE` looking at the origin.
 const EYE: Vec3 = [0.0, -7.0, 5.0];
@@ -56,6 +56,16 @@ pub enum Seen {
     Light(usize),
     /// Nothing: black.
     Nothing,
+}
+
+impl Seen {
+    /// The surface, if that is what the pixel sees.
+    pub fn surface(&self) -> Option<Surface> {
+        match self {
+            Seen::Surface(s) => Some(*s),
+            _ => None,
+        }
+    }
 }
 
 impl Scene {
@@ -134,24 +144,7 @@ impl Scene {
         width: usize,
         height: usize,
     ) -> Option<Surface> {
-        match self.seen(px, py, width, height) {
-            Seen::Surface(s) => Some(s),
-            _ => None,
-        }
-    }
-
-    /// Sets every pixel of `image` that sees a spherical light to the
-    /// light's radiance: the emission that an estimator which shades only
-    /// surfaces leaves black.
-    pub(super) fn show_lights(&self, image: &mut Image) {
-        let (width, height) = (image.width, image.height);
-        for py in 0..height {
-            for px in 0..width {
-                if let Seen::Light(i) = self.seen(px, py, width, height) {
-                    image.pixels[py * width + px] = self.lights()[i].radiance();
-                }
-            }
-        }
+        self.seen(px, py, width, height).surface()
     }
 }
 

@@ -325,11 +325,7 @@ impl Scene {
                     true => (Cow::Borrowed(self), frames),
                     false => (last(), Frames::ONE),
                 };
-                let mut image =
-                    first.render_reuse(reuse, (width, height), spp, frames, seed, progress);
-                // Reuse shades surfaces only; the lights it sees are added here.
-                last().show_lights(&mut image);
-                image
+                first.render_reuse(reuse, (width, height), spp, frames, seed, progress)
             }
             _ => {
                 let scene = last();

@@ -1,10 +1,12 @@
 //! Spatial and spatiotemporal reuse (ReSTIR) in the scene, on the
 //! library's [`ris::reuse`].
 
+use std::borrow::Cow;
+
 use rand::RngExt;
 use ris::reuse::{Finished, ReuseWeights};
 
-use super::{Image, LightPoint, Progress, Scene, Surface, Vec3, add, scale};
+use super::{Image, LightPoint, Progress, Scene, Seen, Surface, Vec3, add, scale};
 
 /// The frames of a render: how many, and whether the lights move between
 /// them ([`Scene::at_frame`]).
@@ -105,25 +107,26 @@ impl Scene {
             count: frames.count.max(1),
             ..frames
         };
-        let scenes: Vec<Scene> = (0..frames.count)
-            .map(|f| {
-                if frames.motion {
-                    self.at_frame(f)
-                } else {
-                    self.clone()
-                }
+        // Without motion every frame is this scene: borrowed, not copied.
+        let scenes: Vec<Cow<'_, Scene>> = (0..frames.count)
+            .map(|f| match frames.motion {
+                true => Cow::Owned(self.at_frame(f)),
+                false => Cow::Borrowed(self),
             })
             .collect();
         // What each pixel sees, per frame: a moving spherical light may
-        // cover or uncover a surface.
-        let points: Vec<Vec<Option<Surface>>> = scenes
+        // cover or uncover a surface. The estimators shade the surfaces.
+        let seen: Vec<Vec<Seen>> = scenes
             .iter()
             .map(|scene| {
                 (0..height)
                     .flat_map(|py| (0..width).map(move |px| (px, py)))
-                    .map(|(px, py)| scene.shading_point(px, py, width, height))
+                    .map(|(px, py)| scene.seen(px, py, width, height))
                     .collect()
             })
+            .collect();
+        let points: Vec<Vec<Option<Surface>>> = (seen.iter())
+            .map(|frame| frame.iter().map(Seen::surface).collect())
             .collect();
         let cap = params
             .cap
@@ -135,7 +138,7 @@ impl Scene {
             let mut history: Vec<Stored> = vec![None; width * height];
             for (frame, scene) in scenes.iter().enumerate() {
                 let previous = (frame > 0 && params.temporal)
-                    .then(|| (&scenes[frame - 1], points[frame - 1].as_slice()));
+                    .then(|| (&*scenes[frame - 1], points[frame - 1].as_slice()));
                 let pass = (chain * frames.count + frame) as u64;
                 let pass_seed = seed.wrapping_add(pass.wrapping_mul(0x9e37_79b9_7f4a_7c15));
                 let temporal = scene.fresh_and_temporal(
@@ -164,13 +167,18 @@ impl Scene {
                 }
             }
         }
+        // A pixel that sees a light shows its emission in the last frame.
+        let last = scenes.last().expect("at least one frame");
+        let pixels = (sum.into_iter().zip(&seen[frames.count - 1]))
+            .map(|(c, s)| match s {
+                Seen::Light(i) => last.lights()[*i].radiance(),
+                _ => scale(c, 1.0 / spp as f64),
+            })
+            .collect();
         Image {
             width,
             height,
-            pixels: sum
-                .into_iter()
-                .map(|c| scale(c, 1.0 / spp as f64))
-                .collect(),
+            pixels,
             shadow_rays: rays,
             target_evaluations: evaluations,
         }
