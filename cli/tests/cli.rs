@@ -1,25 +1,8 @@
 //! The `ris` binary: its main job, its JSON, and its handling of bad flags.
 
-use std::process::{Command, Output};
+mod binary;
 
-fn ris(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ris"))
-        .args(args)
-        .output()
-        .expect("the ris binary runs")
-}
-
-fn json(args: &[&str]) -> serde_json::Value {
-    let out = ris(args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
-    assert_eq!(text.trim().lines().count(), 1, "exactly one JSON object");
-    serde_json::from_str(&text).expect("valid JSON")
-}
+use binary::{json, ris};
 
 /// Every row of the default `ris book` agrees with the exact integral within
 /// 4 standard errors. Per row the false-alarm rate of a 4σ bound is 6.3e-5

@@ -1,25 +1,17 @@
 //! `ris render --convergence`: every method of `--method all` at doubling
 //! budgets, its MSE falling as 1/budget, and the log–log plot.
 
+mod binary;
+
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
+use binary::ris;
 use serde_json::Value;
-
-fn ris(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ris"))
-        .args(args)
-        .output()
-        .expect("the ris binary runs")
-}
 
 /// A fresh folder for one test.
 fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("ris-convergence-{test}-{}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
+    binary::scratch("convergence", test)
 }
 
 /// `ris render --convergence --json` with `args`, `--out` in `dir`.

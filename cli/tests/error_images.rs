@@ -2,9 +2,13 @@
 //! the one colour scale that the run states, and checked before the run;
 //! and the usage errors of `--convergence`.
 
+mod binary;
+
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
+
+use binary::{listing, ris};
 
 /// The colour map the binary draws with (it depends on nothing else), to
 /// read the error images back.
@@ -12,29 +16,9 @@ use std::process::{Command, Output};
 #[allow(dead_code)]
 mod colormap;
 
-fn ris(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ris"))
-        .args(args)
-        .output()
-        .expect("the ris binary runs")
-}
-
 /// A fresh folder for one test.
 fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("ris-errors-{test}-{}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-/// The names in a folder, sorted.
-fn listing(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
+    binary::scratch("errors", test)
 }
 
 /// A PNG: its size, its samples scaled to [0, 1], and its text

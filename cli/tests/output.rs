@@ -4,6 +4,8 @@
 
 #![cfg(target_os = "linux")]
 
+mod binary;
+
 use std::fs::{self, File, OpenOptions};
 use std::io::{ErrorKind, Read, Write};
 use std::os::unix::fs::{FileTypeExt, OpenOptionsExt, PermissionsExt};
@@ -18,26 +20,11 @@ fn ris() -> Command {
     Command::new(env!("CARGO_BIN_EXE_ris"))
 }
 
-fn run(args: &[&str]) -> Output {
-    ris().args(args).output().expect("the ris binary runs")
-}
+use binary::{listing, ris as run};
 
 /// A fresh folder for one test.
 fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("ris-output-{test}-{}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-/// The names in a folder, sorted.
-fn listing(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
+    binary::scratch("output", test)
 }
 
 /// The command failed as a write error: status 1, one line on standard

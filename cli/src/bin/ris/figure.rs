@@ -378,7 +378,8 @@ fn plot(report: &Report) -> Result<String, CliError> {
 }
 
 /// A legend key for a line: a 20-pixel stroke in the line's style. Shared
-/// with `ris tune`'s plot, so that the two SVGs' keys look alike.
+/// with the plots of `ris tune` and `ris render --convergence`, so that
+/// the SVGs' keys look alike.
 pub fn line_key(style: impl Into<ShapeStyle>) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
     let style = style.into();
     move |(x, y)| PathElement::new([(x, y), (x + 20, y)], style)

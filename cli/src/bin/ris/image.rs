@@ -148,28 +148,30 @@ pub fn decode_16bit(path: &Path) -> Result<(Image, String), CliError> {
     ))
 }
 
+/// A one-row grey image of `values`, for the unit tests of the images.
+#[cfg(test)]
+pub fn grey(values: &[f64]) -> Image {
+    Image {
+        width: values.len(),
+        height: 1,
+        pixels: values.iter().map(|&v| [v; 3]).collect(),
+        shadow_rays: 0,
+        target_evaluations: 0,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn image(values: &[f64]) -> Image {
-        Image {
-            width: values.len(),
-            height: 1,
-            pixels: values.iter().map(|&v| [v; 3]).collect(),
-            shadow_rays: 0,
-            target_evaluations: 0,
-        }
-    }
 
     /// A bright light pixel does not move the exposure; black pixels do
     /// not count; an all-black image keeps exposure 1.
     #[test]
     fn exposure_follows_the_median_lit_pixel() {
-        let e = exposure_of(&image(&[0.0, 1.0, 2.0, 4.0, 500.0]));
+        let e = exposure_of(&grey(&[0.0, 1.0, 2.0, 4.0, 500.0]));
         assert!((e - 0.5 / 4.0).abs() < 1e-12, "{e}");
-        let e = exposure_of(&image(&[0.0, 1.0, 2.0, 4.0]));
+        let e = exposure_of(&grey(&[0.0, 1.0, 2.0, 4.0]));
         assert!((e - 0.5 / 2.0).abs() < 1e-12, "{e}");
-        assert_eq!(exposure_of(&image(&[0.0, 0.0])), 1.0);
+        assert_eq!(exposure_of(&grey(&[0.0, 0.0])), 1.0);
     }
 }

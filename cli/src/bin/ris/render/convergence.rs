@@ -23,6 +23,7 @@ use serde::Serialize;
 use super::all::{beside, describe, methods, reference, reference_target};
 use super::{Args, MethodName, label, timed};
 use crate::error::CliError;
+use crate::figure::line_key;
 use crate::output::{self, Channel, Target};
 
 /// One render of the series: a method at one budget.
@@ -274,9 +275,7 @@ fn plot(report: &Report, baseline: &str) -> Result<String, CliError> {
                     "{} (slope {:.2} against spp)",
                     fit.method, fit.slope
                 ))
-                .legend(move |(x, y)| {
-                    PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(width))
-                });
+                .legend(line_key(colour.stroke_width(width)));
             chart
                 .draw_series(line.into_iter().map(|p| Circle::new(p, 3, colour.filled())))
                 .map_err(|e| error(&e))?;

@@ -67,16 +67,7 @@ pub fn encode_error(image: &Image, reference: &Image, scale: f64) -> Result<Vec<
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn grey(values: &[f64]) -> Image {
-        Image {
-            width: values.len(),
-            height: 1,
-            pixels: values.iter().map(|&v| [v; 3]).collect(),
-            shadow_rays: 0,
-            target_evaluations: 0,
-        }
-    }
+    use crate::image::grey;
 
     /// A grey pixel's luminance is its value (the weights sum to 1), so the
     /// errors are the absolute differences.
