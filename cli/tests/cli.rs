@@ -92,26 +92,22 @@ fn every_subcommand_and_method_prints_one_json_object() {
         "mis",
         "all",
     ] {
-        cases.push(vec![
-            "render",
-            "--method",
-            method,
-            "--size",
-            "8x6",
-            "--lights",
-            "4",
-            "--spp",
-            "4",
-            "--m",
-            "4",
-            "--frames",
-            "3",
-            "--motion",
-            "--reuse-weights",
-            "balance",
-            "--out",
-            out,
-        ]);
+        let mut case = vec![
+            "render", "--method", method, "--size", "8x6", "--lights", "4", "--spp", "4",
+            "--frames", "3", "--motion", "--out", out,
+        ];
+        // Only the flags that the method uses: any other is an error.
+        if method != "is" {
+            case.extend(["--m", "4"]);
+        }
+        if ["reuse", "spatiotemporal", "all"].contains(&method) {
+            case.extend(["--reuse-weights", "balance"]);
+        }
+        if method == "mis" {
+            // BSDF candidates need lights they can hit.
+            case.extend(["--light-radius", "0.1"]);
+        }
+        cases.push(case);
     }
     for mut args in cases {
         args.push("--json");

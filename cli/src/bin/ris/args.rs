@@ -52,11 +52,6 @@ pub const MAX_WORK: u128 = 10_000_000_000;
 /// The most memory a run may need, in bytes: 4 GiB.
 pub const MAX_MEMORY: u128 = 4 << 30;
 
-/// Parses a positive integer count such as `--m 100`, up to `u64::MAX`.
-pub fn positive(text: &str) -> Result<usize, String> {
-    at_most::<{ u64::MAX }>(text)
-}
-
 /// Parses a count from 1 to `MAX`, for a flag whose help states that
 /// maximum: `value_parser = super::args::at_most::<65536>`. A number past
 /// it (or past 64 bits) is "too large (at most MAX)".
@@ -106,6 +101,18 @@ pub fn threads() -> u128 {
     rayon::current_num_threads() as u128
 }
 
+/// The flags (by clap id) that the command line gave subcommand
+/// `subcommand`, not its defaults.
+pub fn given(matches: &clap::ArgMatches, subcommand: &str) -> Vec<String> {
+    let Some(sub) = matches.subcommand_matches(subcommand) else {
+        return Vec::new();
+    };
+    sub.ids()
+        .filter(|id| sub.value_source(id.as_str()) == Some(clap::parser::ValueSource::CommandLine))
+        .map(|id| id.as_str().to_string())
+        .collect()
+}
+
 /// Parses a 64-bit seed.
 pub fn seed(text: &str) -> Result<u64, String> {
     text.trim()
@@ -129,7 +136,7 @@ mod tests {
             Err("too large (at most 10)".into())
         );
         assert_eq!(
-            positive("99999999999999999999"),
+            at_most::<{ u64::MAX }>("99999999999999999999"),
             Err("too large (at most 18446744073709551615)".into())
         );
         assert_eq!(at_most::<10>("0"), Err("must be at least 1".into()));

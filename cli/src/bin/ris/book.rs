@@ -10,6 +10,7 @@ use ris::{
 };
 use serde::Serialize;
 
+use crate::args::{MAX_MEMORY, MAX_WORK, product, threads, within};
 use crate::error::CliError;
 use crate::output::{self, Channel};
 use crate::progress;
@@ -17,15 +18,16 @@ use crate::progress;
 /// Flags of `ris book`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// M, the candidates per RIS estimate.
-    #[arg(long, default_value = "100", value_parser = super::args::positive, allow_negative_numbers = true)]
+    /// M, the candidates per RIS estimate (at most 16777216).
+    #[arg(long, default_value = "100", value_parser = super::args::at_most::<MAX_CANDIDATES>, allow_negative_numbers = true)]
     m: usize,
     /// N, the RIS estimates; the uniform and importance-sampling rows take
-    /// 10·N samples, as the book's table does.
-    #[arg(long, default_value = "100000", value_parser = super::args::positive, allow_negative_numbers = true)]
+    /// 10·N samples, as the book's table does (at most 1000000000; and
+    /// the whole run at most 10¹⁰ candidates, samples and draws).
+    #[arg(long, default_value = "100000", value_parser = super::args::at_most::<1_000_000_000>, allow_negative_numbers = true)]
     n: usize,
-    /// K, the draws per candidate set in the `-k` rows.
-    #[arg(long, default_value = "10", value_parser = super::args::positive, allow_negative_numbers = true)]
+    /// K, the draws per candidate set in the `-k` rows (at most 16777216).
+    #[arg(long, default_value = "10", value_parser = super::args::at_most::<MAX_CANDIDATES>, allow_negative_numbers = true)]
     draws: usize,
     /// The seed of every row's random streams.
     #[arg(long, default_value = "1", value_parser = super::args::seed, allow_negative_numbers = true)]
@@ -35,7 +37,8 @@ pub struct Args {
     #[arg(long)]
     stratified: bool,
     /// Add a row with candidates from several sources, as `name:count,…`
-    /// (names: uniform, linear, narrow, left), e.g. `uniform:4,linear:4`.
+    /// (names: uniform, linear, narrow, left), e.g. `uniform:4,linear:4`;
+    /// the counts add up to at most 16777216.
     #[arg(long, value_parser = sources)]
     sources: Option<SourceList>,
     /// The MIS weights of the `--sources` row: `balance` or `constant`.
@@ -45,6 +48,15 @@ pub struct Args {
     #[arg(long)]
     json: bool,
 }
+
+/// The most candidates (M, or the sum of `--sources`) and draws (K) per
+/// estimate: the CDF rows keep every candidate's weight, and each keeps a
+/// slot per draw, on every thread.
+const MAX_CANDIDATES: u64 = 1 << 24;
+/// Bytes a thread keeps per candidate and per draw, at most: a candidate's
+/// sample and weight, its weight again for the CDF scan (24 bytes), a
+/// draw's slot (32 bytes), rounded up.
+const BYTES_PER_CANDIDATE: u128 = 64;
 
 /// The MIS weights named on the command line.
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -68,16 +80,26 @@ fn sources(text: &str) -> Result<SourceList, String> {
             let source = Source::from_name(name.trim()).ok_or_else(|| {
                 format!("unknown source `{name}` (uniform, linear, narrow or left)")
             })?;
-            let count = count
-                .trim()
-                .parse::<usize>()
-                .map_err(|_| format!("`{count}` is not a count"))?;
+            let count = match count.trim().parse::<u64>() {
+                Ok(c) if c <= MAX_CANDIDATES => c as usize,
+                Ok(_) => return Err(format!("`{count}` is too large (at most {MAX_CANDIDATES})")),
+                Err(e) if *e.kind() == std::num::IntErrorKind::PosOverflow => {
+                    return Err(format!("`{count}` is too large (at most {MAX_CANDIDATES})"));
+                }
+                Err(_) => return Err(format!("`{count}` is not a count")),
+            };
             Ok((source, count))
         })
         .collect();
     let list = list?;
-    if list.iter().map(|&(_, c)| c).sum::<usize>() == 0 {
+    let total: u64 = list.iter().map(|&(_, c)| c as u64).sum();
+    if total == 0 {
         return Err("the counts must add up to at least 1".into());
+    }
+    if total > MAX_CANDIDATES {
+        return Err(format!(
+            "the counts add up to {total}, too large (at most {MAX_CANDIDATES})"
+        ));
     }
     Ok(SourceList(list))
 }
@@ -127,12 +149,33 @@ type Plan<'a> = (
     Box<dyn Fn(Progress<'_>) -> Result<Summary, ParamError> + 'a>,
 );
 
+/// Refuses, before it starts, a run past [`MAX_WORK`] work units (the
+/// sampling rows' 10·N samples each; N·M candidates per RIS row, and N·K
+/// draws more per `-k` row) or past [`MAX_MEMORY`] (each thread's
+/// [`BYTES_PER_CANDIDATE`] per candidate and per draw).
+fn check_need(args: &Args) -> Result<(), CliError> {
+    let (n, m, k) = (args.n as u128, args.m as u128, args.draws as u128);
+    let mut rows = 2 * product(&[10, n]) + 2 * product(&[n, m]) + 2 * product(&[n, m + k]);
+    if args.stratified {
+        rows += product(&[n, m]) + product(&[n, m + k]);
+    }
+    let mut widest = m;
+    if let Some(SourceList(list)) = &args.sources {
+        let sum: u128 = list.iter().map(|&(_, c)| c as u128).sum();
+        rows += product(&[n, sum + 1]);
+        widest = widest.max(sum);
+    }
+    let flags = format!("--m {} --n {} --draws {}", args.m, args.n, args.draws);
+    within(&flags, rows, MAX_WORK, "work units")?;
+    let bytes = product(&[threads(), widest + k, BYTES_PER_CANDIDATE]);
+    within(&flags, bytes, MAX_MEMORY, "bytes")
+}
+
 /// Runs the six rows (and those the flags add) and prints them.
 pub fn run(args: &Args) -> Result<(), CliError> {
-    let samples = args
-        .n
-        .checked_mul(10)
-        .ok_or_else(|| CliError::usage("--n is too large: the sampling rows take 10·N samples"))?;
+    check_need(args)?;
+    // At most 10⁹ · 10: the parser bounds --n.
+    let samples = args.n * 10;
     let (n, seed) = (args.n, args.seed);
     let uniform = Book::with_source(Source::Uniform);
     let linear = Book::new();

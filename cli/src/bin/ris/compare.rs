@@ -17,8 +17,10 @@ use crate::output::{self, Channel};
 /// Flags of `ris compare`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Interleaved repeats per measurement; the median is reported.
-    #[arg(long, default_value = "7", value_parser = super::args::positive, allow_negative_numbers = true)]
+    /// Interleaved repeats per measurement; the median is reported (at
+    /// most 100: a repeat times each of some 240 cases for 2 ms or one
+    /// call, about a second in all).
+    #[arg(long, default_value = "7", value_parser = super::args::at_most::<100>, allow_negative_numbers = true)]
     repeats: usize,
     /// Print one JSON object instead of the table.
     #[arg(long)]

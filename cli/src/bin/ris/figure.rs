@@ -27,6 +27,11 @@ use crate::progress;
 
 /// The candidate counts the figure shows.
 const CANDIDATES: [usize; 5] = [1, 2, 8, 32, 256];
+/// The most candidate sets per M: with the Σ M = 299 candidates of
+/// [`CANDIDATES`] each, pushed and scanned, 6·10⁹ work units, within
+/// [`crate::args::MAX_WORK`]; the chunks' histograms take 10 kB per 4096
+/// sets.
+const MAX_TRIALS: u64 = 10_000_000;
 /// Histogram bins over [0, 2].
 const BINS: usize = 50;
 /// Trials per random stream, so results do not depend on the thread count.
@@ -41,8 +46,8 @@ pub struct Args {
     /// then goes to standard error).
     #[arg(long, default_value = "figure.svg")]
     out: PathBuf,
-    /// Candidate sets per M.
-    #[arg(long, default_value = "400000", value_parser = super::args::positive, allow_negative_numbers = true)]
+    /// Candidate sets per M (at most 10000000: 3·10⁹ candidates in all).
+    #[arg(long, default_value = "400000", value_parser = super::args::at_most::<MAX_TRIALS>, allow_negative_numbers = true)]
     trials: usize,
     /// The seed of the random streams.
     #[arg(long, default_value = "1", value_parser = super::args::seed, allow_negative_numbers = true)]
@@ -196,7 +201,7 @@ fn tv_source_to_target() -> f64 {
 
 /// Runs the experiment, writes the figure and prints the distances.
 pub fn run(args: &Args) -> Result<(), CliError> {
-    let out = Target::new("--out", &args.out);
+    let out = Target::new("--out", &args.out).with_format("svg");
     output::json_alone(args.json, &[&out])?;
     out.check()?;
     let masses = target_masses();

@@ -97,37 +97,42 @@ fn encode(
     Ok(bytes)
 }
 
-/// A reference and the scene it was made for. A file that is not one is
-/// the flag's fault: a usage error.
-pub fn decode_16bit(path: &Path) -> Result<(Image, String), CliError> {
+/// A reference of `size` and the scene it was made for. A file that is not
+/// one is the flag's fault: a usage error, in one line. The size is
+/// checked from the header, before the pixels are read, so that a header
+/// that claims a huge image allocates nothing.
+pub fn decode_16bit(path: &Path, size: (usize, usize)) -> Result<(Image, String), CliError> {
     let error =
         |e: &dyn std::fmt::Display| CliError::usage(format!("--reference {}: {e}", path.display()));
     let file = File::open(path).map_err(|e| error(&e))?;
     let mut reader = png::Decoder::new(std::io::BufReader::new(file))
         .read_info()
-        .map_err(|e| error(&e))?;
-    let top: f64 = reader
-        .info()
+        .map_err(|e| error(&png_reason(e)))?;
+    let info = reader.info();
+    if (info.bit_depth, info.color_type) != (png::BitDepth::Sixteen, png::ColorType::Rgb) {
+        return Err(error(&"not a reference written by ris render"));
+    }
+    let (width, height) = (info.width as usize, info.height as usize);
+    if (width, height) != size {
+        return Err(error(&"its size differs from --size"));
+    }
+    let top: f64 = info
         .uncompressed_latin1_text
         .iter()
         .find(|t| t.keyword == "ris-scale")
         .and_then(|t| t.text.parse().ok())
         .ok_or_else(|| error(&"not a reference written by ris render"))?;
-    let scene = reader
-        .info()
+    let scene = info
         .uncompressed_latin1_text
         .iter()
         .find(|t| t.keyword == "ris-scene")
         .map(|t| t.text.clone())
         .ok_or_else(|| error(&"a reference without its scene: delete it to render it anew"))?;
-    let (width, height) = (reader.info().width as usize, reader.info().height as usize);
-    let mut data = vec![
-        0;
-        reader
-            .output_buffer_size()
-            .ok_or_else(|| error(&"too large"))?
-    ];
-    reader.next_frame(&mut data).map_err(|e| error(&e))?;
+    // 16-bit RGB: 6 bytes a pixel, within --size's 8192².
+    let mut data = vec![0; width * height * 6];
+    reader
+        .next_frame(&mut data)
+        .map_err(|e| error(&png_reason(e)))?;
     let pixels = data
         .chunks_exact(6)
         .map(|px| {
@@ -146,6 +151,20 @@ pub fn decode_16bit(path: &Path) -> Result<(Image, String), CliError> {
         },
         scene,
     ))
+}
+
+/// Why a PNG could not be read, in words: the decoder's own text for a
+/// corrupt file names its internal types.
+fn png_reason(err: png::DecodingError) -> String {
+    match err {
+        png::DecodingError::IoError(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => {
+            "not a whole PNG image: the file ends early".into()
+        }
+        png::DecodingError::IoError(e) => format!("reading it: {e}"),
+        png::DecodingError::Format(_) => "not a PNG image that can be read: its data is corrupt".into(),
+        png::DecodingError::Parameter(_) => "not a PNG image that can be read".into(),
+        png::DecodingError::LimitsExceeded => "an image too large to read".into(),
+    }
 }
 
 /// A one-row grey image of `values`, for the unit tests of the images.

@@ -17,7 +17,7 @@ mod tune;
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 /// Streaming resampled importance sampling: experiments and measurements.
 #[derive(Debug, Parser)]
@@ -42,8 +42,11 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
-        Ok(cli) => cli,
+    let parsed = Cli::command()
+        .try_get_matches()
+        .and_then(|matches| Cli::from_arg_matches(&matches).map(|cli| (cli, matches)));
+    let (cli, matches) = match parsed {
+        Ok(parsed) => parsed,
         Err(err) => return args::report(err),
     };
     let result = match cli.command {
@@ -51,7 +54,7 @@ fn main() -> ExitCode {
         Command::Figure(args) => figure::run(&args),
         Command::Compare(args) => compare::run(&args),
         Command::Tune(args) => tune::run(&args),
-        Command::Render(args) => render::run(&args),
+        Command::Render(args) => render::run(&args, &args::given(&matches, "render")),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

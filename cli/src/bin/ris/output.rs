@@ -7,10 +7,22 @@
 //! never leaves a partial file there. The report (the table or the JSON
 //! object) goes to standard output, or to standard error when the output
 //! itself takes standard output.
+//!
+//! Writing over an existing regular file keeps what it replaces: its
+//! permission bits (a private 600 file stays 600; the temporary file is
+//! made 600 until then) and, where the writer may give files away (root),
+//! its owner and group. A file the writer may not write is refused with
+//! status 1, before the run: one that the operating system will not open
+//! for writing, and, for every user alike, one whose mode has no write bit
+//! at all (such as 444), which root could otherwise write. A target named
+//! with the wrong extension for its format (`--out pic.jpg` for a PNG) is a
+//! usage error, status 2; a path without an extension, a device, a FIFO
+//! and `-` are taken as they are.
 
 use std::fmt;
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, Write};
+use std::os::unix::fs::{MetadataExt, OpenOptionsExt, PermissionsExt};
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
@@ -23,6 +35,8 @@ pub struct Target {
     /// The flag that named it, for messages: `--out`.
     flag: &'static str,
     destination: Destination,
+    /// The extension a path must have, if it has one: `png`, `svg`.
+    format: Option<&'static str>,
 }
 
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -42,7 +56,41 @@ impl Target {
         } else {
             Destination::Path(value.to_path_buf())
         };
-        Target { flag, destination }
+        Target {
+            flag,
+            destination,
+            format: None,
+        }
+    }
+
+    /// The same target for bytes in the format of `extension` (`png`,
+    /// `svg`): [`check`](Self::check) refuses a path to a regular file, or
+    /// to none yet, whose extension is another.
+    pub fn with_format(self, extension: &'static str) -> Target {
+        Target {
+            format: Some(extension),
+            ..self
+        }
+    }
+
+    /// A usage error if the path's extension is not the format's.
+    fn check_format(&self, path: &Path) -> Result<(), CliError> {
+        let (Some(format), Some(extension)) = (self.format, path.extension()) else {
+            return Ok(());
+        };
+        match fs::metadata(path) {
+            Ok(meta) if !meta.is_file() => return Ok(()),
+            _ => {}
+        }
+        if extension.to_string_lossy().eq_ignore_ascii_case(format) {
+            return Ok(());
+        }
+        Err(CliError::usage(format!(
+            "{} {}: the output is {}, so its name must end in .{format} (or use - for standard output)",
+            self.flag,
+            path.display(),
+            format.to_uppercase()
+        )))
     }
 
     /// Whether the bytes go to standard output.
@@ -67,18 +115,25 @@ impl Target {
     }
 
     /// Fails now, rather than after a long run, if the target surely cannot
-    /// be written: a folder, or a regular file's folder where the temporary
-    /// file cannot be created (it is created and removed, and nothing is
-    /// left behind). Standard output, devices and FIFOs are not tried: a
-    /// FIFO's open would wait for a reader.
+    /// be written: an extension that is not the format's (status 2), a
+    /// folder, a regular file the writer may not write ([`writable`]), or a
+    /// regular file's folder where the temporary file cannot be created (it
+    /// is created and removed, and nothing is left behind). Standard
+    /// output, devices and FIFOs are not tried: a FIFO's open would wait
+    /// for a reader.
     pub fn check(&self) -> Result<(), CliError> {
         let Destination::Path(path) = &self.destination else {
             return Ok(());
         };
+        self.check_format(path)?;
         let result = match fs::metadata(path) {
             Ok(meta) if meta.is_dir() => Err(is_a_folder()),
             Ok(meta) if !meta.is_file() => Ok(()),
-            _ => temporary_for(path).and_then(|temporary| {
+            found => found
+                .ok()
+                .map_or(Ok(()), |meta| writable(&final_path(path), &meta))
+                .and_then(|()| temporary_for(path))
+                .and_then(|temporary| {
                 create_new(&temporary)?;
                 // Only made to be removed; a failure to remove it is the
                 // same as the write's, which will report it.
@@ -170,17 +225,66 @@ fn create_new(path: &Path) -> io::Result<File> {
     OpenOptions::new().write(true).create_new(true).open(path)
 }
 
+/// Whether the writer may replace the regular file `path` (of `meta`): not
+/// if its mode has no write bit (root would be let through by the
+/// operating system), nor if the operating system will not open it for
+/// writing. The open neither truncates nor changes the file.
+fn writable(path: &Path, meta: &fs::Metadata) -> io::Result<()> {
+    let mode = meta.permissions().mode() & 0o7777;
+    if mode & 0o222 == 0 {
+        return Err(io::Error::new(
+            io::ErrorKind::PermissionDenied,
+            format!("a read-only file (mode {mode:o}): make it writable to replace it"),
+        ));
+    }
+    OpenOptions::new().write(true).open(path).map(drop)
+}
+
+/// Gives the new file `file` what the file it replaces had (`old`): its
+/// owner and group where the writer may set them (root; others keep their
+/// own), then its permission bits, set after the owner, since a change of
+/// owner clears the set-user-ID bit.
+fn keep_what_it_replaces(file: &File, old: &fs::Metadata) -> io::Result<()> {
+    let new = file.metadata()?;
+    if (new.uid(), new.gid()) != (old.uid(), old.gid()) {
+        // Only root may give a file away; anyone else's new file stays
+        // their own, as an editor's does.
+        let _ = std::os::unix::fs::fchown(file, Some(old.uid()), Some(old.gid()));
+    }
+    file.set_permissions(fs::Permissions::from_mode(old.permissions().mode() & 0o7777))
+}
+
 /// Writes, flushes to the disk and renames; on any failure removes the
-/// temporary file.
+/// temporary file. Over an existing regular file the new one keeps its
+/// mode ([`keep_what_it_replaces`]) and is private (600) until then.
 fn write_through_temporary(path: &Path, bytes: &[u8]) -> io::Result<()> {
     let temporary = temporary_for(path)?;
-    let result = create_new(&temporary)
+    let target = final_path(path);
+    let old = match fs::metadata(&target) {
+        Ok(meta) if meta.is_file() => Some(meta),
+        _ => None,
+    };
+    if let Some(meta) = &old {
+        writable(&target, meta)?;
+    }
+    let created = match &old {
+        Some(_) => OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .mode(0o600)
+            .open(&temporary),
+        None => create_new(&temporary),
+    };
+    let result = created
         .and_then(|mut file| {
             file.write_all(bytes)?;
+            if let Some(meta) = &old {
+                keep_what_it_replaces(&file, meta)?;
+            }
             // A full disk may only say so when the data reaches it.
             file.sync_all()
         })
-        .and_then(|()| fs::rename(&temporary, final_path(path)));
+        .and_then(|()| fs::rename(&temporary, &target));
     if result.is_err() {
         // The write's error is the one to report; the file may never have
         // been created.

@@ -77,7 +77,7 @@ pub(super) fn reference_target(args: &Args) -> Result<Option<Target>, CliError> 
     let target = args
         .reference
         .as_deref()
-        .map(|path| Target::new("--reference", path));
+        .map(|path| Target::new("--reference", path).with_format("png"));
     if let Some(target) = &target {
         if target.is_stdout() {
             return Err(CliError::usage("--reference -: give it a file path"));
@@ -326,13 +326,7 @@ pub(super) fn reference(
     if let Some(path) = target.and_then(Target::path)
         && path.exists()
     {
-        let (image, made_for) = decode_16bit(path)?;
-        if (image.width, image.height) != (w, h) {
-            return Err(CliError::usage(format!(
-                "--reference {}: its size differs from --size",
-                path.display()
-            )));
-        }
+        let (image, made_for) = decode_16bit(path, (w, h))?;
         if made_for != scene_key(args) {
             return Err(CliError::usage(format!(
                 "--reference {}: made for another scene ({made_for}), not {}",

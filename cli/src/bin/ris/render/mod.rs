@@ -16,6 +16,7 @@ use crate::output::{self, Channel, Target};
 use crate::progress;
 
 mod all;
+mod check;
 mod convergence;
 mod error_image;
 
@@ -43,8 +44,8 @@ enum MethodName {
 /// Flags of `ris render`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// L, the number of lights.
-    #[arg(long, default_value = "1000", value_parser = super::args::positive, allow_negative_numbers = true)]
+    /// L, the number of lights (at most 1048576).
+    #[arg(long, default_value = "1000", value_parser = super::args::at_most::<{ check::MAX_LIGHTS }>, allow_negative_numbers = true)]
     lights: usize,
     /// Make every light a sphere of this radius (0 to 0.25; 0 for point
     /// lights), so that BSDF candidates can hit them; at most 64 lights.
@@ -53,30 +54,31 @@ pub struct Args {
     /// The estimator, or `all` to compare them.
     #[arg(long, value_enum, default_value = "ris")]
     method: MethodName,
-    /// M, candidate lights per estimate.
-    #[arg(long, default_value = "32", value_parser = super::args::positive, allow_negative_numbers = true)]
+    /// M, candidate lights per estimate (at most 65536).
+    #[arg(long, default_value = "32", value_parser = super::args::at_most::<{ check::MAX_CANDIDATES }>, allow_negative_numbers = true)]
     m: usize,
     /// BSDF candidates per estimate for `mis`, beside the --m light
-    /// candidates.
-    #[arg(long, default_value = "8", value_parser = super::args::positive, allow_negative_numbers = true)]
+    /// candidates (at most 65536).
+    #[arg(long, default_value = "8", value_parser = super::args::at_most::<{ check::MAX_CANDIDATES }>, allow_negative_numbers = true)]
     bsdf_m: usize,
     /// K, draws per candidate set for `ris-k`: 1, 2, 4 or 8.
     #[arg(long, default_value = "4", value_parser = draws, allow_negative_numbers = true)]
     draws: usize,
     /// Estimates per pixel (for `all`: light sampling's, which sets the
-    /// time and shadow-ray budgets).
-    #[arg(long, default_value = "64", value_parser = super::args::positive, allow_negative_numbers = true)]
+    /// time and shadow-ray budgets; at most 1048576).
+    #[arg(long, default_value = "64", value_parser = super::args::at_most::<{ check::MAX_SPP }>, allow_negative_numbers = true)]
     spp: usize,
     /// M of the fresh reservoirs of `reuse` and `spatiotemporal` (--m when
     /// not given): reuse gathers candidates across pixels and frames, so
-    /// that it needs fewer of its own.
-    #[arg(long, value_parser = super::args::positive, allow_negative_numbers = true)]
+    /// that it needs fewer of its own (at most 65536).
+    #[arg(long, value_parser = super::args::at_most::<{ check::MAX_CANDIDATES }>, allow_negative_numbers = true)]
     reuse_m: Option<usize>,
-    /// Neighbours combined per pixel by `reuse` and `spatiotemporal`.
-    #[arg(long, default_value = "5", value_parser = super::args::positive, allow_negative_numbers = true)]
+    /// Neighbours combined per pixel by `reuse` and `spatiotemporal` (at
+    /// most 256).
+    #[arg(long, default_value = "5", value_parser = super::args::at_most::<{ check::MAX_NEIGHBOURS }>, allow_negative_numbers = true)]
     neighbours: usize,
-    /// The reuse radius in pixels.
-    #[arg(long, default_value = "10")]
+    /// The reuse radius in pixels (0 to 8192).
+    #[arg(long, default_value = "10", value_parser = radius, allow_negative_numbers = true)]
     radius: f64,
     /// The MIS weights of every reuse: constant (1/ΣM, biased where
     /// targets differ in support), z (1/Z), balance (O(k²) evaluations) or
@@ -85,21 +87,24 @@ pub struct Args {
     reuse_weights: WeightsName,
     /// The M-cap of reuse, in units of --m: a previous frame's reservoir,
     /// and every combination, stands for at most this many times M
-    /// candidates.
+    /// candidates (1 to 4294967295).
     #[arg(long, default_value = "20", value_parser = cap, allow_negative_numbers = true)]
     cap: u32,
     /// F, the frames rendered; the image and its error are the last
-    /// frame's. Only `spatiotemporal` carries anything between frames.
-    #[arg(long, default_value = "1", value_parser = super::args::positive, allow_negative_numbers = true)]
+    /// frame's. Only `spatiotemporal` carries anything between frames (at
+    /// most 1024).
+    #[arg(long, default_value = "1", value_parser = super::args::at_most::<{ check::MAX_FRAMES }>, allow_negative_numbers = true)]
     frames: usize,
     /// Move every light along a seeded path between frames.
     #[arg(long)]
     motion: bool,
     /// Extra busy work per shadow ray, in nanoseconds: a stand-in for
-    /// tracing against real geometry (the scene's five spheres cost little).
+    /// tracing against real geometry (the scene's five spheres cost
+    /// little); 0 to 1000000, and at most 10¹² ns in the whole run.
     #[arg(long, default_value = "0", value_parser = nanoseconds, allow_negative_numbers = true)]
     shadow_ray_ns: f64,
-    /// The image size, as WIDTHxHEIGHT.
+    /// The image size, as WIDTHxHEIGHT, each side 1 to 8192 pixels; every
+    /// run at most 10¹⁰ work units and 4 GiB, estimated before it starts.
     #[arg(long, default_value = "256x256", value_parser = size)]
     size: (usize, usize),
     /// The seed of the lights' placement and of the estimates.
@@ -159,9 +164,19 @@ fn cap(text: &str) -> Result<u32, String> {
 }
 
 fn nanoseconds(text: &str) -> Result<f64, String> {
+    bounded(text, check::MAX_SHADOW_RAY_NS, "a number of nanoseconds, 0 or more")
+}
+
+fn radius(text: &str) -> Result<f64, String> {
+    bounded(text, check::MAX_RADIUS, "a number of pixels, 0 or more")
+}
+
+/// A number from 0 to `max`: "too large (at most max)" past it.
+fn bounded(text: &str, max: f64, what: &str) -> Result<f64, String> {
     match text.trim().parse::<f64>() {
-        Ok(x) if x >= 0.0 && x.is_finite() => Ok(x),
-        _ => Err("must be a number of nanoseconds, 0 or more".into()),
+        Ok(x) if (0.0..=max).contains(&x) => Ok(x),
+        Ok(x) if x > max => Err(format!("too large (at most {max})")),
+        _ => Err(format!("must be {what}")),
     }
 }
 
@@ -268,6 +283,14 @@ impl Args {
     }
 }
 
+/// The method's name as `--method` takes it.
+fn value_name(name: MethodName) -> &'static str {
+    match name {
+        MethodName::All => "all",
+        other => label(other),
+    }
+}
+
 fn label(name: MethodName) -> &'static str {
     match name {
         MethodName::Is => "is",
@@ -305,22 +328,22 @@ fn timed(
 }
 
 /// Runs the command.
-pub fn run(args: &Args) -> Result<(), CliError> {
-    if !(args.radius >= 0.0 && args.radius.is_finite()) {
-        return Err(CliError::usage(
-            "--radius must be a number of pixels, 0 or more",
-        ));
-    }
+///
+/// `given` names the flags given on the command line (by clap id): one that
+/// the method does not use is an error.
+pub fn run(args: &Args, given: &[String]) -> Result<(), CliError> {
+    check::applies(args, given)?;
     if args.light_radius > 0.0 && args.lights > MAX_AREA_LIGHTS {
         return Err(CliError::usage(format!(
             "--light-radius needs --lights {MAX_AREA_LIGHTS} or fewer: spherical lights are intersected one by one"
         )));
     }
-    let out = Target::new("--out", &args.out);
+    let out = Target::new("--out", &args.out).with_format("png");
     output::json_alone(args.json, &[&out])?;
     let scene = Scene::new(args.lights, args.seed)
         .with_light_radius(args.light_radius)
         .with_shadow_ray_cost(args.shadow_ray_ns);
+    check::need(args, &scene)?;
     let bar = progress::bar(
         args.json,
         0,
