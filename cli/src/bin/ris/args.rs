@@ -155,7 +155,7 @@ mod tests {
         assert_eq!(err.status(), 2);
         assert_eq!(
             err.to_string(),
-            "--n 5: the run would need about 2.00e6 work units, too large (at most 1000000 work units)"
+            "--n 5: the run would need about 2.00e6 work units, too large (at most 1.00e6 work units)"
         );
         assert_eq!(product(&[u128::MAX, 2]), u128::MAX);
         assert_eq!(product(&[3, 4, 5]), 60);
