@@ -2,7 +2,11 @@
 
 mod binary;
 
-use binary::{json, ris};
+use std::fs;
+use std::process::Output;
+use std::time::{Duration, Instant};
+
+use binary::{json, ris, ris_within};
 
 /// Every row of the default `ris book` agrees with the exact integral within
 /// 4 standard errors. Per row the false-alarm rate of a 4σ bound is 6.3e-5
@@ -250,13 +254,280 @@ fn bad_flags_give_one_line_and_status_2() {
         (&["compare", "--bogus"], "--bogus"),
     ];
     for (args, flag) in cases {
-        let out = ris(args);
-        assert_eq!(out.status.code(), Some(2), "{args:?}");
-        let stderr = String::from_utf8(out.stderr).unwrap();
-        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
-        assert!(stderr.contains(flag), "{args:?}: {stderr}");
-        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
-        assert!(out.stdout.is_empty(), "{args:?}");
+        assert_usage_error(&ris(args), args, &[flag]);
+    }
+}
+
+/// A usage error: status 2, one line on standard error that names each of
+/// `mentions`, no panic and no debug dump, and nothing on standard output.
+fn assert_usage_error(out: &Output, args: &[&str], mentions: &[&str]) {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
+    assert!(stderr.starts_with("error: "), "{args:?}: {stderr}");
+    for mention in mentions {
+        assert!(
+            stderr.contains(mention),
+            "{args:?}: {stderr} lacks {mention}"
+        );
+    }
+    for dump in ["panicked", "{", "}"] {
+        assert!(!stderr.contains(dump), "{args:?}: {stderr}");
+    }
+    assert!(out.stdout.is_empty(), "{args:?}");
+}
+
+/// How long a refused run may take: every check below runs before the
+/// work starts (the costliest, 2²⁰ lights' placement, takes some 0.1 s),
+/// so 10 s leaves room for a loaded machine; each of these inputs ran for
+/// minutes, or aborted, before they were checked.
+const REFUSED_WITHIN: Duration = Duration::from_secs(10);
+
+/// Every input of issue 22 that aborted or never ended, and its class (the
+/// value one past the flag's stated maximum, and values within each flag's
+/// maximum whose product is past the run's work, busy-time or memory
+/// limit), ends within [`REFUSED_WITHIN`] with status 2 and one line that
+/// names the flag, its value and "too large (at most …)".
+#[test]
+fn huge_values_are_refused_at_once() {
+    let cases: &[(&[&str], &[&str])] = &[
+        // The inputs of the issue.
+        (
+            &["figure", "--trials", "18446744073709551615"],
+            &[
+                "--trials",
+                "18446744073709551615",
+                "too large (at most 10000000)",
+            ],
+        ),
+        (
+            &["render", "--size", "32x32", "--lights", "99999999999"],
+            &["--lights", "99999999999", "too large (at most 1048576)"],
+        ),
+        (
+            &["book", "--m", "4294967296", "--n", "1"],
+            &["--m", "4294967296", "too large (at most 16777216)"],
+        ),
+        (
+            &[
+                "book",
+                "--draws",
+                "18446744073709551615",
+                "--m",
+                "10",
+                "--n",
+                "10",
+            ],
+            &[
+                "--draws",
+                "18446744073709551615",
+                "too large (at most 16777216)",
+            ],
+        ),
+        (
+            &["render", "--size", "32x32", "--spp", "99999999999999"],
+            &["--spp", "99999999999999", "too large (at most 1048576)"],
+        ),
+        (
+            &[
+                "render",
+                "--size",
+                "32x32",
+                "--m",
+                "999999999999",
+                "--spp",
+                "1",
+            ],
+            &["--m", "999999999999", "too large (at most 65536)"],
+        ),
+        (
+            &[
+                "render",
+                "--size",
+                "32x32",
+                "--method",
+                "reuse",
+                "--neighbours",
+                "100000",
+            ],
+            &["--neighbours", "100000", "too large (at most 256)"],
+        ),
+        (
+            &["book", "--m", "99999999999999999999"],
+            &[
+                "--m",
+                "99999999999999999999",
+                "too large (at most 16777216)",
+            ],
+        ),
+        (
+            &["render", "--m", "99999999999999999999"],
+            &["--m", "99999999999999999999", "too large (at most 65536)"],
+        ),
+        // One past each stated maximum.
+        (
+            &["figure", "--trials", "10000001"],
+            &["--trials", "too large (at most 10000000)"],
+        ),
+        (
+            &["book", "--n", "1000000001"],
+            &["--n", "too large (at most 1000000000)"],
+        ),
+        (
+            &["book", "--sources", "uniform:16777217"],
+            &["--sources", "too large (at most 16777216)"],
+        ),
+        (
+            &["book", "--sources", "uniform:9000000,linear:9000000"],
+            &["--sources", "18000000", "too large (at most 16777216)"],
+        ),
+        (
+            &["compare", "--repeats", "101"],
+            &["--repeats", "too large (at most 100)"],
+        ),
+        (
+            &["render", "--lights", "1048577"],
+            &["--lights", "too large (at most 1048576)"],
+        ),
+        (
+            &["render", "--bsdf-m", "65537"],
+            &["--bsdf-m", "too large (at most 65536)"],
+        ),
+        (
+            &["render", "--reuse-m", "65537"],
+            &["--reuse-m", "too large (at most 65536)"],
+        ),
+        (
+            &["render", "--frames", "1025"],
+            &["--frames", "too large (at most 1024)"],
+        ),
+        (
+            &["render", "--radius", "8193"],
+            &["--radius", "too large (at most 8192)"],
+        ),
+        (
+            &["render", "--shadow-ray-ns", "1000001"],
+            &["--shadow-ray-ns", "too large (at most 1000000)"],
+        ),
+        (
+            &["render", "--size", "8193x8"],
+            &["--size", "8193x8", "too large (at most 8192 pixels a side)"],
+        ),
+        (
+            &["render", "--size", "8x99999999999999999999"],
+            &["--size", "too large (at most 8192 pixels a side)"],
+        ),
+        // Each flag within its maximum, the run past its limits.
+        (
+            &["book", "--n", "1000000000"],
+            &[
+                "--n 1000000000",
+                "work units, too large (at most 1.00e10 work units)",
+            ],
+        ),
+        (
+            &["book", "--m", "16777216", "--n", "1000"],
+            &["--m 16777216", "--n 1000", "work units, too large (at most"],
+        ),
+        (
+            &["book", "--draws", "16777216", "--n", "1000"],
+            &["--draws 16777216", "work units, too large (at most"],
+        ),
+        (
+            &["render", "--size", "256x256", "--lights", "1048576"],
+            &["--lights 1048576", "work units, too large (at most"],
+        ),
+        (
+            &["render", "--size", "256x256", "--spp", "1048576"],
+            &["--spp 1048576", "work units, too large (at most"],
+        ),
+        (
+            &["render", "--size", "256x256", "--m", "65536"],
+            &["--method ris", "work units, too large (at most"],
+        ),
+        (
+            &[
+                "render",
+                "--method",
+                "reuse",
+                "--reuse-weights",
+                "balance",
+                "--neighbours",
+                "256",
+            ],
+            &["--method reuse", "work units, too large (at most"],
+        ),
+        (
+            &["render", "--method", "spatiotemporal", "--frames", "1024"],
+            &["--method spatiotemporal", "work units, too large (at most"],
+        ),
+        (
+            &[
+                "render",
+                "--size",
+                "8192x8192",
+                "--lights",
+                "1",
+                "--spp",
+                "1",
+                "--method",
+                "is",
+            ],
+            &[
+                "--size 8192x8192",
+                "bytes, too large (at most 4.29e9 bytes)",
+            ],
+        ),
+        (
+            &[
+                "render",
+                "--size",
+                "32x32",
+                "--spp",
+                "10000",
+                "--shadow-ray-ns",
+                "1000000",
+            ],
+            &[
+                "--shadow-ray-ns 1000000",
+                "ns of shadow-ray work, too large (at most 1.00e12",
+            ],
+        ),
+        (
+            &["render", "--method", "all", "--size", "1024x1024"],
+            &["--method all", "too large (at most"],
+        ),
+        (
+            &[
+                "render",
+                "--convergence",
+                "--size",
+                "1024x1024",
+                "--spp",
+                "1024",
+            ],
+            &["--convergence", "too large (at most"],
+        ),
+    ];
+    let dir = binary::scratch("cli", "huge");
+    let (image, figure) = (dir.join("out.png"), dir.join("figure.svg"));
+    let (image, figure) = (image.to_str().unwrap(), figure.to_str().unwrap());
+    for (args, mentions) in cases {
+        // Into the scratch folder, which must stay empty.
+        let mut args = args.to_vec();
+        match args[0] {
+            "figure" => args.extend(["--out", figure]),
+            "render" => args.extend(["--out", image]),
+            _ => {}
+        }
+        let start = Instant::now();
+        let run = ris_within(&args, REFUSED_WITHIN);
+        assert_usage_error(&run, &args, mentions);
+        assert!(start.elapsed() < REFUSED_WITHIN, "{args:?}");
+        assert!(
+            binary::listing(&dir).is_empty(),
+            "{args:?}: wrote something"
+        );
     }
 }
 
@@ -628,4 +899,255 @@ fn render_frames_cap_and_reuse_m_reach_the_render() {
         &["--frames", "3", "--motion", "--reuse-m", "2"],
     );
     assert!(evaluations(&fewer) < evaluations(&three), "{fewer} {three}");
+}
+
+/// The maximum each count, size, time and cost flag states in its `--help`
+/// is the one its parser applies: the stated value is not refused as too
+/// large, one past it is, with the same maximum in the message.
+#[test]
+fn help_states_each_maximum() {
+    let cases: &[(&str, &str, &str)] = &[
+        ("book", "--m", "16777216"),
+        ("book", "--n", "1000000000"),
+        ("book", "--draws", "16777216"),
+        ("figure", "--trials", "10000000"),
+        ("compare", "--repeats", "100"),
+        ("render", "--lights", "1048576"),
+        ("render", "--m", "65536"),
+        ("render", "--bsdf-m", "65536"),
+        ("render", "--spp", "1048576"),
+        ("render", "--reuse-m", "65536"),
+        ("render", "--neighbours", "256"),
+        ("render", "--frames", "1024"),
+        ("render", "--radius", "8192"),
+        ("render", "--shadow-ray-ns", "1000000"),
+        ("render", "--cap", "4294967295"),
+    ];
+    for &(command, flag, max) in cases {
+        let help = ris(&[command, "--help"]);
+        let text = String::from_utf8(help.stdout).unwrap();
+        // The flag's paragraph: from its line to the next flag's.
+        let start = text
+            .find(&format!("{flag} <"))
+            .unwrap_or_else(|| panic!("{command} {flag} in the help"));
+        let end = text[start + 2..]
+            .find("\n  -")
+            .map_or(text.len(), |e| start + 2 + e);
+        let paragraph = text[start..end]
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ");
+        assert!(paragraph.contains(max), "{command} {flag}: {paragraph}");
+        let past = (max.parse::<u64>().unwrap() + 1).to_string();
+        let out = ris(&[command, flag, &past, "--help"]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{command} {flag} {past}: {stderr}"
+        );
+        assert!(
+            stderr.contains("too large (at most") || stderr.contains("from 1 to"),
+            "{stderr}"
+        );
+        assert!(stderr.contains(max), "{command} {flag} {past}: {stderr}");
+        let at = ris(&[command, flag, max, "--help"]);
+        assert_eq!(
+            at.status.code(),
+            Some(0),
+            "{command} {flag} {max}: {}",
+            String::from_utf8_lossy(&at.stderr)
+        );
+    }
+}
+
+/// A flag that the chosen method does not use is a usage error naming the
+/// flag and the method, for every such pair (`all` and `--convergence`
+/// use them all); so is `mis` with point lights, which its BSDF
+/// candidates cannot hit, and `--bsdf-m` with `all` and point lights,
+/// where no method uses it.
+#[test]
+fn flags_that_do_not_apply_are_errors() {
+    let dir = binary::scratch("cli", "apply");
+    let (out, refused) = (dir.join("out.png"), dir.join("refused.png"));
+    let (out, refused) = (out.to_str().unwrap(), refused.to_str().unwrap());
+    let base = ["render", "--size", "8x8", "--lights", "4", "--spp", "1"];
+    // A refused run is pointed at a path that must never appear.
+    let refuse = |extra: &[&str], mentions: &[&str]| {
+        let args = [&base[..], extra, &["--out", refused]].concat();
+        assert_usage_error(&ris(&args), &args, mentions);
+        assert!(!dir.join("refused.png").exists(), "{args:?}");
+    };
+    let flags: [(&str, &str, &[&str]); 8] = [
+        (
+            "--m",
+            "4",
+            &["ris", "ris-k", "mis", "reuse", "spatiotemporal"],
+        ),
+        ("--bsdf-m", "3", &["mis"]),
+        ("--draws", "8", &["ris-k"]),
+        ("--reuse-m", "4", &["reuse", "spatiotemporal"]),
+        ("--neighbours", "3", &["reuse", "spatiotemporal"]),
+        ("--radius", "3", &["reuse", "spatiotemporal"]),
+        ("--reuse-weights", "z", &["reuse", "spatiotemporal"]),
+        ("--cap", "4", &["reuse", "spatiotemporal"]),
+    ];
+    let methods = ["is", "ris", "ris-k", "mis", "reuse", "spatiotemporal"];
+    for (flag, value, users) in flags {
+        for method in methods {
+            let extra = ["--method", method, flag, value, "--light-radius", "0.1"];
+            if users.contains(&method) {
+                let args = [&base[..], &extra, &["--json", "--out", out]].concat();
+                let run = ris(&args);
+                assert!(
+                    run.status.success(),
+                    "{args:?}: {}",
+                    String::from_utf8_lossy(&run.stderr)
+                );
+            } else {
+                let named = format!("--method {method}");
+                refuse(&extra, &[flag, &named, "does not apply"]);
+            }
+        }
+    }
+    // The issue's case: the first flag that does not apply is named.
+    refuse(
+        &[
+            "--method",
+            "is",
+            "--reuse-weights",
+            "z",
+            "--draws",
+            "8",
+            "--bsdf-m",
+            "3",
+        ],
+        &["--bsdf-m", "--method is"],
+    );
+    refuse(
+        &["--method", "mis"],
+        &["--method mis", "point lights", "--light-radius"],
+    );
+    refuse(
+        &["--method", "all", "--bsdf-m", "3"],
+        &["--bsdf-m", "--method all", "point lights"],
+    );
+    refuse(
+        &["--convergence", "--bsdf-m", "3"],
+        &["--bsdf-m", "--convergence", "point lights"],
+    );
+}
+
+/// An output whose extension is not its format's is a usage error naming
+/// the flag and the path, and nothing is written; the extension's case
+/// does not matter, and a name without one is taken as it is.
+#[test]
+fn output_extensions_match_the_format() {
+    let dir = binary::scratch("cli", "extension");
+    let at = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let render = ["render", "--size", "8x8", "--lights", "4", "--spp", "1"];
+    let (jpg, png, svg) = (at("pic.jpg"), at("fig.png"), at("ref.svg"));
+    let cases: Vec<(Vec<&str>, &str, &str)> = vec![
+        ([&render[..], &["--out", &jpg]].concat(), "--out", "PNG"),
+        (
+            vec!["figure", "--trials", "100", "--out", &png],
+            "--out",
+            "SVG",
+        ),
+        (
+            [
+                &render[..],
+                &["--method", "all", "--out", &png, "--reference", &svg],
+            ]
+            .concat(),
+            "--reference",
+            "PNG",
+        ),
+    ];
+    for (args, flag, format) in cases {
+        let path = args[args.iter().position(|a| *a == flag).unwrap() + 1];
+        assert_usage_error(&ris(&args), &args, &[&format!("{flag} {path}"), format]);
+        assert!(
+            binary::listing(&dir).is_empty(),
+            "{args:?}: {:?}",
+            binary::listing(&dir)
+        );
+    }
+    for name in ["PIC.PNG", "picture"] {
+        let path = at(name);
+        let run = ris(&[&render[..], &["--out", &path]].concat());
+        assert!(
+            run.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        assert!(fs::read(&path).unwrap().starts_with(b"\x89PNG"), "{name}");
+    }
+}
+
+/// A `--reference` that is not a whole reference PNG is one plain line,
+/// status 2, with no decoder's debug text: a valid signature followed by
+/// garbage, a reference cut short, and a header that claims an image of
+/// 100000x100000 pixels (60 GB of 16-bit RGB), refused by its size
+/// before any of it is allocated, within [`REFUSED_WITHIN`].
+#[test]
+fn a_bad_reference_is_one_plain_line() {
+    let dir = binary::scratch("cli", "reference");
+    let reference = dir.join("reference.png");
+    let path = reference.to_str().unwrap();
+    let out = dir.join("out.png");
+    let args = [
+        "render",
+        "--size",
+        "8x8",
+        "--lights",
+        "4",
+        "--spp",
+        "1",
+        "--method",
+        "is",
+        "--out",
+        out.to_str().unwrap(),
+        "--reference",
+        path,
+    ];
+    let run = ris(&args);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let whole = fs::read(&reference).unwrap();
+    let mut huge = Vec::new();
+    {
+        let mut encoder = png::Encoder::new(&mut huge, 100_000, 100_000);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Sixteen);
+        encoder
+            .add_text_chunk("ris-scale".into(), "1e0".into())
+            .unwrap();
+        encoder
+            .add_text_chunk("ris-scene".into(), "lights=4".into())
+            .unwrap();
+        let mut writer = encoder.write_header().unwrap();
+        // The decoder reads the header up to the first image data.
+        writer
+            .write_chunk(png::chunk::IDAT, b"not zlib data")
+            .unwrap();
+        drop(writer);
+    }
+    let cases: [(&[u8], &str); 3] = [
+        (
+            b"\x89PNG\r\n\x1a\ngarbage after a valid signature",
+            "corrupt",
+        ),
+        (&whole[..whole.len() / 2], "ends early"),
+        (&huge, "its size differs from --size"),
+    ];
+    for (bytes, reason) in cases {
+        fs::write(&reference, bytes).unwrap();
+        let run = ris_within(&args, REFUSED_WITHIN);
+        assert_usage_error(&run, &args, &[&format!("--reference {path}"), reason]);
+        assert!(!String::from_utf8_lossy(&run.stderr).contains("ChunkType"));
+    }
 }

@@ -161,7 +161,9 @@ fn png_reason(err: png::DecodingError) -> String {
             "not a whole PNG image: the file ends early".into()
         }
         png::DecodingError::IoError(e) => format!("reading it: {e}"),
-        png::DecodingError::Format(_) => "not a PNG image that can be read: its data is corrupt".into(),
+        png::DecodingError::Format(_) => {
+            "not a PNG image that can be read: its data is corrupt".into()
+        }
         png::DecodingError::Parameter(_) => "not a PNG image that can be read".into(),
         png::DecodingError::LimitsExceeded => "an image too large to read".into(),
     }

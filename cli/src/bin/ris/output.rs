@@ -134,11 +134,11 @@ impl Target {
                 .map_or(Ok(()), |meta| writable(&final_path(path), &meta))
                 .and_then(|()| temporary_for(path))
                 .and_then(|temporary| {
-                create_new(&temporary)?;
-                // Only made to be removed; a failure to remove it is the
-                // same as the write's, which will report it.
-                fs::remove_file(&temporary)
-            }),
+                    create_new(&temporary)?;
+                    // Only made to be removed; a failure to remove it is the
+                    // same as the write's, which will report it.
+                    fs::remove_file(&temporary)
+                }),
         };
         result.map_err(|source| self.error(source))
     }
@@ -251,7 +251,9 @@ fn keep_what_it_replaces(file: &File, old: &fs::Metadata) -> io::Result<()> {
         // their own, as an editor's does.
         let _ = std::os::unix::fs::fchown(file, Some(old.uid()), Some(old.gid()));
     }
-    file.set_permissions(fs::Permissions::from_mode(old.permissions().mode() & 0o7777))
+    file.set_permissions(fs::Permissions::from_mode(
+        old.permissions().mode() & 0o7777,
+    ))
 }
 
 /// Writes, flushes to the disk and renames; on any failure removes the

@@ -137,10 +137,7 @@ fn per_estimate(args: &Args, name: MethodName, area_lights: u128) -> (u128, u128
         MethodName::Reuse | MethodName::All => (reuse_m + spatial, 1),
         MethodName::Spatiotemporal => {
             let frames = args.frames as u128;
-            (
-                product(&[frames, reuse_m + combine(2) + spatial]),
-                frames,
-            )
+            (product(&[frames, reuse_m + combine(2) + spatial]), frames)
         }
     };
     (units + rays * (1 + area_lights), rays)
@@ -205,7 +202,14 @@ pub fn need(args: &Args, scene: &Scene) -> Result<(), CliError> {
         0
     };
     let bytes = product(&[lights, copies, LIGHT_BYTES])
-        + product(&[pixels, if names.len() > 1 { PIXEL_BYTES_ALL } else { PIXEL_BYTES }])
+        + product(&[
+            pixels,
+            if names.len() > 1 {
+                PIXEL_BYTES_ALL
+            } else {
+                PIXEL_BYTES
+            },
+        ])
         + product(&[pixels, reuse_frames, REUSE_PIXEL_BYTES]);
     within(
         &format!("{flags} --frames {}", args.frames),

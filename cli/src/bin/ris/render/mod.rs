@@ -164,7 +164,11 @@ fn cap(text: &str) -> Result<u32, String> {
 }
 
 fn nanoseconds(text: &str) -> Result<f64, String> {
-    bounded(text, check::MAX_SHADOW_RAY_NS, "a number of nanoseconds, 0 or more")
+    bounded(
+        text,
+        check::MAX_SHADOW_RAY_NS,
+        "a number of nanoseconds, 0 or more",
+    )
 }
 
 fn radius(text: &str) -> Result<f64, String> {
@@ -209,10 +213,21 @@ fn size(text: &str) -> Result<(usize, usize), String> {
     match text.split_once(['x', 'X']) {
         Some((w, h)) => match (parse(w), parse(h)) {
             (Some(w), Some(h)) => Ok((w, h)),
+            _ if too_many_pixels(w) || too_many_pixels(h) => {
+                Err("too large (at most 8192 pixels a side)".into())
+            }
             _ => Err("each side must be 1 to 8192 pixels".into()),
         },
         None => Err("must be WIDTHxHEIGHT, such as 256x256".into()),
     }
+}
+
+/// Whether `side` is a whole number past 8192, however many digits.
+fn too_many_pixels(side: &str) -> bool {
+    let side = side.trim();
+    !side.is_empty()
+        && side.bytes().all(|b| b.is_ascii_digit())
+        && side.parse::<u64>().map_or(true, |n| n > 8192)
 }
 
 /// The report of one method's render.
