@@ -7,8 +7,8 @@
 mod binary;
 
 use std::fs::{self, File, OpenOptions};
-use std::io::{ErrorKind, Read, Write};
-use std::os::unix::fs::{FileTypeExt, OpenOptionsExt, PermissionsExt};
+use std::io::{ErrorKind, Read};
+use std::os::unix::fs::{FileTypeExt, MetadataExt, OpenOptionsExt, PermissionsExt};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -20,7 +20,7 @@ fn ris() -> Command {
     Command::new(env!("CARGO_BIN_EXE_ris"))
 }
 
-use binary::{listing, ris as run};
+use binary::{User, listing, ris as run};
 
 /// A fresh folder for one test.
 fn scratch(test: &str) -> PathBuf {
@@ -239,8 +239,8 @@ fn dash_is_standard_output() {
 /// Paths that cannot be written fail before the long run, with status 1
 /// and one line naming the flag, and leave nothing behind: a folder that
 /// does not exist, a path under a regular file, a folder as the target, and
-/// a read-only folder. Whoever may write anywhere (root) cannot be refused
-/// by a read-only folder; that case is then skipped, and says so.
+/// a read-only folder, which root may write, so that a root test runs
+/// that case as an unprivileged user.
 #[test]
 fn unwritable_paths_fail_cleanly() {
     let dir = scratch("unwritable");
@@ -265,28 +265,143 @@ fn unwritable_paths_fail_cleanly() {
             assert!(listing(&dir.join("folder")).is_empty(), "{args:?}");
         }
     }
+    // A read-only folder refuses all but root: as root, the run is made as
+    // an unprivileged user, so that the case runs wherever the tests do.
     let read_only = dir.join("read-only");
     fs::create_dir(&read_only).unwrap();
     fs::set_permissions(&read_only, fs::Permissions::from_mode(0o555)).unwrap();
-    let probe = read_only.join("probe");
-    if File::create(&probe).is_ok() {
-        let _ = fs::remove_file(&probe);
-        // Straight to standard error, past the test harness's capture, so
-        // that the skip shows in every run.
-        let _ = writeln!(
-            std::io::stderr(),
-            "unwritable_paths_fail_cleanly: skipped the read-only folder: this test runs with \
-             the right to write anywhere (as root), so a folder's mode cannot refuse it"
-        );
+    let user = if binary::is_root() {
+        User::Nobody
     } else {
-        let target = read_only.join("out");
-        for args in writers(target.to_str().unwrap()) {
-            let out = ris().args(&args).output().unwrap();
-            assert_write_error(&out, "Permission denied", &args.join(" "));
-            assert!(listing(&read_only).is_empty(), "{args:?}");
-        }
+        User::Own
+    };
+    let target = read_only.join("out");
+    for args in writers(target.to_str().unwrap()) {
+        let out = user.ris().args(&args).output().unwrap();
+        assert_write_error(
+            &out,
+            "Permission denied",
+            &format!("{user:?}: {}", args.join(" ")),
+        );
+        assert!(listing(&read_only).is_empty(), "{args:?}");
     }
     fs::set_permissions(&read_only, fs::Permissions::from_mode(0o755)).unwrap();
+}
+
+/// The writers of every kind of file, each over `dir/<stem>…`: the flags of
+/// a quick run, and the file it replaces (the figure, an image, an error
+/// image of `all`, the convergence plot and the tuner's plot).
+fn replacing_writers(dir: &Path) -> Vec<(Vec<String>, PathBuf)> {
+    let render = "render --size 8x8 --lights 4 --spp 2";
+    let cases = [
+        ("figure --trials 100 --out", "f.svg", "f.svg"),
+        (&format!("{render} --out"), "r.png", "r.png"),
+        (
+            &format!("{render} --method all --out"),
+            "a.png",
+            "a-ris-error.png",
+        ),
+        (
+            &format!("{render} --convergence --out"),
+            "c.png",
+            "c-convergence.svg",
+        ),
+        ("tune --budget 50ms --plot", "t.svg", "t.svg"),
+    ];
+    cases
+        .into_iter()
+        .map(|(flags, target, replaced)| {
+            let mut args: Vec<String> = flags.split(' ').map(String::from).collect();
+            args.push(dir.join(target).to_str().unwrap().into());
+            (args, dir.join(replaced))
+        })
+        .collect()
+}
+
+/// The permission bits of `path`.
+fn mode(path: &Path) -> u32 {
+    fs::metadata(path).unwrap().permissions().mode() & 0o7777
+}
+
+/// Writing over an existing regular file keeps its permission bits (a
+/// private 600 file stays 600, not 644) and its owner, for every writer,
+/// run as the tests' own user and, when that is root, as an unprivileged
+/// user too; root keeps the owner of a file it replaces.
+#[test]
+fn writes_keep_the_mode_they_replace() {
+    for user in User::all() {
+        let dir = binary::shared_scratch("output", &format!("keep-{user:?}"));
+        for wanted in [0o600, 0o640] {
+            for (args, file) in replacing_writers(&dir) {
+                fs::write(&file, b"old").unwrap();
+                fs::set_permissions(&file, fs::Permissions::from_mode(wanted)).unwrap();
+                // As root, a file of another user's: its owner must stay.
+                let owner = if binary::is_root() {
+                    binary::NOBODY
+                } else {
+                    fs::metadata(&file).unwrap().uid()
+                };
+                if binary::is_root() {
+                    User::Nobody.own(&file);
+                }
+                let out = user.ris().args(&args).output().unwrap();
+                let case = format!("{user:?} {wanted:o} {}", args.join(" "));
+                assert!(
+                    out.status.success(),
+                    "{case}: {}",
+                    String::from_utf8_lossy(&out.stderr)
+                );
+                assert_ne!(fs::read(&file).unwrap(), b"old", "{case}: not replaced");
+                assert_eq!(mode(&file), wanted, "{case}");
+                assert_eq!(fs::metadata(&file).unwrap().uid(), owner, "{case}");
+            }
+            assert!(
+                listing(&dir).iter().all(|n| !n.ends_with(".partial")),
+                "{:?}",
+                listing(&dir)
+            );
+        }
+    }
+}
+
+/// A regular file the writer may not write is refused before the run,
+/// status 1, one line naming it, left as it was (contents and mode) with
+/// no temporary file beside it: one with no write bit in its mode (444),
+/// for every user, root too; and one the operating system refuses (as an
+/// unprivileged user: root's 644 file, or one's own 044 file).
+#[test]
+fn unwritable_files_are_refused() {
+    for user in User::all() {
+        let dir = binary::shared_scratch("output", &format!("refuse-{user:?}"));
+        let mut cases = vec![(0o444, true, "a read-only file (mode 444)")];
+        match user {
+            User::Nobody => cases.push((0o644, false, "Permission denied")),
+            User::Own if !binary::is_root() => cases.push((0o044, true, "Permission denied")),
+            User::Own => {}
+        }
+        for (wanted, owned, reason) in cases {
+            for (args, file) in replacing_writers(&dir) {
+                fs::write(&file, b"old").unwrap();
+                if owned {
+                    user.own(&file);
+                }
+                fs::set_permissions(&file, fs::Permissions::from_mode(wanted)).unwrap();
+                let before = listing(&dir);
+                let out = user.ris().args(&args).output().unwrap();
+                let case = format!("{user:?} {wanted:o} {}", args.join(" "));
+                assert_write_error(&out, reason, &case);
+                assert!(
+                    String::from_utf8_lossy(&out.stderr).contains(file.to_str().unwrap()),
+                    "{case}"
+                );
+                assert_eq!(fs::read(&file).unwrap(), b"old", "{case}");
+                assert_eq!(mode(&file), wanted, "{case}");
+                assert_eq!(listing(&dir), before, "{case}");
+                fs::set_permissions(&file, fs::Permissions::from_mode(0o644)).unwrap();
+                fs::remove_file(&file).unwrap();
+            }
+        }
+    }
 }
 
 /// A write that fails part-way (here the file-size limit, with its signal
