@@ -226,6 +226,50 @@ mod tests {
     use ris_cli::lighting::{Light, LightPoint, Seen, Surface};
     use std::mem::size_of;
 
+    #[derive(clap::Parser)]
+    struct Line {
+        #[command(flatten)]
+        args: Args,
+    }
+
+    /// Every documented run: `ris render`'s default, the runs of
+    /// docs/regenerate.sh and those the pages quote.
+    const DOCUMENTED: [&str; 8] = [
+        "",
+        "--method all",
+        "--convergence",
+        "--method all --frames 8 --motion --reuse-m 8 --shadow-ray-ns 300 --out docs/render/lit.png --reference target/lit-reference.png",
+        "--method all --frames 8 --motion --reuse-m 8 --shadow-ray-ns 3000 --spp 16 --out target/lit-3000ns.png --reference target/lit-reference.png",
+        "--lights 16 --light-radius 0.25 --method all --frames 8 --motion --reuse-m 8 --shadow-ray-ns 300 --out docs/render/spheres.png --reference target/spheres-reference.png",
+        "--convergence --frames 8 --motion --reuse-m 8 --shadow-ray-ns 300 --out docs/render/lit.png --reference target/lit-reference.png",
+        "--convergence --frames 8 --motion --reuse-m 8",
+    ];
+
+    /// The command line `line` of `ris render`, and the flags it gives.
+    fn parse(line: &str) -> (Args, Vec<String>) {
+        let words = line.split_whitespace();
+        let args = <Line as clap::Parser>::try_parse_from(std::iter::once("render").chain(words))
+            .unwrap()
+            .args;
+        let given = (line.split_whitespace())
+            .filter_map(|w| w.strip_prefix("--"))
+            .map(|w| w.replace('-', "_"))
+            .collect();
+        (args, given)
+    }
+
+    /// Every documented run passes every check, with the reference
+    /// rendered anew (counted), so that no limit breaks a page's command.
+    #[test]
+    fn documented_runs_fit_their_limits() {
+        for line in DOCUMENTED {
+            let (args, given) = parse(line);
+            let scene = Scene::new(args.lights, args.seed).with_light_radius(args.light_radius);
+            applies(&args, &given).unwrap_or_else(|e| panic!("{line}: {e}"));
+            need(&args, &scene).unwrap_or_else(|e| panic!("{line}: {e}"));
+        }
+    }
+
     /// The byte counts of the memory estimate hold the types they count.
     #[test]
     fn byte_counts_cover_the_types() {
