@@ -287,7 +287,8 @@ const REFUSED_WITHIN: Duration = Duration::from_secs(10);
 /// value one past the flag's stated maximum, and values within each flag's
 /// maximum whose product is past the run's work, busy-time or memory
 /// limit), ends within [`REFUSED_WITHIN`] with status 2 and one line that
-/// names the flag, its value and "too large (at most …)".
+/// names the flag, its value and "too large (at most …)". The value one
+/// past each single flag's maximum is tried by `help_states_each_maximum`.
 #[test]
 fn huge_values_are_refused_at_once() {
     let cases: &[(&[&str], &[&str])] = &[
@@ -364,15 +365,8 @@ fn huge_values_are_refused_at_once() {
             &["render", "--m", "99999999999999999999"],
             &["--m", "99999999999999999999", "too large (at most 65536)"],
         ),
-        // One past each stated maximum.
-        (
-            &["figure", "--trials", "10000001"],
-            &["--trials", "too large (at most 10000000)"],
-        ),
-        (
-            &["book", "--n", "1000000001"],
-            &["--n", "too large (at most 1000000000)"],
-        ),
+        // One past each stated maximum: help_states_each_maximum tries
+        // each flag's; these are the lists and sizes.
         (
             &["book", "--sources", "uniform:16777217"],
             &["--sources", "too large (at most 16777216)"],
@@ -903,7 +897,8 @@ fn render_frames_cap_and_reuse_m_reach_the_render() {
 
 /// The maximum each count, size, time and cost flag states in its `--help`
 /// is the one its parser applies: the stated value is not refused as too
-/// large, one past it is, with the same maximum in the message.
+/// large, and one past it ends within [`REFUSED_WITHIN`] as a usage error
+/// naming the flag, the value and "too large (at most" the maximum ")".
 #[test]
 fn help_states_each_maximum() {
     let cases: &[(&str, &str, &str)] = &[
@@ -939,18 +934,13 @@ fn help_states_each_maximum() {
             .join(" ");
         assert!(paragraph.contains(max), "{command} {flag}: {paragraph}");
         let past = (max.parse::<u64>().unwrap() + 1).to_string();
-        let out = ris(&[command, flag, &past, "--help"]);
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(
-            out.status.code(),
-            Some(2),
-            "{command} {flag} {past}: {stderr}"
+        let args = [command, flag, &past];
+        let too_large = format!("too large (at most {max})");
+        assert_usage_error(
+            &ris_within(&args, REFUSED_WITHIN),
+            &args,
+            &[flag, &past, &too_large],
         );
-        assert!(
-            stderr.contains("too large (at most") || stderr.contains("from 1 to"),
-            "{stderr}"
-        );
-        assert!(stderr.contains(max), "{command} {flag} {past}: {stderr}");
         let at = ris(&[command, flag, max, "--help"]);
         assert_eq!(
             at.status.code(),

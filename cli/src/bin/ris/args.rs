@@ -120,6 +120,20 @@ pub fn seed(text: &str) -> Result<u64, String> {
         .map_err(|_| "must be an integer from 0 to 18446744073709551615".into())
 }
 
+/// The flags of subcommand `command` on the command line `line`, for the
+/// unit tests of the subcommands.
+///
+/// # Panics
+///
+/// When `line` is not a valid command line.
+#[cfg(test)]
+pub fn parse_line<A: clap::Args + clap::FromArgMatches>(command: &'static str, line: &str) -> A {
+    let matches = A::augment_args(clap::Command::new(command))
+        .try_get_matches_from(std::iter::once(command).chain(line.split_whitespace()))
+        .unwrap_or_else(|e| panic!("{command} {line}: {e}"));
+    A::from_arg_matches(&matches).unwrap()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -306,23 +306,11 @@ fn print_table(report: &Report, out: &mut impl Write) -> io::Result<()> {
 mod tests {
     use super::*;
 
-    #[derive(clap::Parser)]
-    struct Line {
-        #[command(flatten)]
-        args: Args,
-    }
-
     /// The default table and the documented runs (docs/combining.md) pass
     /// the need check; ten times the default N with the largest M does not.
     #[test]
     fn documented_runs_fit_their_limits() {
-        let parse = |line: &str| {
-            <Line as clap::Parser>::try_parse_from(
-                std::iter::once("book").chain(line.split_whitespace()),
-            )
-            .unwrap()
-            .args
-        };
+        let parse = |line| crate::args::parse_line::<Args>("book", line);
         for line in [
             "",
             "--stratified --sources uniform:4,linear:4 --mis balance",

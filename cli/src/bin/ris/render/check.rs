@@ -226,12 +226,6 @@ mod tests {
     use ris_cli::lighting::{Light, LightPoint, Seen, Surface};
     use std::mem::size_of;
 
-    #[derive(clap::Parser)]
-    struct Line {
-        #[command(flatten)]
-        args: Args,
-    }
-
     /// Every documented run: `ris render`'s default, the runs of
     /// docs/regenerate.sh and those the pages quote.
     const DOCUMENTED: [&str; 8] = [
@@ -247,10 +241,7 @@ mod tests {
 
     /// The command line `line` of `ris render`, and the flags it gives.
     fn parse(line: &str) -> (Args, Vec<String>) {
-        let words = line.split_whitespace();
-        let args = <Line as clap::Parser>::try_parse_from(std::iter::once("render").chain(words))
-            .unwrap()
-            .args;
+        let args = crate::args::parse_line::<Args>("render", line);
         let given = (line.split_whitespace())
             .filter_map(|w| w.strip_prefix("--"))
             .map(|w| w.replace('-', "_"))

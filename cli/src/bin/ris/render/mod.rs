@@ -87,7 +87,7 @@ pub struct Args {
     reuse_weights: WeightsName,
     /// The M-cap of reuse, in units of --m: a previous frame's reservoir,
     /// and every combination, stands for at most this many times M
-    /// candidates (1 to 4294967295).
+    /// candidates (at most 4294967295).
     #[arg(long, default_value = "20", value_parser = cap, allow_negative_numbers = true)]
     cap: u32,
     /// F, the frames rendered; the image and its error are the last
@@ -157,10 +157,8 @@ impl WeightsName {
 }
 
 fn cap(text: &str) -> Result<u32, String> {
-    match text.trim().parse::<u32>() {
-        Ok(c) if c >= 1 => Ok(c),
-        _ => Err("must be a whole number from 1 to 4294967295".into()),
-    }
+    // At most u32::MAX, so that the cast is exact.
+    super::args::at_most::<{ u32::MAX as u64 }>(text).map(|c| c as u32)
 }
 
 fn nanoseconds(text: &str) -> Result<f64, String> {
