@@ -9,6 +9,7 @@ use std::io::Read;
 use std::os::unix::fs::{MetadataExt, PermissionsExt};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
+use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 /// The binary run with `args`, to its end.
@@ -122,12 +123,14 @@ impl User {
         }
     }
 
-    /// A command that runs the binary as this user.
+    /// A command that runs the binary as this user: for `nobody`, a copy
+    /// in a folder of the temporary directory that every user may read,
+    /// since the build's own folder may lie where `nobody` cannot reach.
     pub fn ris(self) -> Command {
-        let binary = env!("CARGO_BIN_EXE_ris");
         match self {
-            User::Own => Command::new(binary),
+            User::Own => Command::new(env!("CARGO_BIN_EXE_ris")),
             User::Nobody => {
+                let binary = shared_binary();
                 let mut command = Command::new("setpriv");
                 command
                     .arg(format!("--reuid={NOBODY}"))
@@ -146,6 +149,25 @@ impl User {
             std::os::unix::fs::chown(path, Some(NOBODY), Some(NOBODY)).unwrap();
         }
     }
+}
+
+/// The copy of the binary that `nobody` runs, made once per test process
+/// (a hard link where it can be).
+fn shared_binary() -> &'static Path {
+    static COPY: OnceLock<PathBuf> = OnceLock::new();
+    COPY.get_or_init(|| {
+        let dir = std::env::temp_dir().join(format!("ris-shared-binary-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        fs::set_permissions(&dir, fs::Permissions::from_mode(0o755)).unwrap();
+        let copy = dir.join("ris");
+        let _ = fs::remove_file(&copy);
+        // A hard link costs nothing on the same file system; else a copy.
+        if fs::hard_link(env!("CARGO_BIN_EXE_ris"), &copy).is_err() {
+            fs::copy(env!("CARGO_BIN_EXE_ris"), &copy).unwrap();
+        }
+        fs::set_permissions(&copy, fs::Permissions::from_mode(0o755)).unwrap();
+        copy
+    })
 }
 
 /// A fresh folder that every user may write in (mode 777), for tests that
