@@ -22,7 +22,6 @@
 use std::fmt;
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, Write};
-use std::os::unix::fs::{MetadataExt, OpenOptionsExt, PermissionsExt};
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
@@ -226,39 +225,80 @@ fn create_new(path: &Path) -> io::Result<File> {
 }
 
 /// Whether the writer may replace the regular file `path` (of `meta`): not
-/// if its mode has no write bit (root would be let through by the
-/// operating system), nor if the operating system will not open it for
-/// writing. The open neither truncates nor changes the file.
+/// if it is marked read-only (no write bit in its mode: root would be let
+/// through by the operating system), nor if the operating system will not
+/// open it for writing. The open neither truncates nor changes the file.
 fn writable(path: &Path, meta: &fs::Metadata) -> io::Result<()> {
-    let mode = meta.permissions().mode() & 0o7777;
-    if mode & 0o222 == 0 {
+    if let Some(mark) = platform::read_only(meta) {
         return Err(io::Error::new(
             io::ErrorKind::PermissionDenied,
-            format!("a read-only file (mode {mode:o}): make it writable to replace it"),
+            format!("a read-only file ({mark}): make it writable to replace it"),
         ));
     }
     OpenOptions::new().write(true).open(path).map(drop)
 }
 
-/// Gives the new file `file` what the file it replaces had (`old`): its
-/// owner and group where the writer may set them (root; others keep their
-/// own), then its permission bits, set after the owner, since a change of
-/// owner clears the set-user-ID bit.
-fn keep_what_it_replaces(file: &File, old: &fs::Metadata) -> io::Result<()> {
-    let new = file.metadata()?;
-    if (new.uid(), new.gid()) != (old.uid(), old.gid()) {
-        // Only root may give a file away; anyone else's new file stays
-        // their own, as an editor's does.
-        let _ = std::os::unix::fs::fchown(file, Some(old.uid()), Some(old.gid()));
+/// What a write keeps of the file it replaces, by platform.
+#[cfg(unix)]
+mod platform {
+    use std::fs::{self, File, OpenOptions};
+    use std::io;
+    use std::os::unix::fs::{MetadataExt, OpenOptionsExt, PermissionsExt};
+
+    /// `mode 444` when the mode has no write bit at all.
+    pub fn read_only(meta: &fs::Metadata) -> Option<String> {
+        let mode = meta.permissions().mode() & 0o7777;
+        (mode & 0o222 == 0).then(|| format!("mode {mode:o}"))
     }
-    file.set_permissions(fs::Permissions::from_mode(
-        old.permissions().mode() & 0o7777,
-    ))
+
+    /// Makes the temporary file private (600) until it has the mode of the
+    /// file it replaces.
+    pub fn private(options: &mut OpenOptions) -> &mut OpenOptions {
+        options.mode(0o600)
+    }
+
+    /// Gives the new file `file` what the file it replaces had (`old`): its
+    /// owner and group where the writer may set them (root; others keep
+    /// their own), then its permission bits, set after the owner, since a
+    /// change of owner clears the set-user-ID bit.
+    pub fn keep(file: &File, old: &fs::Metadata) -> io::Result<()> {
+        let new = file.metadata()?;
+        if (new.uid(), new.gid()) != (old.uid(), old.gid()) {
+            // Only root may give a file away; anyone else's new file stays
+            // their own, as an editor's does.
+            let _ = std::os::unix::fs::fchown(file, Some(old.uid()), Some(old.gid()));
+        }
+        file.set_permissions(fs::Permissions::from_mode(
+            old.permissions().mode() & 0o7777,
+        ))
+    }
+}
+
+/// What a write keeps of the file it replaces, by platform.
+#[cfg(not(unix))]
+mod platform {
+    use std::fs::{self, File, OpenOptions};
+    use std::io;
+
+    /// `read-only` when the file is marked so.
+    pub fn read_only(meta: &fs::Metadata) -> Option<String> {
+        meta.permissions().readonly().then(|| "read-only".into())
+    }
+
+    /// The temporary file as it is made.
+    pub fn private(options: &mut OpenOptions) -> &mut OpenOptions {
+        options
+    }
+
+    /// Gives the new file the permissions of the one it replaces.
+    pub fn keep(file: &File, old: &fs::Metadata) -> io::Result<()> {
+        file.set_permissions(old.permissions())
+    }
 }
 
 /// Writes, flushes to the disk and renames; on any failure removes the
 /// temporary file. Over an existing regular file the new one keeps its
-/// mode ([`keep_what_it_replaces`]) and is private (600) until then.
+/// mode ([`platform::keep`]) and is private (600) until then.
 fn write_through_temporary(path: &Path, bytes: &[u8]) -> io::Result<()> {
     let temporary = temporary_for(path)?;
     let target = final_path(path);
@@ -270,18 +310,16 @@ fn write_through_temporary(path: &Path, bytes: &[u8]) -> io::Result<()> {
         writable(&target, meta)?;
     }
     let created = match &old {
-        Some(_) => OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .mode(0o600)
-            .open(&temporary),
+        Some(_) => {
+            platform::private(OpenOptions::new().write(true).create_new(true)).open(&temporary)
+        }
         None => create_new(&temporary),
     };
     let result = created
         .and_then(|mut file| {
             file.write_all(bytes)?;
             if let Some(meta) = &old {
-                keep_what_it_replaces(&file, meta)?;
+                platform::keep(&file, meta)?;
             }
             // A full disk may only say so when the data reaches it.
             file.sync_all()
