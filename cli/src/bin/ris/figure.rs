@@ -42,8 +42,9 @@ const UNIT: f64 = 1.0 / (1u64 << 53) as f64;
 /// Flags of `ris figure`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Where to write the SVG figure; `-` for standard output (the table
-    /// then goes to standard error).
+    /// Where to write the SVG figure (a name ending in `.svg`, or in no
+    /// extension); `-` for standard output (the table then goes to
+    /// standard error).
     #[arg(long, default_value = "figure.svg")]
     out: PathBuf,
     /// Candidate sets per M (at most 10000000: 3·10⁹ candidates in all).

@@ -110,15 +110,17 @@ pub struct Args {
     /// The seed of the lights' placement and of the estimates.
     #[arg(long, default_value = "1", value_parser = super::args::seed, allow_negative_numbers = true)]
     seed: u64,
-    /// Where to write the PNG, `-` for standard output (the table then
-    /// goes to standard error); for `all`, a file path: the equal-time
+    /// Where to write the PNG (a name ending in `.png`, or in no
+    /// extension), `-` for standard output (the table then goes to
+    /// standard error); for `all`, a file path: the equal-time
     /// images, their error images (`-<method>-error`) and the tone-mapped
     /// reference go beside it, suffixed with the method; for
     /// --convergence, the plot goes beside it (`-convergence.svg`).
     #[arg(long, default_value = "out.png")]
     out: PathBuf,
     /// A reference image made by an earlier `--method all` (16-bit PNG
-    /// with its scale); rendered and written there when it does not exist.
+    /// with its scale, named `.png`); rendered and written there when it
+    /// does not exist.
     #[arg(long)]
     reference: Option<PathBuf>,
     /// Print one JSON object instead of the table.
