@@ -368,7 +368,9 @@ fn writes_keep_the_mode_they_replace() {
 /// status 1, one line naming it, left as it was (contents and mode) with
 /// no temporary file beside it: one with no write bit in its mode (444),
 /// for every user, root too; and one the operating system refuses (as an
-/// unprivileged user: root's 644 file, or one's own 044 file).
+/// unprivileged user: root's 644 file, or one's own 466 file, which all
+/// but its owner may write). Run by a user who is not root, it tries the
+/// last as that user (shown by running this test binary as nobody).
 #[test]
 fn unwritable_files_are_refused() {
     for user in User::all() {
@@ -376,7 +378,7 @@ fn unwritable_files_are_refused() {
         let mut cases = vec![(0o444, true, "a read-only file (mode 444)")];
         match user {
             User::Nobody => cases.push((0o644, false, "Permission denied")),
-            User::Own if !binary::is_root() => cases.push((0o044, true, "Permission denied")),
+            User::Own if !binary::is_root() => cases.push((0o466, true, "Permission denied")),
             User::Own => {}
         }
         for (wanted, owned, reason) in cases {
