@@ -369,8 +369,7 @@ fn writes_keep_the_mode_they_replace() {
 /// no temporary file beside it: one with no write bit in its mode (444),
 /// for every user, root too; and one the operating system refuses (as an
 /// unprivileged user: root's 644 file, or one's own 466 file, which all
-/// but its owner may write). Run by a user who is not root, it tries the
-/// last as that user (shown by running this test binary as nobody).
+/// but its owner may write, tried when the tests do not run as root).
 #[test]
 fn unwritable_files_are_refused() {
     for user in User::all() {
