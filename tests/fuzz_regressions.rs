@@ -14,7 +14,8 @@ use std::path::Path;
 
 use arbitrary::{Arbitrary, Unstructured};
 use harness::Op::{self, Extend, ExtendWith, Merge, Push, PushWith, TryPush};
-use harness::{ExactSum, cdf_baselines, multi_reservoir, reservoir_ops};
+use harness::{ExactSum, cdf_baselines, multi_reservoir, reservoir_ops, reuse_combine};
+use ris::reuse::{Finished, ReuseWeights};
 
 /// Runs `run` on every input saved for `target`; returns how many ran.
 fn replay<I: for<'a> Arbitrary<'a>>(target: &str, run: impl Fn(I)) -> usize {
@@ -48,6 +49,19 @@ fn reservoir_ops_regressions() {
 #[test]
 fn multi_reservoir_regressions() {
     assert!(replay("multi_reservoir", harness::multi_reservoir::run) >= 1);
+}
+
+/// The inputs on which the fuzzer failed `Reuse::combine` broken on
+/// purpose, each found within 3 s from an empty corpus: the pairwise
+/// canonical's own share M_c/ΣM dropped (`pairwise-canonical-share`), the
+/// constant weighting's W divided by ΣM − M_c + 1 instead of ΣM
+/// (`constant-divisor`), the confidence total capped before the MIS
+/// weights (`capped-total`), and this domain's target read at input 0
+/// instead of the canonical (`canonical-at-zero`). They seed the fuzzer
+/// in `.ci/run`.
+#[test]
+fn reuse_combine_regressions() {
+    assert!(replay("reuse_combine", harness::reuse_combine::run) >= 4);
 }
 
 /// Runs `ops` through both reservoir harnesses.
@@ -311,6 +325,98 @@ fn reuse_combine_extremes() {
                     inputs: inputs.clone(),
                     targets: targets.clone(),
                 });
+            }
+        }
+    }
+}
+
+/// The harness's plain combination agrees with the formulas written out
+/// for two inputs: a neighbour n = (y₀, W = 0.5, M = 3) that cannot produce
+/// y₁, and the canonical c = (y₁, W = 0.25, M = 1), with p̂_c = (2, 4) and
+/// p̂_n = (1, 0) at (y₀, y₁). Pairwise: m_n(y₀) = ¾ · 3/(3 + 2) = 0.45,
+/// m_c(y₁) = ¼ + ¾ · 4/4 = 1, Σw = 0.45·2·0.5 + 1·4·0.25 = 1.45. Balance:
+/// m_n(y₀) = 3/(3 + 2) = 0.6, Σw = 1.6. Z: Σw = 3·2·0.5 + 1·4·0.25 = 4,
+/// Z(y₀) = 4, Z(y₁) = 1. Constant: Σw = 4 over ΣM = 4. W = Σw / (p̂_c(y) ·
+/// divisor) for each selection, and the constant weights sum to ¼ at y₁.
+#[test]
+fn plain_reuse_matches_the_formulas() {
+    let inputs = [
+        Finished::new(0u8, 0.5, 3).unwrap(),
+        Finished::new(1u8, 0.25, 1).unwrap(),
+    ];
+    let target = |j: usize, y: &u8| [[1.0, 0.0], [2.0, 4.0]][j][usize::from(*y)];
+    for (weights, w) in [
+        (ReuseWeights::Pairwise, [1.45 / 2.0, 1.45 / 4.0]),
+        (ReuseWeights::Balance, [1.6 / 2.0, 1.6 / 4.0]),
+        (ReuseWeights::Z, [4.0 / (2.0 * 4.0), 4.0 / 4.0]),
+        (
+            ReuseWeights::Constant,
+            [4.0 / (2.0 * 4.0), 4.0 / (4.0 * 4.0)],
+        ),
+    ] {
+        let plain = reuse_combine::Plain {
+            weights,
+            inputs: &inputs,
+            canonical: 1,
+            target: &target,
+        };
+        plain.check_partition();
+        for (s, expected) in w.into_iter().enumerate() {
+            let got = plain.log_w(s).unwrap().exp();
+            assert!(
+                (got - expected).abs() <= 1e-14,
+                "{weights:?}, W({s}) = {got}, not {expected}"
+            );
+        }
+    }
+    let constant = reuse_combine::Plain {
+        weights: ReuseWeights::Constant,
+        inputs: &inputs,
+        canonical: 1,
+        target: &target,
+    };
+    assert!((constant.log_mis(1, &1).exp() - 0.25).abs() <= 1e-15);
+    let pairwise = reuse_combine::Plain {
+        weights: ReuseWeights::Pairwise,
+        ..constant
+    };
+    assert!((pairwise.log_mis(0, &0).exp() - 0.45).abs() <= 1e-15);
+    assert!((pairwise.log_mis(1, &0).exp() - 0.55).abs() <= 1e-15);
+}
+
+/// `Reuse::combine` against the plain combination where the bugs of a
+/// capped total and a fixed canonical hide: the canonical first, in the
+/// middle and last; a binding cap (ΣM = 1 001 008 against a cap of 50) and
+/// none; confidences from 1 to 10⁶; targets that differ per domain, one
+/// domain blind at some samples; under each weighting and 16 seeds (the
+/// selection is random). Fails when ΣM is capped before the weights, or
+/// the target of input 0 is read for this domain's.
+#[test]
+fn reuse_combine_matches_the_plain_combination() {
+    let inputs = vec![
+        (0.5f64.to_bits(), 1, 0),
+        (2.0f64.to_bits(), 1000, 1),
+        (0.125f64.to_bits(), 1_000_000, 2),
+        (1e-3f64.to_bits(), 7, 3),
+    ];
+    // targets[(7·domain + y) % 11]: every domain sees other values.
+    let targets: Vec<u64> = [3.0, 0.5, 0.0, 8.0, 1.0, 2.5, 0.25, 6.0, 0.0, 1.5, 4.0]
+        .iter()
+        .map(|t: &f64| t.to_bits())
+        .collect();
+    for weights in 0..4 {
+        for canonical in [0, 2, 3] {
+            for cap in [50, u32::MAX] {
+                for seed in 0..16 {
+                    reuse_combine::run(reuse_combine::Input {
+                        seed,
+                        weights,
+                        canonical,
+                        cap,
+                        inputs: inputs.clone(),
+                        targets: targets.clone(),
+                    });
+                }
             }
         }
     }

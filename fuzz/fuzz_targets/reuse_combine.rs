@@ -1,4 +1,5 @@
-//! Fuzz target `reuse_combine`: see `harness.rs` for the invariants it checks.
+//! Fuzz target `reuse_combine`: see `reuse_combine.rs` for the invariants
+//! it checks.
 
 #![no_main]
 
