@@ -4,7 +4,7 @@
 //! evaluations are exactly those documented.
 
 use ris::reuse::ReuseWeights;
-use ris_cli::lighting::{Frames, Image, Method, Reuse, Scene, luminance};
+use ris_cli::lighting::{Frames, Image, Kept, Method, Reuse, Scene, luminance};
 
 const SIZE: usize = 8;
 
@@ -227,6 +227,62 @@ fn temporal_reuse_lowers_the_error() {
     };
     let (st, sp) = (mse(spatiotemporal(weights)), mse(spatial(weights)));
     assert!(st < 0.5 * sp, "{st} vs {sp}");
+}
+
+/// The temporal step's bookkeeping, read from what each pixel keeps over
+/// 6 frames of moving spherical lights (M = 8, cap = 20, so cap · M = 160;
+/// 3 neighbours, one chain): after pass 1 every surface pixel holds
+/// exactly min(previous + M, cap · M), its stored confidence from the
+/// frame before plus the fresh M, or M where it kept nothing (frame 0, or
+/// a surface just uncovered by a light); after pass 2 it holds at least
+/// that and at most cap · M. The cap binds: from frame 2 on most pixels
+/// sit at cap · M after pass 1. Spatial reuse alone keeps M after pass 1
+/// in every frame. Fails when the cap is taken in units of candidates
+/// (min(previous + M, cap)) or removed (the confidences then pass cap · M).
+#[test]
+fn the_temporal_step_caps_the_kept_confidence() {
+    let scene = Scene::new(16, 3).with_light_radius(0.25);
+    let frames = Frames {
+        count: 6,
+        motion: true,
+    };
+    let m = 8u32;
+    for temporal in [true, false] {
+        let Method::Reuse(params) = reuse(m as usize, ReuseWeights::Pairwise, temporal) else {
+            unreachable!()
+        };
+        let cap = params.cap * m;
+        let kept: Vec<Kept> = scene.reuse_confidences(params, (16, 16), frames, 4);
+        assert_eq!(kept.len(), frames.count);
+        for (f, frame) in kept.iter().enumerate() {
+            let mut at_cap = 0;
+            for (p, (&after_temporal, &stored)) in
+                frame.temporal.iter().zip(&frame.stored).enumerate()
+            {
+                assert_eq!(after_temporal.is_some(), stored.is_some(), "pixel {p}");
+                let (Some(t), Some(s)) = (after_temporal, stored) else {
+                    continue;
+                };
+                let previous = match f {
+                    0 => None,
+                    _ if !temporal => None,
+                    _ => kept[f - 1].stored[p],
+                };
+                let expected = previous.map_or(m, |before| (before + m).min(cap));
+                assert_eq!(t, expected, "temporal {temporal}, frame {f}, pixel {p}");
+                assert!(t <= s && s <= cap, "frame {f}, pixel {p}: {t} then {s}");
+                at_cap += usize::from(t == cap);
+            }
+            let pixels = frame.temporal.iter().flatten().count();
+            assert!(pixels > 128, "frame {f}: {pixels} surface pixels");
+            if temporal && f >= 2 {
+                assert!(
+                    2 * at_cap > pixels,
+                    "frame {f}: {at_cap} of {pixels} at the cap"
+                );
+            }
+        }
+    }
 }
 
 /// Renders of several frames are bit-identical for a seed on one and two

@@ -26,7 +26,7 @@ pub use image::Image;
 pub use light::{Light, LightPoint};
 pub use point::ShadingPoint;
 pub use render::Method;
-pub use reuse::{Frames, Reuse};
+pub use reuse::{Frames, Kept, Reuse};
 pub use scene::{Scene, Sphere};
 
 /// How a render reports its progress: `progress(rows, total)` each time

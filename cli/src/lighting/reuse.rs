@@ -75,6 +75,18 @@ pub struct Reuse {
     pub temporal: bool,
 }
 
+/// The confidences of one frame's reservoirs per pixel, in row-major
+/// order; `None` where the pixel shows no surface.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Kept {
+    /// After pass 1: the fresh reservoir of M candidates, combined with the
+    /// pixel's previous one (capped at `cap · M`) under temporal reuse.
+    pub temporal: Vec<Option<u32>>,
+    /// After pass 2, the spatial combination: what the pixel keeps for the
+    /// next frame.
+    pub stored: Vec<Option<u32>>,
+}
+
 /// A pixel's finished reservoir; `None` where the pixel shows no surface.
 type Stored = Option<Finished<LightPoint>>;
 
@@ -97,11 +109,56 @@ impl Scene {
     pub(super) fn render_reuse(
         &self,
         params: Reuse,
+        size: (usize, usize),
+        spp: usize,
+        frames: Frames,
+        seed: u64,
+        progress: Progress<'_>,
+    ) -> Image {
+        self.reuse_chains(params, size, spp, frames, seed, progress, &mut |_, _| {})
+    }
+
+    /// The confidences that a reuse render of one chain per pixel
+    /// (`spp` = 1) keeps, frame by frame: what the temporal step and the
+    /// M-cap leave, for tests of both.
+    pub fn reuse_confidences(
+        &self,
+        params: Reuse,
+        size: (usize, usize),
+        frames: Frames,
+        seed: u64,
+    ) -> Vec<Kept> {
+        let mut kept = Vec::new();
+        let confidences = |r: &[Stored]| r.iter().map(|f| f.map(|f| f.confidence())).collect();
+        self.reuse_chains(
+            params,
+            size,
+            1,
+            frames,
+            seed,
+            &|_, _| {},
+            &mut |temporal, stored| {
+                kept.push(Kept {
+                    temporal: confidences(temporal),
+                    stored: confidences(stored),
+                })
+            },
+        );
+        kept
+    }
+
+    /// [`Scene::render_reuse`], telling `observe(temporal, stored)` each
+    /// frame's reservoirs of each chain after pass 1 and after pass 2.
+    #[allow(clippy::too_many_arguments)]
+    fn reuse_chains(
+        &self,
+        params: Reuse,
         (width, height): (usize, usize),
         spp: usize,
         frames: Frames,
         seed: u64,
         progress: Progress<'_>,
+        observe: &mut dyn FnMut(&[Stored], &[Stored]),
     ) -> Image {
         let frames = Frames {
             count: frames.count.max(1),
@@ -158,6 +215,7 @@ impl Scene {
                     total_rows,
                 );
                 evaluations += temporal.1 + e;
+                observe(&temporal.0, &stored);
                 history = stored;
                 if frame + 1 == frames.count {
                     rays += r;
