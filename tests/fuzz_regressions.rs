@@ -314,16 +314,27 @@ fn reuse_combine_extremes() {
         (f64::NAN.to_bits(), 2, 1),
         (0.75f64.to_bits(), 4, 4),
     ];
+    combine_each(&inputs, &targets, &[0, 1, 3, 9], &[(1, u32::MAX), (2, 5)]);
+}
+
+/// The `reuse_combine` harness on `inputs` and `targets` under each
+/// weighting, for each canonical index and each (seed, cap).
+fn combine_each(
+    inputs: &[(u64, u32, u8)],
+    targets: &[u64],
+    canonicals: &[u8],
+    runs: &[(u64, u32)],
+) {
     for weights in 0..4 {
-        for canonical in [0, 1, 3, 9] {
-            for (seed, cap) in [(1, u32::MAX), (2, 5)] {
-                harness::reuse_combine::run(harness::reuse_combine::Input {
+        for &canonical in canonicals {
+            for &(seed, cap) in runs {
+                reuse_combine::run(reuse_combine::Input {
                     seed,
                     weights,
                     canonical,
                     cap,
-                    inputs: inputs.clone(),
-                    targets: targets.clone(),
+                    inputs: inputs.to_vec(),
+                    targets: targets.to_vec(),
                 });
             }
         }
@@ -404,20 +415,8 @@ fn reuse_combine_matches_the_plain_combination() {
         .iter()
         .map(|t: &f64| t.to_bits())
         .collect();
-    for weights in 0..4 {
-        for canonical in [0, 2, 3] {
-            for cap in [50, u32::MAX] {
-                for seed in 0..16 {
-                    reuse_combine::run(reuse_combine::Input {
-                        seed,
-                        weights,
-                        canonical,
-                        cap,
-                        inputs: inputs.clone(),
-                        targets: targets.clone(),
-                    });
-                }
-            }
-        }
-    }
+    let runs: Vec<(u64, u32)> = (0..16)
+        .flat_map(|seed| [(seed, 50), (seed, u32::MAX)])
+        .collect();
+    combine_each(&inputs, &targets, &[0, 2, 3], &runs);
 }

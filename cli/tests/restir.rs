@@ -3,6 +3,7 @@
 //! without moving lights; the constant weighting is darker; the target
 //! evaluations are exactly those documented.
 
+use ris::batch::Moments;
 use ris::reuse::ReuseWeights;
 use ris_cli::lighting::{Frames, Image, Kept, Method, Reuse, Scene, luminance};
 
@@ -39,6 +40,10 @@ fn render(scene: &Scene, method: Method, spp: usize, frames: Frames, seed: u64) 
     scene.render_frames(method, (SIZE, SIZE), spp, frames, seed, &|_, _| {})
 }
 
+/// The smaller of the constant weighting's measured biases in
+/// `constant_weights_darken_spherical_lights`: 1 − 0.853 (spatial).
+const CONSTANT_BIAS: f64 = 0.147;
+
 /// Each unbiased weighting (z, balance, pairwise), spatial and
 /// spatiotemporal over 3 frames with and without moving lights, on 16
 /// spherical lights of radius 0.25 (where a neighbour's target, or that
@@ -57,6 +62,14 @@ fn render(scene: &Scene, method: Method, spp: usize, frames: Frames, seed: u64) 
 /// of M = 8 over 1000 renders at seeds from 5000, a pixel fell 4.6σ and 5σ
 /// low from tails not yet sampled; these settings also passed at seeds
 /// from 5000 and 9000.
+///
+/// Power: a pixel biased by δ fails with probability 0.9 when
+/// |δ| ≥ (4.5 + 1.28)·σ = 5.78σ. Measured at these seeds, σ/truth is 0.6%
+/// to 1.4% at the median pixel (balance and pairwise 0.6% to 0.8%, z 1.2%
+/// to 1.4%), 1.5% to 5.2% at the 90th percentile (z's heavy tails the
+/// largest), so the median pixel's detectable bias is 3.4% to 8.3%, below
+/// the constant weighting's 14.7% (`CONSTANT_BIAS`); the test asserts so
+/// for every configuration, from its own σ.
 #[test]
 fn unbiased_weightings_converge_per_pixel() {
     let scene = Scene::new(16, 3).with_light_radius(0.25);
@@ -91,6 +104,22 @@ fn unbiased_weightings_converge_per_pixel() {
                         squares[p] += l * l;
                     }
                 }
+                // The power: the relative standard error of the median
+                // pixel's mean, times z + z₀.₉ = 4.5 + 1.28.
+                let mut relative: Vec<f64> = (0..SIZE * SIZE)
+                    .map(|p| {
+                        let n = renders as f64;
+                        let mean = sum[p] / n;
+                        let variance = (squares[p] - n * mean * mean) / (n - 1.0);
+                        (variance / n).sqrt() / luminance(exact.pixels[p])
+                    })
+                    .collect();
+                relative.sort_by(f64::total_cmp);
+                let detected = 5.78 * relative[relative.len() / 2];
+                assert!(
+                    detected < CONSTANT_BIAS,
+                    "{name}, {weights:?}, motion {motion}: detects a bias of {detected:.3} only"
+                );
                 for p in 0..SIZE * SIZE {
                     let n = renders as f64;
                     let mean = sum[p] / n;
@@ -116,7 +145,12 @@ fn unbiased_weightings_converge_per_pixel() {
 /// 1 (false-alarm rate 3.4e-6 each, one-sided); measured 0.853 ± 0.012
 /// (spatial) and 0.698 ± 0.023 (spatiotemporal), 12σ and 13σ below 1,
 /// while the pairwise weighting's ratio, measured 1.004 ± 0.005 and
-/// 0.999 ± 0.007, is checked within 4.5σ of 1.
+/// 0.999 ± 0.007, is checked within 4.5σ of 1 (false-alarm rate 6.8e-6
+/// each, two-sided). Power: the pairwise check fails with probability 0.9
+/// for a bias of (4.5 + 1.28)σ, 2.9% (spatial) and 4.0%
+/// (spatiotemporal), well below the constant weighting's 14.7% and 30.2%;
+/// the constant check misses its bias only if the mean comes out 7.5σ
+/// and 8.5σ above its measured value.
 #[test]
 fn constant_weights_darken_spherical_lights() {
     let scene = Scene::new(16, 3).with_light_radius(0.25);
@@ -207,9 +241,20 @@ fn target_evaluations_are_counted_exactly() {
 /// Temporal reuse pays: after 8 frames of moving lights, spatiotemporal
 /// reuse with M = 8 has less than half the MSE of spatial reuse alone at
 /// the same chains per pixel (both one shadow ray per pixel and chain).
-/// Measured on this seed 0.33×; an MSE over 1024 pixels has a
-/// relative standard error of a few percent, so the bound is many
-/// standard errors away. The seed is fixed.
+///
+/// The MSE ratio of one seed varies widely (0.15× to 0.53× over seeds
+/// 0…11), so the statistic is d_s = ln(MSE_st / MSE_sp) over 32 seeds
+/// (0…31): asserted is d̄ + 4.5·s/√32 < ln ½, the upper 4.5σ bound on the
+/// mean log ratio below a halving (one-sided; 3.4e-6 for a normal mean).
+/// Offline over seeds 0…199, d = −1.369 with a standard deviation of 0.343
+/// (a geometric mean of 0.254×), so the bound lies near −1.10 and fails
+/// only if d̄ comes out 6.6 standard errors above its mean: a false-alarm
+/// rate of 2e-11. An M-cap in the wrong units (cap instead of cap · M,
+/// here 20 where 160 is due) measured d = −0.812 ± 0.448: its bound,
+/// −0.46, fails, and it would pass only with d̄ 3.0 standard errors below
+/// its mean, so the test catches it with power 0.9986. An uncapped
+/// history measured d = −1.240 ± 0.349, which this test cannot tell from
+/// the right cap; `the_temporal_step_caps_the_kept_confidence` does.
 #[test]
 fn temporal_reuse_lowers_the_error() {
     let scene = Scene::new(200, 4);
@@ -220,13 +265,24 @@ fn temporal_reuse_lowers_the_error() {
     let size = (32, 32);
     let exact = scene.at_frame(7).reference(size.0, size.1);
     let weights = ReuseWeights::Pairwise;
-    let mse = |method| {
-        scene
-            .render_frames(method, size, 2, frames, 3, &|_, _| {})
-            .mse(&exact)
-    };
-    let (st, sp) = (mse(spatiotemporal(weights)), mse(spatial(weights)));
-    assert!(st < 0.5 * sp, "{st} vs {sp}");
+    let seeds = 32;
+    let mut logs = Moments::new();
+    for seed in 0..seeds {
+        let mse = |method| {
+            scene
+                .render_frames(method, size, 2, frames, seed, &|_, _| {})
+                .mse(&exact)
+        };
+        logs.add((mse(spatiotemporal(weights)) / mse(spatial(weights))).ln());
+    }
+    let mean = logs.mean();
+    let error = (logs.sample_variance().unwrap() / seeds as f64).sqrt();
+    let bound = mean + 4.5 * error;
+    assert!(
+        bound < 0.5f64.ln(),
+        "ln(MSE ratio) = {mean:.3} ± {error:.3}: bound {bound:.3} (ratio {:.3}×) not below ln ½",
+        bound.exp()
+    );
 }
 
 /// The temporal step's bookkeeping, read from what each pixel keeps over
