@@ -76,29 +76,41 @@ const SCENES: [&[&str]; 2] = [
 /// against spp, not the noisy seconds. The test averages each method's
 /// slope over seeds 1…4 and asks it to be within TOLERANCE of −1.
 ///
-/// TOLERANCE comes from an offline run of exactly these settings over
-/// seeds 1…50, one slope per seed and method (mean ± standard deviation):
-/// point lights: is −0.965 ± 0.064, ris −1.001 ± 0.032, ris-k
-/// −1.002 ± 0.041, reuse −0.990 ± 0.044; spheres: is −0.968 ± 0.079, ris
-/// −0.992 ± 0.060, ris-k −1.012 ± 0.059, reuse −0.938 ± 0.139, mis
-/// −1.004 ± 0.044. The means sit a little above −1 for the heavy-tailed
-/// light sampling and reuse, as expected: ln of a noisy MSE is biased low
-/// at small budgets, where rare bright samples dominate the mean. The mean
-/// of 4 seeds has half the standard deviation, so the worst case, reuse
-/// with spheres, is 0.062 + 4 × 0.139 / 2 = 0.34 from −1 at four standard
-/// deviations beyond its offset: TOLERANCE = 0.35, which is 6 or more
-/// standard deviations for every other method. Seeds 1…4 measured mean
-/// slopes from −1.07 (ris-k, spheres) to −0.86 (reuse, spheres). An image
-/// that ignores spp has slope 0 and fails by far; the biased reuse
-/// (1/ΣM, now `--reuse-weights constant`, left out here) measured −0.58
-/// with spheres, outside the bound too. The binary's own `slopes` must agree with this fit. The
-/// offline run used reuse with 1/Z weights; the rows now use the default
-/// pairwise weights, and spatiotemporal reuse, which over this one frame
-/// is spatial reuse with other random numbers, under the same tolerance
-/// (it passed at seeds 1…4).
+/// The reuse rows render 2 frames (`--frames 2`), so that
+/// `spatiotemporal` combines each pixel's reservoir from the first frame
+/// and differs from spatial reuse at every budget (over one frame it is
+/// spatial reuse, row for row); the other methods render the last frame
+/// alone.
+///
+/// TOLERANCE comes from offline runs of exactly these settings, one slope
+/// per seed and method (mean ± standard deviation). Over seeds 1…50 (the
+/// methods that do not reuse): point lights: is −0.965 ± 0.064, ris
+/// −1.001 ± 0.032, ris-k −1.002 ± 0.041; spheres: is −0.968 ± 0.079, ris
+/// −0.992 ± 0.060, ris-k −1.012 ± 0.059, mis −1.004 ± 0.044. Over seeds
+/// 1…30 (the reuse rows, pairwise weights, 2 frames, replayed through the
+/// library, which matches the binary's slopes at seed 1 to the last
+/// digit): point lights: reuse −1.004 ± 0.095, spatiotemporal
+/// −1.003 ± 0.104; spheres: reuse −1.028 ± 0.049, spatiotemporal
+/// −1.008 ± 0.052. The means sit a little above −1 for the heavy-tailed
+/// light sampling, as expected: ln of a noisy MSE is biased low at small
+/// budgets, where rare bright samples dominate the mean. The mean of 4
+/// seeds has half the standard deviation, so the worst case, point-light
+/// spatiotemporal reuse, is 0.003 + 4 × 0.104 / 2 = 0.211 from −1 at four
+/// standard deviations beyond its offset: TOLERANCE = 0.22, which is 4.17
+/// standard deviations on the tighter side for that row and 4.5 or more
+/// for every other (is with spheres: (0.22 − 0.032) / 0.0395 = 4.8).
+/// False alarm (normal, one-sided): 1.5e-5 for that row, under 1e-4 for
+/// all 11 rows. Power: a bias flattens the slope (MSE → σ²/spp + bias²);
+/// a mean slope off −1 by TOLERANCE + 1.28 × 0.052 = 0.29 fails with
+/// probability 0.9 at the largest standard error of a 4-seed mean (point
+/// light spatiotemporal's 0.104 / 2). The biased constant weighting (1/ΣM,
+/// `--reuse-weights constant`, left out here) measured −0.58 with
+/// spheres, 0.42 off, beyond that. An image that ignores spp has slope 0
+/// and fails by far. The binary's own `slopes`
+/// must agree with this fit.
 #[test]
 fn unbiased_methods_converge_as_one_over_budget() {
-    const TOLERANCE: f64 = 0.35;
+    const TOLERANCE: f64 = 0.22;
     const SEEDS: u64 = 4;
     let dir = scratch("slopes");
     for scene in SCENES {
@@ -107,10 +119,21 @@ fn unbiased_methods_converge_as_one_over_budget() {
             let seed = seed.to_string();
             let args = [
                 &["--size", "32x32", "--spp", "256", "--seed", &seed][..],
+                &["--frames", "2"],
                 scene,
             ]
             .concat();
             let report = convergence(&dir, &args);
+            // The second frame combines each pixel's first-frame reservoir
+            // too: no budget may render what spatial reuse renders.
+            let (spatial, temporal) = (series(&report, "reuse"), series(&report, "spatiotemporal"));
+            assert_eq!(spatial.len(), temporal.len());
+            for (s, t) in spatial.iter().zip(&temporal) {
+                assert!(
+                    s.1 != t.1,
+                    "{scene:?} seed {seed}: spatiotemporal {t:?} is reuse's {s:?}"
+                );
+            }
             let fits = report["slopes"].as_array().unwrap();
             assert!(fits.len() >= 4, "{scene:?}");
             for (i, fit) in fits.iter().enumerate() {
