@@ -115,7 +115,7 @@ impl Scene {
         seed: u64,
         progress: Progress<'_>,
     ) -> Image {
-        self.reuse_chains(params, size, spp, frames, seed, progress, &mut |_, _| {})
+        self.reuse_chains(params, size, (spp, frames, seed), progress, &mut |_, _| {})
     }
 
     /// The confidences that a reuse render of one chain per pixel
@@ -133,9 +133,7 @@ impl Scene {
         self.reuse_chains(
             params,
             size,
-            1,
-            frames,
-            seed,
+            (1, frames, seed),
             &|_, _| {},
             &mut |temporal, stored| {
                 kept.push(Kept {
@@ -149,14 +147,11 @@ impl Scene {
 
     /// [`Scene::render_reuse`], telling `observe(temporal, stored)` each
     /// frame's reservoirs of each chain after pass 1 and after pass 2.
-    #[allow(clippy::too_many_arguments)]
     fn reuse_chains(
         &self,
         params: Reuse,
         (width, height): (usize, usize),
-        spp: usize,
-        frames: Frames,
-        seed: u64,
+        (spp, frames, seed): (usize, Frames, u64),
         progress: Progress<'_>,
         observe: &mut dyn FnMut(&[Stored], &[Stored]),
     ) -> Image {
