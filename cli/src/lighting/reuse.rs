@@ -121,6 +121,30 @@ impl Scene {
     /// The confidences that a reuse render of one chain per pixel
     /// (`spp` = 1) keeps, frame by frame: what the temporal step and the
     /// M-cap leave, for tests of both.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use ris::reuse::ReuseWeights;
+    /// use ris_cli::lighting::{Frames, Reuse, Scene};
+    ///
+    /// let reuse = Reuse {
+    ///     candidates: 8,
+    ///     neighbours: 3,
+    ///     radius: 4.0,
+    ///     cap: 20,
+    ///     weights: ReuseWeights::Pairwise,
+    ///     temporal: true,
+    /// };
+    /// let frames = Frames { count: 2, motion: false };
+    /// let kept = Scene::new(16, 1).reuse_confidences(reuse, (8, 8), frames, 2);
+    /// // Frame 1 adds the fresh M = 8 to what frame 0 kept, up to cap · M.
+    /// for (t, before) in kept[1].temporal.iter().zip(&kept[0].stored) {
+    ///     if let (Some(t), Some(before)) = (t, before) {
+    ///         assert_eq!(*t, (before + 8).min(160));
+    ///     }
+    /// }
+    /// ```
     pub fn reuse_confidences(
         &self,
         params: Reuse,
