@@ -75,6 +75,18 @@ pub struct Reuse {
     pub temporal: bool,
 }
 
+/// The confidences of one frame's reservoirs per pixel, in row-major
+/// order; `None` where the pixel shows no surface.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Kept {
+    /// After pass 1: the fresh reservoir of M candidates, combined with the
+    /// pixel's previous one (capped at `cap · M`) under temporal reuse.
+    pub temporal: Vec<Option<u32>>,
+    /// After pass 2, the spatial combination: what the pixel keeps for the
+    /// next frame.
+    pub stored: Vec<Option<u32>>,
+}
+
 /// A pixel's finished reservoir; `None` where the pixel shows no surface.
 type Stored = Option<Finished<LightPoint>>;
 
@@ -97,11 +109,75 @@ impl Scene {
     pub(super) fn render_reuse(
         &self,
         params: Reuse,
-        (width, height): (usize, usize),
+        size: (usize, usize),
         spp: usize,
         frames: Frames,
         seed: u64,
         progress: Progress<'_>,
+    ) -> Image {
+        self.reuse_chains(params, size, (spp, frames, seed), progress, &mut |_, _| {})
+    }
+
+    /// The confidences that a reuse render of one chain per pixel
+    /// (`spp` = 1) keeps, frame by frame: what the temporal step and the
+    /// M-cap leave, for tests of both.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use ris::reuse::ReuseWeights;
+    /// use ris_cli::lighting::{Frames, Reuse, Scene};
+    ///
+    /// let reuse = Reuse {
+    ///     candidates: 8,
+    ///     neighbours: 3,
+    ///     radius: 4.0,
+    ///     cap: 20,
+    ///     weights: ReuseWeights::Pairwise,
+    ///     temporal: true,
+    /// };
+    /// let frames = Frames { count: 2, motion: false };
+    /// let kept = Scene::new(16, 1).reuse_confidences(reuse, (8, 8), frames, 2);
+    /// // Frame 1 adds the fresh M = 8 to what frame 0 kept, up to cap · M.
+    /// for (t, before) in kept[1].temporal.iter().zip(&kept[0].stored) {
+    ///     if let (Some(t), Some(before)) = (t, before) {
+    ///         assert_eq!(*t, (before + 8).min(160));
+    ///     }
+    /// }
+    /// ```
+    pub fn reuse_confidences(
+        &self,
+        params: Reuse,
+        size: (usize, usize),
+        frames: Frames,
+        seed: u64,
+    ) -> Vec<Kept> {
+        let mut kept = Vec::new();
+        let confidences = |r: &[Stored]| r.iter().map(|f| f.map(|f| f.confidence())).collect();
+        self.reuse_chains(
+            params,
+            size,
+            (1, frames, seed),
+            &|_, _| {},
+            &mut |temporal, stored| {
+                kept.push(Kept {
+                    temporal: confidences(temporal),
+                    stored: confidences(stored),
+                })
+            },
+        );
+        kept
+    }
+
+    /// [`Scene::render_reuse`], telling `observe(temporal, stored)` each
+    /// frame's reservoirs of each chain after pass 1 and after pass 2.
+    fn reuse_chains(
+        &self,
+        params: Reuse,
+        (width, height): (usize, usize),
+        (spp, frames, seed): (usize, Frames, u64),
+        progress: Progress<'_>,
+        observe: &mut dyn FnMut(&[Stored], &[Stored]),
     ) -> Image {
         let frames = Frames {
             count: frames.count.max(1),
@@ -158,6 +234,7 @@ impl Scene {
                     total_rows,
                 );
                 evaluations += temporal.1 + e;
+                observe(&temporal.0, &stored);
                 history = stored;
                 if frame + 1 == frames.count {
                     rays += r;
