@@ -17,6 +17,8 @@
 //! - [`reuse`]: finished reservoirs (sample, W, confidence) and their
 //!   combination across pixels and frames by generalised RIS with the MIS
 //!   weights of ReSTIR (Bitterli et al. 2020; Lin et al. 2022);
+//! - [`stream`]: random streams the caller controls: [`stream::keyed`]
+//!   gives the stream of any key (a pixel, a frame) in O(1);
 //! - [`cdf`]: the classic resamplers it is measured against;
 //! - [`Ris`] and [`ImportanceSampling`]: estimators over a [`Problem`];
 //! - [`StratifiedRis`] and [`MisRis`]: RIS with stratified candidates
@@ -32,10 +34,11 @@
 //!
 //! For a given seed and input, the samplers return the same values from
 //! release to release: `tests/value_stability.rs` pins the exact outputs of
-//! [`Reservoir`], [`MultiReservoir`], [`cdf::Cdf`], [`cdf::AliasTable`], [`reuse::Reuse`] and
-//! [`Ris`] estimates, and a change to any of them is a breaking change,
-//! made only with a new major version (a new minor one before 1.0) and
-//! said in the release notes, as rand does for its distributions.
+//! [`Reservoir`], [`MultiReservoir`], [`cdf::Cdf`], [`cdf::AliasTable`],
+//! [`reuse::Reuse`], [`stream::keyed`] and [`Ris`] estimates, and a change
+//! to any of them is a breaking change, made only with a new major version
+//! (a new minor one before 1.0) and said in the changelog
+//! (`CHANGELOG.md`), as rand does for its distributions.
 //!
 //! The crate is the sampling core only: its dependencies are `rand`,
 //! `rand_xoshiro` and, behind the default `parallel` feature, `rayon`. The
@@ -84,7 +87,7 @@ mod ris;
 mod runner;
 mod slice;
 pub mod stratified;
-mod stream;
+pub mod stream;
 mod sum;
 mod summary;
 pub mod tune;

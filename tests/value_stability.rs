@@ -229,3 +229,21 @@ const REUSE: [(usize, u64); 32] = [
     (6, 4602692325626111755),
     (1, 4602692325626111755),
 ];
+
+/// The first outputs of `keyed(0, 0)`, `keyed(7, 1)` and `keyed(7, 2⁴⁰)`.
+const PINNED_KEYED: [u64; 3] = [
+    5_987_356_902_031_041_503,
+    11_416_515_446_923_121_803,
+    12_567_809_470_381_122_604,
+];
+
+/// `stream::keyed`: the first outputs of three keyed streams. A change to
+/// the map from (seed, key) to the state changes every keyed program.
+#[test]
+fn keyed_stream_values() {
+    let firsts: Vec<u64> = [(0u64, 0u64), (7, 1), (7, 1 << 40)]
+        .into_iter()
+        .map(|(seed, key)| ris::stream::keyed(seed, key).next_u64())
+        .collect();
+    assert_eq!(firsts, PINNED_KEYED);
+}
