@@ -45,8 +45,9 @@ fn admits(req: &str, version: &str) -> bool {
     r.len() >= 2 && v.len() >= 2 && r[0] == v[0] && r[1] == v[1]
 }
 
-/// Every snippet's `ris` admits this version, and its rand and
-/// rand_xoshiro those of Cargo.toml.
+/// Every snippet names this package (`ris-reservoir`, not the registry's
+/// unrelated `ris`) at a requirement that admits this version, and its
+/// rand and rand_xoshiro at those of Cargo.toml.
 #[test]
 fn dependency_snippets_match_the_manifest() {
     let manifest = include_str!("../Cargo.toml");
@@ -57,8 +58,9 @@ fn dependency_snippets_match_the_manifest() {
     assert!(blocks.len() >= 2, "both snippets: {blocks:?}");
     for block in &blocks {
         assert!(block.contains("[dependencies]"), "{block}");
-        let ris = requirement(block, "ris").expect("a ris line");
-        assert!(admits(ris, env!("CARGO_PKG_VERSION")), "ris = {ris}");
+        let package = env!("CARGO_PKG_NAME");
+        let ours = requirement(block, package).unwrap_or_else(|| panic!("a {package} line"));
+        assert!(admits(ours, env!("CARGO_PKG_VERSION")), "{package} = {ours}");
         for name in ["rand", "rand_xoshiro"] {
             if let Some(wanted) = requirement(block, name) {
                 let ours = requirement(dependencies, name).expect("in Cargo.toml");
