@@ -74,7 +74,7 @@ impl fmt::Display for WeightError {
     }
 }
 
-impl std::error::Error for WeightError {}
+impl core::error::Error for WeightError {}
 
 /// Why an estimator's parameters were rejected.
 ///
@@ -86,6 +86,7 @@ impl std::error::Error for WeightError {}
 /// assert_eq!(Ris::new(0, 1).unwrap_err(), ParamError::ZeroCandidates);
 /// assert_eq!(Ris::new(8, 0).unwrap_err(), ParamError::ZeroDraws);
 /// ```
+#[cfg(feature = "estimators")]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[non_exhaustive]
 pub enum ParamError {
@@ -100,6 +101,7 @@ pub enum ParamError {
     SourceCount,
 }
 
+#[cfg(feature = "estimators")]
 impl fmt::Display for ParamError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {
@@ -111,7 +113,8 @@ impl fmt::Display for ParamError {
     }
 }
 
-impl std::error::Error for ParamError {}
+#[cfg(feature = "estimators")]
+impl core::error::Error for ParamError {}
 
 /// Why a finished reservoir or a combination of them was rejected.
 ///
@@ -161,7 +164,7 @@ impl fmt::Display for ReuseError {
     }
 }
 
-impl std::error::Error for ReuseError {}
+impl core::error::Error for ReuseError {}
 
 #[cfg(test)]
 mod tests {
@@ -196,6 +199,7 @@ mod tests {
             let s = e.to_string();
             assert!(!s.is_empty() && !s.contains('\n'));
         }
+        #[cfg(feature = "estimators")]
         for e in [
             ParamError::ZeroCandidates,
             ParamError::ZeroDraws,
@@ -203,6 +207,7 @@ mod tests {
         ] {
             assert!(e.to_string().contains("at least 1"));
         }
+        #[cfg(feature = "estimators")]
         assert!(ParamError::SourceCount.to_string().contains("per source"));
         for e in [
             ReuseError::InvalidContributionWeight,

@@ -40,10 +40,24 @@
 //! (a new minor one before 1.0) and said in the changelog
 //! (`CHANGELOG.md`), as rand does for its distributions.
 //!
-//! The crate is the sampling core only: its dependencies are `rand`,
-//! `rand_xoshiro` and, behind the default `parallel` feature, `rayon`. The
-//! `ris` command-line tool and its direct-lighting demonstration scene are
-//! the repository's unpublished `ris-cli` package.
+//! # Features
+//!
+//! Without default features the crate is `#![no_std]` (it needs `core` and
+//! `alloc`) and holds the sampling core: [`Reservoir`], [`MultiReservoir`],
+//! [`reuse`], [`cdf`], [`stream`] and their errors. Its dependencies are
+//! `rand`, `rand_xoshiro` and the pure-Rust `libm`, which computes every
+//! `ln` and `exp` of the core in every build, so that the pinned values do
+//! not depend on the platform.
+//!
+//! - `std`: links `std`.
+//! - `estimators`: [`Problem`] and the estimators over it, [`Summary`],
+//!   [`batch`] and [`problems`]; implies `std`.
+//! - `parallel` (default): batches on every core with `rayon`, with the
+//!   same results bit for bit as on one thread; implies `estimators`.
+//! - `tune` (default): the tuner [`tune`]; implies `estimators`.
+//!
+//! The `ris` command-line tool and its direct-lighting demonstration scene
+//! are the repository's unpublished `ris-cli` package.
 //!
 //! # Example
 //!
@@ -65,53 +79,84 @@
 //! assert!(estimate > 0.0 && estimate < 8.0);
 //! ```
 
+#![cfg_attr(not(any(feature = "std", test)), no_std)]
 #![forbid(unsafe_code)]
 #![warn(missing_docs, missing_debug_implementations)]
 // `!(w >= 0.0)` and `!(g > 0.0)` are deliberate: unlike `w < 0.0`, they are
 // true for NaN, so one compare rejects NaN with the other bad values.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-pub mod batch;
+// The core needs only `core` and `alloc` (the tables and the reuse
+// weights are vectors); the estimators, the batch runner and the tuner
+// (wall-clock time, threads) need `std`, and so do the unit tests.
+extern crate alloc;
+
+// The sampling core, in every build.
 pub mod cdf;
 mod error;
-mod estimator;
 mod float;
-pub mod mis;
-mod moments;
+mod math;
 mod multi;
-mod problem;
-pub mod problems;
 mod reservoir;
 pub mod reuse;
-mod ris;
-mod runner;
 mod slice;
-pub mod stratified;
 pub mod stream;
 mod sum;
-mod summary;
-pub mod tune;
 mod uniform;
 mod weight;
 
-pub use error::{ParamError, ReuseError, WeightError};
-pub use estimator::{Estimator, Workspace};
-pub use mis::MisRis;
+pub use error::{ReuseError, WeightError};
 pub use multi::MultiReservoir;
-pub use problem::{Candidate, Problem};
 pub use reservoir::Reservoir;
+
+// The estimators over a `Problem`, with the `estimators` feature.
+#[cfg(feature = "estimators")]
+pub mod batch;
+#[cfg(feature = "estimators")]
+mod estimator;
+#[cfg(feature = "estimators")]
+pub mod mis;
+#[cfg(feature = "estimators")]
+mod moments;
+#[cfg(feature = "estimators")]
+mod problem;
+#[cfg(feature = "estimators")]
+pub mod problems;
+#[cfg(feature = "estimators")]
+mod ris;
+#[cfg(feature = "estimators")]
+mod runner;
+#[cfg(feature = "estimators")]
+pub mod stratified;
+#[cfg(feature = "estimators")]
+mod summary;
+#[cfg(feature = "tune")]
+pub mod tune;
+
+#[cfg(feature = "estimators")]
+pub use error::ParamError;
+#[cfg(feature = "estimators")]
+pub use estimator::{Estimator, Workspace};
+#[cfg(feature = "estimators")]
+pub use mis::MisRis;
+#[cfg(feature = "estimators")]
+pub use problem::{Candidate, Problem};
+#[cfg(feature = "estimators")]
 pub use ris::{ImportanceSampling, Resampler, Ris};
+#[cfg(feature = "estimators")]
 pub use stratified::StratifiedRis;
+#[cfg(feature = "estimators")]
 pub use summary::{Estimate, Summary};
 
-/// The README's examples, compiled and run as doctests.
-#[cfg(doctest)]
+/// The README's examples, compiled and run as doctests (they use the
+/// estimators).
+#[cfg(all(doctest, feature = "estimators"))]
 #[doc = include_str!("../README.md")]
 struct ReadmeExamples;
 
 /// The code blocks of the pages under `docs/` that the README links, run
 /// as doctests like the README's.
-#[cfg(doctest)]
+#[cfg(all(doctest, feature = "tune"))]
 mod docs_pages {
     #[doc = include_str!("../docs/book.md")]
     struct Book;

@@ -1,6 +1,7 @@
 //! Independent random streams from one seed: by key in O(1) ([`keyed`]),
 //! or one per chunk of work by jumps ([`streams`], [`per_stream`]).
 
+use alloc::vec::Vec;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 #[cfg(feature = "parallel")]
@@ -90,11 +91,11 @@ pub fn keyed(seed: u64, key: u64) -> Xoshiro256PlusPlus {
 /// ```
 /// use rand::Rng;
 ///
-/// let mut streams = ris::batch::streams(7, 3);
+/// let mut streams = ris::stream::streams(7, 3);
 /// assert_eq!(streams.len(), 3);
 /// let first = streams[0].next_u64();
 /// assert_ne!(first, streams[1].next_u64());
-/// assert_eq!(ris::batch::streams(7, 1)[0].next_u64(), first);
+/// assert_eq!(ris::stream::streams(7, 1)[0].next_u64(), first);
 /// ```
 pub fn streams(seed: u64, count: usize) -> Vec<Xoshiro256PlusPlus> {
     let mut stream = Xoshiro256PlusPlus::seed_from_u64(seed);
@@ -120,8 +121,8 @@ pub fn streams(seed: u64, count: usize) -> Vec<Xoshiro256PlusPlus> {
 /// ```
 /// use rand::Rng;
 ///
-/// let firsts = ris::batch::per_stream(7, 3, |_, mut rng| rng.next_u64());
-/// let again: Vec<u64> = ris::batch::streams(7, 3).iter_mut().map(|r| r.next_u64()).collect();
+/// let firsts = ris::stream::per_stream(7, 3, |_, mut rng| rng.next_u64());
+/// let again: Vec<u64> = ris::stream::streams(7, 3).iter_mut().map(|r| r.next_u64()).collect();
 /// assert_eq!(firsts, again);
 /// ```
 pub fn per_stream<T, F>(seed: u64, count: usize, work: F) -> Vec<T>

@@ -1,6 +1,7 @@
 //! The running weight sum: compensated, and scaled so it cannot overflow.
 
 use crate::float::{frexp, ldexp};
+use crate::math;
 
 /// The largest scaled sum kept before rescaling: 2⁹⁶⁰. A threshold `S / u`
 /// with `u ≥ 2⁻⁵³` is then at most 2¹⁰¹³, and adding any finite weight
@@ -88,7 +89,7 @@ impl WeightSum {
     /// The natural logarithm of the sum, finite even when the sum is not
     /// representable; `-inf` for an empty sum.
     pub(crate) fn ln(&self) -> f64 {
-        self.scaled().ln() + f64::from(self.exponent()) * core::f64::consts::LN_2
+        math::ln(self.scaled()) + f64::from(self.exponent()) * core::f64::consts::LN_2
     }
 
     /// Divides the scaled sum by 2⁶⁴ (exact) and returns the factor, 2⁻⁶⁴,

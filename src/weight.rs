@@ -9,6 +9,7 @@
 
 /// Whether `p` is a density a candidate may carry: positive and finite.
 /// `p > 0.0` is false for NaN too.
+#[cfg(any(feature = "estimators", test))]
 #[inline]
 pub(crate) fn is_valid_density(pdf: f64) -> bool {
     pdf > 0.0 && pdf < f64::INFINITY
@@ -28,6 +29,7 @@ pub(crate) fn is_valid_weight(w: f64) -> bool {
 /// `w = g/p`, or NaN (an invalid weight) when `p` is not a valid density:
 /// a NaN or negative `g` already makes `g/p` invalid, and a weight must
 /// never be made valid by two wrong signs.
+#[cfg(any(feature = "estimators", test))]
 #[inline]
 pub(crate) fn resampling_weight(target: f64, pdf: f64) -> f64 {
     if is_valid_density(pdf) {

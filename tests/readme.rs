@@ -60,7 +60,10 @@ fn dependency_snippets_match_the_manifest() {
         assert!(block.contains("[dependencies]"), "{block}");
         let package = env!("CARGO_PKG_NAME");
         let ours = requirement(block, package).unwrap_or_else(|| panic!("a {package} line"));
-        assert!(admits(ours, env!("CARGO_PKG_VERSION")), "{package} = {ours}");
+        assert!(
+            admits(ours, env!("CARGO_PKG_VERSION")),
+            "{package} = {ours}"
+        );
         for name in ["rand", "rand_xoshiro"] {
             if let Some(wanted) = requirement(block, name) {
                 let ours = requirement(dependencies, name).expect("in Cargo.toml");
@@ -73,4 +76,65 @@ fn dependency_snippets_match_the_manifest() {
             .iter()
             .any(|b| b.contains("default-features = false"))
     );
+}
+
+/// The lines of code of the sampling core (the modules `src/lib.rs`
+/// compiles without features): lines that are neither blank nor comments,
+/// before each file's unit tests.
+fn core_lines() -> usize {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let lib = std::fs::read_to_string(root.join("lib.rs")).expect("src/lib.rs");
+    let mut files = vec![root.join("lib.rs")];
+    let mut gated = false;
+    for line in lib.lines().map(str::trim) {
+        if line.starts_with("#[cfg(feature") {
+            gated = true;
+            continue;
+        }
+        let name = line
+            .strip_prefix("pub mod ")
+            .or_else(|| line.strip_prefix("mod "))
+            .and_then(|rest| rest.strip_suffix(';'));
+        if let Some(name) = name
+            && !gated
+        {
+            let file = root.join(format!("{name}.rs"));
+            if file.exists() {
+                files.push(file);
+            } else {
+                let dir = std::fs::read_dir(root.join(name)).expect("a module folder");
+                files.extend(dir.map(|e| e.expect("an entry").path()));
+            }
+        }
+        gated = false;
+    }
+    files
+        .iter()
+        .map(|file| {
+            let text = std::fs::read_to_string(file).expect("a source file");
+            let code = text.split("#[cfg(test)]\nmod tests").next().unwrap_or("");
+            code.lines()
+                .map(str::trim)
+                .filter(|l| !l.is_empty() && !l.starts_with("//"))
+                .count()
+        })
+        .sum()
+}
+
+/// The README states the core's size within 5% of the count.
+#[test]
+fn core_size_is_stated() {
+    let lines = core_lines();
+    println!("the sampling core: {lines} lines of code");
+    let readme = include_str!("../README.md");
+    let at = readme.find(" lines of code").expect("the core's size");
+    let stated: usize = readme[..at]
+        .rsplit("about ")
+        .next()
+        .expect("about N")
+        .replace(' ', "")
+        .parse()
+        .expect("a number");
+    let off = stated.abs_diff(lines) as f64 / lines as f64;
+    assert!(off < 0.05, "README says {stated}, the core has {lines}");
 }

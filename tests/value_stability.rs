@@ -5,9 +5,12 @@
 //! so it is a breaking change: it needs a new major version (or, before
 //! 1.0, a new minor one) and a note in the changelog, never a silent edit.
 //! The law tests elsewhere say the values are right; these say they stay
-//! the same. The roots of `MultiReservoir` with K > 8 use `ln` and `exp`;
-//! the values of `MULTI_SIXTEEN` were computed with glibc's, and another
-//! libm may round a root, and so a crossing, differently.
+//! the same. The roots of `MultiReservoir` with K > 8 use `ln` and `exp`,
+//! and the reuse weights `ln`: in every build, with or without `std`, they
+//! come from the pure-Rust `libm` crate (`src/math.rs`), not from the
+//! platform's libm, so these values hold on every platform. (The values of
+//! `MULTI_SIXTEEN`, first computed with glibc's `ln` and `exp`, are the
+//! same with `libm`'s.)
 
 use rand::{Rng, RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;

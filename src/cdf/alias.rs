@@ -1,5 +1,7 @@
 //! Walker's alias table, built by Vose's method.
 
+use alloc::vec;
+use alloc::vec::Vec;
 use rand::{Rng, RngExt};
 
 use super::safe_scale;

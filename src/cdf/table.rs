@@ -1,5 +1,6 @@
 //! A stored CDF sampled by binary search.
 
+use alloc::vec::Vec;
 use rand::Rng;
 
 use super::{last_positive, safe_scale, scaled_target};

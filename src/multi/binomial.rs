@@ -1,6 +1,8 @@
 //! The number of slots a crossing replaces: Binomial(K, p) conditioned on
 //! at least one.
 
+use crate::math;
+
 /// The number `r ∈ 1..=k` of slots a crossing replaces: Binomial(k, p)
 /// conditioned on `r ≥ 1`, by inversion of `u ∈ (0, 1]`: the least `r`
 /// with `u ≤ P(1) + … + P(r)`, where
@@ -27,9 +29,9 @@ pub(crate) fn truncated_binomial(k: usize, p: f64, u: f64) -> usize {
 #[cold]
 fn invert(k: usize, p: f64, u: f64) -> usize {
     let n = k as f64;
-    let log_q = (-p).ln_1p();
-    let some = -(n * log_q).exp_m1();
-    let mut term = n * p * ((n - 1.0) * log_q).exp() / some;
+    let log_q = math::ln_1p(-p);
+    let some = -math::exp_m1(n * log_q);
+    let mut term = n * p * math::exp((n - 1.0) * log_q) / some;
     let ratio = p / (1.0 - p);
     let (mut r, mut cumulative) = (1, term);
     while u > cumulative && r < k {

@@ -5,6 +5,7 @@
 use rand::Rng;
 
 use crate::float::product_exceeds;
+use crate::math;
 use crate::uniform::open_closed;
 
 /// 2⁻⁵³, the spacing of the uniforms of [`open_closed`].
@@ -111,13 +112,13 @@ pub(super) fn below<R: Rng + ?Sized>(n: usize, rng: &mut R) -> usize {
 /// are the largest of the low bits of the uniforms that share that top
 /// (usually one), drawn a word each. Beyond, `V = exp(ln U / K)` for one
 /// fresh `U`, within a relative `(1 + 56/K)·2⁻⁵²` of the exact root
-/// `U^(1/K)` when `ln` and `exp` are within 1 ulp, as glibc's are (the
+/// `U^(1/K)` when `ln` and `exp` are within 1 ulp, as `libm`'s are (the
 /// 1.5 ulps of `ln U / K`, with `|ln U| ≤ 53 ln 2`, pass into `exp` as at
 /// most `1.5 · 36.8/K` ulps).
 #[inline(always)]
 pub(super) fn root_uniform<R: Rng + ?Sized>(k: usize, rng: &mut R) -> f64 {
     if k > MAX_OF_UNIFORMS {
-        return (open_closed(rng).ln() / k as f64).exp();
+        return math::exp(math::ln(open_closed(rng)) / k as f64);
     }
     // The tops of four lanes a word; the largest by a reduction, then how
     // many lanes share it, so that neither waits on the other lane by lane.

@@ -71,7 +71,7 @@ use crate::error::WeightError;
 ///   grid of 2⁻⁵³, and for K = 1 the decisions are those of the jump rule
 ///   of [`Reservoir`](crate::Reservoir). For K > 8, `V = exp(ln U / K)` is
 ///   within a relative `η = (1 + 56/K)·2⁻⁵²` of the exact root of the same
-///   `U` (`ln` and `exp` within 1 ulp, as glibc's are; η is 4.5·2⁻⁵² at
+///   `U` (`ln` and `exp` within 1 ulp, as `libm`'s are; η is 4.5·2⁻⁵² at
 ///   K = 16 and at most 7.3·2⁻⁵²): the computed crossing differs from the
 ///   exact one only when a running sum lies within a relative `η` of the
 ///   exact threshold, as if the running sums moved by `η`, the kind of

@@ -11,6 +11,7 @@
 //! (a shift map, with [`Finished::shifted`]) and evaluates each domain's
 //! target where the weights need it.
 
+use alloc::vec::Vec;
 mod finished;
 mod weights;
 
