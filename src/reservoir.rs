@@ -193,6 +193,110 @@ impl<T> Reservoir<T> {
         false
     }
 
+    /// Offers `sample` with weight `weight`, decided by the caller's own
+    /// uniform `u` in [0, 1): the candidate is taken when `u · Σw ≤ w` (Σw
+    /// including `w`), which a uniform `u` does with probability `w / Σw`.
+    /// Returns whether it was taken.
+    ///
+    /// This is the pushing of RTXDI's `RTXDI_StreamSample` and pbrt-v4's
+    /// `WeightedReservoirSampler::Add`: one uniform per call, whatever the
+    /// weights, so a renderer with its own sampler (low-discrepancy, blue
+    /// noise, or a keyed stream per pixel) decides every choice. The law is
+    /// that of [`push`](Self::push) when the uniforms are independent and
+    /// uniform; `tests/caller_uniforms.rs` checks it by chi-square, mixed
+    /// with `push`, `extend` and merges. K draws driven by the caller's
+    /// uniforms are K reservoirs, one uniform each per candidate: K
+    /// independent draws with replacement.
+    ///
+    /// # Algorithm
+    ///
+    /// Chao's (1982) rule, one coin per candidate: taking candidate i with
+    /// probability `w_i / S_i` leaves it selected at the end with
+    /// probability `(w_i/S_i) · Π_{j>i} (1 − w_j/S_j) = w_i / S_M`. The
+    /// compare `u · S ≤ w` is decided exactly (an exact product), so the
+    /// rounding of `u · S` never moves it, and a zero weight is never taken.
+    /// The reservoir's own jump rule is memoryless in the running sum, so
+    /// it resumes afresh from Σw at the next [`push`](Self::push).
+    ///
+    /// # Performance
+    ///
+    /// One validity check, a compensated add, a multiply and an exact
+    /// compare per call; no random numbers of the reservoir's own.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// let mut reservoir = ris::Reservoir::new();
+    /// // The caller's uniforms, for example from a blue-noise texture.
+    /// let uniforms = [0.9, 0.3, 0.6];
+    /// for (i, (w, u)) in [1.0, 1.0, 2.0].into_iter().zip(uniforms).enumerate() {
+    ///     reservoir.push_with_uniform(i, w, u);
+    /// }
+    /// // The first is always taken; the second when 0.3·2 ≤ 1; the third
+    /// // when 0.6·4 ≤ 2, which fails.
+    /// assert_eq!(reservoir.sample(), Some(&1));
+    /// assert_eq!(reservoir.weight_sum(), 4.0);
+    /// ```
+    ///
+    /// # Panics
+    ///
+    /// When `u` is not in [0, 1) (NaN included): a uniform out of range is
+    /// a bug of the caller's sampler, and would bias every choice.
+    #[inline]
+    pub fn push_with_uniform(&mut self, sample: T, weight: f64, u: f64) -> bool {
+        assert!((0.0..1.0).contains(&u), "a uniform in [0, 1), not {u}");
+        self.candidates += 1;
+        if !is_valid_weight(weight) {
+            self.invalid += 1;
+            return false;
+        }
+        let mut next = self.jump.sum.plus(weight * self.jump.sum.scale());
+        if next.scaled() > LIMIT {
+            self.jump = self.jump.rescaled_for(weight);
+            next = self.jump.sum.plus(weight * self.jump.sum.scale());
+        }
+        let scaled = weight * next.scale();
+        // u·S ≤ w, exactly: the complement of u·S > w. A zero weight has
+        // u·S > 0 unless u = 0, so it is tested apart.
+        let taken = scaled > 0.0 && !product_exceeds(u, next.scaled(), scaled);
+        self.jump = Jump::pending(next);
+        if taken {
+            self.sample = Some(sample);
+            self.sample_weight = weight;
+        }
+        taken
+    }
+
+    /// Merges `other`, a reservoir over a disjoint stream, deciding by the
+    /// caller's uniform `u` in [0, 1): `other`'s sample is taken when
+    /// `u · (Σw_self + Σw_other) ≤ Σw_other` exactly (never when `other`
+    /// has no weight), probability `Σw_other / Σw` for a uniform `u`. The
+    /// counts add, as in [`merge`](Self::merge); no random number of the
+    /// reservoir's own is drawn. This is RTXDI's `RTXDI_CombineDIReservoirs`
+    /// step with the other reservoir's weight sum as its weight.
+    ///
+    /// ```
+    /// let (mut left, mut right) = (ris::Reservoir::new(), ris::Reservoir::new());
+    /// left.push_with_uniform("a", 1.0, 0.5);
+    /// right.push_with_uniform("b", 3.0, 0.5);
+    /// left.merge_with_uniform(right, 0.7); // 0.7·4 ≤ 3: "b"
+    /// assert_eq!(left.sample(), Some(&"b"));
+    /// assert_eq!((left.candidates(), left.weight_sum()), (2, 4.0));
+    /// ```
+    ///
+    /// # Panics
+    ///
+    /// When `u` is not in [0, 1).
+    pub fn merge_with_uniform(&mut self, other: Reservoir<T>, u: f64) {
+        assert!((0.0..1.0).contains(&u), "a uniform in [0, 1), not {u}");
+        self.candidates += other.candidates;
+        self.invalid += other.invalid;
+        if self.jump.merge_by(&other.jump.sum, u) {
+            self.sample = other.sample;
+            self.sample_weight = other.sample_weight;
+        }
+    }
+
     /// Pushes `samples[i]` with weight `weights[i]` for every `i`, in order;
     /// the selected one is cloned. Returns whether any was selected.
     ///
@@ -539,6 +643,19 @@ impl Jump {
     /// Σw_other, exactly: probability Σw_other/total. An empty other side
     /// is never taken (u·total > 0), an empty own side always. Draws two
     /// random numbers when the total is positive.
+    /// Merges the sum of a reservoir over a disjoint stream, deciding by the
+    /// caller's uniform `u ∈ [0, 1)`: its sample replaces this one's when
+    /// u·total ≤ Σw_other and Σw_other > 0, exactly. The jump rule then
+    /// resumes afresh at the total.
+    pub(crate) fn merge_by(&mut self, other: &WeightSum, u: f64) -> bool {
+        // The rescaling factor of the thresholds is moot: the rule restarts.
+        self.sum.absorb(*other);
+        let theirs = self.sum.scaled_in(other);
+        let total = self.sum.scaled();
+        *self = Jump::pending(self.sum);
+        theirs > 0.0 && !product_exceeds(u, total, theirs)
+    }
+
     pub(crate) fn merge<R: Rng + ?Sized>(&mut self, other: &WeightSum, rng: &mut R) -> bool {
         let factor = self.sum.absorb(*other);
         self.accepted_sum *= factor;
