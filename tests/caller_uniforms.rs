@@ -89,19 +89,23 @@ fn uniforms_mixed_with_push_and_extend_give_the_law() {
     let counts = counts(|t| {
         let mut rng = keyed(2, t);
         let mut reservoir = Reservoir::new();
-        for i in 0..3 {
-            reservoir.push(i, WEIGHTS[i], &mut rng);
-        }
-        for i in 3..6 {
-            let u = uniform(&mut rng);
-            reservoir.push_with_uniform(i, WEIGHTS[i], u);
-        }
+        let by_rng =
+            |reservoir: &mut Reservoir<usize>, rng: &mut _, range: core::ops::Range<usize>| {
+                for i in range {
+                    reservoir.push(i, WEIGHTS[i], rng);
+                }
+            };
+        let by_uniform =
+            |reservoir: &mut Reservoir<usize>, rng: &mut _, range: core::ops::Range<usize>| {
+                for i in range {
+                    reservoir.push_with_uniform(i, WEIGHTS[i], uniform(rng));
+                }
+            };
+        by_rng(&mut reservoir, &mut rng, 0..3);
+        by_uniform(&mut reservoir, &mut rng, 3..6);
         reservoir.extend(&indices[6..9], &WEIGHTS[6..9], &mut rng);
-        let u = uniform(&mut rng);
-        reservoir.push_with_uniform(9, WEIGHTS[9], u);
-        for i in 10..12 {
-            reservoir.push(i, WEIGHTS[i], &mut rng);
-        }
+        by_uniform(&mut reservoir, &mut rng, 9..10);
+        by_rng(&mut reservoir, &mut rng, 10..12);
         reservoir
     });
     assert_law("mixed", &counts);
