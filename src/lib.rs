@@ -13,7 +13,8 @@
 //!
 //! - [`Reservoir`]: one draw, O(1) memory, one random number per
 //!   acceptance (about `ln M`), mergeable across streams;
-//! - [`MultiReservoir`]: K independent draws with replacement from one pass;
+//! - [`MultiReservoir`]: K independent draws with replacement from one pass,
+//!   and [`DynMultiReservoir`] with K chosen at run time;
 //! - [`reuse`]: finished reservoirs (sample, W, confidence) and their
 //!   combination across pixels and frames by generalised RIS with the MIS
 //!   weights of ReSTIR (Bitterli et al. 2020; Lin et al. 2022);
@@ -106,7 +107,7 @@ mod uniform;
 mod weight;
 
 pub use error::{ReuseError, WeightError};
-pub use multi::MultiReservoir;
+pub use multi::{DynMultiReservoir, MultiReservoir};
 pub use reservoir::Reservoir;
 
 // The estimators over a `Problem`, with the `estimators` feature.

@@ -3,6 +3,7 @@
 mod binomial;
 mod coins;
 mod draws;
+mod dynamic;
 mod threshold;
 #[cfg(test)]
 mod words;
@@ -10,6 +11,7 @@ mod words;
 use rand::Rng;
 
 pub(crate) use draws::{Draws, Slot};
+pub use dynamic::DynMultiReservoir;
 
 use crate::error::WeightError;
 
