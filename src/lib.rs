@@ -109,6 +109,7 @@ mod weight;
 pub use error::{ReuseError, WeightError};
 pub use multi::{DynMultiReservoir, MultiReservoir};
 pub use reservoir::Reservoir;
+pub use weight::Weight;
 
 // The estimators over a `Problem`, with the `estimators` feature.
 #[cfg(feature = "estimators")]

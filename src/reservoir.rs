@@ -7,6 +7,7 @@ use crate::float::{product_exceeds, scaled_quotient};
 use crate::slice::{select_in_slice, slice_sum, two_pass};
 use crate::sum::{BLOCK, LIMIT, WeightSum, block_sum};
 use crate::uniform::open_closed;
+use crate::weight::Weight;
 
 /// One weighted draw from a stream of candidates, in O(1) memory.
 ///
@@ -140,7 +141,7 @@ impl<T> Reservoir<T> {
     /// A NaN, negative or infinite weight counts as weight 0 and in
     /// [`invalid`](Self::invalid).
     #[inline]
-    pub fn push<R: Rng + ?Sized>(&mut self, sample: T, weight: f64, rng: &mut R) -> bool {
+    pub fn push<W: Weight, R: Rng + ?Sized>(&mut self, sample: T, weight: W, rng: &mut R) -> bool {
         self.push_with(|| sample, weight, rng)
     }
 
@@ -159,11 +160,13 @@ impl<T> Reservoir<T> {
     /// assert!(built >= 1 && built < 100);
     /// ```
     #[inline]
-    pub fn push_with<F, R>(&mut self, make: F, weight: f64, rng: &mut R) -> bool
+    pub fn push_with<F, W, R>(&mut self, make: F, weight: W, rng: &mut R) -> bool
     where
         F: FnOnce() -> T,
+        W: Weight,
         R: Rng + ?Sized,
     {
+        let weight = weight.to_f64();
         let accepted = self.offer(weight, rng);
         if accepted {
             self.sample = Some(make());
@@ -243,8 +246,9 @@ impl<T> Reservoir<T> {
     /// When `u` is not in [0, 1) (NaN included): a uniform out of range is
     /// a bug of the caller's sampler, and would bias every choice.
     #[inline]
-    pub fn push_with_uniform(&mut self, sample: T, weight: f64, u: f64) -> bool {
+    pub fn push_with_uniform<W: Weight>(&mut self, sample: T, weight: W, u: f64) -> bool {
         assert!((0.0..1.0).contains(&u), "a uniform in [0, 1), not {u}");
+        let weight = weight.to_f64();
         self.candidates += 1;
         if !is_valid_weight(weight) {
             self.invalid += 1;
@@ -330,7 +334,12 @@ impl<T> Reservoir<T> {
     /// # Panics
     ///
     /// When `samples` and `weights` differ in length.
-    pub fn extend<R: Rng + ?Sized>(&mut self, samples: &[T], weights: &[f64], rng: &mut R) -> bool
+    pub fn extend<W: Weight, R: Rng + ?Sized>(
+        &mut self,
+        samples: &[T],
+        weights: &[W],
+        rng: &mut R,
+    ) -> bool
     where
         T: Clone,
     {
@@ -340,9 +349,10 @@ impl<T> Reservoir<T> {
 
     /// Like [`extend`](Self::extend), but builds only the selected sample,
     /// by calling `make(i)` with its index in `weights`.
-    pub fn extend_with<F, R>(&mut self, weights: &[f64], mut make: F, rng: &mut R) -> bool
+    pub fn extend_with<F, W, R>(&mut self, weights: &[W], mut make: F, rng: &mut R) -> bool
     where
         F: FnMut(usize) -> T,
+        W: Weight,
         R: Rng + ?Sized,
     {
         // Into a reservoir that already holds weight, the jump rule's
@@ -352,7 +362,7 @@ impl<T> Reservoir<T> {
         {
             if let Some(i) = chosen {
                 self.sample = Some(make(i));
-                self.sample_weight = weights[i];
+                self.sample_weight = weights[i].to_f64();
             }
             return chosen.is_some();
         }
@@ -360,7 +370,7 @@ impl<T> Reservoir<T> {
         let blocks = weights.chunks_exact(BLOCK);
         let tail = blocks.remainder();
         for (b, block) in blocks.enumerate() {
-            let block: &[f64; BLOCK] = block.try_into().expect("chunks_exact gives whole blocks");
+            let block: &[W; BLOCK] = block.try_into().expect("chunks_exact gives whole blocks");
             let total = block_sum(block);
             let next = self.jump.sum.plus(total * self.jump.sum.scale());
             // `total < inf` is false for NaN: a block with an invalid weight,
@@ -370,21 +380,21 @@ impl<T> Reservoir<T> {
                 self.candidates += BLOCK as u64;
                 continue;
             }
-            for (j, &w) in block.iter().enumerate() {
-                if self.offer(w, rng) {
+            for (j, w) in block.iter().enumerate() {
+                if self.offer(w.to_f64(), rng) {
                     selected = Some(b * BLOCK + j);
                 }
             }
         }
         let start = weights.len() - tail.len();
-        for (j, &w) in tail.iter().enumerate() {
-            if self.offer(w, rng) {
+        for (j, w) in tail.iter().enumerate() {
+            if self.offer(w.to_f64(), rng) {
                 selected = Some(start + j);
             }
         }
         if let Some(i) = selected {
             self.sample = Some(make(i));
-            self.sample_weight = weights[i];
+            self.sample_weight = weights[i].to_f64();
         }
         selected.is_some()
     }
@@ -402,9 +412,9 @@ impl<T> Reservoir<T> {
     /// `w_i / Σw` up to the rounding of the running sums (which differ, as
     /// the block sums of the jump path do), and both leave a reservoir
     /// whose next acceptance has the law of a fresh threshold at Σw.
-    fn extend_by_scan<R: Rng + ?Sized>(
+    fn extend_by_scan<W: Weight, R: Rng + ?Sized>(
         &mut self,
-        weights: &[f64],
+        weights: &[W],
         rng: &mut R,
     ) -> Option<Option<usize>> {
         let (part, invalid) = slice_sum(weights)?;
@@ -425,13 +435,13 @@ impl<T> Reservoir<T> {
     ///
     /// Returns the [`WeightError`] for a NaN, negative or infinite weight,
     /// and leaves the reservoir exactly as it was, counts included.
-    pub fn try_push<R: Rng + ?Sized>(
+    pub fn try_push<W: Weight, R: Rng + ?Sized>(
         &mut self,
         sample: T,
-        weight: f64,
+        weight: W,
         rng: &mut R,
     ) -> Result<bool, WeightError> {
-        WeightError::check(weight)?;
+        WeightError::check(weight.to_f64())?;
         Ok(self.push(sample, weight, rng))
     }
 
@@ -962,7 +972,7 @@ mod tests {
         assert_eq!(r.sample_probability(), weights[i] / valid);
         // An empty or all-zero slice changes nothing but the counts.
         let before = r.sample().copied();
-        assert!(!r.extend(&[], &[], &mut rng));
+        assert!(!r.extend(&[], &[0.0f64; 0], &mut rng));
         assert!(!r.extend_with(&[0.0; 40], |_| 0, &mut rng));
         assert_eq!((r.sample().copied(), r.candidates()), (before, 140));
     }

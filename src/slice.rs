@@ -11,6 +11,7 @@
 use crate::error::is_valid_weight;
 use crate::float::product_exceeds;
 use crate::sum::{BLOCK, LIMIT, WeightSum, block_sum};
+use crate::weight::Weight;
 
 /// One reservoir's slices up to this length go through the two-pass path:
 /// with one random number for the choice instead of one per acceptance
@@ -51,7 +52,7 @@ pub(crate) fn two_pass(len: usize, draws: usize, scaled: f64) -> bool {
 /// the rest weight by weight. It is the one procedure whose running sums
 /// [`select_sorted`] retraces. `None` when the sum would pass [`LIMIT`]
 /// and need rescaling.
-pub(crate) fn slice_sum(weights: &[f64]) -> Option<(WeightSum, u64)> {
+pub(crate) fn slice_sum<W: Weight>(weights: &[W]) -> Option<(WeightSum, u64)> {
     let mut sum = WeightSum::ZERO;
     let mut invalid = 0;
     let mut add = |sum: &mut WeightSum, w: f64| {
@@ -64,18 +65,18 @@ pub(crate) fn slice_sum(weights: &[f64]) -> Option<(WeightSum, u64)> {
     let blocks = weights.chunks_exact(BLOCK);
     let tail = blocks.remainder();
     for block in blocks {
-        let block: &[f64; BLOCK] = block.try_into().expect("chunks_exact gives whole blocks");
+        let block: &[W; BLOCK] = block.try_into().expect("chunks_exact gives whole blocks");
         let total = block_sum(block);
         if total < f64::INFINITY {
             sum = sum.plus(total);
         } else {
-            block.iter().for_each(|&w| add(&mut sum, w));
+            block.iter().for_each(|&w| add(&mut sum, w.to_f64()));
         }
         if !(sum.scaled() <= LIMIT) {
             return None;
         }
     }
-    tail.iter().for_each(|&w| add(&mut sum, w));
+    tail.iter().for_each(|&w| add(&mut sum, w.to_f64()));
     (sum.scaled() <= LIMIT).then_some((sum, invalid))
 }
 
@@ -83,7 +84,7 @@ pub(crate) fn slice_sum(weights: &[f64]) -> Option<(WeightSum, u64)> {
 /// for `u ∈ (0, 1]` and `total` that sum: [`select_sorted`] for one
 /// uniform.
 #[inline]
-pub(crate) fn select_in_slice(weights: &[f64], total: f64, u: f64) -> usize {
+pub(crate) fn select_in_slice<W: Weight>(weights: &[W], total: f64, u: f64) -> usize {
     let mut chosen = 0;
     select_sorted(weights, total, (1, |_| u), |_, i| chosen = i);
     chosen
@@ -103,8 +104,8 @@ pub(crate) fn select_in_slice(weights: &[f64], total: f64, u: f64) -> usize {
 /// pass serves all the uniforms, and each gets the index it would get
 /// alone.
 #[inline]
-pub(crate) fn select_sorted(
-    weights: &[f64],
+pub(crate) fn select_sorted<W: Weight>(
+    weights: &[W],
     total: f64,
     (n, u): (usize, impl Fn(usize) -> f64),
     mut chosen: impl FnMut(usize, usize),
@@ -117,14 +118,15 @@ pub(crate) fn select_sorted(
     // Weight by weight, as `slice_sum` adds them: the first positive weight
     // whose running sum reaches u·Σ. Returns whether every uniform is done.
     #[inline(always)]
-    fn one_by_one<C: FnMut(usize, usize)>(
+    fn one_by_one<C: FnMut(usize, usize), W: Weight>(
         (sum, t, chosen): (&mut WeightSum, &mut usize, &mut C),
         beyond: impl Fn(usize, f64) -> bool,
         n: usize,
         first: usize,
-        weights: &[f64],
+        weights: &[W],
     ) -> bool {
-        for (j, &w) in weights.iter().enumerate() {
+        for (j, w) in weights.iter().enumerate() {
+            let w = w.to_f64();
             if is_valid_weight(w) {
                 *sum = sum.plus(w);
                 while w > 0.0 && *t < n && !beyond(*t, sum.scaled()) {
@@ -144,7 +146,7 @@ pub(crate) fn select_sorted(
     let blocks = weights.chunks_exact(BLOCK);
     let tail = blocks.remainder();
     for (b, block) in blocks.enumerate() {
-        let block: &[f64; BLOCK] = block.try_into().expect("chunks_exact gives whole blocks");
+        let block: &[W; BLOCK] = block.try_into().expect("chunks_exact gives whole blocks");
         let block_total = block_sum(block);
         if !(block_total < f64::INFINITY) {
             if one_by_one((&mut sum, &mut t, &mut chosen), beyond, n, b * BLOCK, block) {
@@ -162,7 +164,8 @@ pub(crate) fn select_sorted(
         // and u·Σ exceeded the running sum before it).
         let mut partial = 0.0;
         let mut last = 0;
-        for (j, &w) in block.iter().enumerate() {
+        for (j, w) in block.iter().enumerate() {
+            let w = w.to_f64();
             if w > 0.0 {
                 partial += w;
                 last = j;

@@ -2,6 +2,7 @@
 
 use crate::float::{frexp, ldexp};
 use crate::math;
+use crate::weight::Weight;
 
 /// The largest scaled sum kept before rescaling: 2⁹⁶⁰. A threshold `S / u`
 /// with `u ≥ 2⁻⁵³` is then at most 2¹⁰¹³, and adding any finite weight
@@ -146,17 +147,14 @@ pub(crate) const BLOCK: usize = 16;
 /// negative (−0.0 is not below 0). The order of the additions differs from
 /// a running sum's, by rounding only.
 #[inline]
-pub(crate) fn block_sum(block: &[f64; BLOCK]) -> f64 {
+pub(crate) fn block_sum<W: Weight>(block: &[W; BLOCK]) -> f64 {
     let mut sums = [0.0; 8];
     let mut mins = [0.0f64; 8];
     for chunk in block.chunks_exact(8) {
         for j in 0..8 {
-            sums[j] += chunk[j];
-            mins[j] = if chunk[j] < mins[j] {
-                chunk[j]
-            } else {
-                mins[j]
-            };
+            let w = chunk[j].to_f64();
+            sums[j] += w;
+            mins[j] = if w < mins[j] { w } else { mins[j] };
         }
     }
     let total =

@@ -7,6 +7,67 @@
 //! never selected. Every estimator of the crate decides validity here; the
 //! reservoirs apply [`is_valid_weight`] to the weights they are handed.
 
+/// A resampling weight in the caller's precision: `f64`, or `f32` as
+/// renderers keep their weights and targets (pbrt-v4's `Float`, RTXDI's
+/// `float`).
+///
+/// # Algorithm
+///
+/// Every weight is widened to `f64` on entry, exactly (each `f32` is an
+/// `f64`), and the reservoirs accumulate in `f64` whatever the input
+/// precision: a compensated, scaled running sum (Neumaier 1974), so that
+/// the law of `f32` weights is the exact law of those `f32` values, with
+/// no `f32` rounding of the running sum. An `f32` weight therefore selects
+/// exactly as the same value as `f64` does, bit for bit
+/// (`tests/f32_weights.rs`), and every law test of the `f64` path holds
+/// for it. `f32::MAX` sums and `f32` subnormals are ordinary `f64` values.
+/// The policy for bad values is the same: NaN, negative and infinite
+/// `f32` weights are invalid.
+///
+/// # Performance
+///
+/// One conversion per weight (`cvtss2sd`, or nothing for `f64`); the state
+/// of a reservoir is the same whatever the precision.
+///
+/// # Example
+///
+/// ```
+/// use rand::SeedableRng;
+///
+/// let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+/// let mut reservoir = ris::Reservoir::new();
+/// for (light, w) in [(0u32, 0.5f32), (1, 1.5), (2, f32::NAN)] {
+///     reservoir.push(light, w, &mut rng);
+/// }
+/// assert_eq!((reservoir.weight_sum(), reservoir.invalid()), (2.0, 1));
+/// ```
+pub trait Weight: Copy + sealed::Sealed {
+    /// The weight as an `f64`, exactly.
+    fn to_f64(self) -> f64;
+}
+
+impl Weight for f64 {
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self
+    }
+}
+
+impl Weight for f32 {
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        f64::from(self)
+    }
+}
+
+mod sealed {
+    /// The precisions the reservoirs take: the trait is sealed so that its
+    /// one method can grow without breaking an implementation elsewhere.
+    pub trait Sealed {}
+    impl Sealed for f64 {}
+    impl Sealed for f32 {}
+}
+
 /// Whether `p` is a density a candidate may carry: positive and finite.
 /// `p > 0.0` is false for NaN too.
 #[cfg(any(feature = "estimators", test))]

@@ -14,6 +14,7 @@ pub use table::Cdf;
 
 use crate::error::is_valid_weight;
 use crate::float::ldexp;
+use crate::weight::Weight;
 
 /// The book's CDF resampling: the first index whose running sum exceeds
 /// `u · Σw`, or `None` when no weight is positive.
@@ -100,8 +101,10 @@ pub(crate) fn scaled_target(u: f64, total: f64) -> f64 {
 }
 
 /// Index of the last valid positive weight.
-pub(crate) fn last_positive(weights: &[f64]) -> Option<usize> {
-    weights.iter().rposition(|&w| valid_or_zero(w) > 0.0)
+pub(crate) fn last_positive<W: Weight>(weights: &[W]) -> Option<usize> {
+    weights
+        .iter()
+        .rposition(|&w| valid_or_zero(w.to_f64()) > 0.0)
 }
 
 /// `w` if it is a valid weight, else 0.

@@ -8,6 +8,7 @@ use crate::error::is_valid_weight;
 use crate::reservoir::{contribution_weight, probability};
 use crate::slice::{select_sorted, slice_sum, two_pass};
 use crate::sum::{BLOCK, LIMIT, WeightSum, block_sum};
+use crate::weight::Weight;
 
 /// One draw of a multi-draw reservoir: its sample and the sample's weight.
 #[derive(Debug, Clone, PartialEq)]
@@ -52,13 +53,15 @@ impl<S> Draws<S> {
     }
 
     #[inline]
-    pub(crate) fn push_with<T, F, R>(&mut self, make: F, weight: f64, rng: &mut R) -> bool
+    pub(crate) fn push_with<T, F, W, R>(&mut self, make: F, weight: W, rng: &mut R) -> bool
     where
         S: AsMut<[Slot<T>]>,
         T: Clone,
         F: FnOnce() -> T,
+        W: Weight,
         R: Rng + ?Sized,
     {
+        let weight = weight.to_f64();
         self.candidates += 1;
         if !is_valid_weight(weight) {
             self.invalid += 1;
@@ -103,11 +106,17 @@ impl<S> Draws<S> {
     /// index `i` by `make(i)` whenever some slot takes it; whole blocks
     /// that cannot reach the threshold are summed at once and skipped, as
     /// in [`Reservoir::extend_with`](crate::Reservoir::extend_with).
-    pub(crate) fn extend_with<T, F, R>(&mut self, weights: &[f64], mut make: F, rng: &mut R) -> bool
+    pub(crate) fn extend_with<T, F, W, R>(
+        &mut self,
+        weights: &[W],
+        mut make: F,
+        rng: &mut R,
+    ) -> bool
     where
         S: AsMut<[Slot<T>]>,
         T: Clone,
         F: FnMut(usize) -> T,
+        W: Weight,
         R: Rng + ?Sized,
     {
         let k = self.slots.as_mut().len();
@@ -123,7 +132,7 @@ impl<S> Draws<S> {
         let blocks = weights.chunks_exact(BLOCK);
         let start = weights.len() - blocks.remainder().len();
         for (b, block) in blocks.enumerate() {
-            let block: &[f64; BLOCK] = block.try_into().expect("chunks_exact gives whole blocks");
+            let block: &[W; BLOCK] = block.try_into().expect("chunks_exact gives whole blocks");
             let total = block_sum(block);
             let next = self.sum.plus(total * self.sum.scale());
             // NaN (an invalid weight) and +inf fail `< inf`: weight by weight.
@@ -155,9 +164,9 @@ impl<S> Draws<S> {
     /// decision (given the slots, the law of what follows depends on the
     /// sum only), and a threshold's root only when a later push needs it
     /// ([`Threshold::deferred`]).
-    fn extend_by_scan<T, F, R>(
+    fn extend_by_scan<T, F, W, R>(
         &mut self,
-        weights: &[f64],
+        weights: &[W],
         part: WeightSum,
         mut make: F,
         rng: &mut R,
@@ -166,6 +175,7 @@ impl<S> Draws<S> {
         S: AsMut<[Slot<T>]>,
         T: Clone,
         F: FnMut(usize) -> T,
+        W: Weight,
         R: Rng + ?Sized,
     {
         let total = part.scaled();
@@ -204,7 +214,7 @@ impl<S> Draws<S> {
             };
             let slot = &mut slots[(sorted[t] & 63) as usize];
             slot.sample = Some(sample);
-            slot.weight = weights[index];
+            slot.weight = weights[index].to_f64();
         });
         for (i, slot) in slots.iter_mut().enumerate() {
             slot.order = i;

@@ -6,6 +6,7 @@ use rand::Rng;
 
 use super::draws::{Draws, Slot};
 use crate::error::WeightError;
+use crate::weight::Weight;
 
 /// K independent weighted draws with replacement from one pass over a
 /// stream, with K chosen at run time: [`MultiReservoir`](crate::MultiReservoir)
@@ -88,16 +89,17 @@ impl<T: Clone> DynMultiReservoir<T> {
     /// at least one slot selected it. An invalid weight counts as 0 and in
     /// [`invalid`](Self::invalid).
     #[inline]
-    pub fn push<R: Rng + ?Sized>(&mut self, sample: T, weight: f64, rng: &mut R) -> bool {
+    pub fn push<W: Weight, R: Rng + ?Sized>(&mut self, sample: T, weight: W, rng: &mut R) -> bool {
         self.draws.push_with(|| sample, weight, rng)
     }
 
     /// Like [`push`](Self::push), but builds the sample only if some slot
     /// selects it.
     #[inline]
-    pub fn push_with<F, R>(&mut self, make: F, weight: f64, rng: &mut R) -> bool
+    pub fn push_with<F, W, R>(&mut self, make: F, weight: W, rng: &mut R) -> bool
     where
         F: FnOnce() -> T,
+        W: Weight,
         R: Rng + ?Sized,
     {
         self.draws.push_with(make, weight, rng)
@@ -109,16 +111,22 @@ impl<T: Clone> DynMultiReservoir<T> {
     /// # Panics
     ///
     /// When `samples` and `weights` differ in length.
-    pub fn extend<R: Rng + ?Sized>(&mut self, samples: &[T], weights: &[f64], rng: &mut R) -> bool {
+    pub fn extend<W: Weight, R: Rng + ?Sized>(
+        &mut self,
+        samples: &[T],
+        weights: &[W],
+        rng: &mut R,
+    ) -> bool {
         assert_eq!(samples.len(), weights.len(), "one weight per sample");
         self.draws.extend_with(weights, |i| samples[i].clone(), rng)
     }
 
     /// Like [`extend`](Self::extend), but builds the sample of index `i` by
     /// `make(i)`.
-    pub fn extend_with<F, R>(&mut self, weights: &[f64], make: F, rng: &mut R) -> bool
+    pub fn extend_with<F, W, R>(&mut self, weights: &[W], make: F, rng: &mut R) -> bool
     where
         F: FnMut(usize) -> T,
+        W: Weight,
         R: Rng + ?Sized,
     {
         self.draws.extend_with(weights, make, rng)
@@ -130,13 +138,13 @@ impl<T: Clone> DynMultiReservoir<T> {
     ///
     /// Returns the [`WeightError`] for a NaN, negative or infinite weight,
     /// and leaves the reservoir exactly as it was.
-    pub fn try_push<R: Rng + ?Sized>(
+    pub fn try_push<W: Weight, R: Rng + ?Sized>(
         &mut self,
         sample: T,
-        weight: f64,
+        weight: W,
         rng: &mut R,
     ) -> Result<bool, WeightError> {
-        WeightError::check(weight)?;
+        WeightError::check(weight.to_f64())?;
         Ok(self.push(sample, weight, rng))
     }
 

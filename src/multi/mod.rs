@@ -14,6 +14,7 @@ pub(crate) use draws::{Draws, Slot};
 pub use dynamic::DynMultiReservoir;
 
 use crate::error::WeightError;
+use crate::weight::Weight;
 
 /// K independent weighted draws, with replacement, from one pass over one
 /// candidate stream.
@@ -177,7 +178,7 @@ impl<T: Clone, const K: usize> MultiReservoir<T, K> {
     /// A NaN, negative or infinite weight counts as weight 0 and in
     /// [`invalid`](Self::invalid).
     #[inline]
-    pub fn push<R: Rng + ?Sized>(&mut self, sample: T, weight: f64, rng: &mut R) -> bool {
+    pub fn push<W: Weight, R: Rng + ?Sized>(&mut self, sample: T, weight: W, rng: &mut R) -> bool {
         self.draws.push_with(|| sample, weight, rng)
     }
 
@@ -185,9 +186,10 @@ impl<T: Clone, const K: usize> MultiReservoir<T, K> {
     /// selects it: `make` runs at most once per push, and never when no slot
     /// accepts.
     #[inline]
-    pub fn push_with<F, R>(&mut self, make: F, weight: f64, rng: &mut R) -> bool
+    pub fn push_with<F, W, R>(&mut self, make: F, weight: W, rng: &mut R) -> bool
     where
         F: FnOnce() -> T,
+        W: Weight,
         R: Rng + ?Sized,
     {
         self.draws.push_with(make, weight, rng)
@@ -214,16 +216,22 @@ impl<T: Clone, const K: usize> MultiReservoir<T, K> {
     /// # Panics
     ///
     /// When `samples` and `weights` differ in length.
-    pub fn extend<R: Rng + ?Sized>(&mut self, samples: &[T], weights: &[f64], rng: &mut R) -> bool {
+    pub fn extend<W: Weight, R: Rng + ?Sized>(
+        &mut self,
+        samples: &[T],
+        weights: &[W],
+        rng: &mut R,
+    ) -> bool {
         assert_eq!(samples.len(), weights.len(), "one weight per sample");
         self.draws.extend_with(weights, |i| samples[i].clone(), rng)
     }
 
     /// Like [`extend`](Self::extend), but builds the sample of index `i`
     /// by `make(i)`, once per push that some slot accepts.
-    pub fn extend_with<F, R>(&mut self, weights: &[f64], make: F, rng: &mut R) -> bool
+    pub fn extend_with<F, W, R>(&mut self, weights: &[W], make: F, rng: &mut R) -> bool
     where
         F: FnMut(usize) -> T,
+        W: Weight,
         R: Rng + ?Sized,
     {
         self.draws.extend_with(weights, make, rng)
@@ -235,13 +243,13 @@ impl<T: Clone, const K: usize> MultiReservoir<T, K> {
     ///
     /// Returns the [`WeightError`] for a NaN, negative or infinite weight,
     /// and leaves the reservoir exactly as it was.
-    pub fn try_push<R: Rng + ?Sized>(
+    pub fn try_push<W: Weight, R: Rng + ?Sized>(
         &mut self,
         sample: T,
-        weight: f64,
+        weight: W,
         rng: &mut R,
     ) -> Result<bool, WeightError> {
-        WeightError::check(weight)?;
+        WeightError::check(weight.to_f64())?;
         Ok(self.push(sample, weight, rng))
     }
 
@@ -532,7 +540,7 @@ mod tests {
     #[test]
     #[should_panic(expected = "one weight per sample")]
     fn extend_checks_lengths() {
-        MultiReservoir::<u8, 2>::new().extend(&[1], &[], &mut rng());
+        MultiReservoir::<u8, 2>::new().extend(&[1], &[0.0f64; 0], &mut rng());
     }
 
     #[test]
