@@ -7,6 +7,7 @@ use crate::float::{product_exceeds, scaled_quotient};
 use crate::slice::{select_in_slice, slice_sum, two_pass};
 use crate::sum::{BLOCK, LIMIT, WeightSum, block_sum};
 use crate::uniform::open_closed;
+use crate::weight::Weight;
 
 /// One weighted draw from a stream of candidates, in O(1) memory.
 ///
@@ -140,7 +141,7 @@ impl<T> Reservoir<T> {
     /// A NaN, negative or infinite weight counts as weight 0 and in
     /// [`invalid`](Self::invalid).
     #[inline]
-    pub fn push<R: Rng + ?Sized>(&mut self, sample: T, weight: f64, rng: &mut R) -> bool {
+    pub fn push<W: Weight, R: Rng + ?Sized>(&mut self, sample: T, weight: W, rng: &mut R) -> bool {
         self.push_with(|| sample, weight, rng)
     }
 
@@ -159,11 +160,13 @@ impl<T> Reservoir<T> {
     /// assert!(built >= 1 && built < 100);
     /// ```
     #[inline]
-    pub fn push_with<F, R>(&mut self, make: F, weight: f64, rng: &mut R) -> bool
+    pub fn push_with<F, W, R>(&mut self, make: F, weight: W, rng: &mut R) -> bool
     where
         F: FnOnce() -> T,
+        W: Weight,
         R: Rng + ?Sized,
     {
+        let weight = weight.to_f64();
         let accepted = self.offer(weight, rng);
         if accepted {
             self.sample = Some(make());
@@ -191,6 +194,111 @@ impl<T> Reservoir<T> {
         }
         self.jump.sum = next;
         false
+    }
+
+    /// Offers `sample` with weight `weight`, decided by the caller's own
+    /// uniform `u` in [0, 1): the candidate is taken when `u · Σw ≤ w` (Σw
+    /// including `w`), which a uniform `u` does with probability `w / Σw`.
+    /// Returns whether it was taken.
+    ///
+    /// This is the pushing of RTXDI's `RTXDI_StreamSample` and pbrt-v4's
+    /// `WeightedReservoirSampler::Add`: one uniform per call, whatever the
+    /// weights, so a renderer with its own sampler (low-discrepancy, blue
+    /// noise, or a keyed stream per pixel) decides every choice. The law is
+    /// that of [`push`](Self::push) when the uniforms are independent and
+    /// uniform; `tests/caller_uniforms.rs` checks it by chi-square, mixed
+    /// with `push`, `extend` and merges. K draws driven by the caller's
+    /// uniforms are K reservoirs, one uniform each per candidate: K
+    /// independent draws with replacement.
+    ///
+    /// # Algorithm
+    ///
+    /// Chao's (1982) rule, one coin per candidate: taking candidate i with
+    /// probability `w_i / S_i` leaves it selected at the end with
+    /// probability `(w_i/S_i) · Π_{j>i} (1 − w_j/S_j) = w_i / S_M`. The
+    /// compare `u · S ≤ w` is decided exactly (an exact product), so the
+    /// rounding of `u · S` never moves it, and a zero weight is never taken.
+    /// The reservoir's own jump rule is memoryless in the running sum, so
+    /// it resumes afresh from Σw at the next [`push`](Self::push).
+    ///
+    /// # Performance
+    ///
+    /// One validity check, a compensated add, a multiply and an exact
+    /// compare per call; no random numbers of the reservoir's own.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// let mut reservoir = ris::Reservoir::new();
+    /// // The caller's uniforms, for example from a blue-noise texture.
+    /// let uniforms = [0.9, 0.3, 0.6];
+    /// for (i, (w, u)) in [1.0, 1.0, 2.0].into_iter().zip(uniforms).enumerate() {
+    ///     reservoir.push_with_uniform(i, w, u);
+    /// }
+    /// // The first is always taken; the second when 0.3·2 ≤ 1; the third
+    /// // when 0.6·4 ≤ 2, which fails.
+    /// assert_eq!(reservoir.sample(), Some(&1));
+    /// assert_eq!(reservoir.weight_sum(), 4.0);
+    /// ```
+    ///
+    /// # Panics
+    ///
+    /// When `u` is not in [0, 1) (NaN included): a uniform out of range is
+    /// a bug of the caller's sampler, and would bias every choice.
+    #[inline]
+    pub fn push_with_uniform<W: Weight>(&mut self, sample: T, weight: W, u: f64) -> bool {
+        assert!((0.0..1.0).contains(&u), "a uniform in [0, 1), not {u}");
+        let weight = weight.to_f64();
+        self.candidates += 1;
+        if !is_valid_weight(weight) {
+            self.invalid += 1;
+            return false;
+        }
+        let mut next = self.jump.sum.plus(weight * self.jump.sum.scale());
+        if next.scaled() > LIMIT {
+            self.jump = self.jump.rescaled_for(weight);
+            next = self.jump.sum.plus(weight * self.jump.sum.scale());
+        }
+        let scaled = weight * next.scale();
+        // u·S ≤ w, exactly: the complement of u·S > w. A zero weight has
+        // u·S > 0 unless u = 0, so it is tested apart.
+        let taken = scaled > 0.0 && !product_exceeds(u, next.scaled(), scaled);
+        self.jump = Jump::pending(next);
+        if taken {
+            self.sample = Some(sample);
+            self.sample_weight = weight;
+        }
+        taken
+    }
+
+    /// Merges `other`, a reservoir over a disjoint stream, deciding by the
+    /// caller's uniform `u` in [0, 1): `other`'s sample is taken when
+    /// `u · (Σw_self + Σw_other) ≤ Σw_other` exactly (never when `other`
+    /// has no weight), probability `Σw_other / Σw` for a uniform `u`. The
+    /// counts add, as in [`merge`](Self::merge); no random number of the
+    /// reservoir's own is drawn. This is RTXDI's `RTXDI_CombineDIReservoirs`
+    /// step with the other reservoir's weight sum as its weight.
+    ///
+    /// ```
+    /// let (mut left, mut right) = (ris::Reservoir::new(), ris::Reservoir::new());
+    /// left.push_with_uniform("a", 1.0, 0.5);
+    /// right.push_with_uniform("b", 3.0, 0.5);
+    /// left.merge_with_uniform(right, 0.7); // 0.7·4 ≤ 3: "b"
+    /// assert_eq!(left.sample(), Some(&"b"));
+    /// assert_eq!((left.candidates(), left.weight_sum()), (2, 4.0));
+    /// ```
+    ///
+    /// # Panics
+    ///
+    /// When `u` is not in [0, 1).
+    pub fn merge_with_uniform(&mut self, other: Reservoir<T>, u: f64) {
+        assert!((0.0..1.0).contains(&u), "a uniform in [0, 1), not {u}");
+        self.candidates += other.candidates;
+        self.invalid += other.invalid;
+        if self.jump.merge_by(&other.jump.sum, u) {
+            self.sample = other.sample;
+            self.sample_weight = other.sample_weight;
+        }
     }
 
     /// Pushes `samples[i]` with weight `weights[i]` for every `i`, in order;
@@ -226,7 +334,12 @@ impl<T> Reservoir<T> {
     /// # Panics
     ///
     /// When `samples` and `weights` differ in length.
-    pub fn extend<R: Rng + ?Sized>(&mut self, samples: &[T], weights: &[f64], rng: &mut R) -> bool
+    pub fn extend<W: Weight, R: Rng + ?Sized>(
+        &mut self,
+        samples: &[T],
+        weights: &[W],
+        rng: &mut R,
+    ) -> bool
     where
         T: Clone,
     {
@@ -236,9 +349,10 @@ impl<T> Reservoir<T> {
 
     /// Like [`extend`](Self::extend), but builds only the selected sample,
     /// by calling `make(i)` with its index in `weights`.
-    pub fn extend_with<F, R>(&mut self, weights: &[f64], mut make: F, rng: &mut R) -> bool
+    pub fn extend_with<F, W, R>(&mut self, weights: &[W], mut make: F, rng: &mut R) -> bool
     where
         F: FnMut(usize) -> T,
+        W: Weight,
         R: Rng + ?Sized,
     {
         // Into a reservoir that already holds weight, the jump rule's
@@ -248,7 +362,7 @@ impl<T> Reservoir<T> {
         {
             if let Some(i) = chosen {
                 self.sample = Some(make(i));
-                self.sample_weight = weights[i];
+                self.sample_weight = weights[i].to_f64();
             }
             return chosen.is_some();
         }
@@ -256,7 +370,7 @@ impl<T> Reservoir<T> {
         let blocks = weights.chunks_exact(BLOCK);
         let tail = blocks.remainder();
         for (b, block) in blocks.enumerate() {
-            let block: &[f64; BLOCK] = block.try_into().expect("chunks_exact gives whole blocks");
+            let block: &[W; BLOCK] = block.try_into().expect("chunks_exact gives whole blocks");
             let total = block_sum(block);
             let next = self.jump.sum.plus(total * self.jump.sum.scale());
             // `total < inf` is false for NaN: a block with an invalid weight,
@@ -266,21 +380,21 @@ impl<T> Reservoir<T> {
                 self.candidates += BLOCK as u64;
                 continue;
             }
-            for (j, &w) in block.iter().enumerate() {
-                if self.offer(w, rng) {
+            for (j, w) in block.iter().enumerate() {
+                if self.offer(w.to_f64(), rng) {
                     selected = Some(b * BLOCK + j);
                 }
             }
         }
         let start = weights.len() - tail.len();
-        for (j, &w) in tail.iter().enumerate() {
-            if self.offer(w, rng) {
+        for (j, w) in tail.iter().enumerate() {
+            if self.offer(w.to_f64(), rng) {
                 selected = Some(start + j);
             }
         }
         if let Some(i) = selected {
             self.sample = Some(make(i));
-            self.sample_weight = weights[i];
+            self.sample_weight = weights[i].to_f64();
         }
         selected.is_some()
     }
@@ -298,9 +412,9 @@ impl<T> Reservoir<T> {
     /// `w_i / Σw` up to the rounding of the running sums (which differ, as
     /// the block sums of the jump path do), and both leave a reservoir
     /// whose next acceptance has the law of a fresh threshold at Σw.
-    fn extend_by_scan<R: Rng + ?Sized>(
+    fn extend_by_scan<W: Weight, R: Rng + ?Sized>(
         &mut self,
-        weights: &[f64],
+        weights: &[W],
         rng: &mut R,
     ) -> Option<Option<usize>> {
         let (part, invalid) = slice_sum(weights)?;
@@ -321,13 +435,13 @@ impl<T> Reservoir<T> {
     ///
     /// Returns the [`WeightError`] for a NaN, negative or infinite weight,
     /// and leaves the reservoir exactly as it was, counts included.
-    pub fn try_push<R: Rng + ?Sized>(
+    pub fn try_push<W: Weight, R: Rng + ?Sized>(
         &mut self,
         sample: T,
-        weight: f64,
+        weight: W,
         rng: &mut R,
     ) -> Result<bool, WeightError> {
-        WeightError::check(weight)?;
+        WeightError::check(weight.to_f64())?;
         Ok(self.push(sample, weight, rng))
     }
 
@@ -539,6 +653,19 @@ impl Jump {
     /// Σw_other, exactly: probability Σw_other/total. An empty other side
     /// is never taken (u·total > 0), an empty own side always. Draws two
     /// random numbers when the total is positive.
+    /// Merges the sum of a reservoir over a disjoint stream, deciding by the
+    /// caller's uniform `u ∈ [0, 1)`: its sample replaces this one's when
+    /// u·total ≤ Σw_other and Σw_other > 0, exactly. The jump rule then
+    /// resumes afresh at the total.
+    pub(crate) fn merge_by(&mut self, other: &WeightSum, u: f64) -> bool {
+        // The rescaling factor of the thresholds is moot: the rule restarts.
+        self.sum.absorb(*other);
+        let theirs = self.sum.scaled_in(other);
+        let total = self.sum.scaled();
+        *self = Jump::pending(self.sum);
+        theirs > 0.0 && !product_exceeds(u, total, theirs)
+    }
+
     pub(crate) fn merge<R: Rng + ?Sized>(&mut self, other: &WeightSum, rng: &mut R) -> bool {
         let factor = self.sum.absorb(*other);
         self.accepted_sum *= factor;
@@ -845,7 +972,7 @@ mod tests {
         assert_eq!(r.sample_probability(), weights[i] / valid);
         // An empty or all-zero slice changes nothing but the counts.
         let before = r.sample().copied();
-        assert!(!r.extend(&[], &[], &mut rng));
+        assert!(!r.extend(&[], &[0.0f64; 0], &mut rng));
         assert!(!r.extend_with(&[0.0; 40], |_| 0, &mut rng));
         assert_eq!((r.sample().copied(), r.candidates()), (before, 140));
     }

@@ -1,6 +1,8 @@
 //! The running weight sum: compensated, and scaled so it cannot overflow.
 
 use crate::float::{frexp, ldexp};
+use crate::math;
+use crate::weight::Weight;
 
 /// The largest scaled sum kept before rescaling: 2⁹⁶⁰. A threshold `S / u`
 /// with `u ≥ 2⁻⁵³` is then at most 2¹⁰¹³, and adding any finite weight
@@ -88,7 +90,7 @@ impl WeightSum {
     /// The natural logarithm of the sum, finite even when the sum is not
     /// representable; `-inf` for an empty sum.
     pub(crate) fn ln(&self) -> f64 {
-        self.scaled().ln() + f64::from(self.exponent()) * core::f64::consts::LN_2
+        math::ln(self.scaled()) + f64::from(self.exponent()) * core::f64::consts::LN_2
     }
 
     /// Divides the scaled sum by 2⁶⁴ (exact) and returns the factor, 2⁻⁶⁴,
@@ -145,17 +147,14 @@ pub(crate) const BLOCK: usize = 16;
 /// negative (−0.0 is not below 0). The order of the additions differs from
 /// a running sum's, by rounding only.
 #[inline]
-pub(crate) fn block_sum(block: &[f64; BLOCK]) -> f64 {
+pub(crate) fn block_sum<W: Weight>(block: &[W; BLOCK]) -> f64 {
     let mut sums = [0.0; 8];
     let mut mins = [0.0f64; 8];
     for chunk in block.chunks_exact(8) {
         for j in 0..8 {
-            sums[j] += chunk[j];
-            mins[j] = if chunk[j] < mins[j] {
-                chunk[j]
-            } else {
-                mins[j]
-            };
+            let w = chunk[j].to_f64();
+            sums[j] += w;
+            mins[j] = if w < mins[j] { w } else { mins[j] };
         }
     }
     let total =

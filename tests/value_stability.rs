@@ -5,9 +5,12 @@
 //! so it is a breaking change: it needs a new major version (or, before
 //! 1.0, a new minor one) and a note in the changelog, never a silent edit.
 //! The law tests elsewhere say the values are right; these say they stay
-//! the same. The roots of `MultiReservoir` with K > 8 use `ln` and `exp`;
-//! the values of `MULTI_SIXTEEN` were computed with glibc's, and another
-//! libm may round a root, and so a crossing, differently.
+//! the same. The roots of `MultiReservoir` with K > 8 use `ln` and `exp`,
+//! and the reuse weights `ln`: in every build, with or without `std`, they
+//! come from the pure-Rust `libm` crate (`src/math.rs`), not from the
+//! platform's libm, so these values hold on every platform. (The values of
+//! `MULTI_SIXTEEN`, first computed with glibc's `ln` and `exp`, are the
+//! same with `libm`'s.)
 
 use rand::{Rng, RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -229,3 +232,21 @@ const REUSE: [(usize, u64); 32] = [
     (6, 4602692325626111755),
     (1, 4602692325626111755),
 ];
+
+/// The first outputs of `keyed(0, 0)`, `keyed(7, 1)` and `keyed(7, 2⁴⁰)`.
+const PINNED_KEYED: [u64; 3] = [
+    5_987_356_902_031_041_503,
+    11_416_515_446_923_121_803,
+    12_567_809_470_381_122_604,
+];
+
+/// `stream::keyed`: the first outputs of three keyed streams. A change to
+/// the map from (seed, key) to the state changes every keyed program.
+#[test]
+fn keyed_stream_values() {
+    let firsts: Vec<u64> = [(0u64, 0u64), (7, 1), (7, 1 << 40)]
+        .into_iter()
+        .map(|(seed, key)| ris::stream::keyed(seed, key).next_u64())
+        .collect();
+    assert_eq!(firsts, PINNED_KEYED);
+}
