@@ -79,73 +79,12 @@ impl<T: Clone> DynMultiReservoir<T> {
         }
     }
 
+    super::shared_methods!();
+
     /// K, the number of draws.
     #[inline]
     pub fn draws(&self) -> usize {
         self.draws.slots.len()
-    }
-
-    /// Offers `sample` with weight `weight` to every slot; returns true when
-    /// at least one slot selected it. An invalid weight counts as 0 and in
-    /// [`invalid`](Self::invalid).
-    #[inline]
-    pub fn push<W: Weight, R: Rng + ?Sized>(&mut self, sample: T, weight: W, rng: &mut R) -> bool {
-        self.draws.push_with(|| sample, weight, rng)
-    }
-
-    /// Like [`push`](Self::push), but builds the sample only if some slot
-    /// selects it.
-    #[inline]
-    pub fn push_with<F, W, R>(&mut self, make: F, weight: W, rng: &mut R) -> bool
-    where
-        F: FnOnce() -> T,
-        W: Weight,
-        R: Rng + ?Sized,
-    {
-        self.draws.push_with(make, weight, rng)
-    }
-
-    /// Pushes `samples[i]` with weight `weights[i]` for every `i`, in order,
-    /// as [`MultiReservoir::extend`](crate::MultiReservoir::extend) does.
-    ///
-    /// # Panics
-    ///
-    /// When `samples` and `weights` differ in length.
-    pub fn extend<W: Weight, R: Rng + ?Sized>(
-        &mut self,
-        samples: &[T],
-        weights: &[W],
-        rng: &mut R,
-    ) -> bool {
-        assert_eq!(samples.len(), weights.len(), "one weight per sample");
-        self.draws.extend_with(weights, |i| samples[i].clone(), rng)
-    }
-
-    /// Like [`extend`](Self::extend), but builds the sample of index `i` by
-    /// `make(i)`.
-    pub fn extend_with<F, W, R>(&mut self, weights: &[W], make: F, rng: &mut R) -> bool
-    where
-        F: FnMut(usize) -> T,
-        W: Weight,
-        R: Rng + ?Sized,
-    {
-        self.draws.extend_with(weights, make, rng)
-    }
-
-    /// Like [`push`](Self::push), but rejects an invalid weight.
-    ///
-    /// # Errors
-    ///
-    /// Returns the [`WeightError`] for a NaN, negative or infinite weight,
-    /// and leaves the reservoir exactly as it was.
-    pub fn try_push<W: Weight, R: Rng + ?Sized>(
-        &mut self,
-        sample: T,
-        weight: W,
-        rng: &mut R,
-    ) -> Result<bool, WeightError> {
-        WeightError::check(weight.to_f64())?;
-        Ok(self.push(sample, weight, rng))
     }
 
     /// Merges `other`, a reservoir of as many draws over a disjoint stream:
@@ -164,69 +103,10 @@ impl<T: Clone> DynMultiReservoir<T> {
         self.draws.merge(other.draws, rng);
     }
 
-    /// The K selected samples in slot order: K items when any weight was
-    /// positive, none otherwise.
-    pub fn samples(&self) -> impl ExactSizeIterator<Item = &T> + '_ {
-        let slots = &self.draws.slots;
-        let count = if slots.iter().all(|s| s.sample.is_some()) {
-            slots.len()
-        } else {
-            0
-        };
-        slots[..count]
-            .iter()
-            .map(|slot| slot.sample.as_ref().expect("every slot is filled"))
-    }
-
     /// Consumes the reservoir and returns its K samples, or `None` when no
     /// weight was positive.
     pub fn into_samples(self) -> Option<Vec<T>> {
         self.draws.slots.into_iter().map(|s| s.sample).collect()
-    }
-
-    /// Σw, the sum of all valid weights pushed (`+inf` only past
-    /// `f64::MAX`).
-    #[inline]
-    pub fn weight_sum(&self) -> f64 {
-        self.draws.sum.value()
-    }
-
-    /// `ln Σw`, finite whenever some weight was positive.
-    pub fn log_weight_sum(&self) -> f64 {
-        self.draws.sum.ln()
-    }
-
-    /// M, the number of candidates pushed, invalid ones included.
-    #[inline]
-    pub fn candidates(&self) -> u64 {
-        self.draws.candidates
-    }
-
-    /// How many of the candidates had a NaN, negative or infinite weight.
-    #[inline]
-    pub fn invalid(&self) -> u64 {
-        self.draws.invalid
-    }
-
-    /// `w_y / Σw` for the sample in slot `slot`, or 0 when there is none.
-    ///
-    /// # Panics
-    ///
-    /// When `slot` is not below [`draws`](Self::draws).
-    pub fn sample_probability(&self, slot: usize) -> f64 {
-        let slot = &self.draws.slots[slot];
-        if slot.sample.is_some() {
-            self.draws.probability(slot.weight)
-        } else {
-            0.0
-        }
-    }
-
-    /// The contribution weight `W = Σw / (M · g(y))` of a sample whose
-    /// target is `target_at_sample`, the same for every slot; 0 without
-    /// samples or a positive target.
-    pub fn contribution_weight(&self, target_at_sample: f64) -> f64 {
-        self.draws.contribution_weight(target_at_sample)
     }
 }
 

@@ -16,6 +16,153 @@ pub use dynamic::DynMultiReservoir;
 use crate::error::WeightError;
 use crate::weight::Weight;
 
+/// The methods that [`MultiReservoir`] and [`DynMultiReservoir`] share, on
+/// their one field `draws` (one engine, [`Draws`], over an array or a
+/// `Vec` of slots).
+macro_rules! shared_methods {
+    () => {
+        /// Offers `sample` with weight `weight` to every slot; returns true when
+        /// at least one slot selected it.
+        ///
+        /// A NaN, negative or infinite weight counts as weight 0 and in
+        /// [`invalid`](Self::invalid).
+        #[inline]
+        pub fn push<W: Weight, R: Rng + ?Sized>(
+            &mut self,
+            sample: T,
+            weight: W,
+            rng: &mut R,
+        ) -> bool {
+            self.draws.push_with(|| sample, weight, rng)
+        }
+
+        /// Like [`push`](Self::push), but builds the sample only if some slot
+        /// selects it: `make` runs at most once per push, and never when no slot
+        /// accepts.
+        #[inline]
+        pub fn push_with<F, W, R>(&mut self, make: F, weight: W, rng: &mut R) -> bool
+        where
+            F: FnOnce() -> T,
+            W: Weight,
+            R: Rng + ?Sized,
+        {
+            self.draws.push_with(make, weight, rng)
+        }
+
+        /// Pushes `samples[i]` with weight `weights[i]` for every `i`, in order,
+        /// cloning the selected ones; returns whether any slot selected one.
+        ///
+        /// Blocks of 16 weights that cannot reach the smallest threshold are
+        /// summed at once and skipped, as in
+        /// [`Reservoir::extend`](crate::Reservoir::extend): use it whenever a
+        /// batch of weights is in memory.
+        ///
+        ///
+        /// # Panics
+        ///
+        /// When `samples` and `weights` differ in length.
+        pub fn extend<W: Weight, R: Rng + ?Sized>(
+            &mut self,
+            samples: &[T],
+            weights: &[W],
+            rng: &mut R,
+        ) -> bool {
+            assert_eq!(samples.len(), weights.len(), "one weight per sample");
+            self.draws.extend_with(weights, |i| samples[i].clone(), rng)
+        }
+
+        /// Like [`extend`](Self::extend), but builds the sample of index `i`
+        /// by `make(i)`, once per push that some slot accepts.
+        pub fn extend_with<F, W, R>(&mut self, weights: &[W], make: F, rng: &mut R) -> bool
+        where
+            F: FnMut(usize) -> T,
+            W: Weight,
+            R: Rng + ?Sized,
+        {
+            self.draws.extend_with(weights, make, rng)
+        }
+
+        /// Like [`push`](Self::push), but rejects an invalid weight.
+        ///
+        /// # Errors
+        ///
+        /// Returns the [`WeightError`] for a NaN, negative or infinite weight,
+        /// and leaves the reservoir exactly as it was.
+        pub fn try_push<W: Weight, R: Rng + ?Sized>(
+            &mut self,
+            sample: T,
+            weight: W,
+            rng: &mut R,
+        ) -> Result<bool, WeightError> {
+            WeightError::check(weight.to_f64())?;
+            Ok(self.push(sample, weight, rng))
+        }
+
+        /// The K selected samples in slot order: K items when any weight was
+        /// positive, none otherwise. Samples may repeat (draws are with
+        /// replacement).
+        pub fn samples(&self) -> impl ExactSizeIterator<Item = &T> + '_ {
+            let slots = &self.draws.slots;
+            let count = if slots.iter().all(|s| s.sample.is_some()) {
+                slots.len()
+            } else {
+                0
+            };
+            slots[..count]
+                .iter()
+                .map(|slot| slot.sample.as_ref().expect("every slot is filled"))
+        }
+
+        /// Σw, the sum of all valid weights pushed: `+inf` only when the true
+        /// sum exceeds `f64::MAX` (see [`log_weight_sum`](Self::log_weight_sum)).
+        #[inline]
+        pub fn weight_sum(&self) -> f64 {
+            self.draws.sum.value()
+        }
+
+        /// `ln Σw`, finite whenever some weight was positive, even when Σw
+        /// exceeds `f64::MAX`; `-inf` when no weight was positive.
+        pub fn log_weight_sum(&self) -> f64 {
+            self.draws.sum.ln()
+        }
+
+        /// M, the number of candidates pushed, invalid ones included.
+        #[inline]
+        pub fn candidates(&self) -> u64 {
+            self.draws.candidates
+        }
+
+        /// How many of the candidates had a NaN, negative or infinite weight.
+        #[inline]
+        pub fn invalid(&self) -> u64 {
+            self.draws.invalid
+        }
+
+        /// `w_y / Σw` for the sample in slot `slot`, or 0 when there is none.
+        ///
+        /// # Panics
+        ///
+        /// When `slot` is not below K.
+        pub fn sample_probability(&self, slot: usize) -> f64 {
+            let slot = &self.draws.slots[slot];
+            if slot.sample.is_some() {
+                self.draws.probability(slot.weight)
+            } else {
+                0.0
+            }
+        }
+
+        /// The unbiased contribution weight `W = Σw / (M · g(y))` of a sample
+        /// `y` whose target is `target_at_sample`; the same formula serves every
+        /// slot. It is 0 when there are no samples or the target is not
+        /// positive (or NaN).
+        pub fn contribution_weight(&self, target_at_sample: f64) -> f64 {
+            self.draws.contribution_weight(target_at_sample)
+        }
+    };
+}
+pub(crate) use shared_methods;
+
 /// K independent weighted draws, with replacement, from one pass over one
 /// candidate stream.
 ///
@@ -137,6 +284,19 @@ use crate::weight::Weight;
 /// assert!(draws.samples().all(|&i| i % 10 != 0));
 /// ```
 ///
+/// With the weights in memory, [`extend`](Self::extend) takes them in one
+/// call:
+///
+/// ```
+/// # use rand::SeedableRng;
+/// # let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+/// let weights = vec![1.0; 1000];
+/// let samples: Vec<usize> = (0..1000).collect();
+/// let mut draws = ris::MultiReservoir::<usize, 8>::new();
+/// draws.extend(&samples, &weights, &mut rng);
+/// assert_eq!((draws.candidates(), draws.samples().count()), (1000, 8));
+/// ```
+///
 /// # Errors
 ///
 /// [`try_push`](Self::try_push) returns a [`WeightError`] for a NaN,
@@ -172,86 +332,7 @@ impl<T: Clone, const K: usize> MultiReservoir<T, K> {
         }
     }
 
-    /// Offers `sample` with weight `weight` to every slot; returns true when
-    /// at least one slot selected it.
-    ///
-    /// A NaN, negative or infinite weight counts as weight 0 and in
-    /// [`invalid`](Self::invalid).
-    #[inline]
-    pub fn push<W: Weight, R: Rng + ?Sized>(&mut self, sample: T, weight: W, rng: &mut R) -> bool {
-        self.draws.push_with(|| sample, weight, rng)
-    }
-
-    /// Like [`push`](Self::push), but builds the sample only if some slot
-    /// selects it: `make` runs at most once per push, and never when no slot
-    /// accepts.
-    #[inline]
-    pub fn push_with<F, W, R>(&mut self, make: F, weight: W, rng: &mut R) -> bool
-    where
-        F: FnOnce() -> T,
-        W: Weight,
-        R: Rng + ?Sized,
-    {
-        self.draws.push_with(make, weight, rng)
-    }
-
-    /// Pushes `samples[i]` with weight `weights[i]` for every `i`, in order,
-    /// cloning the selected ones; returns whether any slot selected one.
-    ///
-    /// Blocks of 16 weights that cannot reach the smallest threshold are
-    /// summed at once and skipped, as in
-    /// [`Reservoir::extend`](crate::Reservoir::extend): use it whenever a
-    /// batch of weights is in memory.
-    ///
-    /// ```
-    /// # use rand::SeedableRng;
-    /// # let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
-    /// let weights = vec![1.0; 1000];
-    /// let samples: Vec<usize> = (0..1000).collect();
-    /// let mut draws = ris::MultiReservoir::<usize, 8>::new();
-    /// draws.extend(&samples, &weights, &mut rng);
-    /// assert_eq!((draws.candidates(), draws.samples().count()), (1000, 8));
-    /// ```
-    ///
-    /// # Panics
-    ///
-    /// When `samples` and `weights` differ in length.
-    pub fn extend<W: Weight, R: Rng + ?Sized>(
-        &mut self,
-        samples: &[T],
-        weights: &[W],
-        rng: &mut R,
-    ) -> bool {
-        assert_eq!(samples.len(), weights.len(), "one weight per sample");
-        self.draws.extend_with(weights, |i| samples[i].clone(), rng)
-    }
-
-    /// Like [`extend`](Self::extend), but builds the sample of index `i`
-    /// by `make(i)`, once per push that some slot accepts.
-    pub fn extend_with<F, W, R>(&mut self, weights: &[W], make: F, rng: &mut R) -> bool
-    where
-        F: FnMut(usize) -> T,
-        W: Weight,
-        R: Rng + ?Sized,
-    {
-        self.draws.extend_with(weights, make, rng)
-    }
-
-    /// Like [`push`](Self::push), but rejects an invalid weight.
-    ///
-    /// # Errors
-    ///
-    /// Returns the [`WeightError`] for a NaN, negative or infinite weight,
-    /// and leaves the reservoir exactly as it was.
-    pub fn try_push<W: Weight, R: Rng + ?Sized>(
-        &mut self,
-        sample: T,
-        weight: W,
-        rng: &mut R,
-    ) -> Result<bool, WeightError> {
-        WeightError::check(weight.to_f64())?;
-        Ok(self.push(sample, weight, rng))
-    }
+    shared_methods!();
 
     /// Merges `other`, a reservoir over a disjoint stream, into this one.
     ///
@@ -262,21 +343,6 @@ impl<T: Clone, const K: usize> MultiReservoir<T, K> {
     /// K + 1 random numbers when the merged sum is positive.
     pub fn merge<R: Rng + ?Sized>(&mut self, other: MultiReservoir<T, K>, rng: &mut R) {
         self.draws.merge(other.draws, rng);
-    }
-
-    /// The K selected samples in slot order: K items when any weight was
-    /// positive, none otherwise. Samples may repeat (draws are with
-    /// replacement).
-    pub fn samples(&self) -> impl ExactSizeIterator<Item = &T> + '_ {
-        let slots = &self.draws.slots;
-        let count = if slots.iter().all(|s| s.sample.is_some()) {
-            K
-        } else {
-            0
-        };
-        slots[..count]
-            .iter()
-            .map(|slot| slot.sample.as_ref().expect("every slot is filled"))
     }
 
     /// Consumes the reservoir and returns its K samples, or `None` when no
@@ -293,53 +359,6 @@ impl<T: Clone, const K: usize> MultiReservoir<T, K> {
                 .and_then(|slot| slot.sample)
                 .expect("every slot is filled")
         }))
-    }
-
-    /// Σw, the sum of all valid weights pushed: `+inf` only when the true
-    /// sum exceeds `f64::MAX` (see [`log_weight_sum`](Self::log_weight_sum)).
-    #[inline]
-    pub fn weight_sum(&self) -> f64 {
-        self.draws.sum.value()
-    }
-
-    /// `ln Σw`, finite whenever some weight was positive, even when Σw
-    /// exceeds `f64::MAX`; `-inf` when no weight was positive.
-    pub fn log_weight_sum(&self) -> f64 {
-        self.draws.sum.ln()
-    }
-
-    /// M, the number of candidates pushed, invalid ones included.
-    #[inline]
-    pub fn candidates(&self) -> u64 {
-        self.draws.candidates
-    }
-
-    /// How many of the candidates had a NaN, negative or infinite weight.
-    #[inline]
-    pub fn invalid(&self) -> u64 {
-        self.draws.invalid
-    }
-
-    /// `w_y / Σw` for the sample in slot `slot`, or 0 when there is none.
-    ///
-    /// # Panics
-    ///
-    /// When `slot >= K`.
-    pub fn sample_probability(&self, slot: usize) -> f64 {
-        let slot = &self.draws.slots[slot];
-        if slot.sample.is_some() {
-            self.draws.probability(slot.weight)
-        } else {
-            0.0
-        }
-    }
-
-    /// The unbiased contribution weight `W = Σw / (M · g(y))` of a sample
-    /// `y` whose target is `target_at_sample`; the same formula serves every
-    /// slot. It is 0 when there are no samples or the target is not
-    /// positive (or NaN).
-    pub fn contribution_weight(&self, target_at_sample: f64) -> f64 {
-        self.draws.contribution_weight(target_at_sample)
     }
 }
 
