@@ -1,4 +1,4 @@
-//! Measuring a grid point: its variance, and its time per estimate.
+//! Measuring a grid point's variance, and running its estimates for timing.
 
 use std::cell::Cell;
 use std::hint::black_box;
@@ -6,8 +6,9 @@ use std::hint::black_box;
 use rand::Rng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
+use super::budget::Budget;
 use super::clock::{Stopwatch, Work};
-use super::report::{Interval, TuneRow};
+use super::report::Interval;
 use crate::estimator::{Estimator, Workspace};
 use crate::moments::Moments;
 use crate::problem::{Candidate, Problem};
@@ -64,58 +65,33 @@ impl<'a, P> Counting<'a, P> {
     }
 }
 
-/// The median of a few timed repeats, with the mean's standard error for
-/// its interval: on a shared machine, a slow repeat moves the median
-/// least.
-fn mean_interval(values: &[f64]) -> Interval {
-    let n = values.len() as f64;
-    let mean = values.iter().sum::<f64>() / n;
-    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
-    let mut sorted = values.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    let median = sorted[sorted.len() / 2];
-    let half = 1.96 * (var / n).sqrt();
-    Interval {
-        value: median,
-        low: (median - half).min(median),
-        high: (median + half).max(median),
-    }
-}
+/// The most estimates a grid point keeps for its variance (32 MiB of
+/// values): the kurtosis is taken over them, and at this n a relative
+/// standard error of 5% allows a kurtosis up to 10⁴.
+pub(super) const MAX_ESTIMATES: usize = 1 << 22;
 
-/// Repeats of each timing.
-const REPEATS: usize = 7;
+/// The fewest estimates a grid point is measured from; a point whose
+/// share of the budget cannot pay for them is left out.
+pub(super) const MIN_ESTIMATES: usize = 32;
 
-/// Times `section(count)` for growing counts until one repeat takes
-/// `floor` seconds, so the clock's own cost is amortised; returns seconds
-/// per unit over [`REPEATS`] repeats.
-pub(super) fn per_unit<S: Stopwatch>(
-    stopwatch: &mut S,
-    floor: f64,
-    mut section: impl FnMut(u64) -> Work,
-) -> Interval {
-    let mut count = 16;
-    loop {
-        stopwatch.start();
-        let work = section(count);
-        let seconds = stopwatch.seconds(work);
-        if seconds >= floor || count >= 1 << 26 {
-            break;
-        }
-        count *= 4;
-    }
-    let repeats: Vec<f64> = (0..REPEATS)
-        .map(|_| {
-            stopwatch.start();
-            let work = section(count);
-            stopwatch.seconds(work) / count as f64
-        })
-        .collect();
-    mean_interval(&repeats)
-}
+/// Estimates of the warm-up round, at most.
+const WARM_UP: usize = 64;
 
-/// The faster of two timings of the same thing.
-pub(super) fn faster(a: Interval, b: Interval) -> Interval {
-    if b.value < a.value { b } else { a }
+/// Seconds a round of estimates is sized to, at first.
+const ROUND: f64 = 1e-3;
+
+/// The variance of one grid point, and what it took.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Variance {
+    /// σ², with its interval.
+    pub(super) variance: Interval,
+    /// The mean of the estimates, with its normal interval.
+    pub(super) mean: Interval,
+    /// Estimates the variance was measured from.
+    pub(super) estimates: usize,
+    /// Seconds per estimate over its rounds: a rough time, for sizing
+    /// what follows, not the reported t.
+    pub(super) seconds: f64,
 }
 
 /// `1/(σ² t)` with the interval of the ratio of the ends.
@@ -128,91 +104,109 @@ pub(super) fn efficiency(variance: &Interval, seconds: &Interval) -> Interval {
     }
 }
 
-/// Seconds per estimate of RIS with (M, K), timed by [`per_unit`].
-pub(super) fn time_estimates<P: Problem, S: Stopwatch>(
+/// `count` estimates of RIS with (M, K), for timing: the work done.
+pub(super) fn estimates<P: Problem>(
     counting: &Counting<'_, P>,
-    (m, k): (usize, usize),
+    ris: &Ris,
+    count: u64,
     workspace: &mut Workspace<P::Sample>,
-    floor: f64,
-    stopwatch: &mut S,
     rng: &mut Xoshiro256PlusPlus,
-) -> Interval {
-    let ris = Ris::new(m, k).expect("m, k ≥ 1");
-    per_unit(stopwatch, floor, |count| {
-        counting.reset();
-        for _ in 0..count {
-            black_box(ris.estimate(counting, workspace, rng));
-        }
-        counting.work(count)
-    })
+) -> Work {
+    counting.reset();
+    for _ in 0..count {
+        black_box(ris.estimate(counting, workspace, rng));
+    }
+    counting.work(count)
 }
 
-/// Measures one grid point: rounds of estimates until the variance is
-/// precise enough or the cell's time is spent, then its time per estimate.
+/// Measures one grid point's variance: rounds of estimates until the
+/// variance is precise enough, or `share` seconds are spent on them, or
+/// [`MAX_ESTIMATES`] are made. A warm-up comes first, not counted: one
+/// estimate when `predicted` (seconds per estimate) is `None`, then up to
+/// [`WARM_UP`] in at most a quarter of the share. No round is started
+/// that its predicted time would take past the share, so the point spends
+/// at most `1.25 · share` and the time of its first estimate. Also
+/// returns its seconds per estimate as last seen (predicted or timed);
+/// the variance is `None` when the share cannot pay for
+/// [`MIN_ESTIMATES`].
 pub(super) fn measure<P: Problem, S: Stopwatch>(
     counting: &Counting<'_, P>,
     (m, k): (usize, usize),
-    (budget, floor): (f64, f64),
+    (share, predicted): (f64, Option<f64>),
     precision: f64,
-    stopwatch: &mut S,
+    budget: &mut Budget<'_, S>,
     rng: &mut Xoshiro256PlusPlus,
-) -> TuneRow {
+) -> (Option<Variance>, f64) {
     let ris = Ris::new(m, k).expect("the grid has no zeros");
     let mut workspace = Workspace::new();
+    let share = share.min(budget.left());
+    let mut t = match predicted {
+        Some(t) => t,
+        None => budget.time(|| estimates(counting, &ris, 1, &mut workspace, rng)),
+    };
+    if t * MIN_ESTIMATES as f64 > share {
+        return (None, t);
+    }
+    // A warm-up round, not counted: caches and branch predictors settle,
+    // and its time sizes the rounds.
+    let warm = ((share / 4.0 / t) as usize).clamp(1, WARM_UP) as u64;
+    t = budget.time(|| estimates(counting, &ris, warm, &mut workspace, rng)) / warm as f64;
+    let mut round = if t > 0.0 {
+        ((ROUND / t) as usize).clamp(MIN_ESTIMATES, 1 << 16)
+    } else {
+        1 << 16
+    };
     let mut moments = Moments::new();
+    let mut values = Vec::new();
     let mut spent = 0.0;
     let mut rounds = 0;
-    let mut round = 64;
-    let mut values = Vec::new();
-    // A warm-up round, not counted: caches and branch predictors settle,
-    // and its time sizes the rounds to about a millisecond each.
-    counting.reset();
-    stopwatch.start();
-    for _ in 0..round {
-        black_box(ris.estimate(counting, &mut workspace, rng));
-    }
-    let warm = stopwatch.seconds(counting.work(round as u64)) / round as f64;
-    if warm > 0.0 {
-        round = ((1e-3 / warm) as usize).clamp(64, 1 << 16);
-    }
     loop {
-        counting.reset();
-        stopwatch.start();
-        for _ in 0..round {
-            let e = ris.estimate(counting, &mut workspace, rng);
-            values.push(e.value);
+        // What is left of the share pays for this many estimates.
+        let fits = if t > 0.0 {
+            ((share - spent) / t).max(0.0).min(usize::MAX as f64) as usize
+        } else {
+            usize::MAX
+        };
+        let round_now = round.min(fits).min(MAX_ESTIMATES - values.len());
+        if round_now > 0 {
+            let seconds = budget.time(|| {
+                counting.reset();
+                for _ in 0..round_now {
+                    let e = ris.estimate(counting, &mut workspace, rng);
+                    values.push(e.value);
+                }
+                counting.work(round_now as u64)
+            });
+            spent += seconds;
+            t = seconds / round_now as f64;
+            rounds += 1;
         }
-        spent += stopwatch.seconds(counting.work(round as u64));
-        rounds += 1;
-        // The running moments over the new values.
         let n = values.len();
         for &x in &values[moments.count() as usize..] {
             moments.add(x);
         }
         let mean = moments.mean();
         let variance = moments.sample_variance().unwrap_or(0.0);
-        let fourth = values.iter().map(|x| (x - mean).powi(4)).sum::<f64>() / n as f64;
+        let fourth = values.iter().map(|x| (x - mean).powi(4)).sum::<f64>() / n.max(1) as f64;
         let kurtosis = if variance > 0.0 {
             fourth / (variance * variance)
         } else {
             1.0
         };
-        let relative = ((kurtosis - 1.0).max(0.0) / n as f64).sqrt();
-        if (rounds >= 2 && relative < precision) || spent >= budget {
-            let var = Interval::normal(variance, variance * relative);
-            // t from its own timing, in repeats long enough for the clock,
-            // rather than from the variance's rounds, which stop as soon as
-            // the variance is precise and may be few and short.
-            let t = time_estimates(counting, (m, k), &mut workspace, floor, stopwatch, rng);
-            return TuneRow {
-                candidates: m,
-                draws: k,
-                efficiency: efficiency(&var, &t),
-                variance: var,
-                seconds: t,
-                model_seconds: Interval::normal(0.0, 0.0),
+        // The relative standard error of a sample variance: √((κ − 1)/n).
+        let relative = ((kurtosis - 1.0).max(0.0) / n.max(1) as f64).sqrt();
+        let precise = rounds >= 2 && relative < precision;
+        if precise || round_now < round || n >= MAX_ESTIMATES {
+            if n < MIN_ESTIMATES {
+                return (None, t);
+            }
+            let found = Variance {
+                variance: Interval::normal(variance, variance * relative),
+                mean: Interval::normal(mean, (variance / n as f64).sqrt()),
                 estimates: n,
+                seconds: spent / n as f64,
             };
+            return (Some(found), t);
         }
         round = (round * 2).min(1 << 16);
     }

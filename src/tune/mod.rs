@@ -4,7 +4,10 @@
 //! ([`WallClock`], or a [`CostModel`] for deterministic what-if studies);
 //! [`TuneReport`] is what it finds.
 
+mod blocks;
+mod budget;
 mod clock;
+mod error;
 mod fit;
 mod measure;
 mod report;
@@ -16,22 +19,37 @@ use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 pub use clock::{CostModel, Stopwatch, WallClock, Work};
+pub use error::TuneError;
 pub use report::{Interval, TuneReport, TuneRow};
 
 use crate::error::ParamError;
 use crate::estimator::Workspace;
 use crate::problem::Problem;
+use crate::ris::Ris;
+use blocks::{MAX_BLOCKS, MIN_BLOCKS, run_blocks};
+use budget::{Budget, predict};
 use fit::{fit_overheads, jackknife, miss};
-use measure::{Counting, efficiency, faster, measure, per_unit, time_estimates};
-use report::report;
+use measure::{Counting, MIN_ESTIMATES, Variance, efficiency, estimates, measure};
+use report::{Findings, report};
+
+/// The standard error wanted from the final estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Tolerance {
+    /// ε itself.
+    Absolute(f64),
+    /// ε = r·|I|, with I the integral as the grid's estimates put it
+    /// (their mean, pooled over the grid): for a problem whose scale is
+    /// not known beforehand, such as a pixel.
+    Relative(f64),
+}
 
 /// What to tune over, and for how long.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TuneOptions {
-    /// The time to spend measuring, about.
+    /// The time to spend measuring: a hard limit (see [`tune`]).
     pub budget: Duration,
     /// The standard error ε the user wants for the final estimate.
-    pub target_error: f64,
+    pub tolerance: Tolerance,
     /// The grid of M.
     pub candidates: Vec<usize>,
     /// The grid of K.
@@ -48,7 +66,7 @@ impl Default for TuneOptions {
     fn default() -> Self {
         TuneOptions {
             budget: Duration::from_secs(10),
-            target_error: 1e-3,
+            tolerance: Tolerance::Absolute(1e-3),
             candidates: (0..=10).map(|k| 1 << k).collect(),
             draws: vec![1, 2, 4, 8],
             variance_precision: 0.05,
@@ -57,9 +75,37 @@ impl Default for TuneOptions {
     }
 }
 
-/// The relative miss of the model beyond which a grid point is timed
-/// again.
-const RETIME: f64 = 0.25;
+impl TuneOptions {
+    /// About the least budget that can measure the grid's first point, for
+    /// estimates at (M, K) = (1, 1) of `seconds` each: its share
+    /// `VARIANCE_SHARE · budget / points` must pay for 32 estimates, or
+    /// [`tune`] returns [`TuneError::Budget`]. A caller that knows the
+    /// integrand's cost can refuse a budget below it before anything runs.
+    ///
+    /// ```
+    /// use ris::tune::TuneOptions;
+    ///
+    /// // 44 points, 32 estimates each, in 40% of the budget: 3520 t.
+    /// let least = TuneOptions::default().least_budget(1e-3);
+    /// assert!((least - 3.52).abs() < 1e-9);
+    /// ```
+    pub fn least_budget(&self, seconds: f64) -> f64 {
+        let cells = self.candidates.len() * self.draws.len();
+        MIN_ESTIMATES as f64 * seconds * cells as f64 / VARIANCE_SHARE
+    }
+}
+
+/// The share of the budget for the grid's variances, split evenly among
+/// its points (their warm-ups take at most a quarter more).
+pub const VARIANCE_SHARE: f64 = 0.4;
+
+/// The share of the budget kept back from the timing blocks, for the
+/// misses of their predicted times: the budget is held to within it.
+pub const RESERVE: f64 = 0.05;
+
+/// How much slower than predicted a block may run with the fewest blocks
+/// still fitting the budget.
+const HEADROOM: f64 = 1.5;
 
 /// The M of the differential timing of T_X.
 const WIDE: usize = 256;
@@ -88,23 +134,43 @@ const WIDE: usize = 256;
 /// non-negative least squares on the relative error; the report's model
 /// error is the largest relative miss over the grid.
 ///
-/// Each grid point runs estimates in rounds until its sample variance has
-/// relative standard error `√((κ̂ − 1)/n)` below `variance_precision` (κ̂
-/// the sample kurtosis) or its share of the budget is spent. Along M, a K
-/// stops once the efficiency has fallen below half its best for two grid
-/// steps. Every time (each grid point's t and the calibrations) is timed
-/// in repeats long enough to amortise the clock, seven times, taking the
-/// median; and more than once, taking the fastest, because load only
-/// slows: each grid point during the grid and again after it, the
-/// calibrations before, between and after, and a grid point that the
-/// fitted model still misses by more than 25% up to twice more (then the
-/// model is refitted). A burst of load on a shared machine slows one pass
-/// but rarely all. All intervals are 95%: normal for means, and for the
-/// efficiency the ratio of the ends.
+/// First the variances: each grid point runs estimates in rounds until its
+/// sample variance has relative standard error `√((κ̂ − 1)/n)` below
+/// `variance_precision` (κ̂ the sample kurtosis), or its share
+/// `VARIANCE_SHARE · budget / points` is spent, or it has 2²² estimates;
+/// a point whose share cannot pay for 32 estimates is left out
+/// (`unaffordable`), with the larger M of its K, and so is every point
+/// after the variances have spent `1.25 · VARIANCE_SHARE` of the budget
+/// (load on a shared machine can stretch a round past its prediction).
+/// Along M, a K stops once
+/// the efficiency has fallen below half its best for two grid steps
+/// (`past_peak`).
 ///
-/// # Performance
+/// Then the times, in blocks of interleaved repeats: each block times
+/// every grid point and the calibrations once, each repeat long enough to
+/// amortise the clock, so that load that comes and goes on a shared
+/// machine falls on a whole block. Every time is the median over 6 to 15
+/// blocks, its interval the distribution-free 95% interval of a median
+/// over them; a ratio of two times (T_X's difference likewise) is taken
+/// block by block, so that load common to a block cancels. The interval
+/// thus holds the run-to-run noise of the timing, not only its
+/// repeat-to-repeat jitter. The efficiency's interval is the ratio of the
+/// ends; the best's over another's is the variances' ratio of ends times
+/// the times' ratio over blocks, so two 95% intervals, at least 90%
+/// together. The rows whose interval against the best reaches 1 are
+/// `within_noise`; RIS [`pays`](TuneReport::pays) only if the interval
+/// against importance sampling lies above 1.
 ///
-/// About `budget` seconds, on the calling thread.
+/// # Budget
+///
+/// `budget` is a hard limit on the time the stopwatch reads: no round of
+/// estimates and no block of timings starts that its predicted time
+/// (from the timings before it, by `t(M, K) ≤ t(m', k')·max(M/m', K/k',
+/// 1)`) would take past the budget, less [`RESERVE`] (5%) kept for the
+/// predictions' misses. So the timed work ends within the budget, except
+/// for the very first estimate, which nothing predicts; what the
+/// stopwatch does not see (the fit, a few microseconds per grid point)
+/// adds to it.
 ///
 /// # Example
 ///
@@ -117,14 +183,17 @@ const WIDE: usize = 256;
 /// let options = TuneOptions { budget: std::time::Duration::from_millis(200), ..TuneOptions::default() };
 /// let report = tune(&Book::new(), &options, &mut clock, |_, _| {})?;
 /// assert!(report.best_row().candidates >= 4);
-/// assert!(report.efficiency_vs_is.value > 1.0);
-/// # Ok::<(), ris::ParamError>(())
+/// assert!(report.pays());
+/// # Ok::<(), ris::tune::TuneError>(())
 /// ```
 ///
 /// # Errors
 ///
-/// [`ParamError::ZeroCandidates`] or [`ParamError::ZeroDraws`] for an
-/// empty grid or a 0 in it.
+/// [`TuneError::Param`] for an empty grid or a 0 in it;
+/// [`TuneError::Tolerance`] for a tolerance that is not a positive finite
+/// number; [`TuneError::Budget`] when the budget cannot measure the first
+/// grid point or time the grid in 6 blocks; [`TuneError::Unreachable`]
+/// when ε needs more than 2⁶⁴ estimates.
 ///
 /// # Panics
 ///
@@ -134,165 +203,264 @@ pub fn tune<P, S>(
     options: &TuneOptions,
     stopwatch: &mut S,
     mut progress: impl FnMut(usize, usize),
-) -> Result<TuneReport, ParamError>
+) -> Result<TuneReport, TuneError>
 where
     P: Problem,
     S: Stopwatch,
 {
     if options.candidates.is_empty() || options.candidates.contains(&0) {
-        return Err(ParamError::ZeroCandidates);
+        return Err(ParamError::ZeroCandidates.into());
     }
     if options.draws.is_empty() || options.draws.contains(&0) {
-        return Err(ParamError::ZeroDraws);
+        return Err(ParamError::ZeroDraws.into());
     }
+    let (Tolerance::Absolute(tolerance) | Tolerance::Relative(tolerance)) = options.tolerance;
+    if !(tolerance > 0.0 && tolerance.is_finite()) {
+        return Err(TuneError::Tolerance(tolerance));
+    }
+    let limit = options.budget.as_secs_f64();
+    let mut budget = Budget::new(stopwatch, limit);
     let counting = Counting::new(problem);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(options.seed);
-    let floor = (options.budget.as_secs_f64() / 1000.0).clamp(1e-4, 5e-3);
+    let floor = (limit / 1000.0).clamp(1e-4, 5e-3);
     let cells = options.candidates.len() * options.draws.len();
-    let per_cell = options.budget.as_secs_f64() * 0.8 / cells as f64;
-    // One throwaway cell first: the first measurement of a process runs
-    // slow (page faults, frequency ramp), and it would be a calibration's.
-    black_box(measure(
+    let per_cell = VARIANCE_SHARE * limit / cells as f64;
+    // One throwaway point first: the first measurement of a process runs
+    // slow (page faults, frequency ramp). Its time is the first
+    // prediction; its variance, if its small share paid for one, is not
+    // used.
+    let (_, t1) = measure(
         &counting,
         (1, 1),
-        (per_cell / 4.0, floor),
+        (per_cell / 4.0, None),
         options.variance_precision,
-        stopwatch,
+        &mut budget,
         &mut rng,
-    ));
-    let samples: Vec<P::Sample> = (0..256).map(|_| problem.draw(&mut rng).sample).collect();
-    let mut workspace = Workspace::new();
-    // The calibrations: t(1, 1), t(WIDE, 1) and a batch of integrand calls.
-    let mut calibrate = |stopwatch: &mut S, rng: &mut Xoshiro256PlusPlus| {
-        let single = time_estimates(&counting, (1, 1), &mut workspace, floor, stopwatch, rng);
-        let wide = time_estimates(&counting, (WIDE, 1), &mut workspace, floor, stopwatch, rng);
-        let integrand = per_unit(stopwatch, floor, |n| {
-            counting.reset();
-            for i in 0..n {
-                black_box(counting.integrand(&samples[i as usize % samples.len()]));
-            }
-            counting.work(0)
-        });
-        [single, wide, integrand]
-    };
-    let first = calibrate(stopwatch, &mut rng);
-    let mut rows = grid(
+    );
+    let mut known = vec![(1, 1, t1)];
+    let (measured, left_out) = grid(
         &counting,
         options,
-        (per_cell, floor),
-        stopwatch,
+        per_cell,
+        (&mut budget, &mut known),
+        1.25 * VARIANCE_SHARE * limit,
         &mut rng,
         &mut progress,
     );
-    // Every time again, after the grid (the calibrations twice more): a
-    // burst of load on a shared machine slows one pass, rarely all, so
-    // each time is the fastest of its passes.
-    let second = calibrate(stopwatch, &mut rng);
-    let mut workspace = Workspace::new();
-    let mut retime = |row: &mut TuneRow, stopwatch: &mut S, rng: &mut Xoshiro256PlusPlus| {
-        let again = time_estimates(
-            &counting,
-            (row.candidates, row.draws),
-            &mut workspace,
-            floor,
-            stopwatch,
-            rng,
-        );
-        row.seconds = faster(row.seconds, again);
-        row.efficiency = efficiency(&row.variance, &row.seconds);
-    };
-    for row in &mut rows {
-        retime(row, stopwatch, &mut rng);
+    if measured.is_empty() {
+        return Err(TuneError::Budget {
+            budget: limit,
+            needed: options.least_budget(known[1].2),
+        });
     }
-    let third = calibrate(stopwatch, &mut rng);
-    let [single, wide, integrand_seconds] =
-        [0, 1, 2].map(|i| faster(faster(first[i], second[i]), third[i]));
-    // T_X differentially: the time per estimate at M = WIDE less that at
-    // M = 1, per extra candidate, is what a candidate costs inside an
-    // estimate (draw, weigh, stream).
-    let span = (WIDE - 1) as f64;
-    let candidate_seconds = Interval {
-        value: (wide.value - single.value) / span,
-        low: (wide.low - single.high) / span,
-        high: (wide.high - single.low) / span,
-    };
-    let mut costs = fit_overheads(&rows, candidate_seconds.value, integrand_seconds.value);
-    // A point the model misses by more than RETIME may have been slowed in
-    // both passes: it is timed again, up to twice, keeping the fastest
-    // time, and the model refitted. A faster timing of the same work is
-    // never less trustworthy, since load only slows.
-    for _ in 0..2 {
-        let missed: Vec<usize> = (0..rows.len())
-            .filter(|&i| miss(&rows[i], &costs) > RETIME)
+    // The items of the timing blocks: the rows, t(1, 1) unless a row has
+    // it, t(WIDE, 1), and a batch of integrand calls.
+    let single = measured.iter().position(|(m, k, _)| (*m, *k) == (1, 1));
+    let mut items: Vec<Option<(usize, usize)>> =
+        measured.iter().map(|&(m, k, _)| Some((m, k))).collect();
+    let single = single.unwrap_or_else(|| {
+        items.push(Some((1, 1)));
+        items.len() - 1
+    });
+    items.push(Some((WIDE, 1)));
+    let wide = items.len() - 1;
+    items.push(None);
+    let integrand = items.len() - 1;
+    let predicted: Vec<f64> = items
+        .iter()
+        .enumerate()
+        .map(|(i, item)| match (measured.get(i), item) {
+            (Some((_, _, v)), _) => v.seconds,
+            (None, Some(point)) => predict(&known, *point).unwrap_or(0.0),
+            // An integrand call costs at most an estimate at (1, 1).
+            (None, None) => predict(&known, (1, 1)).unwrap_or(0.0),
+        })
+        .collect();
+    let reserve = RESERVE * limit;
+    let allowance = budget.left() - reserve;
+    let size = |scale: f64| -> (Vec<u64>, f64) {
+        let counts: Vec<u64> = predicted
+            .iter()
+            .map(|&p| {
+                let count = if p > 0.0 { floor / p * scale } else { 1e12 };
+                count.clamp(1.0, (1u64 << 26) as f64) as u64
+            })
             .collect();
-        if missed.is_empty() {
-            break;
+        let cost = counts.iter().zip(&predicted).map(|(&c, &p)| c as f64 * p).sum();
+        (counts, cost)
+    };
+    // The blocks are planned to fill the allowance only 1/HEADROOM full:
+    // load slows a block past its prediction, and the fewest blocks must
+    // still fit.
+    let fewest = HEADROOM * MIN_BLOCKS as f64;
+    let (mut counts, mut cost) = size(1.0);
+    if allowance < fewest * cost {
+        // Shorter repeats, so that the fewest blocks fit.
+        (counts, cost) = size((allowance / (fewest * cost)).max(0.0));
+        if allowance < fewest * cost {
+            return Err(TuneError::Budget {
+                budget: limit,
+                needed: (budget.spent() + fewest * cost) / (1.0 - RESERVE),
+            });
         }
-        for i in missed {
-            retime(&mut rows[i], stopwatch, &mut rng);
-        }
-        costs = fit_overheads(&rows, candidate_seconds.value, integrand_seconds.value);
+    }
+    let planned = if cost > 0.0 {
+        ((allowance / (HEADROOM * cost)) as usize).clamp(MIN_BLOCKS, MAX_BLOCKS)
+    } else {
+        MAX_BLOCKS
+    };
+    let samples: Vec<P::Sample> = (0..256).map(|_| problem.draw(&mut rng).sample).collect();
+    let estimators: Vec<Option<Ris>> = items
+        .iter()
+        .map(|item| item.map(|(m, k)| Ris::new(m, k).expect("m, k ≥ 1")))
+        .collect();
+    let mut workspace = Workspace::new();
+    let blocks = run_blocks(
+        &mut budget,
+        &counts,
+        (planned, cost, reserve),
+        |item, count| match &estimators[item] {
+            Some(ris) => estimates(&counting, ris, count, &mut workspace, &mut rng),
+            None => {
+                counting.reset();
+                for i in 0..count {
+                    black_box(counting.integrand(&samples[i as usize % samples.len()]));
+                }
+                counting.work(0)
+            }
+        },
+    );
+    if blocks.count() == 0 {
+        return Err(TuneError::Budget {
+            budget: limit,
+            needed: (budget.spent() + MIN_BLOCKS as f64 * cost) / (1.0 - RESERVE),
+        });
     }
     progress(cells, cells);
+    let mut rows: Vec<TuneRow> = measured
+        .iter()
+        .enumerate()
+        .map(|(i, (m, k, v))| {
+            let seconds = blocks.seconds(i);
+            TuneRow {
+                candidates: *m,
+                draws: *k,
+                variance: v.variance,
+                efficiency: efficiency(&v.variance, &seconds),
+                seconds,
+                model_seconds: Interval::normal(0.0, 0.0),
+                estimates: v.estimates,
+                mean: v.mean,
+            }
+        })
+        .collect();
+    // T_X differentially, block by block: the time per estimate at
+    // M = WIDE less that at M = 1, per extra candidate, is what a
+    // candidate costs inside an estimate (draw, weigh, stream).
+    let span = (WIDE - 1) as f64;
+    let candidate_seconds = blocks.paired(wide, single, |w, s| (w - s) / span);
+    let integrand_seconds = blocks.seconds(integrand);
+    let costs = fit_overheads(&rows, candidate_seconds.value, integrand_seconds.value);
     let (fitted, model_seconds) = jackknife(&rows, &costs);
     for (row, seconds) in rows.iter_mut().zip(model_seconds) {
         row.model_seconds = seconds;
     }
     let model_error = rows.iter().map(|r| miss(r, &costs)).fold(0.0, f64::max);
-    Ok(report(
+    let target_error = match options.tolerance {
+        Tolerance::Absolute(e) => e,
+        Tolerance::Relative(r) => {
+            // The pooled mean Σ nᵢ Îᵢ / Σ nᵢ: every row estimates I.
+            let n: f64 = rows.iter().map(|r| r.estimates as f64).sum();
+            let sum: f64 = rows.iter().map(|r| r.estimates as f64 * r.mean.value).sum();
+            r * (sum / n).abs()
+        }
+    };
+    let times: Vec<Interval> = (0..rows.len())
+        .flat_map(|a| (0..rows.len()).map(move |b| (a, b)))
+        .map(|(a, b)| blocks.ratio(a, b))
+        .collect();
+    let n = rows.len();
+    report(
         rows,
-        options.target_error,
-        [candidate_seconds, integrand_seconds],
-        fitted,
-        model_error,
-    ))
+        target_error,
+        Findings {
+            measured: [candidate_seconds, integrand_seconds],
+            fitted,
+            model_error,
+            time_ratio: Box::new(move |a, b| times[a * n + b]),
+            left_out,
+            blocks: blocks.count(),
+        },
+    )
 }
 
-/// Measures the grid, K by K and M by M in `options`' order, each point
-/// with `budget` seconds for its variance; along M, a K stops once the
-/// efficiency has fallen below half its best for two grid steps.
-/// `progress(done, cells)` hears of each point as it starts, the skipped
-/// ones counted as done.
+/// A measured grid point: M, K and its variance.
+type Measured = (usize, usize, Variance);
+
+/// Measures the grid's variances, K by K and M by M in `options`' order,
+/// each point with `per_cell` seconds for its variance and its time
+/// predicted from `known`, which it adds to; along M, a K stops once the
+/// efficiency has fallen below half its best for two grid steps, or at a
+/// point its share cannot pay for. Returns the measured points and those
+/// left out, for the budget and by the stopping rule. `progress(done, cells)` hears of each point as it starts,
+/// the skipped ones counted as done.
 fn grid<P: Problem, S: Stopwatch>(
     counting: &Counting<'_, P>,
     options: &TuneOptions,
-    (per_cell, floor): (f64, f64),
-    stopwatch: &mut S,
+    per_cell: f64,
+    (budget, known): (&mut Budget<'_, S>, &mut Vec<(usize, usize, f64)>),
+    // The variances stop here, whatever their shares say.
+    phase_end: f64,
     rng: &mut Xoshiro256PlusPlus,
     progress: &mut impl FnMut(usize, usize),
-) -> Vec<TuneRow> {
+) -> (Vec<Measured>, [Vec<(usize, usize)>; 2]) {
     let cells = options.candidates.len() * options.draws.len();
-    let mut rows = Vec::new();
+    let mut measured = Vec::new();
+    let mut left_out = [Vec::new(), Vec::new()];
     let mut done = 0;
     for &k in &options.draws {
         let mut best_here = 0.0f64;
         let mut below = 0;
-        for &m in &options.candidates {
+        for (i, &m) in options.candidates.iter().enumerate() {
             done += 1;
             progress(done, cells);
-            let row = measure(
+            let share = per_cell.min(phase_end - budget.spent());
+            let (variance, t) = measure(
                 counting,
                 (m, k),
-                (per_cell, floor),
+                (share, predict(known, (m, k))),
                 options.variance_precision,
-                stopwatch,
+                budget,
                 rng,
             );
-            let efficiency = row.efficiency.value;
-            rows.push(row);
-            if efficiency >= best_here {
-                best_here = efficiency;
-                below = 0;
-            } else if efficiency < 0.5 * best_here {
-                below += 1;
-                if below >= 2 {
-                    done += options.candidates.iter().filter(|&&x| x > m).count();
-                    break;
+            let stop: Option<usize> = match variance {
+                Some(v) => {
+                    known.push((m, k, v.seconds));
+                    let efficiency = 1.0 / (v.variance.value * v.seconds);
+                    measured.push((m, k, v));
+                    if efficiency >= best_here {
+                        best_here = efficiency;
+                        below = 0;
+                    } else if efficiency < 0.5 * best_here {
+                        below += 1;
+                    }
+                    (below >= 2).then_some(1)
                 }
+                None => {
+                    known.push((m, k, t));
+                    left_out[0].push((m, k));
+                    Some(0)
+                }
+            };
+            if let Some(why) = stop {
+                let rest = &options.candidates[i + 1..];
+                done += rest.len();
+                left_out[why].extend(rest.iter().map(|&m| (m, k)));
+                break;
             }
         }
     }
-    rows
+    (measured, left_out)
 }
 
 #[cfg(test)]
@@ -327,7 +495,7 @@ mod tests {
             };
             assert_eq!(
                 tune(&Book::new(), &options, &mut clock, |_, _| {}),
-                Err(error)
+                Err(TuneError::Param(error))
             );
         }
     }
@@ -364,6 +532,7 @@ mod tests {
             efficiency: point,
             model_seconds: point,
             estimates: 1,
+            mean: point,
         }
     }
 

@@ -1,5 +1,7 @@
 //! What the tuner reports: intervals, the grid's rows, and the findings.
 
+use super::error::TuneError;
+
 /// A measured value with a 95% confidence interval.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Interval {
@@ -39,6 +41,7 @@ impl Interval {
 ///     efficiency: i,
 ///     model_seconds: i,
 ///     estimates: 1,
+///     mean: i,
 /// };
 /// ```
 #[derive(Debug, Clone, PartialEq)]
@@ -59,6 +62,9 @@ pub struct TuneRow {
     pub model_seconds: Interval,
     /// Estimates the variance was measured from.
     pub estimates: usize,
+    /// The mean of those estimates, with its normal 95% interval: every
+    /// row estimates the same integral.
+    pub mean: Interval,
 }
 
 /// The tuner's findings.
@@ -80,6 +86,10 @@ pub struct TuneRow {
 ///     rows: Vec::new(),
 ///     best: 0,
 ///     efficiency_vs_is: i,
+///     within_noise: Vec::new(),
+///     unaffordable: Vec::new(),
+///     past_peak: Vec::new(),
+///     blocks: 6,
 ///     model_error: 0.0,
 ///     target_error: 1e-3,
 ///     estimates_needed: 1,
@@ -111,8 +121,29 @@ pub struct TuneReport {
     pub rows: Vec<TuneRow>,
     /// The index in `rows` of the most efficient (M, K).
     pub best: usize,
-    /// The best efficiency over importance sampling's (M = K = 1).
+    /// The best efficiency over importance sampling's (M = K = 1), its
+    /// interval the variances' ends times the times' ratio over blocks
+    /// (each 95%, so at least 90% together). RIS pays only where its low
+    /// end is above 1 ([`pays`](Self::pays)).
     pub efficiency_vs_is: Interval,
+    /// The indices in `rows` of the points whose efficiency the best's
+    /// does not exceed beyond the noise: the interval of the best's
+    /// efficiency over theirs reaches down to 1. Another run on the same
+    /// machine may pick any of them.
+    pub within_noise: Vec<usize>,
+    /// The grid's (M, K) left out because their share of the budget could
+    /// not pay for the fewest estimates (32), with the larger M of the
+    /// same K after them.
+    pub unaffordable: Vec<(usize, usize)>,
+    /// The grid's (M, K) left out by the stopping rule along M: the
+    /// efficiency had fallen below half its best for two grid steps (see
+    /// [`tune`](super::tune)).
+    pub past_peak: Vec<(usize, usize)>,
+    /// The blocks of interleaved timings every time is the median of: 6
+    /// to 15, fewer only when load slowed the blocks past what the budget
+    /// had left, and the times' intervals, `[min, max]` over n < 6
+    /// blocks, then cover `1 − 2^(1−n)` (93.8% at 5).
+    pub blocks: usize,
     /// The largest |model t − measured t| / measured t over the grid: how
     /// well the model, with T_X and T_Y measured alone and c, T_S, T_A, T_M
     /// fitted, accounts for every measured time.
@@ -133,25 +164,61 @@ impl TuneReport {
     pub fn best_row(&self) -> &TuneRow {
         &self.rows[self.best]
     }
+
+    /// Whether RIS measurably beats importance sampling: the best is not
+    /// M = K = 1, and the low end of its efficiency over importance
+    /// sampling's is above 1.
+    pub fn pays(&self) -> bool {
+        let best = self.best_row();
+        (best.candidates, best.draws) != (1, 1) && self.efficiency_vs_is.low > 1.0
+    }
+}
+
+/// What the report is made of besides the rows.
+pub(super) struct Findings {
+    /// T_X and T_Y.
+    pub(super) measured: [Interval; 2],
+    /// c, T_S, T_A and T_M.
+    pub(super) fitted: [Interval; 4],
+    /// The model's largest relative miss.
+    pub(super) model_error: f64,
+    /// `t_a / t_b` of rows a and b over the blocks.
+    pub(super) time_ratio: Box<dyn Fn(usize, usize) -> Interval>,
+    /// The grid points left out for the budget, and by the stopping rule.
+    pub(super) left_out: [Vec<(usize, usize)>; 2],
+    /// The blocks run.
+    pub(super) blocks: usize,
+}
+
+/// The interval of row a's efficiency over row b's: `(σ²_b/σ²_a) ·
+/// (t_b/t_a)`, the variances' ratio from their intervals' ends and the
+/// times' from the blocks.
+fn efficiency_ratio(rows: &[TuneRow], findings: &Findings, a: usize, b: usize) -> Interval {
+    let (va, vb) = (&rows[a].variance, &rows[b].variance);
+    let t = (findings.time_ratio)(b, a);
+    Interval {
+        value: vb.value / va.value * t.value,
+        low: vb.low.max(0.0) / va.high * t.low,
+        high: vb.high / va.low.max(va.value * 1e-3) * t.high,
+    }
 }
 
 /// The report on the measured `rows`: the best row, its efficiency against
-/// importance sampling's, and the estimates and seconds it needs to reach
-/// the standard error `target_error`.
+/// importance sampling's, the rows within the noise of it, and the
+/// estimates and seconds it needs to reach the standard error
+/// `target_error`, or [`TuneError::Unreachable`] when N passes 2^64.
 pub(super) fn report(
     rows: Vec<TuneRow>,
     target_error: f64,
-    measured: [Interval; 2],
-    fitted: [Interval; 4],
-    model_error: f64,
-) -> TuneReport {
-    let [candidate_seconds, integrand_seconds] = measured;
+    findings: Findings,
+) -> Result<TuneReport, TuneError> {
+    let [candidate_seconds, integrand_seconds] = findings.measured;
     let [
         overhead_seconds,
         slot_seconds,
         acceptance_seconds,
         multi_seconds,
-    ] = fitted;
+    ] = findings.fitted;
     let best = (0..rows.len())
         .max_by(|&a, &b| {
             rows[a]
@@ -162,28 +229,34 @@ pub(super) fn report(
         .expect("at least one row");
     let is = rows
         .iter()
-        .find(|r| r.candidates == 1 && r.draws == 1)
-        .unwrap_or(&rows[0]);
+        .position(|r| r.candidates == 1 && r.draws == 1)
+        .unwrap_or(0);
+    let efficiency_vs_is = efficiency_ratio(&rows, &findings, best, is);
+    let within_noise = (0..rows.len())
+        .filter(|&i| i != best && efficiency_ratio(&rows, &findings, best, i).low <= 1.0)
+        .collect();
     let b = &rows[best];
-    let efficiency_vs_is = Interval {
-        value: b.efficiency.value / is.efficiency.value,
-        low: b.efficiency.low / is.efficiency.high,
-        high: b.efficiency.high / is.efficiency.low,
-    };
     // N = σ²/ε², at the variance's value and at its interval's ends.
     let needed = |variance: f64| (variance / target_error.powi(2)).ceil().max(1.0);
+    let high = needed(b.variance.high);
+    if !(high < u64::MAX as f64) {
+        return Err(TuneError::Unreachable {
+            target_error,
+            estimates: high,
+        });
+    }
     let estimates_needed = needed(b.variance.value) as u64;
     let estimates_needed_interval = Interval {
         value: needed(b.variance.value),
         low: needed(b.variance.low.max(0.0)),
-        high: needed(b.variance.high),
+        high,
     };
     let predicted_seconds = Interval {
         value: estimates_needed_interval.value * b.seconds.value,
         low: estimates_needed_interval.low * b.seconds.low.max(0.0),
         high: estimates_needed_interval.high * b.seconds.high,
     };
-    TuneReport {
+    Ok(TuneReport {
         candidate_seconds,
         integrand_seconds,
         overhead_seconds,
@@ -192,11 +265,15 @@ pub(super) fn report(
         multi_seconds,
         best,
         efficiency_vs_is,
-        model_error,
+        within_noise,
+        unaffordable: findings.left_out[0].clone(),
+        past_peak: findings.left_out[1].clone(),
+        blocks: findings.blocks,
+        model_error: findings.model_error,
         target_error,
         estimates_needed,
         estimates_needed_interval,
         predicted_seconds,
         rows,
-    }
+    })
 }
