@@ -15,10 +15,15 @@ use ris_cli::lighting::{Image, Method, Scene};
 use serde::Serialize;
 
 use super::error_image::{self, encode_error};
-use super::{Args, MethodName, label, timed};
+use super::{Args, MethodName, frames_rendered, label, timed};
 use crate::error::CliError;
 use crate::image::{decode_16bit, encode_8bit, encode_16bit, exposure_of};
 use crate::output::{self, Channel, Target};
+
+/// How far past its budget, as a fraction of it, an equal-time row may
+/// run before the table marks it: one spp is the fewest a method renders,
+/// and the timing of one spp, scaled, misses by a few percent.
+const OVER_BUDGET: f64 = 0.25;
 
 /// One row of `--method all`: a method at one budget.
 #[derive(Debug, Serialize)]
@@ -31,10 +36,15 @@ struct Row {
     spp: usize,
     /// Seconds per frame.
     seconds: f64,
+    /// For an equal-time row, whether `seconds` exceeds light sampling's
+    /// by more than [`OVER_BUDGET`].
+    over_budget: bool,
     /// The last frame's shadow rays.
     shadow_rays: u64,
-    /// Target evaluations over every frame rendered.
-    target_evaluations: u64,
+    /// Target evaluations per frame: over every frame rendered, divided
+    /// by the frames rendered (all of `--frames` for temporal reuse, the
+    /// last alone for the rest).
+    target_evaluations_per_frame: f64,
     mse: f64,
     relative_mse: f64,
     mse_vs_is: f64,
@@ -51,6 +61,9 @@ struct Report {
     /// `|lum(pixel) − lum(reference)|` at yellow, the 99th percentile of
     /// light sampling's equal-time errors (see [`error_image`]).
     error_scale: f64,
+    /// The equal-time budget: light sampling's seconds per frame at
+    /// `--spp`.
+    budget_seconds: f64,
     rows: Vec<Row>,
 }
 
@@ -126,13 +139,14 @@ pub fn run_all(
     let mut push =
         |name: MethodName, equal: &'static str, spp: usize, image: &Image, seconds: f64| {
             let mse = image.mse(&reference);
+            let frames = frames_rendered(args.method(name), args) as f64;
             rows.push((
                 name,
                 equal,
                 spp,
                 seconds,
                 image.shadow_rays,
-                image.target_evaluations,
+                image.target_evaluations as f64 / frames,
                 mse,
             ));
         };
@@ -214,6 +228,7 @@ pub fn run_all(
         .sum::<f64>()
         / (3 * reference.pixels.len()) as f64;
     let report = Report {
+        budget_seconds: is_seconds,
         lights: args.lights,
         light_radius: args.light_radius,
         frames: args.frames,
@@ -225,10 +240,11 @@ pub fn run_all(
                 |&(name, equal, spp, seconds, shadow_rays, evaluations, mse)| Row {
                     method: label(name),
                     reuse_weights: args.reuse_weights_of(name),
-                    target_evaluations: evaluations,
+                    target_evaluations_per_frame: evaluations,
                     equal,
                     spp,
                     seconds,
+                    over_budget: equal == "time" && seconds > is_seconds * (1.0 + OVER_BUDGET),
                     shadow_rays,
                     mse,
                     relative_mse: mse / mean_square,
@@ -273,21 +289,38 @@ fn print_table(
     )?;
     writeln!(
         out,
-        "{:<15} {:>5} {:>5} {:>9} {:>12} {:>14} {:>11} {:>9}",
-        "method", "equal", "spp", "s/frame", "shadow rays", "target evals", "MSE", "MSE/IS"
+        "{:<15} {:>5} {:>5} {:>10} {:>11} {:>18} {:>11} {:>9}",
+        "method",
+        "equal",
+        "spp",
+        "s/frame",
+        "rays/frame",
+        "target evals/frame",
+        "MSE",
+        "MSE/IS"
     )?;
     for r in &report.rows {
         writeln!(
             out,
-            "{:<15} {:>5} {:>5} {:>9.3} {:>12} {:>14} {:>11.4e} {:>9.3}",
+            "{:<15} {:>5} {:>5} {:>9.3}{} {:>11} {:>18.0} {:>11.4e} {:>9.3}",
             r.method,
             r.equal,
             r.spp,
             r.seconds,
+            if r.over_budget { "*" } else { " " },
             r.shadow_rays,
-            r.target_evaluations,
+            r.target_evaluations_per_frame,
             r.mse,
             r.mse_vs_is
+        )?;
+    }
+    if report.rows.iter().any(|r| r.over_budget) {
+        writeln!(
+            out,
+            "* over the equal-time budget of {:.3} s/frame by more than {:.0}%: {}",
+            report.budget_seconds,
+            OVER_BUDGET * 100.0,
+            "its spp is the fewest it can render (1) or its timing of 1 spp was slowed; its MSE had more time than light sampling's"
         )?;
     }
     Ok(())

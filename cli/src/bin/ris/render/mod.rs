@@ -297,11 +297,19 @@ fn timed(
     let start = Instant::now();
     let frames = args.frames();
     let image = scene.render_frames(method, args.size, spp, frames, seed, &progress);
-    let rendered = match method {
-        Method::Reuse(Reuse { temporal: true, .. }) => frames.count,
+    (
+        image,
+        start.elapsed().as_secs_f64() / frames_rendered(method, args) as f64,
+    )
+}
+
+/// The frames `method` renders of `--frames`: all of them for temporal
+/// reuse, else only the last.
+fn frames_rendered(method: Method, args: &Args) -> usize {
+    match method {
+        Method::Reuse(Reuse { temporal: true, .. }) => args.frames().count,
         _ => 1,
-    };
-    (image, start.elapsed().as_secs_f64() / rendered as f64)
+    }
 }
 
 /// Runs the command.
