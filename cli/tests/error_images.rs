@@ -83,7 +83,7 @@ fn colour_to_t(pixel: &[f64], table: &[[u8; 3]]) -> f64 {
 }
 
 /// `ris render --method all` writes `out-<method>-error.png` beside every
-/// `out-<method>.png`, the same size, and every one of them is
+/// `out-<method>.png`, the same width, its colour bar under it, and every one of them is
 /// `viridis(|lum(pixel) − lum(reference)| / scale)` with the one scale the
 /// JSON states: the test undoes the equal-time image's tone mapping
 /// (Reinhard, gamma 2.2, the reference's exposure 0.5 / its median lit luminance),
@@ -161,7 +161,8 @@ fn every_error_image_is_on_the_stated_scale() {
     for method in methods {
         let image = read_png(&dir.join(format!("out-{method}.png")));
         let error = read_png(&dir.join(format!("out-{method}-error.png")));
-        assert_eq!((error.width, error.height), (24, 20), "{method}");
+        // The map, then its colour bar: a tick row and 4 rows of bar.
+        assert_eq!((error.width, error.height), (24, 20 + 5), "{method}");
         assert_eq!((image.width, image.height), (24, 20), "{method}");
         let mut gaps = Vec::new();
         let mut saturated = 0;

@@ -283,7 +283,7 @@ fn print_table(
     )?;
     writeln!(
         out,
-        "error images ({}): |lum(pixel) - lum(reference)| on viridis, linear from 0 to {:.4e} (the 99th percentile of is at equal time; larger errors saturate)",
+        "error images ({}): |lum(pixel) - lum(reference)| on viridis, linear from 0 to {:.4e} (the 99th percentile of is at equal time; larger errors saturate); the bar under each runs from 0 at the left to that at the right, ticks at quarters",
         beside(&args.out, "<method>-error").display(),
         report.error_scale
     )?;

@@ -11,6 +11,11 @@
 //! darker, a worse one saturates more. A percentile rather than the
 //! maximum keeps a few fireflies from squeezing every other error into the
 //! dark end.
+//!
+//! Under the map, each image carries its colour bar: one black row with
+//! white ticks at 0, ¼, ½, ¾ and 1 of the scale, then [`bar_rows`] − 1
+//! rows of viridis from `e = 0` at the left edge to `e = scale` at the
+//! right; the table's header gives the scale's value.
 
 use ris_cli::lighting::{Image, luminance};
 
@@ -54,14 +59,44 @@ pub fn scale_of(errors: &[f64]) -> f64 {
         .unwrap_or(1.0)
 }
 
+/// The rows the colour bar adds under a map of `height` rows: the tick
+/// row and a bar of at least 4 rows, a twelfth of the map's height.
+pub fn bar_rows(height: usize) -> usize {
+    1 + (height / 12).max(4)
+}
+
+/// The colour bar's RGB rows for a map `width` pixels wide (see the
+/// module's documentation).
+fn colour_bar(width: usize, height: usize) -> Vec<u8> {
+    let last = width.saturating_sub(1).max(1) as f64;
+    let ticks: Vec<usize> = (0..=4)
+        .map(|i| (i as f64 / 4.0 * last).round() as usize)
+        .collect();
+    let mut rows: Vec<u8> = (0..width)
+        .flat_map(|x| {
+            if ticks.contains(&x) {
+                [255; 3]
+            } else {
+                [0; 3]
+            }
+        })
+        .collect();
+    for _ in 1..bar_rows(height) {
+        rows.extend((0..width).flat_map(|x| viridis(x as f64 / last)));
+    }
+    rows
+}
+
 /// The error image of `image` against `reference` on the scale `scale`:
-/// an 8-bit RGB PNG of the same size, pixel `viridis(e / scale)`.
+/// an 8-bit RGB PNG as wide as the image and [`bar_rows`] taller, pixel
+/// `viridis(e / scale)` over the colour bar.
 pub fn encode_error(image: &Image, reference: &Image, scale: f64) -> Result<Vec<u8>, CliError> {
-    let data: Vec<u8> = luminance_errors(image, reference)
+    let mut data: Vec<u8> = luminance_errors(image, reference)
         .into_iter()
         .flat_map(|e| viridis(e / scale))
         .collect();
-    encode_rgb8(image.width, image.height, &data)
+    data.extend(colour_bar(image.width, image.height));
+    encode_rgb8(image.width, image.height + bar_rows(image.height), &data)
 }
 
 #[cfg(test)]
@@ -91,6 +126,47 @@ mod tests {
         let mut shuffled = ramp(200);
         shuffled.reverse();
         assert_eq!(scale_of(&shuffled), 198.0);
+    }
+
+    /// The colour bar: a black tick row with white ticks at the quarters,
+    /// then rows that run from viridis(0) at the left edge to viridis(1) at
+    /// the right, column x at viridis(x / (width − 1)).
+    #[test]
+    fn the_colour_bar_runs_from_zero_to_the_scale() {
+        let (width, height) = (41, 30);
+        let bar = colour_bar(width, height);
+        let rows = bar_rows(height);
+        assert_eq!(rows, 1 + 4);
+        assert_eq!(bar.len(), rows * width * 3);
+        let pixel = |x: usize, y: usize| -> [u8; 3] {
+            let i = (y * width + x) * 3;
+            [bar[i], bar[i + 1], bar[i + 2]]
+        };
+        for x in 0..width {
+            let tick = [0, 10, 20, 30, 40].contains(&x);
+            assert_eq!(pixel(x, 0), if tick { [255; 3] } else { [0; 3] }, "{x}");
+            for y in 1..rows {
+                assert_eq!(pixel(x, y), viridis(x as f64 / 40.0), "({x}, {y})");
+            }
+        }
+        assert_eq!(pixel(0, 1), viridis(0.0));
+        assert_eq!(pixel(width - 1, rows - 1), viridis(1.0));
+        // A map one pixel wide still gets a bar.
+        assert_eq!(colour_bar(1, 8).len(), bar_rows(8) * 3);
+    }
+
+    /// The encoded error image is the map over its bar: as wide as the
+    /// image, `bar_rows` taller.
+    #[test]
+    fn the_error_image_carries_its_bar() {
+        let png = encode_error(&grey(&[1.0, 0.5, 0.0]), &grey(&[0.0; 3]), 1.0).unwrap();
+        let decoder = png::Decoder::new(std::io::Cursor::new(png));
+        let reader = decoder.read_info().unwrap();
+        let info = reader.info();
+        assert_eq!(
+            (info.width as usize, info.height as usize),
+            (3, 1 + bar_rows(1))
+        );
     }
 
     /// The scale is positive when errors vanish: the largest error, else 1.
