@@ -455,7 +455,11 @@ fn a_relative_tolerance_follows_the_scale() {
         run(&book, Tolerance::Relative(1e-2)),
         run(&scaled, Tolerance::Relative(1e-2)),
     );
-    assert!((a.target_error - 1e-2 * 2.4695).abs() < 1e-2 * 0.05, "{}", a.target_error);
+    assert!(
+        (a.target_error - 1e-2 * 2.4695).abs() < 1e-2 * 0.05,
+        "{}",
+        a.target_error
+    );
     assert!((b.target_error / a.target_error - 1000.0).abs() < 1e-9 * 1000.0);
     let (na, nb) = (a.estimates_needed as f64, b.estimates_needed as f64);
     assert!((na - nb).abs() <= 1.0 + 1e-9 * na, "{na} vs {nb}");

@@ -12,7 +12,8 @@ const OVER_BUDGET: f64 = 0.25;
 
 /// An equal-time row is marked exactly when its seconds per frame exceed
 /// light sampling's by more than 25%, in the JSON and in the table, whose
-/// footnote gives the budget and the reason. With `--spp 1`, M = 256 and
+/// footnote gives the budget and the reason; every column's header says
+/// "/frame". With `--spp 1`, M = 256 and
 /// K = 8, one spp of `ris-k` does about 50 times light sampling's work at
 /// its 1 spp, so its row (1 spp, the fewest) is always marked; light
 /// sampling's own row never is.
@@ -24,7 +25,11 @@ fn over_budget_rows_are_marked() {
         "render", "--method", "all", "--size", "24x16", "--lights", "64", "--spp", "1", "--m",
         "256", "--draws", "8", "--out",
     ];
-    let args: Vec<&str> = args.iter().copied().chain([out.to_str().unwrap()]).collect();
+    let args: Vec<&str> = args
+        .iter()
+        .copied()
+        .chain([out.to_str().unwrap()])
+        .collect();
     let report = json(&[&args[..], &["--json"]].concat());
     let budget = report["budget_seconds"].as_f64().unwrap();
     assert!(budget > 0.0, "{report}");
@@ -45,8 +50,14 @@ fn over_budget_rows_are_marked() {
     let table = ris(&args);
     assert!(table.status.success());
     let text = String::from_utf8(table.stdout).unwrap();
-    let line = text.lines().find(|l| l.starts_with("ris-k") && l.contains(" time ")).unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("ris-k") && l.contains(" time "))
+        .unwrap();
     assert!(line.contains('*'), "{text}");
+    for column in ["s/frame", "rays/frame", "target evals/frame"] {
+        assert!(text.contains(column), "{column} not in {text}");
+    }
     assert!(
         text.contains("* over the equal-time budget of") && text.contains("by more than 25%"),
         "{text}"
@@ -59,14 +70,29 @@ fn over_budget_rows_are_marked() {
 /// where the total over frames was 3.3 times as many; the rows that
 /// render only the last frame count the same at 1 and 3 frames. The rows
 /// at equal rays are compared, their spp fixed by `--spp`, not timed.
+/// (The headers' "/frame" is checked with the marked row above.)
 #[test]
 fn columns_are_per_frame() {
     let dir = scratch("render-table", "per-frame");
     let out = dir.join("out.png");
     let run = |frames: &str| {
         json(&[
-            "render", "--method", "all", "--size", "16x12", "--lights", "20", "--spp", "2", "--m",
-            "8", "--frames", frames, "--json", "--out", out.to_str().unwrap(),
+            "render",
+            "--method",
+            "all",
+            "--size",
+            "16x12",
+            "--lights",
+            "20",
+            "--spp",
+            "2",
+            "--m",
+            "8",
+            "--frames",
+            frames,
+            "--json",
+            "--out",
+            out.to_str().unwrap(),
         ])
     };
     let (one, three) = (run("1"), run("3"));
@@ -83,18 +109,10 @@ fn columns_are_per_frame() {
     let ratio = per_frame(&three, "spatiotemporal") / per_frame(&one, "spatiotemporal");
     assert!((0.8..=2.0).contains(&ratio), "{ratio}");
     for method in ["ris", "reuse"] {
-        assert_eq!(per_frame(&three, method), per_frame(&one, method), "{method}");
+        assert_eq!(
+            per_frame(&three, method),
+            per_frame(&one, method),
+            "{method}"
+        );
     }
-    let header = String::from_utf8(
-        ris(&[
-            "render", "--method", "all", "--size", "8x8", "--lights", "4", "--spp", "1",
-            "--out", out.to_str().unwrap(),
-        ])
-        .stdout,
-    )
-    .unwrap();
-    assert!(
-        header.contains("s/frame") && header.contains("rays/frame") && header.contains("target evals/frame"),
-        "{header}"
-    );
 }

@@ -44,7 +44,12 @@ fn bad_inputs_exit_2_with_the_reason() {
         ),
         (
             &["--budget", "1s", "--integrand-cost-ns", "2e7"],
-            &["--integrand-cost-ns 20000000", "--budget 1s", "at least 70.400 s", "at most 2.841e5 ns"],
+            &[
+                "--integrand-cost-ns 20000000",
+                "--budget 1s",
+                "at least 70.400 s",
+                "at most 2.841e5 ns",
+            ],
             0.0,
         ),
         (
@@ -59,7 +64,11 @@ fn bad_inputs_exit_2_with_the_reason() {
         ),
         (&["--budget", "1e400s"], &["--budget", "too large"], 0.0),
         (&["--budget", "0s"], &["--budget", "positive duration"], 0.0),
-        (&["--budget", "soon"], &["--budget", "positive duration"], 0.0),
+        (
+            &["--budget", "soon"],
+            &["--budget", "positive duration"],
+            0.0,
+        ),
         (&["--error", "0"], &["--error", "positive number"], 0.0),
         (&["--error", "nan"], &["--error", "positive number"], 0.0),
         (
@@ -83,13 +92,25 @@ fn bad_inputs_exit_2_with_the_reason() {
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
         for needle in needles {
-            assert!(stderr.contains(needle), "{args:?}: {needle:?} not in {stderr}");
+            assert!(
+                stderr.contains(needle),
+                "{args:?}: {needle:?} not in {stderr}"
+            );
         }
         assert!(stderr.trim().lines().count() <= 4, "{args:?}: {stderr}");
-        assert!(!stderr.contains("inf ") && !stderr.contains("NaN"), "{stderr}");
+        assert!(
+            !stderr.contains("inf ") && !stderr.contains("NaN"),
+            "{stderr}"
+        );
         let limit = budget * (1.0 + MARGIN) + STARTUP;
-        assert!(seconds <= limit, "{args:?} took {seconds:.2} s, more than {limit:.2} s");
-        assert!(out.stdout.is_empty(), "{args:?}: nothing on standard output");
+        assert!(
+            seconds <= limit,
+            "{args:?} took {seconds:.2} s, more than {limit:.2} s"
+        );
+        assert!(
+            out.stdout.is_empty(),
+            "{args:?}: nothing on standard output"
+        );
     }
 }
 
@@ -110,7 +131,10 @@ fn the_budget_holds_the_wall_time() {
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(out.status.success(), "{args:?}: {stderr}");
         let limit = budget * (1.0 + MARGIN) + STARTUP;
-        assert!(seconds <= limit, "{args:?} took {seconds:.2} s, more than {limit:.2} s");
+        assert!(
+            seconds <= limit,
+            "{args:?} took {seconds:.2} s, more than {limit:.2} s"
+        );
     }
 }
 
@@ -127,10 +151,13 @@ fn answers_are_numbers() {
         let text = report.to_string();
         assert!(!text.contains("null"), "{problem}: {text}");
         let n = report["estimates_needed"].as_u64().unwrap();
-        assert!(n >= 1 && n < 1 << 53, "{problem}: {n}");
+        assert!((1..1 << 53).contains(&n), "{problem}: {n}");
         let best = &report["best"];
         if best["pays"].as_bool().unwrap() {
-            assert!(best["efficiency_vs_is_interval"][0].as_f64().unwrap() > 1.0, "{best}");
+            assert!(
+                best["efficiency_vs_is_interval"][0].as_f64().unwrap() > 1.0,
+                "{best}"
+            );
         }
         assert!(report["blocks"].as_u64().unwrap() >= 6, "{problem}");
         if problem == "lighting" {

@@ -286,7 +286,11 @@ where
                 count.clamp(1.0, (1u64 << 26) as f64) as u64
             })
             .collect();
-        let cost = counts.iter().zip(&predicted).map(|(&c, &p)| c as f64 * p).sum();
+        let cost = counts
+            .iter()
+            .zip(&predicted)
+            .map(|(&c, &p)| c as f64 * p)
+            .sum();
         (counts, cost)
     };
     // The blocks are planned to fill the allowance only 1/HEADROOM full:

@@ -290,14 +290,7 @@ fn print_table(
     writeln!(
         out,
         "{:<15} {:>5} {:>5} {:>10} {:>11} {:>18} {:>11} {:>9}",
-        "method",
-        "equal",
-        "spp",
-        "s/frame",
-        "rays/frame",
-        "target evals/frame",
-        "MSE",
-        "MSE/IS"
+        "method", "equal", "spp", "s/frame", "rays/frame", "target evals/frame", "MSE", "MSE/IS"
     )?;
     for r in &report.rows {
         writeln!(
@@ -317,10 +310,9 @@ fn print_table(
     if report.rows.iter().any(|r| r.over_budget) {
         writeln!(
             out,
-            "* over the equal-time budget of {:.3} s/frame by more than {:.0}%: {}",
+            "* over the equal-time budget of {:.3} s/frame by more than {:.0}%: its spp is the fewest it can render (1) or its timing of 1 spp was slowed; its MSE had more time than light sampling's",
             report.budget_seconds,
-            OVER_BUDGET * 100.0,
-            "its spp is the fewest it can render (1) or its timing of 1 spp was slowed; its MSE had more time than light sampling's"
+            OVER_BUDGET * 100.0
         )?;
     }
     Ok(())

@@ -73,13 +73,7 @@ fn colour_bar(width: usize, height: usize) -> Vec<u8> {
         .map(|i| (i as f64 / 4.0 * last).round() as usize)
         .collect();
     let mut rows: Vec<u8> = (0..width)
-        .flat_map(|x| {
-            if ticks.contains(&x) {
-                [255; 3]
-            } else {
-                [0; 3]
-            }
-        })
+        .flat_map(|x| if ticks.contains(&x) { [255; 3] } else { [0; 3] })
         .collect();
     for _ in 1..bar_rows(height) {
         rows.extend((0..width).flat_map(|x| viridis(x as f64 / last)));

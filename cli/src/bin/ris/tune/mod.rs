@@ -131,10 +131,7 @@ fn refusal(error: TuneError, args: &Args) -> CliError {
         TuneError::Unreachable { .. } | TuneError::Tolerance(_) => {
             CliError::usage(format!("{flag}: {error}"))
         }
-        TuneError::Budget { .. } => CliError::usage(format!(
-            "--budget {:?}: {error}",
-            args.budget
-        )),
+        TuneError::Budget { .. } => CliError::usage(format!("--budget {:?}: {error}", args.budget)),
         _ => CliError::usage(error.to_string()),
     }
 }
@@ -146,7 +143,10 @@ fn check_finite(r: &TuneReport) -> Result<(), CliError> {
     for (name, i) in [
         ("T_X", &r.candidate_seconds),
         ("T_Y", &r.integrand_seconds),
-        ("the efficiency over importance sampling", &r.efficiency_vs_is),
+        (
+            "the efficiency over importance sampling",
+            &r.efficiency_vs_is,
+        ),
         ("N", &r.estimates_needed_interval),
         ("the predicted time", &r.predicted_seconds),
     ] {
@@ -154,7 +154,11 @@ fn check_finite(r: &TuneReport) -> Result<(), CliError> {
     }
     for row in &r.rows {
         for i in [&row.variance, &row.seconds, &row.efficiency] {
-            named.extend([("a grid point", i.value), ("a grid point", i.low), ("a grid point", i.high)]);
+            named.extend([
+                ("a grid point", i.value),
+                ("a grid point", i.low),
+                ("a grid point", i.high),
+            ]);
         }
     }
     match named.iter().find(|(_, x)| !x.is_finite()) {
@@ -454,7 +458,12 @@ fn print_table(r: &TuneReport, name: &str, args: &Args, out: &mut impl Write) ->
             "Within the noise of M = {}, K = {} (another run may pick any of them): {}.",
             best.candidates,
             best.draws,
-            points(&mut r.within_noise.iter().map(|&i| (r.rows[i].candidates, r.rows[i].draws)))
+            points(
+                &mut r
+                    .within_noise
+                    .iter()
+                    .map(|&i| (r.rows[i].candidates, r.rows[i].draws))
+            )
         )?;
     }
     if !r.unaffordable.is_empty() {
