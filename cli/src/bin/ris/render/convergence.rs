@@ -2,9 +2,12 @@
 //! plotted against seconds.
 //!
 //! Each method of `--method all` ([`methods`]) renders at 1, 2, 4, … spp
-//! up to `--spp` (`--spp` itself last when it is not a power of two), each
-//! render timed and its MSE against the reference (rendered, or loaded
-//! from `--reference`, as for `all`). An unbiased estimator's MSE is its
+//! up to `--spp` (`--spp` itself last when it is not a power of two),
+//! [`SEEDS`] times with independent seeds, each render timed and its MSE
+//! against the reference (rendered, or loaded from `--reference`, as for
+//! `all`); a point is the mean over the seeds, its error bar the mean's
+//! 95% normal interval, ±1.96 standard errors. One seed per point let
+//! noise alone bend a line (light sampling's rose from 4 to 8 spp). An unbiased estimator's MSE is its
 //! variance, `σ²/spp`, so on log–log axes its line falls with slope −1;
 //! a biased one flattens at its squared bias. The SVG plots MSE against
 //! seconds, the measure of cost that is fair across methods of different
@@ -17,6 +20,7 @@ use std::path::Path;
 
 use indicatif::ProgressBar;
 use plotters::prelude::*;
+use ris::batch::Moments;
 use ris_cli::lighting::Scene;
 use serde::Serialize;
 
@@ -26,15 +30,26 @@ use crate::error::CliError;
 use crate::figure::line_key;
 use crate::output::{self, Channel, Target};
 
-/// One render of the series: a method at one budget.
+/// Renders per point of the series, each with its own seed.
+pub const SEEDS: u64 = 3;
+
+/// One point of the series: a method at one budget, over [`SEEDS`]
+/// renders.
 #[derive(Debug, Serialize)]
 struct Row {
     method: &'static str,
     spp: usize,
+    /// The mean seconds per frame over the seeds.
     seconds: f64,
+    /// The last seed's shadow rays.
     shadow_rays: u64,
-    /// Against the reference, over pixels and channels.
+    /// Against the reference, over pixels and channels: the mean over the
+    /// seeds.
     mse: f64,
+    /// The standard error of that mean, `s/√SEEDS`.
+    mse_std_error: f64,
+    /// The renders averaged.
+    seeds: u64,
 }
 
 /// One method's least-squares slope of ln MSE against ln spp: −1 for an
@@ -107,15 +122,23 @@ pub fn run(scene: &Scene, args: &Args, out: &Target, bar: &ProgressBar) -> Resul
         let method = args.method(name);
         for (i, &spp) in series.iter().enumerate() {
             let message = format!("{}, {spp} spp", label(name));
-            // A seed per budget: the renders of a series are independent.
-            let seed = args.seed.wrapping_add(101 + i as u64);
-            let (image, seconds) = timed(scene, method, args, (spp, seed), (bar, &message));
+            let (mut mse, mut seconds, mut rays) = (Moments::new(), Moments::new(), 0);
+            for s in 0..SEEDS {
+                // A seed per budget and render: every render is independent.
+                let seed = args.seed.wrapping_add(101 + i as u64 * SEEDS + s);
+                let (image, time) = timed(scene, method, args, (spp, seed), (bar, &message));
+                mse.add(image.mse(&reference));
+                seconds.add(time);
+                rays = image.shadow_rays;
+            }
             rows.push(Row {
                 method: label(name),
                 spp,
-                seconds,
-                shadow_rays: image.shadow_rays,
-                mse: image.mse(&reference),
+                seconds: seconds.mean(),
+                shadow_rays: rays,
+                mse: mse.mean(),
+                mse_std_error: (mse.sample_variance().unwrap_or(0.0) / SEEDS as f64).sqrt(),
+                seeds: SEEDS,
             });
         }
     }
@@ -164,7 +187,7 @@ fn print_table(
     let (kind, reference) = describe(scene, args);
     writeln!(
         out,
-        "convergence: {} {kind}, {}x{}, +{} ns per shadow ray; reference: {reference}; MSE over pixels and channels",
+        "convergence: {} {kind}, {}x{}, +{} ns per shadow ray; reference: {reference}; MSE over pixels and channels; each row the mean over {SEEDS} renders of independent seeds (their standard errors in --json, ±1.96 of them the plot's bars)",
         args.lights, args.size.0, args.size.1, args.shadow_ray_ns
     )?;
     writeln!(
@@ -202,6 +225,20 @@ fn decades(lo: f64, hi: f64) -> (f64, f64) {
     let (a, b) = (lo.log10().floor(), hi.log10().ceil());
     let b = if b > a { b } else { a + 1.0 };
     (10f64.powf(a), 10f64.powf(b))
+}
+
+/// A method's error bars, `(seconds, low, high)`: the mean MSE ± 1.96
+/// standard errors, the low end kept at `floor` or above on the log axis.
+fn bars(report: &Report, method: &str, floor: f64) -> Vec<(f64, f64, f64)> {
+    report
+        .rows
+        .iter()
+        .filter(|r| r.method == method && r.seconds > 0.0 && r.mse > 0.0)
+        .map(|r| {
+            let half = 1.96 * r.mse_std_error;
+            (r.seconds, (r.mse - half).max(floor), r.mse + half)
+        })
+        .collect()
 }
 
 /// The SVG: per method, MSE against seconds on log–log axes, a line with a
@@ -279,6 +316,15 @@ fn plot(report: &Report, baseline: &str) -> Result<String, CliError> {
             chart
                 .draw_series(line.into_iter().map(|p| Circle::new(p, 3, colour.filled())))
                 .map_err(|e| error(&e))?;
+            chart
+                .draw_series(
+                    bars(report, fit.method, y.0)
+                        .into_iter()
+                        .map(|(x, lo, hi)| {
+                            PathElement::new(vec![(x, lo), (x, hi)], colour.stroke_width(1))
+                        }),
+                )
+                .map_err(|e| error(&e))?;
         }
         chart
             .configure_series_labels()
@@ -315,6 +361,73 @@ mod tests {
         let with_zero = law(-2.0).chain([(7.0, 0.0), (0.0, 1.0)]);
         assert!((loglog_slope(with_zero) + 2.0).abs() < 1e-12);
         assert!(loglog_slope([(2.0, 1.0), (2.0, 3.0)]).is_nan());
+    }
+
+    fn row(method: &'static str, seconds: f64, mse: f64, mse_std_error: f64) -> Row {
+        Row {
+            method,
+            spp: 1,
+            seconds,
+            shadow_rays: 0,
+            mse,
+            mse_std_error,
+            seeds: SEEDS,
+        }
+    }
+
+    /// Each point's bar is its mean ± 1.96 standard errors, kept above the
+    /// axis' floor, and the plot draws one bar per point: a two-point
+    /// path per point beside the lines.
+    #[test]
+    fn points_carry_their_error_bars() {
+        let report = Report {
+            lights: 4,
+            light_radius: 0.0,
+            width: 8,
+            height: 8,
+            shadow_ray_ns: 0.0,
+            frames: 1,
+            plot: String::new(),
+            rows: vec![
+                row("is", 0.01, 2.0, 0.5),
+                row("is", 0.02, 1.0, 1.0),
+                row("ris", 0.01, 0.5, 0.0),
+            ],
+            slopes: vec![
+                Fit {
+                    method: "is",
+                    slope: -1.0,
+                },
+                Fit {
+                    method: "ris",
+                    slope: -1.0,
+                },
+            ],
+        };
+        let bars_is = bars(&report, "is", 0.01);
+        assert_eq!(bars_is.len(), 2);
+        assert!((bars_is[0].1 - 1.02).abs() < 1e-12 && (bars_is[0].2 - 2.98).abs() < 1e-12);
+        assert_eq!(bars_is[1].1, 0.01, "kept above the floor");
+        assert_eq!(bars(&report, "ris", 0.01), [(0.01, 0.5, 0.5)]);
+        let with = plot(&report, "is").unwrap();
+        let without = plot(
+            &Report {
+                rows: report
+                    .rows
+                    .iter()
+                    .map(|r| row(r.method, r.seconds, r.mse, 0.0))
+                    .collect(),
+                ..report
+            },
+            "is",
+        )
+        .unwrap();
+        // Zero-length bars still draw; a bar's path spans its interval.
+        assert_eq!(
+            with.matches("<polyline").count(),
+            without.matches("<polyline").count()
+        );
+        assert_ne!(with, without);
     }
 
     /// Ranges widen to whole decades, at least one wide.
