@@ -1045,6 +1045,11 @@ fn output_extensions_match_the_format() {
             "SVG",
         ),
         (
+            vec!["tune", "--budget", "1s", "--plot", &png],
+            "--plot",
+            "SVG",
+        ),
+        (
             [
                 &render[..],
                 &["--method", "all", "--out", &png, "--reference", &svg],

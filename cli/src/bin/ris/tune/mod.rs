@@ -230,7 +230,10 @@ fn ends(i: &Interval, scale: f64) -> [f64; 2] {
 
 /// Runs the tuner and prints its table and recommendation.
 pub fn run(args: &Args) -> Result<(), CliError> {
-    let plot_to = args.plot.as_deref().map(|path| Target::new("--plot", path));
+    let plot_to = args
+        .plot
+        .as_deref()
+        .map(|path| Target::new("--plot", path).with_format("svg"));
     let targets: Vec<&Target> = plot_to.iter().collect();
     output::json_alone(args.json, &targets)?;
     // Check the plot path before spending the budget.
