@@ -601,7 +601,7 @@ fn compare_reports_every_method() {
     for row in rows {
         let ns = row["ns_per_candidate"].as_f64().unwrap();
         assert!(ns > 0.0, "{row}");
-        let ratio = row["ratio_to_limit"].as_f64().unwrap();
+        let ratio = row["ratio_to_baseline"].as_f64().unwrap();
         if row["method"] == "bare-sum" || row["method"] == "book-bare-loop" {
             assert_eq!(ratio, 1.0);
         }

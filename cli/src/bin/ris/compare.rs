@@ -1,5 +1,5 @@
 //! `ris compare`: every resampler and the end-to-end estimator against
-//! their limits, timed in one process.
+//! their baselines, timed in one process.
 
 use std::hint::black_box;
 use std::io::{self, Write};
@@ -33,7 +33,7 @@ struct Row {
     candidates: usize,
     draws: usize,
     ns_per_candidate: f64,
-    ratio_to_limit: f64,
+    ratio_to_baseline: f64,
     /// For rows on weights in memory: the fastest CDF way to take the same
     /// K draws at the same M in this run, and this row's time over its.
     best_cdf: Option<String>,
@@ -54,8 +54,8 @@ struct Case<'a> {
     method: String,
     candidates: usize,
     draws: usize,
-    /// Index of the case whose time is this one's limit.
-    limit: usize,
+    /// Index of the case whose time is this one's baseline.
+    baseline: usize,
     /// Whether this case is one of the CDF ways ([`kernels::CDF_WAYS`]) on
     /// weights in memory; `None` for end-to-end cases, which have no best
     /// CDF way.
@@ -77,7 +77,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         .collect();
     let mut cases: Vec<Case> = Vec::new();
     for (s, &m) in kernels::SIZES.iter().enumerate() {
-        let limit = cases.len();
+        let baseline = cases.len();
         for (name, draws, kernel) in kernels::RESAMPLERS {
             let w = &weights[s];
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
@@ -85,7 +85,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
                 method: name.to_string(),
                 candidates: m,
                 draws,
-                limit,
+                baseline,
                 cdf_way: Some(kernels::CDF_WAYS.contains(&name)),
                 run: Box::new(move |n| {
                     for _ in 0..n {
@@ -98,13 +98,13 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         }
     }
     for (m, k) in kernels::END_TO_END {
-        let limit = cases.len();
+        let baseline = cases.len();
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
         cases.push(Case {
             method: "book-bare-loop".into(),
             candidates: m,
             draws: k,
-            limit,
+            baseline,
             cdf_way: None,
             run: Box::new(move |n| {
                 for _ in 0..n {
@@ -125,7 +125,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
                 method: name.into(),
                 candidates: m,
                 draws: k,
-                limit,
+                baseline,
                 cdf_way: None,
                 run: Box::new(move |n| {
                     for _ in 0..n {
@@ -199,7 +199,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
                 candidates: case.candidates,
                 draws: case.draws,
                 ns_per_candidate: ns,
-                ratio_to_limit: ns / medians[case.limit],
+                ratio_to_baseline: ns / medians[case.baseline],
                 ratio_to_best_cdf: best.as_ref().map(|(_, b)| ns / b),
                 best_cdf: best.map(|(name, _)| name),
                 ratio_to_ris_cdf: by_cdf.map(|cdf| ns / cdf),
@@ -221,7 +221,7 @@ fn print_table(report: &Report, repeats: usize, out: &mut impl Write) -> io::Res
     )?;
     writeln!(
         out,
-        "ratio: to the limit (bare-sum, or book-bare-loop) at the same M; vs CDF: to the best CDF way at the same M and K (*), end to end to ris-cdf"
+        "ratio: to the baseline (bare-sum, or book-bare-loop) at the same M; vs CDF: to the best CDF way at the same M and K (*), end to end to ris-cdf"
     )?;
     let mut last = (0, 0, "");
     for row in &report.rows {
@@ -253,7 +253,7 @@ fn print_table(report: &Report, repeats: usize, out: &mut impl Write) -> io::Res
         writeln!(
             out,
             "{:<22} {:>4} {:>12.3} {:>9.2} {:>9}",
-            row.method, row.draws, row.ns_per_candidate, row.ratio_to_limit, versus
+            row.method, row.draws, row.ns_per_candidate, row.ratio_to_baseline, versus
         )?;
     }
     Ok(())

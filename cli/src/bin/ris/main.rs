@@ -33,7 +33,7 @@ enum Command {
     Book(book::Args),
     /// Plot how the law of the resampled Y moves from p to g as M grows.
     Figure(figure::Args),
-    /// Time every resampler and the estimator against their limits.
+    /// Time every resampler and the estimator against their baselines.
     Compare(compare::Args),
     /// Measure the speed–accuracy trade and recommend M and K.
     Tune(tune::Args),
