@@ -5,18 +5,12 @@
 //! `f/g = x`. Every run uses a fixed seed, so the outcome is deterministic;
 //! each bound's false-alarm rate is stated beside it.
 
+mod common;
+
+use common::simpson;
 use rand::{Rng, RngExt};
 use ris::problems::book::Book;
 use ris::{Candidate, Estimator, ImportanceSampling, Problem, Resampler, Ris};
-
-/// Simpson's rule on [a, b] with `n` (even) intervals.
-fn simpson(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
-    let h = (b - a) / n as f64;
-    let inner: f64 = (1..n)
-        .map(|i| f(a + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 })
-        .sum();
-    (f(a) + f(b) + inner) * h / 3.0
-}
 
 /// Importance sampling's per-sample variance for p(x) = x/2: the estimator
 /// is f/p = 2x sin x, so Var = E_p[(2x sin x)²] − I² = 2∫₀² x³ sin²x dx − I²

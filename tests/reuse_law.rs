@@ -1,16 +1,18 @@
-//! Reuse of finished reservoirs: the selection law of each MIS weighting
-//! against its formula, written out here a second time, and the
-//! unbiasedness of the three unbiased weightings over domains whose
-//! targets differ in support (and the constant weighting's bias, predicted
-//! exactly).
+//! Reuse of finished reservoirs: the selection law and W of each MIS
+//! weighting against its formula, written out here a second time, with the
+//! canonical input first, in the middle and last, binding M-caps and
+//! confidences over orders of magnitude; the unbiasedness of the three
+//! unbiased weightings over domains whose targets differ in support (and
+//! the constant weighting's bias, predicted exactly); and the unbiasedness
+//! of all four across a shift with Jacobian 2.
 //!
-//! False alarms: 4 selection-law calls of [`goodness_of_fit`] (two tests
-//! each, p < [`ALPHA`] = 1e-6) and 4 z-bounds at 4.5σ (two-sided
-//! 6.8e-6 each): about 3e-5 for the file.
+//! False alarms: 16 selection-law calls of [`goodness_of_fit`] (two tests
+//! each, p < [`ALPHA`] = 1e-6) and 8 z-bounds at 4.5σ (two-sided 6.8e-6
+//! each): about 8.6e-5 for the file.
 
 mod common;
 
-use common::{ALPHA, goodness_of_fit, probabilities};
+use common::{ALPHA, goodness_of_fit, probabilities, simpson};
 use rand::{Rng, RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use ris::Reservoir;
@@ -49,91 +51,176 @@ fn fresh<R: Rng>(domain: usize, m: usize, rng: &mut R) -> Finished<u32> {
     Finished::from_reservoir(r, g).unwrap()
 }
 
-/// The MIS weight of input i at y, from the formulas of `ReuseWeights`,
-/// with confidences `m` and canonical 0 (the factor M_i for constant and
-/// Z, whose normalisation comes with W).
-fn mis(weights: ReuseWeights, m: &[u32], i: usize, y: u32) -> f64 {
-    let m: Vec<f64> = m.iter().map(|&c| f64::from(c)).collect();
+/// The sample and W that each domain's input brings; domain 4's is empty.
+const INPUTS: [(u32, f64); 5] = [(2, 0.7), (0, 1.3), (5, 0.2), (7, 0.9), (3, 0.0)];
+
+/// The normalised MIS weight `m_i(x)` of input i, from the formulas of
+/// `ReuseWeights` written out a second time, given every input's
+/// confidence `m` (uncapped) and target `p[j] = p̂_j(x)` at x, with
+/// canonical input c and `M_Σ = Σ_j M_j`:
+///
+/// - constant: `M_i / M_Σ`;
+/// - 1/Z: `M_i / Z(x)`, `Z(x) = Σ_{j: p̂_j(x) > 0} M_j`;
+/// - balance: `M_i p̂_i / Σ_j M_j p̂_j`;
+/// - pairwise, a neighbour: `(M_i/M_Σ) (M_Σ − M_c) p̂_i / ((M_Σ − M_c) p̂_i + M_c p̂_c)`;
+/// - pairwise, the canonical:
+///   `M_c/M_Σ + Σ_{n≠c} (M_n/M_Σ) M_c p̂_c / (M_c p̂_c + (M_Σ − M_c) p̂_n)`;
+///
+/// each 0 where its denominator is.
+fn mis(weights: ReuseWeights, m: &[f64], c: usize, i: usize, p: &[f64]) -> f64 {
     let total: f64 = m.iter().sum();
-    let p = |j: usize| target(j, &y);
+    let rest = total - m[c];
+    let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { 0.0 };
     match weights {
-        ReuseWeights::Constant | ReuseWeights::Z => m[i],
-        ReuseWeights::Balance => {
-            let den: f64 = (0..m.len()).map(|j| m[j] * p(j)).sum();
-            m[i] * p(i) / den
+        ReuseWeights::Constant => m[i] / total,
+        ReuseWeights::Z => {
+            let z: f64 = (0..m.len()).filter(|&j| p[j] > 0.0).map(|j| m[j]).sum();
+            ratio(m[i], z)
         }
-        ReuseWeights::Pairwise if i == 0 => {
-            let rest = total - m[0];
-            m[0] / total
-                + (1..m.len())
-                    .filter(|&n| m[0] * p(0) + rest * p(n) > 0.0)
-                    .map(|n| m[n] / total * m[0] * p(0) / (m[0] * p(0) + rest * p(n)))
+        ReuseWeights::Balance => {
+            let den: f64 = (0..m.len()).map(|j| m[j] * p[j]).sum();
+            ratio(m[i] * p[i], den)
+        }
+        ReuseWeights::Pairwise if i == c => {
+            m[c] / total
+                + (0..m.len())
+                    .filter(|&n| n != c)
+                    .map(|n| m[n] / total * ratio(m[c] * p[c], m[c] * p[c] + rest * p[n]))
                     .sum::<f64>()
         }
-        ReuseWeights::Pairwise => {
-            let rest = total - m[0];
-            let den = rest * p(i) + m[0] * p(0);
-            if den > 0.0 {
-                m[i] / total * rest * p(i) / den
-            } else {
-                0.0
-            }
-        }
+        ReuseWeights::Pairwise => m[i] / total * ratio(rest * p[i], rest * p[i] + m[c] * p[c]),
         _ => unreachable!("a new weighting needs its formula here"),
     }
 }
 
-/// Each weighting selects input i with probability `w_i / Σw`,
-/// `w_i = m_i(y_i) · p̂(y_i) · W_i` by the formulas above, and returns
-/// `W = Σw / (D · p̂(y))` with D = ΣM (constant), Z (1/Z) or 1, to 1e-12.
+/// The factor of input i's resampling weight `w_i = factor · p̂(y_i) · W_i`:
+/// `M_i` for constant and 1/Z, whose normalisation comes with W (by M_Σ
+/// and by Z(y) at the selected y), and `m_i(y_i)` for the others.
+fn resampling_factor(weights: ReuseWeights, m: &[f64], c: usize, i: usize, p: &[f64]) -> f64 {
+    match weights {
+        ReuseWeights::Constant | ReuseWeights::Z => m[i],
+        _ => mis(weights, m, c, i, p),
+    }
+}
+
+/// Where the inputs of one selection-law test stand: the domain at each
+/// input position (the canonical input is where domain 0 is), each
+/// domain's confidence, and the M-cap of the combination.
+struct Arrangement {
+    order: [usize; 5],
+    confidence: [u32; 5],
+    cap: u32,
+}
+
+/// The canonical input first with no cap; in the middle with a binding cap
+/// (15 < ΣM = 22); last with cap 1; and second, with confidences from 1 to
+/// 10⁵ (ΣM = 101 014) and cap 5000.
+const ARRANGEMENTS: [Arrangement; 4] = [
+    Arrangement {
+        order: [0, 1, 2, 3, 4],
+        confidence: [4, 2, 8, 3, 5],
+        cap: u32::MAX,
+    },
+    Arrangement {
+        order: [1, 3, 0, 4, 2],
+        confidence: [4, 2, 8, 3, 5],
+        cap: 15,
+    },
+    Arrangement {
+        order: [2, 4, 1, 3, 0],
+        confidence: [4, 2, 8, 3, 5],
+        cap: 1,
+    },
+    Arrangement {
+        order: [3, 0, 1, 2, 4],
+        confidence: [1000, 1, 100_000, 10, 3],
+        cap: 5000,
+    },
+];
+
+/// For every arrangement of [`ARRANGEMENTS`] (the canonical input first,
+/// in the middle and last; binding M-caps; confidences over five orders of
+/// magnitude), each weighting selects input i with probability `w_i / Σw`,
+/// `w_i = factor_i · p̂(y_i) · W_i` by the formulas above with the
+/// uncapped confidences, and returns `W = Σw / (D · p̂(y))` with
+/// D = M_Σ (constant, uncapped), Z(y) (1/Z) or 1, to a relative 1e-12, the
+/// selected sample's probability to 1e-12, `p̂(y)` of the canonical domain,
+/// and the confidence `min(M_Σ, cap)`. Law by [`goodness_of_fit`] at
+/// 20 000 trials: 16 calls.
 #[test]
 fn each_weighting_selects_by_its_formula() {
-    let inputs = [
-        Finished::new(2u32, 0.7, 4).unwrap(),
-        Finished::new(0u32, 1.3, 2).unwrap(),
-        Finished::new(5u32, 0.2, 8).unwrap(),
-        Finished::new(7u32, 0.9, 3).unwrap(),
-        Finished::new(3u32, 0.0, 5).unwrap(),
-    ];
-    let m: Vec<u32> = inputs.iter().map(Finished::confidence).collect();
     let trials = 20_000;
-    for (seed, weights) in ReuseWeights::ALL.into_iter().enumerate() {
-        let w: Vec<f64> = (0..inputs.len())
-            .map(|i| match inputs[i].sample() {
-                Some(&y) => {
-                    mis(weights, &m, i, y) * target(0, &y) * inputs[i].contribution_weight()
-                }
-                None => 0.0,
-            })
+    for (a, arrangement) in ARRANGEMENTS.iter().enumerate() {
+        let order = arrangement.order;
+        let canonical = order.iter().position(|&d| d == 0).unwrap();
+        let inputs: Vec<Finished<u32>> = (order.iter())
+            .map(|&d| Finished::new(INPUTS[d].0, INPUTS[d].1, arrangement.confidence[d]).unwrap())
             .collect();
-        let sum: f64 = w.iter().sum();
-        let mut reuse = Reuse::new(weights);
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed as u64);
-        let mut counts = vec![0u64; inputs.len()];
-        for _ in 0..trials {
-            let c = reuse.combine(&inputs, 0, target, &mut rng).unwrap();
-            let i = c.selected.unwrap();
-            counts[i] += 1;
-            let y = *inputs[i].sample().unwrap();
-            let divisor = match weights {
-                ReuseWeights::Constant => m.iter().map(|&c| f64::from(c)).sum(),
-                ReuseWeights::Z => (0..5)
-                    .filter(|&j| target(j, &y) > 0.0)
-                    .map(|j| f64::from(m[j]))
-                    .sum::<f64>(),
-                _ => 1.0,
-            };
-            let expected = sum / (divisor * target(0, &y));
-            let got = c.reservoir.contribution_weight();
+        let position_target = |j: usize, y: &u32| target(order[j], y);
+        let at = |y: u32| -> Vec<f64> { (0..5).map(|j| position_target(j, &y)).collect() };
+        let m: Vec<f64> = inputs.iter().map(|i| f64::from(i.confidence())).collect();
+        let total: f64 = m.iter().sum();
+        let confidence = (total as u32).min(arrangement.cap);
+        for (s, weights) in ReuseWeights::ALL.into_iter().enumerate() {
+            let w: Vec<f64> = (inputs.iter().enumerate())
+                .map(|(i, input)| match input.sample() {
+                    Some(&y) => {
+                        resampling_factor(weights, &m, canonical, i, &at(y))
+                            * target(0, &y)
+                            * input.contribution_weight()
+                    }
+                    None => 0.0,
+                })
+                .collect();
+            let sum: f64 = w.iter().sum();
+            let mut reuse = Reuse::new(weights).with_cap(arrangement.cap);
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64((10 * a + s) as u64);
+            let mut counts = vec![0u64; inputs.len()];
+            for _ in 0..trials {
+                let c = reuse
+                    .combine(&inputs, canonical, position_target, &mut rng)
+                    .unwrap();
+                let i = c.selected.unwrap();
+                counts[i] += 1;
+                let y = *inputs[i].sample().unwrap();
+                let divisor = match weights {
+                    ReuseWeights::Constant => total,
+                    ReuseWeights::Z => (0..5)
+                        .filter(|&j| position_target(j, &y) > 0.0)
+                        .map(|j| m[j])
+                        .sum::<f64>(),
+                    _ => 1.0,
+                };
+                let expected = sum / (divisor * target(0, &y));
+                let got = c.reservoir.contribution_weight();
+                let at_case = format!("{weights:?}, arrangement {a}");
+                assert!(
+                    (got / expected - 1.0).abs() < 1e-12,
+                    "{at_case}: W = {got} vs {expected}"
+                );
+                assert!((c.sample_probability / (w[i] / sum) - 1.0).abs() < 1e-12);
+                assert_eq!(c.target_at_sample, target(0, &y), "{at_case}");
+                assert_eq!(c.reservoir.confidence(), confidence, "{at_case}");
+            }
+            let p = goodness_of_fit(&counts, &probabilities(&w));
             assert!(
-                (got / expected - 1.0).abs() < 1e-12,
-                "{weights:?}: {got} vs {expected}"
+                p > ALPHA,
+                "{weights:?}, arrangement {a}: {counts:?} against {w:?}, p = {p}"
             );
-            assert!((c.sample_probability / (w[i] / sum) - 1.0).abs() < 1e-12);
         }
-        let p = goodness_of_fit(&counts, &probabilities(&w));
-        assert!(p > ALPHA, "{weights:?}: {counts:?} against {w:?}, p = {p}");
     }
+}
+
+/// The mean of `values` and its standard error.
+fn mean_and_error(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut n, mut sum, mut squares) = (0.0, 0.0, 0.0);
+    for f in values {
+        n += 1.0;
+        sum += f;
+        squares += f * f;
+    }
+    let mean = sum / n;
+    (mean, ((squares / n - mean * mean) / (n - 1.0)).sqrt())
 }
 
 /// `E[f(Y) · W]` over independent runs, each four fresh RIS reservoirs
@@ -152,22 +239,15 @@ fn unbiased_weightings_converge_to_the_integral() {
     for (seed, weights) in ReuseWeights::ALL.into_iter().enumerate() {
         let mut reuse = Reuse::new(weights);
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(100 + seed as u64);
-        let (mut sum, mut squares) = (0.0, 0.0);
-        for _ in 0..runs {
+        let (mean, se) = mean_and_error((0..runs).map(|_| {
             let mut inputs: Vec<Finished<u32>> =
                 (0..4).map(|d| fresh(d, confidences[d], &mut rng)).collect();
             inputs[3] = inputs[3].capped(3);
             let c = reuse.combine(&inputs, 0, target, &mut rng).unwrap();
-            let f = c
-                .reservoir
+            c.reservoir
                 .sample()
-                .map_or(0.0, |&y| integrand(y) * c.reservoir.contribution_weight());
-            sum += f;
-            squares += f * f;
-        }
-        let n = runs as f64;
-        let mean = sum / n;
-        let se = ((squares / n - mean * mean) / (n - 1.0)).sqrt();
+                .map_or(0.0, |&y| integrand(y) * c.reservoir.contribution_weight())
+        }));
         let expected = if weights.is_unbiased() {
             truth
         } else {
@@ -189,5 +269,98 @@ fn unbiased_weightings_converge_to_the_integral() {
             let bias = (truth - expected) / se;
             assert!(bias >= 9.0, "the constant weighting's bias is {bias}σ only");
         }
+    }
+}
+
+/// The canonical domain C of the shift test, on [0, 2]: target `1 + x`.
+fn on_c(x: f64) -> f64 {
+    if (0.0..=2.0).contains(&x) {
+        1.0 + x
+    } else {
+        0.0
+    }
+}
+
+/// The neighbour domain A of the shift test, on [0, 1]: target `2 − y`.
+fn on_a(y: f64) -> f64 {
+    if (0.0..=1.0).contains(&y) {
+        2.0 - y
+    } else {
+        0.0
+    }
+}
+
+/// A's target carried into C by the shift `T(y) = 2y`, with the Jacobian
+/// of the way back folded in: `p̂_A(x/2) · |∂T⁻¹/∂x| = p̂_A(x/2) / 2`.
+fn carried(x: f64) -> f64 {
+    on_a(x / 2.0) / 2.0
+}
+
+/// RIS over `m` candidates uniform on [0, width] (density 1/width) with
+/// target `target`, finished.
+fn fresh_on<R: Rng>(m: usize, width: f64, target: fn(f64) -> f64, rng: &mut R) -> Finished<f64> {
+    let mut r = Reservoir::new();
+    for _ in 0..m {
+        let x = width * rng.random::<f64>();
+        r.push(x, target(x) * width, rng);
+    }
+    let g = r.sample().map_or(0.0, |&x| target(x));
+    Finished::from_reservoir(r, g).unwrap()
+}
+
+/// A shift with Jacobian 2: a reservoir of A (M = 8, on [0, 1]) moved into
+/// C by `y ↦ 2y` with [`Finished::shifted`] (`|∂T/∂y| = 2`, so W doubles:
+/// the shifted sample's density is halved), then combined with C's own
+/// (M = 4, canonical, last). `E[f(Y) · W]` with `f(x) = x²` equals
+/// `∫₀² x² dx = 8/3` for each of the four weightings (A's shifted support
+/// is C's, so the constant weighting is unbiased here too), within 4.5
+/// standard errors over 40 000 runs (false alarm 6.8e-6 per bound).
+///
+/// Power against a Jacobian that divides where it should multiply (W/2 for
+/// 2W, A's contributions a quarter of their due): the mean would then be
+/// `Σ_i s_i ∫₀² m_i(x) f(x) dx` with `s_A = 1/4`, `s_C = 1` and the
+/// `m_i` of [`mis`] (for constant and 1/Z `E[f W] = Σ_i E[M_i W_i f(y_i) /
+/// D(y_i)]` too), by Simpson's rule; the test asserts that it lies at least
+/// 9σ from 8/3, so that a 4.5σ bound rejects it with probability above
+/// `Φ(4.5) ≈ 0.999997`.
+#[test]
+fn a_shift_with_jacobian_two_is_unbiased() {
+    let f = |x: f64| x * x;
+    let truth = 8.0 / 3.0;
+    let m = [8.0, 4.0];
+    let target = |j: usize, x: &f64| if j == 1 { on_c(*x) } else { carried(*x) };
+    let runs = 40_000;
+    for (s, weights) in ReuseWeights::ALL.into_iter().enumerate() {
+        let mut reuse = Reuse::new(weights);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(200 + s as u64);
+        let (mean, se) = mean_and_error((0..runs).map(|_| {
+            let a = fresh_on(8, 1.0, on_a, &mut rng)
+                .shifted(|y| 2.0 * y, 2.0)
+                .unwrap();
+            let c = fresh_on(4, 2.0, on_c, &mut rng);
+            let out = reuse.combine(&[a, c], 1, target, &mut rng).unwrap();
+            out.reservoir
+                .sample()
+                .map_or(0.0, |&x| f(x) * out.reservoir.contribution_weight())
+        }));
+        let z = (mean - truth) / se;
+        assert!(
+            z.abs() <= 4.5,
+            "{weights:?}: {mean} ± {se} against {truth}, z = {z}"
+        );
+        let divided = simpson(
+            |x| {
+                let p = [carried(x), on_c(x)];
+                f(x) * (mis(weights, &m, 1, 0, &p) / 4.0 + mis(weights, &m, 1, 1, &p))
+            },
+            0.0,
+            2.0,
+            2000,
+        );
+        let power = (divided - truth).abs() / se;
+        assert!(
+            power >= 9.0,
+            "{weights:?}: a dividing Jacobian is {power}σ off only"
+        );
     }
 }

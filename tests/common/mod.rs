@@ -304,6 +304,15 @@ pub fn chi_square_power(df: usize, alpha: f64, lambda: f64) -> f64 {
     power.min(1.0)
 }
 
+/// Simpson's rule on [a, b] with `n` (even) intervals.
+pub fn simpson(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
+    let h = (b - a) / n as f64;
+    let inner: f64 = (1..n)
+        .map(|i| f(a + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 })
+        .sum();
+    (f(a) + f(b) + inner) * h / 3.0
+}
+
 /// The binary exponent `e` of a positive finite `x`: `x = m · 2^e` with
 /// `m ∈ [1/2, 1)`, subnormals included.
 fn exponent(x: f64) -> i32 {
