@@ -238,14 +238,25 @@ fn slot_counts_are_binomial() {
     assert_counts::<70>(&heavy_late(), &HEAVY_TESTED, false, 50);
 }
 
-/// The group of candidate `i` of `n` among `groups` equal runs.
-fn group(i: usize, n: usize, groups: usize) -> usize {
-    i * groups / n
+/// The group of each candidate among `groups` groups of about equal
+/// probability under `law`: the group of candidate i is where the middle
+/// of its share of the cumulative law falls, so that candidates stay in
+/// index order and a heavy candidate has a group of its own.
+fn groups_of(law: &[f64], groups: usize) -> Vec<usize> {
+    let mut before = 0.0;
+    law.iter()
+        .map(|&p| {
+            let middle = before + p / 2.0;
+            before += p;
+            ((middle * groups as f64) as usize).min(groups - 1)
+        })
+        .collect()
 }
 
 /// The smallest p-value of the laws of every slot (its index against
 /// w_i/Σw) and of the pairs `pairs` (the joint groups of the two slots'
-/// indices, 8 groups, against the product of the group laws).
+/// indices, 8 groups of about equal probability, against the product of
+/// the group laws).
 fn slot_and_pair_law(
     weights: &[f64],
     k: usize,
@@ -256,9 +267,10 @@ fn slot_and_pair_law(
     let clean = clean(weights);
     let law = probabilities(&clean);
     let n = weights.len();
+    let group = groups_of(&law, GROUPS);
     let mut groups = [0.0; GROUPS];
     for (i, &p) in law.iter().enumerate() {
-        groups[group(i, n, GROUPS)] += p;
+        groups[group[i]] += p;
     }
     let product: Vec<f64> = (0..GROUPS * GROUPS)
         .map(|c| groups[c / GROUPS] * groups[c % GROUPS])
@@ -272,7 +284,7 @@ fn slot_and_pair_law(
             single[s][i] += 1;
         }
         for (p, &(a, b)) in pairs.iter().enumerate() {
-            joint[p][group(slots[a], n, GROUPS) * GROUPS + group(slots[b], n, GROUPS)] += 1;
+            joint[p][group[slots[a]] * GROUPS + group[slots[b]]] += 1;
         }
     }
     let mut worst = (1.0, String::from("nothing tested"));
@@ -315,6 +327,72 @@ fn slots_have_the_law_and_are_independent() {
     let pairs10 = [(0, 1), (4, 5), (0, 9), (2, 7), (3, 8)];
     let (p, at) = slot_and_pair_law(&weights, 10, &pairs10, || by_push::<10>(&weights, &mut rng));
     assert!(p >= ALPHA, "K = 10: p = {p:e} at {at}");
+}
+
+/// A stream whose candidates cross often with several slots at once: 2K
+/// candidates of one weight (the direct phase), then `after` candidates
+/// each of `c = 0.9/(K − 1)` times the running sum, so that each has
+/// `p = c/(1 + c)` with `K p ≈ 0.9 < 1` (the inversion's range, where a
+/// crossing of r ≥ 2 slots picks them by the partial Fisher–Yates) and
+/// crosses with probability `1 − (1 − p)^K ≈ 0.6`, two or more slots in
+/// about 40% of the crossings. The weights end near 10²⁹⁰, so that the
+/// sum passes the 2⁹⁶⁰ at which the sums rescale: `extend` then takes the
+/// streaming path (crossings, block skips) rather than the two-pass scan.
+fn crossing(k: usize, after: usize) -> Vec<f64> {
+    let c = 0.9 / (k - 1) as f64;
+    let growth = (1.0 + c).powi(after as i32);
+    let first = 1e290 / (2 * k) as f64 / growth;
+    let mut weights = vec![first; 2 * k];
+    let mut sum = first * (2 * k) as f64;
+    for _ in 0..after {
+        weights.push(c * sum);
+        sum += c * sum;
+    }
+    weights
+}
+
+/// Every slot has the law w_i/Σw and pairs of slots the product law, for
+/// K = 4 (all 6 pairs), 10 (5 pairs) and 16 (8 pairs) on [`crossing`],
+/// by `push`, by `extend` alone and by push then extend: the paths that
+/// choose the slots of a crossing by the partial Fisher–Yates, whose
+/// subset must be uniform whatever the permutation before it. Each K on
+/// two streams: a few crossings after the direct phase (4, 5 and 8), where
+/// the permutation is still the identity that the first candidate set, and
+/// many (60, 150 and 240). Calls: (4 + 6 + 10 + 5 + 16 + 8) × 3 × 2 = 294.
+#[test]
+fn crossing_slots_have_the_law_on_every_path() {
+    fn for_k<const K: usize>(afters: [usize; 2], pairs: &[(usize, usize)], seed: u64) {
+        for after in afters {
+            let weights = crossing(K, after);
+            let mut rng = rng(seed + after as u64);
+            let at_case = format!("K = {K}, {after} after the direct phase");
+            let (p, at) =
+                slot_and_pair_law(&weights, K, pairs, || by_push::<K>(&weights, &mut rng));
+            assert!(p >= ALPHA, "push, {at_case}: p = {p:e} at {at}");
+            let (p, at) = slot_and_pair_law(&weights, K, pairs, || {
+                by_extend::<K>(&weights, &mut rng)
+            });
+            assert!(p >= ALPHA, "extend, {at_case}: p = {p:e} at {at}");
+            let (p, at) = slot_and_pair_law(&weights, K, pairs, || {
+                by_push_then_extend::<K>(&weights, &mut rng)
+            });
+            assert!(p >= ALPHA, "push then extend, {at_case}: p = {p:e} at {at}");
+        }
+    }
+    let all4 = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
+    for_k::<4>([4, 60], &all4, 110);
+    for_k::<10>([5, 150], &[(0, 1), (4, 5), (0, 9), (2, 7), (3, 8)], 1000);
+    let pairs16 = [
+        (0, 1),
+        (1, 2),
+        (7, 8),
+        (14, 15),
+        (0, 15),
+        (3, 12),
+        (5, 9),
+        (2, 13),
+    ];
+    for_k::<16>([8, 240], &pairs16, 2000);
 }
 
 /// `weights` cut at `cuts` into parts, one `MultiReservoir<_, K>` per part
@@ -709,3 +787,4 @@ fn push_with_builds_once_per_taken_candidate() {
     for_k::<16>(100);
     for_k::<70>(101);
 }
+
