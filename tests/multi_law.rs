@@ -515,12 +515,6 @@ fn stream_sampling_factor(k: usize, i: usize) -> f64 {
     (k - i) as f64 - 1.0
 }
 
-/// The word whose uniform `(⌊word/2¹¹⌋ + 1)·2⁻⁵³` is the largest at most `u`.
-fn word_for(u: f64) -> u64 {
-    let j = (u * (1u64 << 53) as f64).floor() as u64;
-    j.saturating_sub(1) << 11
-}
-
 /// The slot count of one crossing of a `MultiReservoir<_, K>`, driven by
 /// scripted words: slots filled with candidate 0 (weight 1, which fills
 /// them without a random number), merged with a reservoir of candidate 1
@@ -565,7 +559,7 @@ fn slot_count_couples_with_the_definition() {
             let p = c / (1.0 + b + c);
             for i in 0..200 {
                 let u_wanted = (i as f64 + 0.5) / 200.0;
-                let word = word_for(u_wanted);
+                let word = common::word_for(u_wanted);
                 let u = common::open_closed(word);
                 let (r, nearest) = reference_count(K, p, u);
                 if nearest < 1e-9 {

@@ -220,6 +220,42 @@ proptest! {
     }
 }
 
+/// Coupling at the boundaries: slot i of a fresh `MultiReservoir<_, K>`
+/// (K = 4 and 16) gets the reference's index for scripted words whose
+/// uniforms are the grid point at or below each running sum's share
+/// `q/Σ` of three slices, one grid step (2⁻⁵³) below it and one and two
+/// above, and the smallest and largest uniforms: so a uniform off by a
+/// step or two (as `j − 1` for `j + 1` would make it) selects a
+/// neighbouring index here. No statistics.
+#[test]
+fn multi_extend_couples_at_the_boundaries() {
+    let step = 1u64 << 11;
+    for weights in [
+        vec![1.0, 2.0, 1.0, 4.0],
+        vec![0.5; 24],
+        vec![3.0, 0.0, 1.0, 4.0, 8.0, 0.0, 16.0, 32.0],
+    ] {
+        let total: f64 = weights.iter().sum();
+        let mut words = vec![0, u64::MAX, u64::MAX - step];
+        let mut running = 0.0;
+        for &w in &weights[..weights.len() - 1] {
+            running += w;
+            let at = common::word_for(running / total);
+            words.extend([at - step, at, at + step, at + 2 * step]);
+        }
+        for chunk in words.chunks(4) {
+            let mut chunk = chunk.to_vec();
+            chunk.resize(4, words[0]);
+            assert_multi_slice::<4>(&weights, &chunk).unwrap();
+        }
+        for chunk in words.chunks(16) {
+            let mut chunk = chunk.to_vec();
+            chunk.resize(16, words[1]);
+            assert_multi_slice::<16>(&weights, &chunk).unwrap();
+        }
+    }
+}
+
 proptest! {
     #![proptest_config(common::config(48))]
 

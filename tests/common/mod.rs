@@ -483,6 +483,13 @@ pub fn open_closed(word: u64) -> f64 {
     ((word >> 11) + 1) as f64 / (1u64 << 53) as f64
 }
 
+/// The word whose uniform [`open_closed`] is the largest at most `u`
+/// (`u` itself when it lies on the grid of 2⁻⁵³).
+pub fn word_for(u: f64) -> u64 {
+    let j = (u * (1u64 << 53) as f64).floor() as u64;
+    j.saturating_sub(1) << 11
+}
+
 /// `(m, e)` with `x = m · 2^e` and `m` a 53-bit integer, for finite `x ≥ 0`.
 fn integer_parts(x: f64) -> (u128, i32) {
     let bits = x.to_bits();
