@@ -115,14 +115,12 @@ fn tie_exceeds(a: f64, b: f64, c: f64) -> bool {
     } else {
         let c = ldexp(mc, d);
         let (p, e) = two_product(ma, mb);
-        if p > 2.0 * c || c > 2.0 * p {
-            // Far apart: |e| ≤ ulp(p)/2 cannot change the order.
-            p > c
-        } else {
-            // Within a factor 2, p − c is exact (Sterbenz), and so is the
-            // compare of p − c with −e.
-            p - c > -e
-        }
+        // fl(a·b) = c puts a·b within half a unit of c: a relative 2⁻⁵³
+        // for a normal c, and at worst a·b in (c/2, 3c/2] for the smallest
+        // subnormal c = 2⁻¹⁰⁷⁴ (a·b = c/2 rounds to 0, to even). So
+        // c/2 ≤ p ≤ 2c, p − c is exact (Sterbenz), and so is the compare
+        // of p − c with −e.
+        p - c > -e
     }
 }
 
@@ -200,6 +198,19 @@ mod tests {
         assert!(product_exceeds(s, u, 1.0));
         assert_eq!(1.0 / u, s);
         assert!(!product_exceeds(s, 1.0 - 2f64.powi(-40), 1.0));
+        // The ties farthest apart: a·b just above half the smallest
+        // subnormal, and just below one and a half of it, both round to
+        // 2⁻¹⁰⁷⁴ (p = c/2 and p ≈ 3c/2 in the exact compare).
+        let tiny = 5e-324;
+        for (b, above) in [(0.5 + 2f64.powi(-53), false), (1.5 - 2f64.powi(-52), true)] {
+            assert_eq!(tiny * b, tiny, "{b}: a tie");
+            assert_eq!(product_exceeds(tiny, b, tiny), above, "{b}");
+            assert_eq!(product_exceeds(b, tiny, tiny), above, "{b}");
+        }
+        // At a normal c, one unit of the product's last place either side.
+        let (a, b) = (1.0 + f64::EPSILON, 1.0 - f64::EPSILON / 2.0);
+        assert_eq!(a * b, 1.0);
+        assert!(product_exceeds(a, b, 1.0), "(1 + 2⁻⁵²)(1 − 2⁻⁵³) > 1");
     }
 
     #[test]
