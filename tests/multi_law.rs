@@ -5,14 +5,17 @@
 //! Streams: shorter than K, of length K, and of 200 candidates with heavy
 //! late ones (a weight equal to the running sum, so that about half the
 //! slots turn over at one candidate, and one of an eighth of it, in the
-//! range of the inversion), with a zero and an invalid weight mixed in.
+//! range of the inversion), with a zero and an invalid weight mixed in; and
+//! streams whose every candidate after the direct phase crosses with
+//! several slots at once ([`crossing`]).
 //!
 //! Statistical thresholds: every chi-square test fails at p < 1e-6
 //! (`common::ALPHA`), and each `goodness_of_fit` call is two tests (the
 //! pooled chi-square and the exact tail test of the rare cells). Counted
-//! per test below: slot counts 143 calls, slot and pair laws 39, merges 17,
-//! the reference sampler's control 8; 207 calls or 414 tests in all, so the
-//! Bonferroni bound on any false alarm in a run is 414 × 1e-6 = 4.2e-4. The
+//! per test below: slot counts 143 calls, slot and pair laws 39 + 294 on
+//! every path, merges 17 + 24, the reference sampler's control 8; 525
+//! calls or 1050 tests in all, so the Bonferroni bound on any false alarm
+//! in a run is 1050 × 1e-6 = 1.05e-3. The
 //! seeds are fixed, so a run is deterministic. The broken variants must
 //! fail the same checks (their rejections are not false alarms).
 
@@ -369,9 +372,8 @@ fn crossing_slots_have_the_law_on_every_path() {
             let (p, at) =
                 slot_and_pair_law(&weights, K, pairs, || by_push::<K>(&weights, &mut rng));
             assert!(p >= ALPHA, "push, {at_case}: p = {p:e} at {at}");
-            let (p, at) = slot_and_pair_law(&weights, K, pairs, || {
-                by_extend::<K>(&weights, &mut rng)
-            });
+            let (p, at) =
+                slot_and_pair_law(&weights, K, pairs, || by_extend::<K>(&weights, &mut rng));
             assert!(p >= ALPHA, "extend, {at_case}: p = {p:e} at {at}");
             let (p, at) = slot_and_pair_law(&weights, K, pairs, || {
                 by_push_then_extend::<K>(&weights, &mut rng)
@@ -396,12 +398,15 @@ fn crossing_slots_have_the_law_on_every_path() {
 }
 
 /// `weights` cut at `cuts` into parts, one `MultiReservoir<_, K>` per part
-/// (an empty one merged in too), merged right to left into the first, and
-/// the rest of the stream from `tail` on pushed after the merges.
+/// (an empty one merged in too), built by `push` or, with `extend_parts`,
+/// by one `extend` each (the two-pass scan, which draws no coins), merged
+/// right to left into the first, and the rest of the stream from `tail` on
+/// pushed after the merges.
 fn merged<const K: usize>(
     weights: &[f64],
     cuts: &[usize],
     tail: usize,
+    extend_parts: bool,
     rng: &mut Xoshiro256PlusPlus,
 ) -> Vec<usize> {
     let mut bounds = vec![0];
@@ -411,8 +416,13 @@ fn merged<const K: usize>(
         .windows(2)
         .map(|range| {
             let mut part = MultiReservoir::new();
-            for (i, &w) in weights.iter().enumerate().take(range[1]).skip(range[0]) {
-                part.push(label(i, w), w, rng);
+            if extend_parts {
+                let indices: Vec<usize> = (range[0]..range[1]).collect();
+                part.extend(&indices, &weights[range[0]..range[1]], rng);
+            } else {
+                for (i, &w) in weights.iter().enumerate().take(range[1]).skip(range[0]) {
+                    part.push(label(i, w), w, rng);
+                }
             }
             part
         })
@@ -443,17 +453,17 @@ fn merge_then_push_has_the_law_of_one_pass() {
     let weights = heavy_late();
     let mut rng = rng(70);
     let (p, at) = count_law(&weights, 10, &HEAVY_TESTED, || {
-        merged::<10>(&weights, &[50, 120], 170, &mut rng)
+        merged::<10>(&weights, &[50, 120], 170, false, &mut rng)
     });
     assert!(p >= ALPHA, "K = 10: p = {p:e} at {at}");
     let (p, at) = slot_and_pair_law(&weights, 3, &[(0, 1), (1, 2)], || {
-        let mut slots = merged::<10>(&weights, &[50, 120], 170, &mut rng);
+        let mut slots = merged::<10>(&weights, &[50, 120], 170, false, &mut rng);
         slots.truncate(3);
         slots
     });
     assert!(p >= ALPHA, "K = 10 slots: p = {p:e} at {at}");
     let (p, at) = count_law(&weights, 16, &[0, 2, 5, 100, 199], || {
-        merged::<16>(&weights, &[3, 6], 9, &mut rng)
+        merged::<16>(&weights, &[3, 6], 9, false, &mut rng)
     });
     assert!(p >= ALPHA, "K = 16, early merge: p = {p:e} at {at}");
 
@@ -468,6 +478,35 @@ fn merge_then_push_has_the_law_of_one_pass() {
     assert_eq!((a.candidates(), a.invalid()), (200, 1));
     let total: f64 = clean(&weights).iter().sum();
     assert!((a.weight_sum() - total).abs() <= 1e-12 * total);
+}
+
+/// Merges alone have the law of one pass: `heavy_late` cut into
+/// [0, 50), [50, 120), [120, 200) and an empty part, each part by one
+/// `extend` (no coins before the merges), merged and nothing pushed
+/// after, so that every slot is what the merges' coins left it: slot
+/// counts of the 7 tested candidates and the laws of slots 0, 1, 2 and of
+/// pairs (0, 1), (1, 2), for K = 4 and K = 16 (2 × 12 calls: 24). A merge
+/// whose coins took every slot would leave it the empty part's nothing,
+/// and the reservoir without samples.
+#[test]
+fn merges_alone_have_the_law_of_one_pass() {
+    fn for_k<const K: usize>(seed: u64) {
+        let weights = heavy_late();
+        let cuts = [50, 120];
+        let mut rng = rng(seed);
+        let (p, at) = count_law(&weights, K, &HEAVY_TESTED, || {
+            merged::<K>(&weights, &cuts, weights.len(), true, &mut rng)
+        });
+        assert!(p >= ALPHA, "K = {K}: p = {p:e} at {at}");
+        let (p, at) = slot_and_pair_law(&weights, 3, &[(0, 1), (1, 2)], || {
+            let mut slots = merged::<K>(&weights, &cuts, weights.len(), true, &mut rng);
+            slots.truncate(3);
+            slots
+        });
+        assert!(p >= ALPHA, "K = {K} slots: p = {p:e} at {at}");
+    }
+    for_k::<4>(140);
+    for_k::<16>(150);
 }
 
 /// The truncated binomial of a crossing, `P(r = i | r ≥ 1)` for
@@ -781,4 +820,3 @@ fn push_with_builds_once_per_taken_candidate() {
     for_k::<16>(100);
     for_k::<70>(101);
 }
-
