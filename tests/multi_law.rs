@@ -306,29 +306,38 @@ fn slot_and_pair_law(
     worst
 }
 
+/// The pairs of slots tested at K = 16: neighbours, first and last, and
+/// across.
+const PAIRS_16: [(usize, usize); 8] = [
+    (0, 1),
+    (1, 2),
+    (7, 8),
+    (14, 15),
+    (0, 15),
+    (3, 12),
+    (5, 9),
+    (2, 13),
+];
+
+/// The pairs of slots tested at K = 10.
+const PAIRS_10: [(usize, usize); 5] = [(0, 1), (4, 5), (0, 9), (2, 7), (3, 8)];
+
 /// Every slot has the law w_i/Σw and pairs of slots the product law
 /// (slots independent), for K = 16 on `heavy_late` (16 slots, 8 pairs:
 /// neighbours, first and last, and across) and K = 10 on a stream of
 /// length 10 (10 slots, 5 pairs). Calls: 16 + 8 + 10 + 5 = 39.
 #[test]
 fn slots_have_the_law_and_are_independent() {
-    let pairs16 = [
-        (0, 1),
-        (1, 2),
-        (7, 8),
-        (14, 15),
-        (0, 15),
-        (3, 12),
-        (5, 9),
-        (2, 13),
-    ];
     let weights = heavy_late();
     let mut rng = rng(60);
-    let (p, at) = slot_and_pair_law(&weights, 16, &pairs16, || by_push::<16>(&weights, &mut rng));
+    let (p, at) = slot_and_pair_law(&weights, 16, &PAIRS_16, || {
+        by_push::<16>(&weights, &mut rng)
+    });
     assert!(p >= ALPHA, "K = 16: p = {p:e} at {at}");
     let weights: Vec<f64> = short(10).into_iter().filter(|w| !w.is_nan()).collect();
-    let pairs10 = [(0, 1), (4, 5), (0, 9), (2, 7), (3, 8)];
-    let (p, at) = slot_and_pair_law(&weights, 10, &pairs10, || by_push::<10>(&weights, &mut rng));
+    let (p, at) = slot_and_pair_law(&weights, 10, &PAIRS_10, || {
+        by_push::<10>(&weights, &mut rng)
+    });
     assert!(p >= ALPHA, "K = 10: p = {p:e} at {at}");
 }
 
@@ -383,18 +392,8 @@ fn crossing_slots_have_the_law_on_every_path() {
     }
     let all4 = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
     for_k::<4>([4, 60], &all4, 110);
-    for_k::<10>([5, 150], &[(0, 1), (4, 5), (0, 9), (2, 7), (3, 8)], 1000);
-    let pairs16 = [
-        (0, 1),
-        (1, 2),
-        (7, 8),
-        (14, 15),
-        (0, 15),
-        (3, 12),
-        (5, 9),
-        (2, 13),
-    ];
-    for_k::<16>([8, 240], &pairs16, 2000);
+    for_k::<10>([5, 150], &PAIRS_10, 1000);
+    for_k::<16>([8, 240], &PAIRS_16, 2000);
 }
 
 /// `weights` cut at `cuts` into parts, one `MultiReservoir<_, K>` per part
