@@ -544,6 +544,24 @@ mod tests {
     }
 
     #[test]
+    fn a_sample_no_domain_could_produce_is_selected_but_empty() {
+        // 1/Z with a canonical of confidence 0: the neighbour's sample has
+        // a positive target here but none in its own domain, so Z = 0. The
+        // selection stands, and nothing is reused (no W of 0/0).
+        let contradicting = |j: usize, _: &u32| if j == 0 { 2.0 } else { 0.0 };
+        let inputs = [Finished::empty(0), finished(3, 0.5, 4)];
+        let c = Reuse::new(ReuseWeights::Z)
+            .with_cap(3)
+            .combine(&inputs, 0, contradicting, &mut rng())
+            .unwrap();
+        assert_eq!((c.selected, c.sample_probability), (Some(1), 1.0));
+        assert!(c.reservoir.is_empty());
+        assert_eq!(c.reservoir.confidence(), 3);
+        assert_eq!(c.target_at_sample, 0.0);
+        assert!((c.log_weight_sum - (4.0f64 * 2.0 * 0.5).ln()).abs() < 1e-15);
+    }
+
+    #[test]
     fn errors_are_typed() {
         let inputs = [finished(0, 1.0, 0), finished(1, 1.0, 2)];
         for weights in ReuseWeights::ALL {
