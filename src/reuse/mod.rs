@@ -544,6 +544,36 @@ mod tests {
     }
 
     #[test]
+    fn a_weight_of_zero_leaves_the_scale_to_the_others() {
+        // Input 0 brings W = 1e300 at a light that this domain's target
+        // (canonical 1) gives 0; for balance and pairwise, input 2 brings
+        // one that its own domain gives 0, so that its MIS weight is 0.
+        // Neither may set the common power of two: the canonical's weight,
+        // about 2^-995, would fall 2^1990 below it, to nothing.
+        let t = |j: usize, y: &u32| match (j, *y) {
+            (1, 0) | (2, 2) => 0.0,
+            _ => 1.0,
+        };
+        for weights in ReuseWeights::ALL {
+            let mut sets = vec![vec![finished(0, 1e300, 1), finished(1, 1e-300, 1)]];
+            if matches!(weights, ReuseWeights::Balance | ReuseWeights::Pairwise) {
+                sets.push(vec![
+                    Finished::empty(1),
+                    finished(1, 1e-300, 1),
+                    finished(2, 1e300, 1),
+                ]);
+            }
+            for inputs in &sets {
+                let c = Reuse::new(weights)
+                    .combine(inputs, 1, t, &mut rng())
+                    .unwrap();
+                assert_eq!(c.selected, Some(1), "{weights:?} {inputs:?}");
+                assert!(c.reservoir.contribution_weight() > 0.0, "{weights:?}");
+            }
+        }
+    }
+
+    #[test]
     fn a_sample_no_domain_could_produce_is_selected_but_empty() {
         // 1/Z with a canonical of confidence 0: the neighbour's sample has
         // a positive target here but none in its own domain, so Z = 0. The
