@@ -5,14 +5,17 @@
 //! Streams: shorter than K, of length K, and of 200 candidates with heavy
 //! late ones (a weight equal to the running sum, so that about half the
 //! slots turn over at one candidate, and one of an eighth of it, in the
-//! range of the inversion), with a zero and an invalid weight mixed in.
+//! range of the inversion), with a zero and an invalid weight mixed in; and
+//! streams whose every candidate after the direct phase crosses with
+//! several slots at once ([`crossing`]).
 //!
 //! Statistical thresholds: every chi-square test fails at p < 1e-6
 //! (`common::ALPHA`), and each `goodness_of_fit` call is two tests (the
 //! pooled chi-square and the exact tail test of the rare cells). Counted
-//! per test below: slot counts 143 calls, slot and pair laws 39, merges 17,
-//! the reference sampler's control 8; 207 calls or 414 tests in all, so the
-//! Bonferroni bound on any false alarm in a run is 414 × 1e-6 = 4.2e-4. The
+//! per test below: slot counts 143 calls, slot and pair laws 39 + 294 on
+//! every path, merges 17 + 24, the reference sampler's control 8; 525
+//! calls or 1050 tests in all, so the Bonferroni bound on any false alarm
+//! in a run is 1050 × 1e-6 = 1.05e-3. The
 //! seeds are fixed, so a run is deterministic. The broken variants must
 //! fail the same checks (their rejections are not false alarms).
 
@@ -238,14 +241,25 @@ fn slot_counts_are_binomial() {
     assert_counts::<70>(&heavy_late(), &HEAVY_TESTED, false, 50);
 }
 
-/// The group of candidate `i` of `n` among `groups` equal runs.
-fn group(i: usize, n: usize, groups: usize) -> usize {
-    i * groups / n
+/// The group of each candidate among `groups` groups of about equal
+/// probability under `law`: the group of candidate i is where the middle
+/// of its share of the cumulative law falls, so that candidates stay in
+/// index order and a heavy candidate has a group of its own.
+fn groups_of(law: &[f64], groups: usize) -> Vec<usize> {
+    let mut before = 0.0;
+    law.iter()
+        .map(|&p| {
+            let middle = before + p / 2.0;
+            before += p;
+            ((middle * groups as f64) as usize).min(groups - 1)
+        })
+        .collect()
 }
 
 /// The smallest p-value of the laws of every slot (its index against
 /// w_i/Σw) and of the pairs `pairs` (the joint groups of the two slots'
-/// indices, 8 groups, against the product of the group laws).
+/// indices, 8 groups of about equal probability, against the product of
+/// the group laws).
 fn slot_and_pair_law(
     weights: &[f64],
     k: usize,
@@ -256,9 +270,10 @@ fn slot_and_pair_law(
     let clean = clean(weights);
     let law = probabilities(&clean);
     let n = weights.len();
+    let group = groups_of(&law, GROUPS);
     let mut groups = [0.0; GROUPS];
     for (i, &p) in law.iter().enumerate() {
-        groups[group(i, n, GROUPS)] += p;
+        groups[group[i]] += p;
     }
     let product: Vec<f64> = (0..GROUPS * GROUPS)
         .map(|c| groups[c / GROUPS] * groups[c % GROUPS])
@@ -272,7 +287,7 @@ fn slot_and_pair_law(
             single[s][i] += 1;
         }
         for (p, &(a, b)) in pairs.iter().enumerate() {
-            joint[p][group(slots[a], n, GROUPS) * GROUPS + group(slots[b], n, GROUPS)] += 1;
+            joint[p][group[slots[a]] * GROUPS + group[slots[b]]] += 1;
         }
     }
     let mut worst = (1.0, String::from("nothing tested"));
@@ -291,39 +306,106 @@ fn slot_and_pair_law(
     worst
 }
 
+/// The pairs of slots tested at K = 16: neighbours, first and last, and
+/// across.
+const PAIRS_16: [(usize, usize); 8] = [
+    (0, 1),
+    (1, 2),
+    (7, 8),
+    (14, 15),
+    (0, 15),
+    (3, 12),
+    (5, 9),
+    (2, 13),
+];
+
+/// The pairs of slots tested at K = 10.
+const PAIRS_10: [(usize, usize); 5] = [(0, 1), (4, 5), (0, 9), (2, 7), (3, 8)];
+
 /// Every slot has the law w_i/Σw and pairs of slots the product law
 /// (slots independent), for K = 16 on `heavy_late` (16 slots, 8 pairs:
 /// neighbours, first and last, and across) and K = 10 on a stream of
 /// length 10 (10 slots, 5 pairs). Calls: 16 + 8 + 10 + 5 = 39.
 #[test]
 fn slots_have_the_law_and_are_independent() {
-    let pairs16 = [
-        (0, 1),
-        (1, 2),
-        (7, 8),
-        (14, 15),
-        (0, 15),
-        (3, 12),
-        (5, 9),
-        (2, 13),
-    ];
     let weights = heavy_late();
     let mut rng = rng(60);
-    let (p, at) = slot_and_pair_law(&weights, 16, &pairs16, || by_push::<16>(&weights, &mut rng));
+    let (p, at) = slot_and_pair_law(&weights, 16, &PAIRS_16, || {
+        by_push::<16>(&weights, &mut rng)
+    });
     assert!(p >= ALPHA, "K = 16: p = {p:e} at {at}");
     let weights: Vec<f64> = short(10).into_iter().filter(|w| !w.is_nan()).collect();
-    let pairs10 = [(0, 1), (4, 5), (0, 9), (2, 7), (3, 8)];
-    let (p, at) = slot_and_pair_law(&weights, 10, &pairs10, || by_push::<10>(&weights, &mut rng));
+    let (p, at) = slot_and_pair_law(&weights, 10, &PAIRS_10, || {
+        by_push::<10>(&weights, &mut rng)
+    });
     assert!(p >= ALPHA, "K = 10: p = {p:e} at {at}");
 }
 
+/// A stream whose candidates cross often with several slots at once: 2K
+/// candidates of one weight (the direct phase), then `after` candidates
+/// each of `c = 0.9/(K − 1)` times the running sum, so that each has
+/// `p = c/(1 + c)` with `K p ≈ 0.9 < 1` (the inversion's range, where a
+/// crossing of r ≥ 2 slots picks them by the partial Fisher–Yates) and
+/// crosses with probability `1 − (1 − p)^K ≈ 0.6`, two or more slots in
+/// about 40% of the crossings. The weights end near 10²⁹⁰, so that the
+/// sum passes the 2⁹⁶⁰ at which the sums rescale: `extend` then takes the
+/// streaming path (crossings, block skips) rather than the two-pass scan.
+fn crossing(k: usize, after: usize) -> Vec<f64> {
+    let c = 0.9 / (k - 1) as f64;
+    let growth = (1.0 + c).powi(after as i32);
+    let first = 1e290 / (2 * k) as f64 / growth;
+    let mut weights = vec![first; 2 * k];
+    let mut sum = first * (2 * k) as f64;
+    for _ in 0..after {
+        weights.push(c * sum);
+        sum += c * sum;
+    }
+    weights
+}
+
+/// Every slot has the law w_i/Σw and pairs of slots the product law, for
+/// K = 4 (all 6 pairs), 10 (5 pairs) and 16 (8 pairs) on [`crossing`],
+/// by `push`, by `extend` alone and by push then extend: the paths that
+/// choose the slots of a crossing by the partial Fisher–Yates, whose
+/// subset must be uniform whatever the permutation before it. Each K on
+/// two streams: a few crossings after the direct phase (4, 5 and 8), where
+/// the permutation is still the identity that the first candidate set, and
+/// many (60, 150 and 240). Calls: (4 + 6 + 10 + 5 + 16 + 8) × 3 × 2 = 294.
+#[test]
+fn crossing_slots_have_the_law_on_every_path() {
+    fn for_k<const K: usize>(afters: [usize; 2], pairs: &[(usize, usize)], seed: u64) {
+        for after in afters {
+            let weights = crossing(K, after);
+            let mut rng = rng(seed + after as u64);
+            let at_case = format!("K = {K}, {after} after the direct phase");
+            let (p, at) =
+                slot_and_pair_law(&weights, K, pairs, || by_push::<K>(&weights, &mut rng));
+            assert!(p >= ALPHA, "push, {at_case}: p = {p:e} at {at}");
+            let (p, at) =
+                slot_and_pair_law(&weights, K, pairs, || by_extend::<K>(&weights, &mut rng));
+            assert!(p >= ALPHA, "extend, {at_case}: p = {p:e} at {at}");
+            let (p, at) = slot_and_pair_law(&weights, K, pairs, || {
+                by_push_then_extend::<K>(&weights, &mut rng)
+            });
+            assert!(p >= ALPHA, "push then extend, {at_case}: p = {p:e} at {at}");
+        }
+    }
+    let all4 = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
+    for_k::<4>([4, 60], &all4, 110);
+    for_k::<10>([5, 150], &PAIRS_10, 1000);
+    for_k::<16>([8, 240], &PAIRS_16, 2000);
+}
+
 /// `weights` cut at `cuts` into parts, one `MultiReservoir<_, K>` per part
-/// (an empty one merged in too), merged right to left into the first, and
-/// the rest of the stream from `tail` on pushed after the merges.
+/// (an empty one merged in too), built by `push` or, with `extend_parts`,
+/// by one `extend` each (the two-pass scan, which draws no coins), merged
+/// right to left into the first, and the rest of the stream from `tail` on
+/// pushed after the merges.
 fn merged<const K: usize>(
     weights: &[f64],
     cuts: &[usize],
     tail: usize,
+    extend_parts: bool,
     rng: &mut Xoshiro256PlusPlus,
 ) -> Vec<usize> {
     let mut bounds = vec![0];
@@ -333,8 +415,13 @@ fn merged<const K: usize>(
         .windows(2)
         .map(|range| {
             let mut part = MultiReservoir::new();
-            for (i, &w) in weights.iter().enumerate().take(range[1]).skip(range[0]) {
-                part.push(label(i, w), w, rng);
+            if extend_parts {
+                let indices: Vec<usize> = (range[0]..range[1]).collect();
+                part.extend(&indices, &weights[range[0]..range[1]], rng);
+            } else {
+                for (i, &w) in weights.iter().enumerate().take(range[1]).skip(range[0]) {
+                    part.push(label(i, w), w, rng);
+                }
             }
             part
         })
@@ -365,17 +452,17 @@ fn merge_then_push_has_the_law_of_one_pass() {
     let weights = heavy_late();
     let mut rng = rng(70);
     let (p, at) = count_law(&weights, 10, &HEAVY_TESTED, || {
-        merged::<10>(&weights, &[50, 120], 170, &mut rng)
+        merged::<10>(&weights, &[50, 120], 170, false, &mut rng)
     });
     assert!(p >= ALPHA, "K = 10: p = {p:e} at {at}");
     let (p, at) = slot_and_pair_law(&weights, 3, &[(0, 1), (1, 2)], || {
-        let mut slots = merged::<10>(&weights, &[50, 120], 170, &mut rng);
+        let mut slots = merged::<10>(&weights, &[50, 120], 170, false, &mut rng);
         slots.truncate(3);
         slots
     });
     assert!(p >= ALPHA, "K = 10 slots: p = {p:e} at {at}");
     let (p, at) = count_law(&weights, 16, &[0, 2, 5, 100, 199], || {
-        merged::<16>(&weights, &[3, 6], 9, &mut rng)
+        merged::<16>(&weights, &[3, 6], 9, false, &mut rng)
     });
     assert!(p >= ALPHA, "K = 16, early merge: p = {p:e} at {at}");
 
@@ -390,6 +477,35 @@ fn merge_then_push_has_the_law_of_one_pass() {
     assert_eq!((a.candidates(), a.invalid()), (200, 1));
     let total: f64 = clean(&weights).iter().sum();
     assert!((a.weight_sum() - total).abs() <= 1e-12 * total);
+}
+
+/// Merges alone have the law of one pass: `heavy_late` cut into
+/// [0, 50), [50, 120), [120, 200) and an empty part, each part by one
+/// `extend` (no coins before the merges), merged and nothing pushed
+/// after, so that every slot is what the merges' coins left it: slot
+/// counts of the 7 tested candidates and the laws of slots 0, 1, 2 and of
+/// pairs (0, 1), (1, 2), for K = 4 and K = 16 (2 × 12 calls: 24). A merge
+/// whose coins took every slot would leave it the empty part's nothing,
+/// and the reservoir without samples.
+#[test]
+fn merges_alone_have_the_law_of_one_pass() {
+    fn for_k<const K: usize>(seed: u64) {
+        let weights = heavy_late();
+        let cuts = [50, 120];
+        let mut rng = rng(seed);
+        let (p, at) = count_law(&weights, K, &HEAVY_TESTED, || {
+            merged::<K>(&weights, &cuts, weights.len(), true, &mut rng)
+        });
+        assert!(p >= ALPHA, "K = {K}: p = {p:e} at {at}");
+        let (p, at) = slot_and_pair_law(&weights, 3, &[(0, 1), (1, 2)], || {
+            let mut slots = merged::<K>(&weights, &cuts, weights.len(), true, &mut rng);
+            slots.truncate(3);
+            slots
+        });
+        assert!(p >= ALPHA, "K = {K} slots: p = {p:e} at {at}");
+    }
+    for_k::<4>(140);
+    for_k::<16>(150);
 }
 
 /// The truncated binomial of a crossing, `P(r = i | r ≥ 1)` for
@@ -437,12 +553,6 @@ fn stream_sampling_factor(k: usize, i: usize) -> f64 {
     (k - i) as f64 - 1.0
 }
 
-/// The word whose uniform `(⌊word/2¹¹⌋ + 1)·2⁻⁵³` is the largest at most `u`.
-fn word_for(u: f64) -> u64 {
-    let j = (u * (1u64 << 53) as f64).floor() as u64;
-    j.saturating_sub(1) << 11
-}
-
 /// The slot count of one crossing of a `MultiReservoir<_, K>`, driven by
 /// scripted words: slots filled with candidate 0 (weight 1, which fills
 /// them without a random number), merged with a reservoir of candidate 1
@@ -487,7 +597,7 @@ fn slot_count_couples_with_the_definition() {
             let p = c / (1.0 + b + c);
             for i in 0..200 {
                 let u_wanted = (i as f64 + 0.5) / 200.0;
-                let word = word_for(u_wanted);
+                let word = common::word_for(u_wanted);
                 let u = common::open_closed(word);
                 let (r, nearest) = reference_count(K, p, u);
                 if nearest < 1e-9 {

@@ -304,6 +304,15 @@ pub fn chi_square_power(df: usize, alpha: f64, lambda: f64) -> f64 {
     power.min(1.0)
 }
 
+/// Simpson's rule on [a, b] with `n` (even) intervals.
+pub fn simpson(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
+    let h = (b - a) / n as f64;
+    let inner: f64 = (1..n)
+        .map(|i| f(a + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 })
+        .sum();
+    (f(a) + f(b) + inner) * h / 3.0
+}
+
 /// The binary exponent `e` of a positive finite `x`: `x = m · 2^e` with
 /// `m ∈ [1/2, 1)`, subnormals included.
 fn exponent(x: f64) -> i32 {
@@ -472,6 +481,13 @@ impl TryRng for Scripted {
 /// `(⌊word / 2¹¹⌋ + 1) · 2⁻⁵³`.
 pub fn open_closed(word: u64) -> f64 {
     ((word >> 11) + 1) as f64 / (1u64 << 53) as f64
+}
+
+/// The word whose uniform [`open_closed`] is the largest at most `u`
+/// (`u` itself when it lies on the grid of 2⁻⁵³).
+pub fn word_for(u: f64) -> u64 {
+    let j = (u * (1u64 << 53) as f64).floor() as u64;
+    j.saturating_sub(1) << 11
 }
 
 /// `(m, e)` with `x = m · 2^e` and `m` a 53-bit integer, for finite `x ≥ 0`.
