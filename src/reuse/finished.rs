@@ -247,10 +247,13 @@ mod tests {
         assert_eq!(f.sample(), Some(&9));
         assert_eq!(f.contribution_weight(), r.contribution_weight(4.0));
         assert_eq!(f.confidence(), 3);
-        // A target of 0 at the sample leaves nothing to reuse, but M stays.
+        // A target of 0 at the sample leaves nothing to reuse, but M stays;
+        // and it is the one empty reservoir, not one that keeps a hidden
+        // sample (empty reservoirs compare equal whatever their history).
         let f = Finished::from_reservoir(r, 0.0).unwrap();
         assert!(f.is_empty());
         assert_eq!(f.confidence(), 3);
+        assert_eq!(f, Finished::empty(3));
         // An empty reservoir, and a W beyond f64::MAX.
         let f = Finished::<u32>::from_reservoir(Reservoir::new(), 1.0).unwrap();
         assert_eq!((f.is_empty(), f.confidence()), (true, 0));
@@ -278,6 +281,8 @@ mod tests {
         }
         let empty = MultiReservoir::<u32, 3>::new();
         assert!(Finished::from_slot(&empty, 2, 1.0).unwrap().is_empty());
+        // A target of 0 at a slot's sample gives the one empty reservoir.
+        assert_eq!(Finished::from_slot(&r, 0, 0.0).unwrap(), Finished::empty(5));
     }
 
     #[test]
