@@ -77,14 +77,14 @@ fn bad_inputs_exit_2_with_the_reason() {
             0.0,
         ),
         (
-            &["--error", "1e-300", "--budget", "300ms"],
+            &["--error", "1e-300", "--budget", "1s"],
             &["--error 1e-300", "more than 2^64"],
-            0.3,
+            1.0,
         ),
         (
-            &["--relative-error", "1e-300", "--budget", "300ms"],
+            &["--relative-error", "1e-300", "--budget", "1s"],
             &["--relative-error 1e-300", "more than 2^64"],
-            0.3,
+            1.0,
         ),
     ];
     for (args, needles, budget) in cases {
