@@ -85,7 +85,7 @@ fn every_subcommand_and_method_prints_one_json_object() {
             "--out",
             figure.to_str().unwrap(),
         ],
-        vec!["tune", "--budget", "500ms"],
+        vec!["tune", "--budget", "2s"],
     ];
     for method in [
         "is",

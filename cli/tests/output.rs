@@ -52,7 +52,7 @@ fn writers(target: &str) -> Vec<Vec<String>> {
         &[
             "render", "--size", "8x8", "--lights", "4", "--method", "is", "--json", "--out", target,
         ],
-        &["tune", "--budget", "500ms", "--plot", target],
+        &["tune", "--budget", "3s", "--plot", target],
     ];
     cases
         .iter()
@@ -151,7 +151,7 @@ fn a_fifo_is_written_in_place() {
             &["render", "--size", "8x8", "--lights", "4", "--out"],
             b"\x89PNG\r\n\x1a\n",
         ),
-        ("tune", &["tune", "--budget", "500ms", "--plot"], b"<svg"),
+        ("tune", &["tune", "--budget", "3s", "--plot"], b"<svg"),
     ];
     for (name, args, magic) in cases {
         let fifo = dir.join(format!("{name}.fifo"));
@@ -198,7 +198,7 @@ fn dash_is_standard_output() {
             "written to standard output",
         ),
         (
-            &["tune", "--budget", "500ms", "--plot", "-"],
+            &["tune", "--budget", "3s", "--plot", "-"],
             b"<svg",
             "efficiency 1/(σ²t)",
         ),
@@ -214,7 +214,7 @@ fn dash_is_standard_output() {
     for args in [
         &["figure", "--trials", "100", "--json", "--out", "-"][..],
         &["render", "--size", "8x8", "--json", "--out", "-"],
-        &["tune", "--budget", "500ms", "--json", "--plot", "-"],
+        &["tune", "--budget", "3s", "--json", "--plot", "-"],
         &["render", "--size", "8x8", "--method", "all", "--out", "-"],
         &[
             "render",
@@ -306,7 +306,7 @@ fn replacing_writers(dir: &Path) -> Vec<(Vec<String>, PathBuf)> {
             "c.png",
             "c-convergence.svg",
         ),
-        ("tune --budget 500ms --plot", "t.svg", "t.svg"),
+        ("tune --budget 3s --plot", "t.svg", "t.svg"),
     ];
     cases
         .into_iter()
