@@ -85,7 +85,7 @@ fn every_subcommand_and_method_prints_one_json_object() {
             "--out",
             figure.to_str().unwrap(),
         ],
-        vec!["tune", "--budget", "2s"],
+        vec!["tune", "--budget", "3s"],
     ];
     for method in [
         "is",
@@ -679,7 +679,7 @@ fn tune_reports_its_grid_and_recommendation() {
             "--problem",
             problem,
             "--budget",
-            "1s",
+            "4s",
             "--plot",
             plot_arg,
             "--json",

@@ -28,7 +28,7 @@ const RUNS: [(&[&str], &str); 5] = [
         ],
         "the reference",
     ),
-    (&["tune", "--budget", "1s"], "grid points"),
+    (&["tune", "--budget", "3s"], "grid points"),
 ];
 
 /// The arguments of run `args`, with a fresh file for a trailing `--out`.

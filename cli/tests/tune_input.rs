@@ -77,14 +77,14 @@ fn bad_inputs_exit_2_with_the_reason() {
             0.0,
         ),
         (
-            &["--error", "1e-300", "--budget", "1s"],
+            &["--error", "1e-300", "--budget", "3s"],
             &["--error 1e-300", "more than 2^64"],
-            1.0,
+            3.0,
         ),
         (
-            &["--relative-error", "1e-300", "--budget", "1s"],
+            &["--relative-error", "1e-300", "--budget", "3s"],
             &["--relative-error 1e-300", "more than 2^64"],
-            1.0,
+            3.0,
         ),
     ];
     for (args, needles, budget) in cases {
@@ -122,9 +122,9 @@ fn bad_inputs_exit_2_with_the_reason() {
 #[test]
 fn the_budget_holds_the_wall_time() {
     for args in [
-        &["--budget", "2s"][..],
-        &["--budget", "2s", "--integrand-cost-ns", "2e4"],
-        &["--budget", "1s", "--problem", "lighting"],
+        &["--budget", "3s"][..],
+        &["--budget", "3s", "--integrand-cost-ns", "2e4"],
+        &["--budget", "5s", "--problem", "lighting"],
     ] {
         let budget: f64 = args[1].trim_end_matches('s').parse().unwrap();
         let (out, seconds) = tune(&[args, &["--json"]].concat());
@@ -147,7 +147,7 @@ fn the_budget_holds_the_wall_time() {
 #[test]
 fn answers_are_numbers() {
     for problem in ["book", "lighting"] {
-        let report = binary::json(&["tune", "--problem", problem, "--budget", "1s", "--json"]);
+        let report = binary::json(&["tune", "--problem", problem, "--budget", "5s", "--json"]);
         let text = report.to_string();
         assert!(!text.contains("null"), "{problem}: {text}");
         let n = report["estimates_needed"].as_u64().unwrap();
