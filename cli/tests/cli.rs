@@ -252,6 +252,9 @@ fn bad_flags_give_one_line_and_status_2() {
         (&["compare", "--repeats", "0"], "--repeats"),
         (&["compare", "--repeats", "x"], "--repeats"),
         (&["compare", "--bogus"], "--bogus"),
+        (&["compare", "--blocks", "0"], "--blocks"),
+        (&["compare", "--core", "x"], "--core"),
+        (&["compare", "--core", "0", "--no-pin"], "--no-pin"),
     ];
     for (args, flag) in cases {
         assert_usage_error(&ris(args), args, &[flag]);
@@ -378,6 +381,14 @@ fn huge_values_are_refused_at_once() {
         (
             &["compare", "--repeats", "101"],
             &["--repeats", "too large (at most 100)"],
+        ),
+        (
+            &["compare", "--repeats", "2", "--blocks", "3"],
+            &["--blocks 3", "at most --repeats (2)"],
+        ),
+        (
+            &["compare", "--core", "4096"],
+            &["--core 4096", "cores (0 to"],
         ),
         (
             &["render", "--lights", "1048577"],
@@ -529,16 +540,61 @@ fn huge_values_are_refused_at_once() {
 /// each limit row at ratio 1 and every time positive; every end-to-end row
 /// of RIS has its ratio to RIS by CDF at its M and K; every row on weights
 /// in memory names the fastest CDF way at its M and K, which is one of the
-/// CDF ways, is measured at that M and K, and has ratio 1 to itself. (A
-/// timing run, but the test asserts only the report's shape, never a speed.)
+/// CDF ways, is measured at that M and K, and has ratio 1 to itself; every
+/// one-draw row on f64 weights has its ratio to the naive coin; the f32
+/// rows are there with pbrt's f32 rule as their baseline; and every ratio
+/// has a spread over the blocks, low ≤ high, with one block per repeat
+/// here. (A timing run, but the test asserts only the report's shape,
+/// never a speed.)
 #[test]
 fn compare_reports_every_method() {
-    let report = json(&["compare", "--repeats", "1", "--json"]);
+    let report = json(&["compare", "--repeats", "2", "--json"]);
+    assert_eq!(
+        (report["repeats"].as_u64(), report["blocks"].as_u64()),
+        (Some(2), Some(2))
+    );
     let rows = report["rows"].as_array().unwrap();
-    let find = |method: &str, m: u64, k: u64| {
-        rows.iter()
-            .find(|r| r["method"] == method && r["candidates"] == m && r["draws"] == k)
+    let find_in = |precision: &str, method: &str, m: u64, k: u64| {
+        rows.iter().find(|r| {
+            r["method"] == method
+                && r["candidates"] == m
+                && r["draws"] == k
+                && r["precision"] == precision
+        })
     };
+    let find = |method: &str, m: u64, k: u64| find_in("f64", method, m, k);
+    for row in rows {
+        for field in [
+            "ratio_to_baseline",
+            "ratio_to_best_cdf",
+            "ratio_to_coin",
+            "ratio_to_ris_cdf",
+        ] {
+            let spread = &row[format!("{field}_spread")];
+            assert_eq!(row[field].is_null(), spread.is_null(), "{field}: {row}");
+            if let Some([lo, hi]) = spread.as_array().map(|s| [&s[0], &s[1]]) {
+                let (lo, hi) = (lo.as_f64().unwrap(), hi.as_f64().unwrap());
+                assert!(0.0 < lo && lo <= hi && hi.is_finite(), "{field}: {row}");
+            }
+        }
+        let one_draw_f64 = row["precision"] == "f64" && row["draws"] == 1;
+        let in_memory = !row["best_cdf"].is_null();
+        assert_eq!(
+            row["ratio_to_coin"].is_null(),
+            !(one_draw_f64 && in_memory),
+            "{row}"
+        );
+    }
+    for m in [1, 8, 32, 128, 1024, 10_000, 1_000_000] {
+        assert_eq!(find("chao-coin", m, 1).unwrap()["ratio_to_coin"], 1.0);
+        for method in ["pbrt-coin-f32", "reservoir-f32", "reservoir-extend-f32"] {
+            let row = find_in("f32", method, m, 1).unwrap_or_else(|| panic!("{method} M={m}"));
+            assert!(row["best_cdf"].is_null(), "{row}");
+            if method == "pbrt-coin-f32" {
+                assert_eq!(row["ratio_to_baseline"], 1.0);
+            }
+        }
+    }
     let has = |method: &str, m: u64, k: u64| find(method, m, k).is_some();
     let cdf_ways = [
         "cdf-scan",
@@ -606,6 +662,9 @@ fn compare_reports_every_method() {
             assert_eq!(ratio, 1.0);
         }
         let method = row["method"].as_str().unwrap();
+        if row["precision"] == "f32" {
+            continue;
+        }
         if method.starts_with("book") || method.starts_with("ris-") {
             assert!(row["best_cdf"].is_null(), "{row}");
             assert!(row["ratio_to_best_cdf"].is_null(), "{row}");
@@ -626,6 +685,17 @@ fn compare_reports_every_method() {
             assert!(versus >= 1.0, "no CDF way beats the best: {row}");
         }
     }
+}
+
+/// `ris compare` pins itself to one core of those it may use (the last by
+/// default, or `--core`'s), reports which, and `--no-pin` leaves it
+/// unpinned. The pinned run's standard error names no failure.
+#[test]
+fn compare_pins_to_a_core_or_says_it_did_not() {
+    let pinned = json(&["compare", "--repeats", "1", "--core", "0", "--json"]);
+    assert!(pinned["core"].as_u64().is_some(), "{}", pinned["core"]);
+    let free = json(&["compare", "--repeats", "1", "--no-pin", "--json"]);
+    assert!(free["core"].is_null());
 }
 
 /// `--stratified` and `--sources … --mis …` add their rows, each within 4

@@ -363,6 +363,53 @@ pub const CDF_WAYS: [&str; 6] = [
     "rand-weighted-index",
 ];
 
+/// The weights of [`weights`] rounded to `f32`, as a renderer keeps them.
+pub fn weights_f32(m: usize) -> Vec<f32> {
+    weights(m).into_iter().map(|w| w as f32).collect()
+}
+
+/// A resampler over `f32` weights in memory.
+pub type KernelF32 = fn(&[f32], &mut Xoshiro256PlusPlus) -> usize;
+
+/// pbrt-v4's rule in pbrt's own precision (`Float` is `f32` by default):
+/// an `f32` running sum, `p = weight / weightSum` in `f32`, and one `f32`
+/// uniform per candidate.
+pub fn pbrt_coin_f32(w: &[f32], rng: &mut Xoshiro256PlusPlus) -> usize {
+    let (mut sum, mut selected) = (0.0f32, 0);
+    for (i, &x) in w.iter().enumerate() {
+        sum += x;
+        let p = x / sum;
+        if rng.random::<f32>() < p {
+            selected = i;
+        }
+    }
+    selected
+}
+
+/// The library's `Reservoir`, one `push` per `f32` weight.
+pub fn reservoir_push_f32(w: &[f32], rng: &mut Xoshiro256PlusPlus) -> usize {
+    let mut r = Reservoir::new();
+    for (i, &x) in w.iter().enumerate() {
+        r.push(i, x, rng);
+    }
+    r.into_sample().unwrap_or(0)
+}
+
+/// The library's `Reservoir`, all the `f32` weights in one `extend_with`.
+pub fn reservoir_extend_f32(w: &[f32], rng: &mut Xoshiro256PlusPlus) -> usize {
+    let mut r = Reservoir::new();
+    r.extend_with(w, |i| i, rng);
+    r.into_sample().unwrap_or(0)
+}
+
+/// The one-draw kernels on `f32` weights: name and function. The first,
+/// pbrt's rule in `f32`, is their baseline.
+pub const RESAMPLERS_F32: [(&str, KernelF32); 3] = [
+    ("pbrt-coin-f32", pbrt_coin_f32),
+    ("reservoir-f32", reservoir_push_f32),
+    ("reservoir-extend-f32", reservoir_extend_f32),
+];
+
 /// The end-to-end limit on the book's problem: draw M candidates, weigh and
 /// sum them, select nothing.
 pub fn book_bare_loop(m: usize, rng: &mut Xoshiro256PlusPlus) -> f64 {
@@ -473,7 +520,12 @@ mod tests {
     /// so the outcome is deterministic. Checking every slot, not the pooled
     /// counts, also checks the shuffle: unshuffled, slot 0 would hold the
     /// smallest order statistic and favour index 0.
-    fn slot_frequencies<const K: usize>(kernel: Draws<K>, n: usize, seed: u64) {
+    fn slot_frequencies<const K: usize>(
+        kernel: impl Fn(&[f64], &mut Xoshiro256PlusPlus) -> Option<[usize; K]>,
+        n: usize,
+        seed: u64,
+        name: &str,
+    ) {
         let w = [1.0, 2.0, 3.0, 4.0];
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
         let mut counts = [[0usize; 4]; K];
@@ -488,7 +540,7 @@ mod tests {
                 let (mean, sd) = (n as f64 * p, (n as f64 * p * (1.0 - p)).sqrt());
                 assert!(
                     (c as f64 - mean).abs() < 6.0 * sd,
-                    "K={K} slot {slot} index {i}: {c} against {mean} ± {sd}"
+                    "{name} K={K} slot {slot} index {i}: {c} against {mean} ± {sd}"
                 );
             }
         }
@@ -496,14 +548,28 @@ mod tests {
 
     #[test]
     fn sorted_uniforms_have_the_law_in_every_slot() {
-        slot_frequencies::<1>(sorted_uniform_draws::<1>, 200_000, 1);
-        slot_frequencies::<4>(sorted_uniform_draws::<4>, 100_000, 2);
-        slot_frequencies::<16>(sorted_uniform_draws::<16>, 50_000, 3);
+        slot_frequencies::<1>(sorted_uniform_draws::<1>, 200_000, 1, "sorted");
+        slot_frequencies::<4>(sorted_uniform_draws::<4>, 100_000, 2, "sorted");
+        slot_frequencies::<16>(sorted_uniform_draws::<16>, 50_000, 3, "sorted");
+    }
+
+    /// The same 6-sd frequency bound for pbrt-v4's rule in `f32`, and
+    /// for the library's `f32` kernels, on the same weights (exact in
+    /// `f32`).
+    #[test]
+    fn f32_kernels_have_the_law() {
+        for (seed, (name, kernel)) in (5..).zip(RESAMPLERS_F32) {
+            let f32_kernel = |w: &[f64], rng: &mut Xoshiro256PlusPlus| {
+                let w: Vec<f32> = w.iter().map(|&x| x as f32).collect();
+                Some([kernel(&w, rng)])
+            };
+            slot_frequencies::<1>(f32_kernel, 200_000, seed, name);
+        }
     }
 
     /// The same 6-sd frequency bound for pbrt-v4's rule (slot 0 only).
     #[test]
     fn pbrt_coin_has_the_law() {
-        slot_frequencies::<1>(|w, rng| Some([pbrt_coin(w, rng)]), 200_000, 4);
+        slot_frequencies::<1>(|w, rng| Some([pbrt_coin(w, rng)]), 200_000, 4, "pbrt");
     }
 }
