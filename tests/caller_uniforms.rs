@@ -52,12 +52,9 @@ fn uniform(rng: &mut impl Rng) -> f64 {
 /// Selection counts per index over `TRIALS` reservoirs built by `build`
 /// from trial `t`'s keyed stream.
 fn counts(build: impl Fn(u64) -> Reservoir<usize>) -> Vec<u64> {
-    let mut counts = vec![0u64; WEIGHTS.len()];
-    for t in 0..TRIALS {
-        let index = build(t).into_sample().expect("some weight is positive");
-        counts[index] += 1;
-    }
-    counts
+    common::counts(WEIGHTS.len(), TRIALS as usize, |t| {
+        build(t as u64).into_sample()
+    })
 }
 
 fn assert_law(name: &str, counts: &[u64]) {

@@ -16,7 +16,7 @@
 
 mod common;
 
-use common::{ALPHA, Scripted, goodness_of_fit, probabilities};
+use common::{ALPHA, Scripted, counts, goodness_of_fit, probabilities};
 use rand::distr::Distribution;
 use rand::{Rng, RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -31,15 +31,6 @@ const TRIALS: usize = 20_000;
 
 fn rng(seed: u64) -> Xoshiro256PlusPlus {
     Xoshiro256PlusPlus::seed_from_u64(seed)
-}
-
-/// Selection counts of `select` over `TRIALS` trials.
-fn counts(n: usize, mut select: impl FnMut() -> Option<usize>) -> Vec<u64> {
-    let mut counts = vec![0; n];
-    for _ in 0..TRIALS {
-        counts[select().expect("a positive weight exists")] += 1;
-    }
-    counts
 }
 
 fn reservoir_of(weights: &[f64], rng: &mut Xoshiro256PlusPlus) -> Reservoir<usize> {
@@ -71,11 +62,11 @@ fn assert_every_sampler_fits(weights: &[f64], seed: u64) {
     };
     check(
         "Reservoir",
-        counts(n, || reservoir_of(weights, &mut rng).into_sample()),
+        counts(n, TRIALS, |_| reservoir_of(weights, &mut rng).into_sample()),
     );
     check(
         "merged halves",
-        counts(n, || {
+        counts(n, TRIALS, |_| {
             let (a, b) = weights.split_at(n / 2);
             let mut left = reservoir_of(a, &mut rng);
             let mut right = Reservoir::new();
@@ -98,11 +89,17 @@ fn assert_every_sampler_fits(weights: &[f64], seed: u64) {
     }
     check("MultiReservoir slot 0", slot[0].clone());
     check("MultiReservoir slot 1", slot[1].clone());
-    check("cdf::scan", counts(n, || cdf::scan(weights, rng.random())));
+    check(
+        "cdf::scan",
+        counts(n, TRIALS, |_| cdf::scan(weights, rng.random())),
+    );
     let table = Cdf::new(weights).unwrap();
-    check("Cdf", counts(n, || Some(table.sample(&mut rng))));
+    check("Cdf", counts(n, TRIALS, |_| Some(table.sample(&mut rng))));
     let table = AliasTable::new(weights).unwrap();
-    check("AliasTable", counts(n, || Some(table.sample(&mut rng))));
+    check(
+        "AliasTable",
+        counts(n, TRIALS, |_| Some(table.sample(&mut rng))),
+    );
 }
 
 /// The naive jump rule: a plain running sum and a rounded threshold S/u.
@@ -128,7 +125,7 @@ fn weights_near_max_keep_the_law() {
     let weights = [f64::MAX, f64::MAX, f64::MAX / 2.0];
     assert_every_sampler_fits(&weights, 1);
     let mut rng = rng(2);
-    let naive = counts(3, || naive_reservoir(&weights, &mut rng));
+    let naive = counts(3, TRIALS, |_| naive_reservoir(&weights, &mut rng));
     // Its threshold MAX/(1 − u) is +inf unless u = 0 (probability 2⁻⁵³),
     // and inf > inf is false: index 0 in every trial.
     assert_eq!(naive[0], TRIALS as u64, "naive: {naive:?}");
@@ -250,13 +247,13 @@ fn subnormal_scan_keeps_full_precision() {
     }
     let weights = [0.0, 5e-324, 5e-324];
     let mut rng = rng(7);
-    let naive = counts(3, || Some(book_scan(&weights, rng.random())));
+    let naive = counts(3, TRIALS, |_| Some(book_scan(&weights, rng.random())));
     // A quarter of 20 000 is 5000 (sd 61): the zero weight is picked.
     assert!(
         (naive[0] as f64 - 5000.0).abs() < 6.0 * 61.3,
         "naive: {naive:?}"
     );
-    let ours = counts(3, || cdf::scan(&weights, rng.random()));
+    let ours = counts(3, TRIALS, |_| cdf::scan(&weights, rng.random()));
     assert_eq!(ours[0], 0);
     assert!(
         goodness_of_fit(&ours, &[0.0, 0.5, 0.5]) >= ALPHA,
@@ -314,7 +311,7 @@ fn dynamic_range_keeps_the_law() {
     ] {
         assert_every_sampler_fits(&weights, seed);
         let mut rng = rng(seed);
-        let c = counts(weights.len(), || {
+        let c = counts(weights.len(), TRIALS, |_| {
             reservoir_of(&weights, &mut rng).into_sample()
         });
         for (i, &w) in weights.iter().enumerate() {

@@ -120,18 +120,18 @@ fn f32_weights_select_as_their_f64_values() {
 fn counts(weights: &[f32], seed: u64) -> [Vec<u64>; 2] {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let samples: Vec<usize> = (0..weights.len()).collect();
-    let mut by_extend = vec![0u64; weights.len()];
-    let mut by_push = vec![0u64; weights.len()];
-    for _ in 0..TRIALS {
+    let by_extend = common::counts(weights.len(), TRIALS, |_| {
         let mut r = Reservoir::new();
         r.extend(&samples, weights, &mut rng);
-        by_extend[*r.sample().expect("a positive weight")] += 1;
+        r.into_sample()
+    });
+    let by_push = common::counts(weights.len(), TRIALS, |_| {
         let mut r = Reservoir::new();
         for (i, &w) in weights.iter().enumerate() {
             r.push(i, w, &mut rng);
         }
-        by_push[*r.sample().expect("a positive weight")] += 1;
-    }
+        r.into_sample()
+    });
     [by_extend, by_push]
 }
 

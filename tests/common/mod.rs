@@ -216,6 +216,16 @@ pub fn rare(observed: &[u64], probabilities: &[f64]) -> f64 {
     binomial_upper_tail(trials, q.min(1.0), seen)
 }
 
+/// Selection counts over `trials` trials: `select(t)` is trial t's
+/// selected index, `None` only when nothing could be selected (a failure).
+pub fn counts(n: usize, trials: usize, mut select: impl FnMut(usize) -> Option<usize>) -> Vec<u64> {
+    let mut counts = vec![0; n];
+    for t in 0..trials {
+        counts[select(t).expect("a positive weight exists")] += 1;
+    }
+    counts
+}
+
 /// The p-value of a chi-square goodness-of-fit test of `observed` counts
 /// against probabilities `probabilities` (which sum to 1), with pooled
 /// cells, combined with [`rare`]'s test of the small cells: the smaller of
