@@ -11,6 +11,7 @@ use crate::estimator::Estimator;
 pub use crate::moments::Moments;
 pub use crate::stream::{per_stream, streams};
 pub use crate::summary::Summary;
+use crate::value::Value;
 
 /// `estimator.run(problem, estimates, seed)`, as a function: see
 /// [`Estimator::run`].
@@ -29,14 +30,15 @@ pub use crate::summary::Summary;
 /// assert_eq!(a.mean.to_bits(), b.mean.to_bits());
 /// # Ok::<(), ris::ParamError>(())
 /// ```
-pub fn run<E, P>(
+pub fn run<E, P, V>(
     estimator: &E,
     problem: &P,
     estimates: usize,
     seed: u64,
-) -> Result<Summary, ParamError>
+) -> Result<Summary<V>, ParamError>
 where
-    E: Estimator<P> + Sync,
+    V: Value,
+    E: Estimator<P, V> + Sync,
     P: Sync,
     E::Sample: Send,
 {

@@ -6,6 +6,7 @@ use crate::error::ParamError;
 use crate::multi::Slot;
 use crate::runner::run_chunks;
 use crate::summary::{Estimate, Summary};
+use crate::value::Value;
 
 /// Reusable buffers, so that repeated estimates do not allocate.
 ///
@@ -72,6 +73,11 @@ impl<T> Workspace<T> {
 /// and M and K; [`run`](Self::run) makes N estimates in parallel and
 /// summarises them, the same for every estimator.
 ///
+/// `V` is the integrand's [`Value`]: `f64` unless said otherwise, so that
+/// `Estimator<P>` is a scalar estimator; the crate's estimators serve every
+/// `V` their problems return (`Ris` is an `Estimator<P, [f64; 3]>` of every
+/// `P: Problem<[f64; 3]>`), with per-component estimates and summaries.
+///
 /// # Example
 ///
 /// ```
@@ -87,7 +93,7 @@ impl<T> Workspace<T> {
 /// assert!(error_in_sigmas(&Ris::new(8, 2).unwrap()) < 5.0);
 /// assert!(error_in_sigmas(&StratifiedRis::new(Ris::new(8, 1).unwrap(), Primaries::Strata)) < 5.0);
 /// ```
-pub trait Estimator<P> {
+pub trait Estimator<P, V: Value = f64> {
     /// The type of the problem's candidates, which the workspace holds.
     type Sample;
 
@@ -121,7 +127,7 @@ pub trait Estimator<P> {
         problem: &P,
         workspace: &mut Workspace<Self::Sample>,
         rng: &mut R,
-    ) -> Estimate;
+    ) -> Estimate<V>;
 
     /// N estimates in parallel, summarised.
     ///
@@ -151,7 +157,7 @@ pub trait Estimator<P> {
     /// assert_eq!(a.mean.to_bits(), b.mean.to_bits());
     /// # Ok::<(), ris::ParamError>(())
     /// ```
-    fn run(&self, problem: &P, estimates: usize, seed: u64) -> Result<Summary, ParamError>
+    fn run(&self, problem: &P, estimates: usize, seed: u64) -> Result<Summary<V>, ParamError>
     where
         Self: Sync,
         P: Sync,
@@ -189,7 +195,7 @@ pub trait Estimator<P> {
         estimates: usize,
         seed: u64,
         progress: &(dyn Fn(u64) + Sync),
-    ) -> Result<Summary, ParamError>
+    ) -> Result<Summary<V>, ParamError>
     where
         Self: Sync,
         P: Sync,

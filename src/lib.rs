@@ -21,7 +21,8 @@
 //! - [`stream`]: random streams the caller controls: [`stream::keyed`]
 //!   gives the stream of any key (a pixel, a frame) in O(1);
 //! - [`cdf`]: the classic resamplers it is measured against;
-//! - [`Ris`] and [`ImportanceSampling`]: estimators over a [`Problem`];
+//! - [`Ris`] and [`ImportanceSampling`]: estimators over a [`Problem`],
+//!   whose integrand is an `f64` or any [`Value`] (RGB, `[f64; N]`);
 //! - [`StratifiedRis`] and [`MisRis`]: RIS with stratified candidates
 //!   ([`stratified`]) and with candidates from several sources, multiple
 //!   importance sampling ([`mis`]);
@@ -134,6 +135,8 @@ pub mod stratified;
 mod summary;
 #[cfg(feature = "tune")]
 pub mod tune;
+#[cfg(feature = "estimators")]
+mod value;
 
 #[cfg(feature = "estimators")]
 pub use error::ParamError;
@@ -149,6 +152,8 @@ pub use ris::{ImportanceSampling, Resampler, Ris};
 pub use stratified::StratifiedRis;
 #[cfg(feature = "estimators")]
 pub use summary::{Estimate, Summary};
+#[cfg(feature = "estimators")]
+pub use value::Value;
 
 /// The README's examples, compiled and run as doctests (they use the
 /// estimators).

@@ -1,15 +1,27 @@
 //! RIS with candidates from several sources (multiple importance sampling).
 
+use core::marker::PhantomData;
+
 use rand::Rng;
 
 use crate::error::ParamError;
 use crate::estimator::{Estimator, Workspace};
 use crate::ris::{CandidateSet, Resampler, Ris};
 use crate::summary::Estimate;
+use crate::value::Value;
 
 /// A problem whose candidates come from several sources, each with a
 /// density it can evaluate at any point: light and BSDF sampling in a
 /// renderer.
+///
+/// The integrand's value is `V`, `f64` unless said otherwise, or any
+/// [`Value`] (RGB, `[f64; N]`), as for [`Problem`](crate::Problem).
+///
+/// A draw that finds nothing (a BSDF direction that meets no light) is
+/// still one of the `M_s` candidates: make the sample an `Option`, with
+/// target 0 and any positive density at `None`. Its weight `0 / p` is then
+/// 0 by the crate's one [policy](crate::weight), valid and never selected,
+/// so it counts towards M and the integrand is never asked about it.
 ///
 /// # Example
 ///
@@ -21,7 +33,7 @@ use crate::summary::Estimate;
 /// assert_eq!(book.sources(), 2);
 /// assert_eq!(book.pdf(1, &1.0), 0.5);
 /// ```
-pub trait Sources {
+pub trait Sources<V: Value = f64> {
     /// A candidate's type.
     type Sample: Clone;
 
@@ -39,7 +51,7 @@ pub trait Sources {
     fn target(&self, sample: &Self::Sample) -> f64;
 
     /// The integrand `f(x)`.
-    fn integrand(&self, sample: &Self::Sample) -> f64;
+    fn integrand(&self, sample: &Self::Sample) -> V;
 }
 
 /// The resampling weights of candidates from several sources.
@@ -196,7 +208,7 @@ impl MisRis {
     }
 }
 
-impl<P: Sources> Estimator<P> for MisRis {
+impl<V: Value, P: Sources<V>> Estimator<P, V> for MisRis {
     type Sample = P::Sample;
 
     fn candidates(&self) -> usize {
@@ -225,26 +237,29 @@ impl<P: Sources> Estimator<P> for MisRis {
         problem: &P,
         workspace: &mut Workspace<P::Sample>,
         rng: &mut R,
-    ) -> Estimate {
+    ) -> Estimate<V> {
         assert_eq!(problem.sources(), self.counts.len(), "one count per source");
         let mut set = FromSources {
             problem,
             counts: &self.counts,
             weights: self.weights,
+            value: PhantomData,
         };
         self.ris.estimate_set(&mut set, workspace, rng)
     }
 }
 
 /// The candidates of one estimate, `M_s` from each source in turn.
-struct FromSources<'a, P> {
+struct FromSources<'a, P, V> {
     problem: &'a P,
     counts: &'a [usize],
     weights: MisWeights,
+    value: PhantomData<fn() -> V>,
 }
 
-impl<P: Sources> CandidateSet for FromSources<'_, P> {
+impl<V: Value, P: Sources<V>> CandidateSet for FromSources<'_, P, V> {
     type Sample = P::Sample;
+    type Value = V;
 
     fn candidate<R: Rng + ?Sized>(&mut self, j: usize, rng: &mut R) -> (P::Sample, f64, f64) {
         let mut source = 0;
@@ -261,7 +276,7 @@ impl<P: Sources> CandidateSet for FromSources<'_, P> {
         (x, g, pdf)
     }
 
-    fn integrand(&self, sample: &P::Sample) -> f64 {
+    fn integrand(&self, sample: &P::Sample) -> V {
         self.problem.integrand(sample)
     }
 }
@@ -308,6 +323,7 @@ mod tests {
             problem: &book,
             counts: &counts,
             weights: MisWeights::Constant,
+            value: PhantomData,
         };
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(2);
         for _ in 0..200 {

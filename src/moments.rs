@@ -1,8 +1,15 @@
 //! The running mean and variance of a stream of values.
 
+use crate::value::{Value, map, zero, zip};
+
 /// The running mean and variance of a stream of values (Welford), which
 /// two streams' moments can merge (Chan et al.): merged in a fixed order,
 /// the result is the same bit for bit however the stream was cut.
+///
+/// The values are `f64`, or any [`Value`] (RGB, `[f64; N]`), whose
+/// components are followed apart: component `c` of the mean and of the
+/// variance is, bit for bit, what the scalar moments of component `c`
+/// would be.
 ///
 /// # Example
 ///
@@ -17,17 +24,23 @@
 /// assert_eq!((all.count(), all.mean()), (3, 3.0));
 /// assert_eq!(all.sample_variance(), Some(7.0));
 /// assert_eq!(Moments::new().sample_variance(), None);
+///
+/// let mut rgb = Moments::<[f64; 3]>::empty();
+/// rgb.add([1.0, 0.0, 2.0]);
+/// rgb.add([3.0, 0.0, 2.0]);
+/// assert_eq!(rgb.mean(), [2.0, 0.0, 2.0]);
+/// assert_eq!(rgb.sample_variance(), Some([2.0, 0.0, 0.0]));
 /// ```
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Moments {
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Moments<V = f64> {
     count: f64,
-    mean: f64,
-    /// Σ (x − mean)².
-    squares: f64,
+    mean: V,
+    /// Σ (x − mean)², per component.
+    squares: V,
 }
 
 impl Moments {
-    /// No values yet.
+    /// No values yet, of type `f64`; [`empty`](Self::empty) for any value.
     pub const fn new() -> Moments {
         Moments {
             count: 0.0,
@@ -35,29 +48,53 @@ impl Moments {
             squares: 0.0,
         }
     }
+}
+
+impl<V: Value> Default for Moments<V> {
+    fn default() -> Self {
+        Self::empty()
+    }
+}
+
+impl<V: Value> Moments<V> {
+    /// No values yet.
+    pub fn empty() -> Moments<V> {
+        Moments {
+            count: 0.0,
+            mean: zero(),
+            squares: zero(),
+        }
+    }
 
     /// Adds one value.
     #[inline]
-    pub fn add(&mut self, x: f64) {
+    pub fn add(&mut self, x: V) {
         self.count += 1.0;
-        let delta = x - self.mean;
-        self.mean += delta / self.count;
-        self.squares += delta * (x - self.mean);
+        let count = self.count;
+        let delta = zip(x, self.mean, |x, mean| x - mean);
+        self.mean = zip(self.mean, delta, |mean, delta| mean + delta / count);
+        let after = zip(x, self.mean, |x, mean| x - mean);
+        self.squares = V::from_components(|c| {
+            self.squares.component(c) + delta.component(c) * after.component(c)
+        });
     }
 
     /// The moments of both streams, `self`'s values first.
-    pub fn merge(self, other: Moments) -> Moments {
+    pub fn merge(self, other: Moments<V>) -> Moments<V> {
         let count = self.count + other.count;
         if count == 0.0 {
-            return Moments::new();
+            return Moments::empty();
         }
-        let delta = other.mean - self.mean;
+        let delta = zip(other.mean, self.mean, |b, a| b - a);
         Moments {
             count,
-            mean: self.mean + delta * other.count / count,
-            squares: self.squares
-                + other.squares
-                + delta * delta * self.count * other.count / count,
+            mean: zip(self.mean, delta, |a, delta| a + delta * other.count / count),
+            squares: V::from_components(|c| {
+                let d = delta.component(c);
+                self.squares.component(c)
+                    + other.squares.component(c)
+                    + d * d * self.count * other.count / count
+            }),
         }
     }
 
@@ -67,13 +104,14 @@ impl Moments {
     }
 
     /// Their mean; 0 for none.
-    pub fn mean(&self) -> f64 {
+    pub fn mean(&self) -> V {
         self.mean
     }
 
     /// Their sample variance (divisor n − 1); `None` for fewer than two.
-    pub fn sample_variance(&self) -> Option<f64> {
-        (self.count > 1.0).then(|| self.squares / (self.count - 1.0))
+    pub fn sample_variance(&self) -> Option<V> {
+        let n = self.count - 1.0;
+        (self.count > 1.0).then(|| map(self.squares, |squares| squares / n))
     }
 }
 

@@ -2,6 +2,8 @@
 
 use rand::Rng;
 
+use crate::value::Value;
+
 /// A candidate drawn from a source: the sample with its density `p(x)`.
 ///
 /// Like pbrt's samplers, every draw carries the probability density with
@@ -33,6 +35,12 @@ pub struct Candidate<T> {
 /// integrand's expensive parts (visibility, in a renderer) are never paid
 /// per candidate.
 ///
+/// The integrand's value is `V`: `f64` unless said otherwise, so that
+/// `impl Problem for …` is a scalar problem, or any [`Value`], such as an
+/// RGB colour or `[f64; N]` (`impl Problem<[f64; 3]> for …`). The target
+/// stays one `f64` (the luminance of an RGB integrand, say), and the
+/// estimators average `f(y) · W` component by component.
+///
 /// # Example
 ///
 /// ```
@@ -56,7 +64,36 @@ pub struct Candidate<T> {
 /// }
 /// # let _ = Cubic;
 /// ```
-pub trait Problem {
+///
+/// An RGB integrand, three integrals from one candidate set:
+///
+/// ```
+/// use rand::{Rng, RngExt};
+/// use ris::{Candidate, Estimator, Problem, Ris};
+///
+/// /// ∫₀¹ (x, 2x, 3x) dx = (1/2, 1, 3/2), with target g(x) = x.
+/// struct Ramp;
+///
+/// impl Problem<[f64; 3]> for Ramp {
+///     type Sample = f64;
+///     fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> Candidate<f64> {
+///         Candidate { sample: rng.random::<f64>(), pdf: 1.0 }
+///     }
+///     fn target(&self, x: &f64) -> f64 {
+///         *x
+///     }
+///     fn integrand(&self, x: &f64) -> [f64; 3] {
+///         [*x, 2.0 * x, 3.0 * x]
+///     }
+/// }
+///
+/// let summary = Ris::new(8, 2)?.run(&Ramp, 10_000, 1)?;
+/// // f₁ = 2 f₀ at every sample, and doubling is exact: so are the means.
+/// assert_eq!(summary.mean[1], 2.0 * summary.mean[0]);
+/// assert!(summary.deviation([0.5, 1.0, 1.5]).unwrap() < 5.0);
+/// # Ok::<(), ris::ParamError>(())
+/// ```
+pub trait Problem<V: Value = f64> {
     /// A candidate's type.
     type Sample: Clone;
 
@@ -68,5 +105,5 @@ pub trait Problem {
     fn target(&self, sample: &Self::Sample) -> f64;
 
     /// The integrand `f(x)`.
-    fn integrand(&self, sample: &Self::Sample) -> f64;
+    fn integrand(&self, sample: &Self::Sample) -> V;
 }

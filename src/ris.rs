@@ -1,6 +1,8 @@
 //! Resampled importance sampling over a [`Problem`], and plain importance
 //! sampling.
 
+use core::marker::PhantomData;
+
 use rand::Rng;
 
 use crate::cdf::scan_below;
@@ -12,6 +14,7 @@ use crate::reservoir::Reservoir;
 use crate::sum::BLOCK;
 use crate::summary::Estimate;
 use crate::uniform::closed_open;
+use crate::value::{Value, is_zero, map, zero, zip};
 use crate::weight::{is_valid_density, is_valid_weight, resampling_weight};
 
 /// Candidates per block handed to the reservoirs: four of the sums'
@@ -94,7 +97,7 @@ impl ImportanceSampling {
     }
 }
 
-impl<P: Problem> Estimator<P> for ImportanceSampling {
+impl<V: Value, P: Problem<V>> Estimator<P, V> for ImportanceSampling {
     type Sample = P::Sample;
 
     fn candidates(&self) -> usize {
@@ -110,11 +113,12 @@ impl<P: Problem> Estimator<P> for ImportanceSampling {
         problem: &P,
         _: &mut Workspace<P::Sample>,
         rng: &mut R,
-    ) -> Estimate {
+    ) -> Estimate<V> {
         let candidate = problem.draw(rng);
         if is_valid_density(candidate.pdf) {
+            let pdf = candidate.pdf;
             Estimate {
-                value: problem.integrand(&candidate.sample) / candidate.pdf,
+                value: map(problem.integrand(&candidate.sample), |f| f / pdf),
                 ..Estimate::default()
             }
         } else {
@@ -240,7 +244,7 @@ impl Ris {
         set: &mut C,
         workspace: &mut Workspace<C::Sample>,
         rng: &mut R,
-    ) -> Estimate
+    ) -> Estimate<C::Value>
     where
         C: CandidateSet,
         R: Rng + ?Sized,
@@ -255,13 +259,14 @@ impl Ris {
 
     /// One estimate from any candidate set: the resampling shared by every
     /// RIS estimator of the crate. Returns the estimate and the number of
-    /// invalid weights.
+    /// invalid weights. A vector value is scaled and summed component by
+    /// component, each by the scalar steps.
     pub(crate) fn resample<C, R>(
         &self,
         set: &mut C,
         workspace: &mut Workspace<C::Sample>,
         rng: &mut R,
-    ) -> (f64, u64)
+    ) -> (C::Value, u64)
     where
         C: CandidateSet,
         R: Rng + ?Sized,
@@ -273,8 +278,11 @@ impl Ris {
                     reservoir.extend_with(weights, |j| samples[j].take().expect("filled"), rng);
                 });
                 let value = match reservoir.sample() {
-                    Some((y, g)) => set.integrand(y) * reservoir.contribution_weight(*g),
-                    None => 0.0,
+                    Some((y, g)) => {
+                        let w = reservoir.contribution_weight(*g);
+                        map(set.integrand(y), |f| f * w)
+                    }
+                    None => zero(),
                 };
                 (value, reservoir.invalid())
             }
@@ -286,14 +294,15 @@ impl Ris {
                 self.blocks(set, &mut workspace.block, rng, |weights, samples, rng| {
                     state.extend_with(weights, |j| samples[j].clone().expect("filled"), rng);
                 });
-                let mut sum = 0.0;
+                let mut sum = zero();
                 for slot in &state.slots {
                     if let Some((y, g)) = &slot.sample {
-                        sum += set.integrand(y) * state.contribution_weight(*g);
+                        let w = state.contribution_weight(*g);
+                        sum = zip(sum, set.integrand(y), |s, f| s + f * w);
                     }
                 }
                 workspace.slots = state.slots;
-                (sum / draws as f64, state.invalid)
+                (map(sum, |s| s / draws as f64), state.invalid)
             }
             (Resampler::CdfScan, draws) => {
                 let Workspace {
@@ -313,14 +322,15 @@ impl Ris {
                     stored.push((sample, target));
                     weights.push(weight);
                 }
-                let mut sum = 0.0;
+                let mut sum = zero();
                 for _ in 0..draws {
                     if let Some(i) = scan_below(weights, total, closed_open(rng)) {
                         let (y, g) = &stored[i];
-                        sum += set.integrand(y) * total / (self.candidates as f64 * g);
+                        let m = self.candidates as f64;
+                        sum = zip(sum, set.integrand(y), |s, f| s + f * total / (m * g));
                     }
                 }
-                (sum / draws as f64, invalid)
+                (map(sum, |s| s / draws as f64), invalid)
             }
         }
     }
@@ -370,41 +380,45 @@ impl Ris {
 /// weight, by the crate's one [policy](crate::weight).
 pub(crate) trait CandidateSet {
     type Sample: Clone;
+    /// The integrand's value.
+    type Value: Value;
 
     /// Candidate `j` of M, its target and the density it is weighed by.
     fn candidate<R: Rng + ?Sized>(&mut self, j: usize, rng: &mut R) -> (Self::Sample, f64, f64);
 
     /// The integrand at a selected sample.
-    fn integrand(&self, sample: &Self::Sample) -> f64;
+    fn integrand(&self, sample: &Self::Sample) -> Self::Value;
 }
 
 /// Independent candidates from a problem's source, counting support
 /// violations when asked.
-struct Independent<'a, P> {
+struct Independent<'a, P, V> {
     problem: &'a P,
     check_support: bool,
     violations: u64,
+    value: PhantomData<fn() -> V>,
 }
 
-impl<P: Problem> CandidateSet for Independent<'_, P> {
+impl<V: Value, P: Problem<V>> CandidateSet for Independent<'_, P, V> {
     type Sample = P::Sample;
+    type Value = V;
 
     #[inline]
     fn candidate<R: Rng + ?Sized>(&mut self, _: usize, rng: &mut R) -> (P::Sample, f64, f64) {
         let Candidate { sample, pdf } = self.problem.draw(rng);
         let target = self.problem.target(&sample);
-        if self.check_support && !(target > 0.0) && self.problem.integrand(&sample) != 0.0 {
+        if self.check_support && !(target > 0.0) && !is_zero(&self.problem.integrand(&sample)) {
             self.violations += 1;
         }
         (sample, target, pdf)
     }
 
-    fn integrand(&self, sample: &P::Sample) -> f64 {
+    fn integrand(&self, sample: &P::Sample) -> V {
         self.problem.integrand(sample)
     }
 }
 
-impl<P: Problem> Estimator<P> for Ris {
+impl<V: Value, P: Problem<V>> Estimator<P, V> for Ris {
     type Sample = P::Sample;
 
     fn candidates(&self) -> usize {
@@ -420,11 +434,12 @@ impl<P: Problem> Estimator<P> for Ris {
         problem: &P,
         workspace: &mut Workspace<P::Sample>,
         rng: &mut R,
-    ) -> Estimate {
+    ) -> Estimate<V> {
         let mut set = Independent {
             problem,
             check_support: self.check_support,
             violations: 0,
+            value: PhantomData,
         };
         let (value, invalid) = self.resample(&mut set, workspace, rng);
         Estimate {

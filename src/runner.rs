@@ -8,6 +8,7 @@ use crate::error::ParamError;
 use crate::moments::Moments;
 use crate::stream::per_stream;
 use crate::summary::{Estimate, Summary};
+use crate::value::{Value, map};
 
 /// Candidates per random stream, about. A chunk's size depends only on M,
 /// never on the thread count, so the streams, and hence the results, do
@@ -16,9 +17,9 @@ use crate::summary::{Estimate, Summary};
 pub(crate) const CHUNK_CANDIDATES: usize = 1 << 14;
 
 /// The estimates of one chunk: their moments and counts.
-#[derive(Debug, Clone, Copy, Default)]
-struct Chunk {
-    moments: Moments,
+#[derive(Debug, Clone, Copy)]
+struct Chunk<V> {
+    moments: Moments<V>,
     invalid: u64,
     violations: u64,
 }
@@ -29,17 +30,18 @@ struct Chunk {
 /// workspace of its own, the chunks in parallel; `progress` hears of each
 /// chunk's estimates as it ends. The chunks are merged in chunk order, so
 /// the summary, but for `seconds`, is the same bit for bit on any thread
-/// count.
-pub(crate) fn run_chunks<W, F>(
+/// count. A vector value's moments are per component.
+pub(crate) fn run_chunks<V, W, F>(
     (candidates, draws): (usize, usize),
     estimates: usize,
     seed: u64,
     progress: &(dyn Fn(u64) + Sync),
     estimate: F,
-) -> Result<Summary, ParamError>
+) -> Result<Summary<V>, ParamError>
 where
+    V: Value,
     W: Default,
-    F: Fn(&mut W, &mut Xoshiro256PlusPlus) -> Estimate + Sync + Send,
+    F: Fn(&mut W, &mut Xoshiro256PlusPlus) -> Estimate<V> + Sync + Send,
 {
     if estimates == 0 {
         return Err(ParamError::ZeroEstimates);
@@ -49,7 +51,11 @@ where
     let chunks = estimates.div_ceil(chunk);
     let parts = per_stream(seed, chunks, |c, mut rng| {
         let mut workspace = W::default();
-        let mut part = Chunk::default();
+        let mut part = Chunk {
+            moments: Moments::empty(),
+            invalid: 0,
+            violations: 0,
+        };
         let len = chunk.min(estimates - c * chunk);
         for _ in 0..len {
             let e = estimate(&mut workspace, &mut rng);
@@ -73,7 +79,7 @@ where
     Ok(Summary {
         mean: total.moments.mean(),
         variance,
-        std_error: variance.map(|v| (v / estimates as f64).sqrt()),
+        std_error: variance.map(|v| map(v, |v| (v / estimates as f64).sqrt())),
         estimates,
         candidates,
         draws,

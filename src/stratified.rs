@@ -1,6 +1,7 @@
 //! RIS with stratified or low-discrepancy candidates.
 
 use std::fmt;
+use std::marker::PhantomData;
 use std::sync::Arc;
 
 use rand::Rng;
@@ -10,6 +11,7 @@ use crate::problem::{Candidate, Problem};
 use crate::ris::{CandidateSet, Ris};
 use crate::summary::Estimate;
 use crate::uniform::closed_open;
+use crate::value::Value;
 
 /// A problem whose source is a pure function of a primary uniform, in the
 /// style of pbrt's samplers: candidate `x = T(u)` for `u ∈ [0, 1)`, with
@@ -25,7 +27,7 @@ use crate::uniform::closed_open;
 /// // Book's source p(x) = x/2 is x = 2√u.
 /// assert_eq!(Book::new().draw_at(0.25, &mut rng).sample, 1.0);
 /// ```
-pub trait PrimarySample: Problem {
+pub trait PrimarySample<V: Value = f64>: Problem<V> {
     /// The candidate for primary uniform `u` (its first dimension), with its
     /// density. With `u` uniform on [0, 1) it has the law of
     /// [`draw`](Problem::draw).
@@ -145,7 +147,7 @@ impl StratifiedRis {
     }
 }
 
-impl<P: PrimarySample> Estimator<P> for StratifiedRis {
+impl<V: Value, P: PrimarySample<V>> Estimator<P, V> for StratifiedRis {
     type Sample = P::Sample;
 
     fn candidates(&self) -> usize {
@@ -161,7 +163,7 @@ impl<P: PrimarySample> Estimator<P> for StratifiedRis {
         problem: &P,
         workspace: &mut Workspace<P::Sample>,
         rng: &mut R,
-    ) -> Estimate {
+    ) -> Estimate<V> {
         let shift = match self.primaries {
             Primaries::Strata => 0.0,
             Primaries::Rotated(_) => closed_open(rng),
@@ -171,21 +173,24 @@ impl<P: PrimarySample> Estimator<P> for StratifiedRis {
             primaries: &self.primaries,
             candidates: self.ris.candidates(),
             shift,
+            value: PhantomData,
         };
         self.ris.estimate_set(&mut set, workspace, rng)
     }
 }
 
 /// The stratified candidates of one estimate.
-struct Stratified<'a, P> {
+struct Stratified<'a, P, V> {
     problem: &'a P,
     primaries: &'a Primaries,
     candidates: usize,
     shift: f64,
+    value: PhantomData<fn() -> V>,
 }
 
-impl<P: PrimarySample> CandidateSet for Stratified<'_, P> {
+impl<V: Value, P: PrimarySample<V>> CandidateSet for Stratified<'_, P, V> {
     type Sample = P::Sample;
+    type Value = V;
 
     fn candidate<R: Rng + ?Sized>(&mut self, j: usize, rng: &mut R) -> (P::Sample, f64, f64) {
         let m = self.candidates as f64;
@@ -203,7 +208,7 @@ impl<P: PrimarySample> CandidateSet for Stratified<'_, P> {
         (sample, target, pdf)
     }
 
-    fn integrand(&self, sample: &P::Sample) -> f64 {
+    fn integrand(&self, sample: &P::Sample) -> V {
         self.problem.integrand(sample)
     }
 }
@@ -251,6 +256,7 @@ mod tests {
             primaries: &primaries,
             candidates: 5,
             shift: 0.0,
+            value: PhantomData,
         };
         for j in 0..5 {
             let (u, g, pdf) = set.candidate(j, &mut rng);
