@@ -1,16 +1,23 @@
 //! RIS on the book's integral: unbiased, importance sampling at M = 1,
-//! variance falling with M to its limit, and support violations reported.
+//! variance falling with M to its limit, and support violations reported;
+//! and a vector integrand, three integrals at once.
 //!
 //! `I = ∫₀² x² sin x dx`, source `p(x) = x/2`, target `g(x) = x sin x`, so
 //! `f/g = x`. Every run uses a fixed seed, so the outcome is deterministic;
-//! each bound's false-alarm rate is stated beside it.
+//! each bound's false-alarm rate is stated beside it: over the file's
+//! statistical bounds (20 + 2 + 5 + 1 + 15), below 1.5e-3.
 
 mod common;
 
 use common::simpson;
 use rand::{Rng, RngExt};
-use ris::problems::book::Book;
-use ris::{Candidate, Estimator, ImportanceSampling, Problem, Resampler, Ris};
+use ris::mis::{MisWeights, Sources};
+use ris::problems::book::{Book, Source};
+use ris::stratified::{Primaries, PrimarySample};
+use ris::{
+    Candidate, Estimator, ImportanceSampling, MisRis, Problem, Resampler, Ris, StratifiedRis,
+    Summary, Value,
+};
 
 /// Importance sampling's per-sample variance for p(x) = x/2: the estimator
 /// is f/p = 2x sin x, so Var = E_p[(2x sin x)²] − I² = 2∫₀² x³ sin²x dx − I²
@@ -165,4 +172,273 @@ fn support_violations_are_reported_and_bias_the_mean() {
     );
     // Checking costs time but changes no random number: the same estimates.
     assert_eq!(s.mean.to_bits(), unchecked.mean.to_bits());
+}
+
+/// The vector integrand `f(x) = (x² sin x, x, sin x)` on (0, 2], with the
+/// book's target `g(x) = x sin x`, positive on (0, 2] (so every component's
+/// support is covered), and candidates from `sources` (the first for
+/// [`Problem`], all of them for [`Sources`]). Its integrals are
+/// [`THREE`]. With `component: Some(c)` it is the scalar problem of
+/// component c alone, with the same candidates from the same random
+/// numbers.
+struct Three {
+    sources: Vec<Source>,
+    component: Option<usize>,
+}
+
+/// `∫₀² f = (−2 cos 2 + 4 sin 2 − 2, 2, 1 − cos 2)`.
+const THREE: [f64; 3] = [Book::EXACT, 2.0, 1.416_146_836_547_142_4];
+
+impl Three {
+    fn vector(sources: &[Source]) -> Three {
+        Three {
+            sources: sources.to_vec(),
+            component: None,
+        }
+    }
+
+    fn scalar(sources: &[Source], c: usize) -> Three {
+        Three {
+            sources: sources.to_vec(),
+            component: Some(c),
+        }
+    }
+
+    fn f(x: f64) -> [f64; 3] {
+        [x * x * x.sin(), x, x.sin()]
+    }
+
+    fn candidate<R: Rng + ?Sized>(&self, source: usize, rng: &mut R) -> Candidate<f64> {
+        // 1 − [0, 1) is (0, 1], where every source's x is in (0, 2].
+        self.sources[source].candidate(1.0 - rng.random::<f64>())
+    }
+}
+
+impl<V: Value> Problem<V> for Three {
+    type Sample = f64;
+    fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> Candidate<f64> {
+        self.candidate(0, rng)
+    }
+    fn target(&self, x: &f64) -> f64 {
+        x * x.sin()
+    }
+    fn integrand(&self, x: &f64) -> V {
+        let f = Three::f(*x);
+        V::from_components(|i| f[self.component.unwrap_or(i)])
+    }
+}
+
+impl<V: Value> PrimarySample<V> for Three {
+    fn draw_at<R: Rng + ?Sized>(&self, u: f64, _: &mut R) -> Candidate<f64> {
+        self.sources[0].candidate(u)
+    }
+}
+
+impl<V: Value> Sources<V> for Three {
+    type Sample = f64;
+    fn sources(&self) -> usize {
+        self.sources.len()
+    }
+    fn draw_from<R: Rng + ?Sized>(&self, source: usize, rng: &mut R) -> f64 {
+        self.candidate(source, rng).sample
+    }
+    fn pdf(&self, source: usize, x: &f64) -> f64 {
+        self.sources[source].pdf(*x)
+    }
+    fn target(&self, x: &f64) -> f64 {
+        x * x.sin()
+    }
+    fn integrand(&self, x: &f64) -> V {
+        Problem::<V>::integrand(self, x)
+    }
+}
+
+#[test]
+fn three_integrals_match_quadrature() {
+    for (c, exact) in THREE.iter().enumerate() {
+        let i = simpson(|x| Three::f(x)[c], 0.0, 2.0, 10_000);
+        assert!((i - exact).abs() < 1e-12, "{c}: {i}");
+    }
+}
+
+/// The runs of the vector tests: RIS by reservoir with K = 1 and 4, by CDF
+/// scan, and MIS with the balance heuristic over a source that covers only
+/// half the domain (`Left`, where constant weights would be biased) and
+/// with constant weights over two that cover it all.
+fn vector_runs() -> Vec<(&'static str, Summary<[f64; 3]>)> {
+    const N: usize = 200_000;
+    let linear = Three::vector(&[Source::Linear]);
+    let ris = |m, k| Ris::new(m, k).unwrap();
+    let mis = |sources: &[Source], weights| {
+        MisRis::new(&[4, 4], 2, weights)
+            .unwrap()
+            .run(&Three::vector(sources), N, 31)
+            .unwrap()
+    };
+    vec![
+        ("RIS M=8 K=1", ris(8, 1).run(&linear, N, 27).unwrap()),
+        ("RIS M=8 K=4", ris(8, 4).run(&linear, N, 28).unwrap()),
+        (
+            "RIS M=8 K=4 by CDF scan",
+            ris(8, 4)
+                .with_resampler(Resampler::CdfScan)
+                .run(&linear, N, 29)
+                .unwrap(),
+        ),
+        (
+            "MIS balance, left + linear",
+            mis(&[Source::Left, Source::Linear], MisWeights::Balance),
+        ),
+        (
+            "MIS constant, uniform + linear",
+            mis(&[Source::Uniform, Source::Linear], MisWeights::Constant),
+        ),
+    ]
+}
+
+/// A vector integrand's three integrals, estimated at once by `Ris` (by
+/// reservoir at K = 1 and 4, by CDF scan) and by `MisRis` (balance
+/// heuristic with a source that covers half the domain, and constant
+/// weights), each from 2·10⁵ estimates: every component within 4.5
+/// standard errors of its exact value. A 4.5σ bound has a false-alarm rate
+/// of 6.8e-6; over the 5 runs × 3 components, 1.0e-4.
+///
+/// Power: every component's standard error is asserted below 0.15% of its
+/// integral (measured: 0.04% to 0.13%), so a break that moves a component
+/// by 1.5% (10σ at the bound) fails with probability above Φ(5.5), 1 − 2e-8:
+/// one component scaled by 1.015, say. Dropping the balance heuristic for
+/// constant weights with the `Left` source, which covers only (0, 1],
+/// moves component c's expectation to `½∫₀¹ f_c + ½∫₀² f_c`, 55% to 66% of
+/// its integral: hundreds of standard errors.
+#[test]
+fn a_vector_integrand_is_estimated_component_by_component() {
+    for (name, s) in vector_runs() {
+        let sigma = s.std_error.unwrap();
+        for (c, &exact) in THREE.iter().enumerate() {
+            assert!(
+                sigma[c] < 1.5e-3 * exact,
+                "{name}, component {c}: σ = {}",
+                sigma[c]
+            );
+            let z = (s.mean[c] - exact).abs() / sigma[c];
+            assert!(
+                z < 4.5,
+                "{name}, component {c}: {} ± {} against {exact}",
+                s.mean[c],
+                sigma[c]
+            );
+        }
+        assert_eq!((s.estimates, s.invalid), (200_000, 0), "{name}");
+    }
+}
+
+/// The bits of a summary's mean, variance and standard error.
+fn bits(mean: f64, variance: f64, sigma: f64) -> [u64; 3] {
+    [mean.to_bits(), variance.to_bits(), sigma.to_bits()]
+}
+
+/// The batch summary of a vector problem is per component: component c of
+/// its mean, variance and standard error is, bit for bit, the summary of
+/// the scalar problem of component c alone from the same seed, for every
+/// estimator and resampler (the selections do not depend on the integrand,
+/// and every step is the scalar one); its counts are the scalar run's; and
+/// its deviation is the largest of the components' deviations. N = 5000 at
+/// M = 8 spans three chunks of the batch runner, so the chunks' merges are
+/// covered. Deterministic: no false alarm.
+#[test]
+fn a_vector_summary_is_the_scalar_summaries_of_its_components() {
+    fn check<E>(name: &str, estimator: &E, sources: &[Source])
+    where
+        E: Estimator<Three, [f64; 3]> + Estimator<Three> + Sync,
+        <E as Estimator<Three, [f64; 3]>>::Sample: Send,
+        <E as Estimator<Three>>::Sample: Send,
+    {
+        let (n, seed) = (5000, 77);
+        let vector: Summary<[f64; 3]> = estimator.run(&Three::vector(sources), n, seed).unwrap();
+        let (variance, sigma) = (vector.variance.unwrap(), vector.std_error.unwrap());
+        let mut deviations = [None; 3];
+        for c in 0..3 {
+            let scalar: Summary = estimator.run(&Three::scalar(sources, c), n, seed).unwrap();
+            assert_eq!(
+                bits(vector.mean[c], variance[c], sigma[c]),
+                bits(
+                    scalar.mean,
+                    scalar.variance.unwrap(),
+                    scalar.std_error.unwrap()
+                ),
+                "{name}, component {c}"
+            );
+            assert_eq!(
+                (vector.estimates, vector.candidates, vector.draws),
+                (scalar.estimates, scalar.candidates, scalar.draws)
+            );
+            assert_eq!(
+                (vector.invalid, vector.support_violations),
+                (scalar.invalid, scalar.support_violations)
+            );
+            deviations[c] = scalar.deviation(THREE[c]);
+        }
+        // None where a component's standard error is 0 (importance
+        // sampling of x with p(x) = x/2 is exactly 2 at every sample).
+        let largest = deviations
+            .into_iter()
+            .try_fold(0.0, |a: f64, d| d.map(|d| a.max(d)));
+        assert_eq!(vector.deviation(THREE), largest, "{name}");
+        let finite = deviations.iter().flatten();
+        assert!(finite.clone().all(|&d| d < 6.0), "{name}: {deviations:?}");
+    }
+    let linear = [Source::Linear];
+    check("IS", &ImportanceSampling, &linear);
+    for k in [1, 4] {
+        for resampler in [Resampler::Reservoir, Resampler::CdfScan] {
+            let ris = Ris::new(8, k).unwrap().with_resampler(resampler);
+            check(&format!("RIS K={k} {resampler:?}"), &ris, &linear);
+            let ris = StratifiedRis::new(ris, Primaries::Strata);
+            check(&format!("stratified K={k} {resampler:?}"), &ris, &linear);
+        }
+    }
+    // Constant weights need sources that each cover (0, 2]; the balance
+    // heuristic does not.
+    for (weights, first) in [
+        (MisWeights::Balance, Source::Left),
+        (MisWeights::Constant, Source::Uniform),
+    ] {
+        let mis = MisRis::new(&[3, 5], 2, weights).unwrap();
+        check(&format!("MIS {weights:?}"), &mis, &[first, Source::Linear]);
+    }
+}
+
+/// A vector's deviation is `None` when a component's standard error is 0
+/// (a component that is 0 at every sample), as a scalar's is, and a NaN
+/// in any component is not hidden by the others.
+#[test]
+fn a_vector_deviation_needs_every_standard_error() {
+    struct Partial;
+    impl Problem<[f64; 2]> for Partial {
+        type Sample = f64;
+        fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> Candidate<f64> {
+            Candidate {
+                sample: rng.random::<f64>(),
+                pdf: 1.0,
+            }
+        }
+        fn target(&self, x: &f64) -> f64 {
+            *x
+        }
+        fn integrand(&self, x: &f64) -> [f64; 2] {
+            [*x, 0.0]
+        }
+    }
+    let s = Ris::new(4, 1).unwrap().run(&Partial, 100, 1).unwrap();
+    assert_eq!(s.std_error.unwrap()[1], 0.0);
+    assert_eq!(s.deviation([0.5, 0.0]), None);
+    let nan = Ris::new(4, 1)
+        .unwrap()
+        .run(&Three::vector(&[Source::Linear]), 100, 1);
+    assert!(
+        nan.unwrap()
+            .deviation([f64::NAN, 2.0, 1.0])
+            .unwrap()
+            .is_nan()
+    );
 }
