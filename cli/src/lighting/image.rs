@@ -80,16 +80,17 @@ impl Scene {
             (width, height),
             REFERENCE_SEED,
             progress,
-            |x, counts, rng| self.direct_light(x, strata, &mut counts.rays, rng),
+            |x, counts, _: &mut (), rng| self.direct_light(x, strata, &mut counts.rays, rng),
         )
     }
 
-    /// `shade(x, counts, rng)` at every pixel's [`Surface`] x, a spherical
-    /// light's radiance where the pixel sees one and black where it sees
-    /// nothing ([`Scene::seen`]), in parallel over rows, row `py` drawing
-    /// from stream `py` of `seed`, with the shadow rays and target
-    /// evaluations summed; `progress` hears of each row as it ends.
-    pub(super) fn per_pixel<F>(
+    /// `shade(x, counts, buffers, rng)` at every pixel's [`Surface`] x, a
+    /// spherical light's radiance where the pixel sees one and black where
+    /// it sees nothing ([`Scene::seen`]), in parallel over rows, row `py`
+    /// drawing from stream `py` of `seed` and reusing one `S::default()`
+    /// of buffers, with the shadow rays and target evaluations summed;
+    /// `progress` hears of each row as it ends.
+    pub(super) fn per_pixel<S, F>(
         &self,
         (width, height): (usize, usize),
         seed: u64,
@@ -97,13 +98,15 @@ impl Scene {
         shade: F,
     ) -> Image
     where
-        F: Fn(Surface, &mut Counts, &mut Xoshiro256PlusPlus) -> Vec3 + Sync,
+        S: Default,
+        F: Fn(Surface, &mut Counts, &mut S, &mut Xoshiro256PlusPlus) -> Vec3 + Sync,
     {
         let rows: Vec<(Vec<Vec3>, Counts)> = ris::batch::per_stream(seed, height, |py, mut rng| {
             let mut counts = Counts::default();
+            let mut buffers = S::default();
             let row = (0..width)
                 .map(|px| match self.seen(px, py, width, height) {
-                    Seen::Surface(x) => shade(x, &mut counts, &mut rng),
+                    Seen::Surface(x) => shade(x, &mut counts, &mut buffers, &mut rng),
                     Seen::Light(i) => self.lights()[i].radiance(),
                     Seen::Nothing => [0.0; 3],
                 })

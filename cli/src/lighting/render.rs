@@ -5,29 +5,37 @@ use std::borrow::Cow;
 use rand::Rng;
 
 use super::image::Counts;
+use super::point::Tallied;
 use super::reuse::{Frames, Reuse};
 use super::{Image, LightPoint, Progress, Scene, Surface, Vec3, add, scale};
 use ris::mis::MisWeights;
-use ris::{MultiReservoir, Reservoir};
+use ris::{Estimator, ImportanceSampling, MisRis, Reservoir, Ris, Workspace};
 
 /// How a pixel estimates its direct light.
+///
+/// Every method but reuse is one of the library's estimators,
+/// [`ImportanceSampling`], [`Ris`] or [`MisRis`], run on the pixel's RGB
+/// light as a [`Problem`](ris::Problem)`<[f64; 3]>`: the target g is the
+/// unshadowed luminance, evaluated per candidate, and the integrand the RGB
+/// contribution with visibility, evaluated, with its shadow ray, only for
+/// the K selected samples.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Method {
-    /// Light sampling (importance sampling): one light ∝ power (and a point
-    /// of it, for a sphere), one shadow ray.
+    /// Light sampling ([`ImportanceSampling`]): one light ∝ power (and a
+    /// point of it, for a sphere), one shadow ray.
     LightSampling,
-    /// RIS: M light-sampled candidates, one selected by a [`Reservoir`] with
-    /// target g, one shadow ray.
+    /// RIS ([`Ris`] with K = 1): M light-sampled candidates, one selected
+    /// by a reservoir with target g, one shadow ray.
     Ris {
-        /// M.
+        /// M, at least 1.
         candidates: usize,
     },
-    /// RIS with K draws from one candidate set ([`MultiReservoir`]), K
-    /// shadow rays; K is 1, 2, 4 or 8.
+    /// RIS with K draws from one candidate set ([`Ris`] with K chosen at
+    /// run time), K shadow rays.
     RisK {
-        /// M.
+        /// M, at least 1.
         candidates: usize,
-        /// K (1 to 8).
+        /// K, at least 1.
         draws: usize,
     },
     /// RIS, then reuse (ReSTIR): spatial, where every pixel combines its
@@ -40,11 +48,12 @@ pub enum Method {
     /// MIS weighting.
     Reuse(Reuse),
     /// RIS over candidates from two sources, light sampling and BSDF
-    /// (cosine) sampling, as [`MisRis`](ris::MisRis) does: one shadow
-    /// ray. With the balance heuristic a candidate y weighs
+    /// (cosine) sampling, by [`MisRis`]: one shadow ray. With the balance
+    /// heuristic a candidate y weighs
     /// `g(y) / ((M_L/M) p_L(y) + (M_B/M) p_B(y))`; with constant weights
     /// `g(y) / p_s(y)` for its own source s. BSDF candidates that meet no
-    /// light count towards M with weight 0.
+    /// light count towards M with weight 0 (a `None` sample, see
+    /// [`Sources`](ris::mis::Sources)), with no target evaluation.
     ///
     /// With spherical lights ([`Scene::with_light_radius`]) both are
     /// unbiased: light sampling reaches every point a pixel sees, and BSDF
@@ -74,78 +83,80 @@ fn weight(target: f64, pdf: f64) -> f64 {
     if target > 0.0 { target / pdf } else { 0.0 }
 }
 
-impl Scene {
-    /// One estimate of the direct light at `x` by light sampling, RIS or
-    /// MIS.
-    fn estimate<R: Rng + ?Sized>(
-        &self,
-        x: Surface,
-        method: Method,
-        counts: &mut Counts,
-        rng: &mut R,
-    ) -> Vec3 {
-        match method {
-            Method::LightSampling => {
-                let y = self.sample_light(x, rng);
-                if !self.visible(x, &y, &mut counts.rays) {
-                    return [0.0; 3];
-                }
-                scale(self.unshadowed(x, &y), 1.0 / self.light_pdf(x, &y))
-            }
+/// The library's estimator of a method, made once per render, over the
+/// RGB light of a shading point ([`Tallied`]).
+enum Estimators {
+    /// `Method::LightSampling`.
+    LightSampling(ImportanceSampling),
+    /// `Method::Ris` (K = 1) and `Method::RisK`.
+    Ris(Ris),
+    /// `Method::Mis`: source 0 light sampling, source 1 BSDF sampling.
+    Mis(MisRis),
+}
+
+impl Estimators {
+    /// The estimator of `method`, or `None` for reuse, which renders
+    /// whole images.
+    ///
+    /// # Panics
+    ///
+    /// For `Method::Ris` or `Method::RisK` with M = 0 or K = 0, and for
+    /// `Method::Mis` with no candidates.
+    fn of(method: Method) -> Option<Estimators> {
+        Some(match method {
+            Method::LightSampling => Estimators::LightSampling(ImportanceSampling),
             Method::Ris { candidates } => {
-                let r = self.candidates(x, candidates, rng);
-                counts.targets += candidates as u64;
-                self.shade(x, &r, &mut counts.rays)
+                Estimators::Ris(Ris::new(candidates, 1).expect("RIS needs M above 0"))
             }
             Method::RisK { candidates, draws } => {
-                counts.targets += candidates as u64;
-                match draws {
-                    1 => {
-                        let r = self.candidates(x, candidates, rng);
-                        self.shade(x, &r, &mut counts.rays)
-                    }
-                    2 => self.shade_k::<2, R>(x, candidates, &mut counts.rays, rng),
-                    4 => self.shade_k::<4, R>(x, candidates, &mut counts.rays, rng),
-                    8 => self.shade_k::<8, R>(x, candidates, &mut counts.rays, rng),
-                    _ => unreachable!("render checks K"),
-                }
+                Estimators::Ris(Ris::new(candidates, draws).expect("RIS needs M and K above 0"))
             }
             Method::Mis {
                 light_candidates,
                 bsdf_candidates,
                 weights,
-            } => {
-                let r = self.mis_candidates(
-                    x,
-                    (light_candidates, bsdf_candidates),
-                    weights,
-                    &mut counts.targets,
-                    rng,
-                );
-                self.shade(x, &r, &mut counts.rays)
-            }
-            Method::Reuse(_) => unreachable!("reuse renders whole images"),
-        }
+            } => Estimators::Mis(
+                MisRis::new(&[light_candidates, bsdf_candidates], 1, weights)
+                    .expect("MIS needs candidates"),
+            ),
+            Method::Reuse(_) => return None,
+        })
     }
+}
 
-    /// Offers `m` light-sampled candidates at `x` to `push`, each with its
-    /// target and resampling weight g/p.
-    fn offer<R: Rng + ?Sized>(
+/// A row's buffers for the estimators, reused from pixel to pixel.
+#[derive(Default)]
+struct Workspaces {
+    light: Workspace<LightPoint>,
+    mis: Workspace<Option<LightPoint>>,
+}
+
+impl Scene {
+    /// One estimate of the direct light at `x`, RGB, by `estimator`, with
+    /// its shadow rays and target evaluations added to `counts`.
+    fn estimate<R: Rng + ?Sized>(
         &self,
         x: Surface,
-        m: usize,
+        estimator: &Estimators,
+        counts: &mut Counts,
+        workspaces: &mut Workspaces,
         rng: &mut R,
-        mut push: impl FnMut(Sample, f64, &mut R),
-    ) {
-        for _ in 0..m {
-            let y = self.sample_light(x, rng);
-            let g = self.target(x, &y);
-            push((y, g), weight(g, self.light_pdf(x, &y)), rng);
-        }
+    ) -> Vec3 {
+        let point = Tallied::new(self, x);
+        let light = match estimator {
+            Estimators::LightSampling(is) => is.estimate(&point, &mut workspaces.light, rng),
+            Estimators::Ris(ris) => ris.estimate(&point, &mut workspaces.light, rng),
+            Estimators::Mis(mis) => mis.estimate(&point, &mut workspaces.mis, rng),
+        };
+        let (rays, targets) = point.counts();
+        counts.rays += rays;
+        counts.targets += targets;
+        light.value
     }
 
-    /// A reservoir over `m` light-sampled candidates at `x`, with target g:
-    /// m target evaluations.
+    /// A reservoir over `m` light-sampled candidates at `x`, each with its
+    /// target g and resampling weight g/p: m target evaluations. What
+    /// reuse starts from.
     pub(super) fn candidates<R: Rng + ?Sized>(
         &self,
         x: Surface,
@@ -153,83 +164,12 @@ impl Scene {
         rng: &mut R,
     ) -> Reservoir<Sample> {
         let mut r = Reservoir::new();
-        self.offer(x, m, rng, |sample, w, rng| {
-            r.push(sample, w, rng);
-        });
-        r
-    }
-
-    /// A reservoir over `light` light-sampled and `bsdf` BSDF-sampled
-    /// candidates at `x`, weighted by `weights`; `targets` counts the
-    /// target evaluations (one per candidate that meets a light).
-    fn mis_candidates<R: Rng + ?Sized>(
-        &self,
-        x: Surface,
-        (light, bsdf): (usize, usize),
-        weights: MisWeights,
-        targets: &mut u64,
-        rng: &mut R,
-    ) -> Reservoir<Sample> {
-        // Source 0 is light sampling, source 1 BSDF sampling.
-        let counts = [light, bsdf];
-        let pdf = |source: usize, y: &LightPoint| match source {
-            0 => self.light_pdf(x, y),
-            _ => self.bsdf_pdf(x, y),
-        };
-        let mut r = Reservoir::new();
-        for (source, &count) in counts.iter().enumerate() {
-            for _ in 0..count {
-                let drawn = match source {
-                    0 => Some(self.sample_light(x, rng)),
-                    _ => self.sample_bsdf(x, rng),
-                };
-                match drawn {
-                    Some(y) => {
-                        let g = self.target(x, &y);
-                        *targets += 1;
-                        let density = weights.density(&counts, source, |s| pdf(s, &y));
-                        r.push((y, g), weight(g, density), rng);
-                    }
-                    // A direction that meets no light: a candidate of
-                    // weight 0.
-                    None => {
-                        r.push_with(|| unreachable!("weight 0 is never kept"), 0.0, rng);
-                    }
-                }
-            }
+        for _ in 0..m {
+            let y = self.sample_light(x, rng);
+            let g = self.target(x, &y);
+            r.push((y, g), weight(g, self.light_pdf(x, &y)), rng);
         }
         r
-    }
-
-    /// f(y)·V(y)·W for a reservoir's sample: one shadow ray.
-    fn shade(&self, x: Surface, r: &Reservoir<Sample>, rays: &mut u64) -> Vec3 {
-        match r.sample() {
-            Some((y, g)) if self.visible(x, y, rays) => {
-                scale(self.unshadowed(x, y), r.contribution_weight(*g))
-            }
-            // Occluded, or no candidate with a positive target: unlit.
-            _ => [0.0; 3],
-        }
-    }
-
-    fn shade_k<const K: usize, R: Rng + ?Sized>(
-        &self,
-        x: Surface,
-        m: usize,
-        rays: &mut u64,
-        rng: &mut R,
-    ) -> Vec3 {
-        let mut r = MultiReservoir::<Sample, K>::new();
-        self.offer(x, m, rng, |sample, w, rng| {
-            r.push(sample, w, rng);
-        });
-        let mut sum = [0.0; 3];
-        for (y, g) in r.samples() {
-            if self.visible(x, y, rays) {
-                sum = add(sum, scale(self.unshadowed(x, y), r.contribution_weight(*g)));
-            }
-        }
-        scale(sum, 1.0 / K as f64)
     }
 
     /// Renders `width × height` pixels at `spp` estimates per pixel, in
@@ -247,7 +187,7 @@ impl Scene {
     ///
     /// # Panics
     ///
-    /// For `Method::RisK` with K other than 1, 2, 4 or 8, and for
+    /// For `Method::Ris` or `Method::RisK` with M = 0 or K = 0, and for
     /// `Method::Mis` with no candidates.
     pub fn render(
         &self,
@@ -296,20 +236,7 @@ impl Scene {
         seed: u64,
         progress: Progress<'_>,
     ) -> Image {
-        if let Method::RisK { draws, .. } = method {
-            assert!([1, 2, 4, 8].contains(&draws), "K must be 1, 2, 4 or 8");
-        }
-        if let Method::Mis {
-            light_candidates,
-            bsdf_candidates,
-            ..
-        } = method
-        {
-            assert!(
-                light_candidates + bsdf_candidates > 0,
-                "MIS needs candidates"
-            );
-        }
+        let estimator = Estimators::of(method);
         let last = || {
             if frames.motion && frames.count > 1 {
                 Cow::Owned(self.at_frame(frames.count - 1))
@@ -329,13 +256,20 @@ impl Scene {
             }
             _ => {
                 let scene = last();
-                scene.per_pixel((width, height), seed, progress, |x, counts, rng| {
-                    let mut sum = [0.0; 3];
-                    for _ in 0..spp {
-                        sum = add(sum, scene.estimate(x, method, counts, rng));
-                    }
-                    scale(sum, 1.0 / spp as f64)
-                })
+                let estimator = estimator.expect("every method but reuse has one");
+                scene.per_pixel(
+                    (width, height),
+                    seed,
+                    progress,
+                    |x, counts, workspaces: &mut Workspaces, rng| {
+                        let mut sum = [0.0; 3];
+                        for _ in 0..spp {
+                            let light = scene.estimate(x, &estimator, counts, workspaces, rng);
+                            sum = add(sum, light);
+                        }
+                        scale(sum, 1.0 / spp as f64)
+                    },
+                )
             }
         }
     }
