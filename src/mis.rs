@@ -19,9 +19,10 @@ use crate::value::Value;
 ///
 /// A draw that finds nothing (a BSDF direction that meets no light) is
 /// still one of the `M_s` candidates: make the sample an `Option`, with
-/// target 0 and any positive density at `None`. Its weight `0 / p` is then
-/// 0 by the crate's one [policy](crate::weight), valid and never selected,
-/// so it counts towards M and the integrand is never asked about it.
+/// target 0 and any positive, finite density at `None`. Its weight `0 / p`
+/// is then a valid 0, never selected and not counted in
+/// [`Estimate::invalid`](crate::Estimate::invalid), so it counts towards M
+/// and the integrand is never asked about it.
 ///
 /// # Example
 ///

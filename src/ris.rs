@@ -141,7 +141,10 @@ impl<V: Value, P: Problem<V>> Estimator<P, V> for ImportanceSampling {
 /// `W = Σw / (M · g(y))` (Bitterli et al. 2020). It is unbiased wherever
 /// `g > 0` covers `f ≠ 0`. With K draws, the K samples are drawn
 /// independently, with replacement, from the same candidates, and their
-/// estimates averaged (the book's §2.5).
+/// estimates averaged (the book's §2.5). A vector integrand (a
+/// [`Value`], RGB or `[f64; N]`) is estimated component by component from
+/// the same selections: the weights and `W` depend on the scalar target
+/// only.
 ///
 /// The selection is made by a [`Reservoir`] (K = 1) or K reservoir slots as
 /// in [`MultiReservoir`](crate::MultiReservoir), in one pass and O(K)
@@ -150,7 +153,8 @@ impl<V: Value, P: Problem<V>> Estimator<P, V> for ImportanceSampling {
 ///
 /// # Performance
 ///
-/// Per estimate: M candidates sampled and their targets evaluated, K integrand evaluations,
+/// Per estimate: M candidates sampled and their targets evaluated, K integrand evaluations
+/// (and K multiply-adds per component of their value),
 /// and about `K ln M` random numbers for the reservoir (K for the CDF scan,
 /// which reads the M weights again per draw). Repeated estimates reuse a
 /// [`Workspace`] and do not allocate.

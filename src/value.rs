@@ -28,8 +28,14 @@
 ///
 /// # Example
 ///
+/// A colour type of the caller's own, and the light of a sky over a
+/// surface, `∫ (cos θ, cos θ, 2 cos θ) dω` over the hemisphere,
+/// `(π, π, 2π)`, with a uniform source over `cos θ` and target `g = cos θ`:
+///
 /// ```
-/// use ris::Value;
+/// use std::f64::consts::PI;
+/// use rand::{Rng, RngExt};
+/// use ris::{Candidate, Estimator, Problem, Ris, Value};
 ///
 /// /// A linear RGB colour.
 /// #[derive(Debug, Clone, Copy, PartialEq)]
@@ -49,10 +55,28 @@
 ///     }
 /// }
 ///
-/// let half = Rgb::from_components(|i| Rgb { r: 1.0, g: 2.0, b: 4.0 }.component(i) / 2.0);
-/// assert_eq!(half, Rgb { r: 0.5, g: 1.0, b: 2.0 });
-/// assert_eq!(<[f64; 3]>::from_components(|i| i as f64), [0.0, 1.0, 2.0]);
-/// assert_eq!(2.5f64.component(0), 2.5);
+/// /// A bluish sky: directions by cos θ, uniform in solid angle.
+/// struct Sky;
+///
+/// impl Problem<Rgb> for Sky {
+///     type Sample = f64;
+///     fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> Candidate<f64> {
+///         Candidate { sample: rng.random::<f64>(), pdf: 1.0 / (2.0 * PI) }
+///     }
+///     fn target(&self, cos: &f64) -> f64 {
+///         *cos
+///     }
+///     fn integrand(&self, cos: &f64) -> Rgb {
+///         Rgb { r: *cos, g: *cos, b: 2.0 * cos }
+///     }
+/// }
+///
+/// let s = Ris::new(4, 1)?.run(&Sky, 1000, 1)?;
+/// // g ∝ f: each estimate is Σw/M times (1, 1, 2), so the red and green
+/// // means are the same number and the blue twice it.
+/// assert_eq!((s.mean.g, s.mean.b), (s.mean.r, 2.0 * s.mean.r));
+/// assert!(s.deviation(Rgb { r: PI, g: PI, b: 2.0 * PI }).unwrap() < 5.0);
+/// # Ok::<(), ris::ParamError>(())
 /// ```
 ///
 /// # Panics
