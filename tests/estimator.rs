@@ -408,37 +408,19 @@ fn a_vector_summary_is_the_scalar_summaries_of_its_components() {
     }
 }
 
-/// A vector's deviation is `None` when a component's standard error is 0
-/// (a component that is 0 at every sample), as a scalar's is, and a NaN
-/// in any component is not hidden by the others.
+/// A vector's deviation is `None` when a component's standard error is 0,
+/// as a scalar's is: importance sampling of `f₁(x) = x` with `p(x) = x/2`
+/// is exactly 2 at every sample. And a NaN in any component is not hidden
+/// by the others.
 #[test]
 fn a_vector_deviation_needs_every_standard_error() {
-    struct Partial;
-    impl Problem<[f64; 2]> for Partial {
-        type Sample = f64;
-        fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> Candidate<f64> {
-            Candidate {
-                sample: rng.random::<f64>(),
-                pdf: 1.0,
-            }
-        }
-        fn target(&self, x: &f64) -> f64 {
-            *x
-        }
-        fn integrand(&self, x: &f64) -> [f64; 2] {
-            [*x, 0.0]
-        }
-    }
-    let s = Ris::new(4, 1).unwrap().run(&Partial, 100, 1).unwrap();
-    assert_eq!(s.std_error.unwrap()[1], 0.0);
-    assert_eq!(s.deviation([0.5, 0.0]), None);
-    let nan = Ris::new(4, 1)
-        .unwrap()
-        .run(&Three::vector(&[Source::Linear]), 100, 1);
-    assert!(
-        nan.unwrap()
-            .deviation([f64::NAN, 2.0, 1.0])
-            .unwrap()
-            .is_nan()
-    );
+    let linear = Three::vector(&[Source::Linear]);
+    let s: Summary<[f64; 3]> = ImportanceSampling.run(&linear, 100, 1).unwrap();
+    let sigma = s.std_error.unwrap();
+    assert_eq!((s.mean[1], sigma[1]), (2.0, 0.0));
+    assert!(sigma[0] > 0.0 && sigma[2] > 0.0);
+    assert_eq!(s.deviation(THREE), None);
+    let s: Summary<[f64; 3]> = Ris::new(4, 1).unwrap().run(&linear, 100, 1).unwrap();
+    assert!(s.deviation([f64::NAN, 2.0, 1.0]).unwrap().is_nan());
+    assert!(s.deviation([2.5, f64::NAN, 1.4]).unwrap().is_nan());
 }
