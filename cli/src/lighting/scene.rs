@@ -205,6 +205,7 @@ impl Scene {
     /// Light sampling: a light in proportion to its power and, for a
     /// sphere, a point uniform in the solid angle it subtends from `x`.
     /// Draws one alias-table sample, plus two uniforms for a sphere.
+    #[inline]
     pub fn sample_light<R: Rng + ?Sized>(&self, x: Surface, rng: &mut R) -> LightPoint {
         let i = self.source.sample(rng);
         let light = &self.lights[i];
