@@ -107,6 +107,10 @@ fn every_subcommand_and_method_prints_one_json_object() {
         if ["reuse", "spatiotemporal", "all"].contains(&method) {
             case.extend(["--reuse-weights", "balance"]);
         }
+        if method == "ris-k" {
+            // Any K, not only powers of two.
+            case.extend(["--draws", "3"]);
+        }
         if method == "mis" {
             // BSDF candidates need lights they can hit.
             case.extend(["--light-radius", "0.1"]);
@@ -230,7 +234,8 @@ fn bad_flags_give_one_line_and_status_2() {
         (&["tune", "--problem", "nowhere"], "--problem"),
         (&["render", "--size", "0x5"], "--size"),
         (&["render", "--size", "64"], "--size"),
-        (&["render", "--draws", "3"], "--draws"),
+        (&["render", "--draws", "0"], "--draws"),
+        (&["render", "--draws", "1025"], "--draws"),
         (&["render", "--lights", "0"], "--lights"),
         (&["render", "--method", "foo"], "--method"),
         (&["render", "--m", "-1"], "--m"),

@@ -26,6 +26,8 @@ pub const MAX_CANDIDATES: u64 = 1 << 16;
 pub const MAX_SPP: u64 = 1 << 20;
 /// The most neighbours per reuse (--neighbours).
 pub const MAX_NEIGHBOURS: u64 = 256;
+/// The most draws per candidate set: each is a shadow ray.
+pub const MAX_DRAWS: u64 = 1024;
 /// The most frames (--frames).
 pub const MAX_FRAMES: u64 = 1024;
 /// The largest reuse radius in pixels (--radius): an image's largest side.

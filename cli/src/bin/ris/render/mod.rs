@@ -61,8 +61,8 @@ pub struct Args {
     /// candidates (at most 65536).
     #[arg(long, default_value = "8", value_parser = super::args::at_most::<{ check::MAX_CANDIDATES }>, allow_negative_numbers = true)]
     bsdf_m: usize,
-    /// K, draws per candidate set for `ris-k`: 1, 2, 4 or 8.
-    #[arg(long, default_value = "4", value_parser = draws, allow_negative_numbers = true)]
+    /// K, draws per candidate set for `ris-k`, each with its shadow ray.
+    #[arg(long, default_value = "4", value_parser = super::args::at_most::<{ check::MAX_DRAWS }>, allow_negative_numbers = true)]
     draws: usize,
     /// Estimates per pixel (for `all`: light sampling's, which sets the
     /// time and shadow-ray budgets; at most 1048576).
@@ -195,13 +195,6 @@ fn light_radius(text: &str) -> Result<f64, String> {
 const MAX_LIGHT_RADIUS: f64 = 0.25;
 /// The most spherical lights: they are intersected one by one.
 const MAX_AREA_LIGHTS: usize = 64;
-
-fn draws(text: &str) -> Result<usize, String> {
-    match text.trim().parse::<usize>() {
-        Ok(k @ (1 | 2 | 4 | 8)) => Ok(k),
-        _ => Err("must be 1, 2, 4 or 8".into()),
-    }
-}
 
 fn size(text: &str) -> Result<(usize, usize), String> {
     let parse = |s: &str| {
