@@ -102,6 +102,8 @@ mod multi;
 mod reservoir;
 pub mod reuse;
 mod slice;
+#[cfg(feature = "serde")]
+mod stored;
 pub mod stream;
 mod sum;
 mod uniform;

@@ -32,6 +32,15 @@ use crate::value::{Value, map, zero, zip};
 /// assert_eq!(rgb.sample_variance(), Some([2.0, 0.0, 0.0]));
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(
+        into = "crate::stored::moments::Stored<V>",
+        try_from = "crate::stored::moments::Stored<V>",
+        bound = "V: Value + serde::Serialize + serde::de::DeserializeOwned"
+    )
+)]
 pub struct Moments<V = f64> {
     count: f64,
     mean: V,
@@ -95,6 +104,22 @@ impl<V: Value> Moments<V> {
                     + other.squares.component(c)
                     + d * d * self.count * other.count / count
             }),
+        }
+    }
+
+    /// The count, the mean and the sum of squared deviations, as stored.
+    #[cfg(feature = "serde")]
+    pub(crate) fn parts(self) -> (u64, V, V) {
+        (self.count as u64, self.mean, self.squares)
+    }
+
+    /// The moments from their stored parts (checked by the caller).
+    #[cfg(feature = "serde")]
+    pub(crate) fn from_parts(count: u64, mean: V, squares: V) -> Self {
+        Moments {
+            count: count as f64,
+            mean,
+            squares,
         }
     }
 

@@ -17,6 +17,7 @@ use crate::value::{Value, zero};
 /// # Ok::<(), ris::ParamError>(())
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Estimate<V = f64> {
     /// The estimate of `∫ f`: an `f64`, or a [`Value`] of the problem's
     /// (RGB, `[f64; N]`).
@@ -62,6 +63,7 @@ impl<V: Value> Default for Estimate<V> {
 /// # Ok::<(), ris::ParamError>(())
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[non_exhaustive]
 pub struct Summary<V = f64> {
     /// The mean of the N estimates: the batch's estimate of `∫ f`.
