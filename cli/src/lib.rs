@@ -3,6 +3,8 @@
 //!
 //! - [`lighting`]: direct lighting from many lights in a small scene, the
 //!   scene of `ris render` and of `ris tune --problem lighting`;
+//! - [`scene_file`]: the demo's scene in Mitsuba 3's XML format, read and
+//!   written;
 //! - [`costly`]: any problem with an artificially expensive integrand, the
 //!   busy work of `ris tune --integrand-cost-ns` and of
 //!   `ris render --shadow-ray-ns`.
@@ -18,3 +20,4 @@
 
 pub mod costly;
 pub mod lighting;
+pub mod scene_file;

@@ -2,12 +2,90 @@
 //! and the spherical lights, nearest hit first.
 
 use super::light::first_hit;
-use super::{Scene, Vec3, add, dot, normalize, scale, sub};
+use super::{Scene, Vec3, add, cross, dot, normalize, scale, sub};
 
-/// The camera: a pinhole at `EYE` looking at the origin.
+/// The built-in camera: a pinhole at `EYE` looking at the origin.
 const EYE: Vec3 = [0.0, -7.0, 5.0];
-/// Half the field of view's tangent.
+/// Half the built-in camera's vertical field of view's tangent.
 const HALF_FOV_TAN: f64 = 0.45;
+
+/// A pinhole camera: its eye, an orthonormal frame (forward, right, up)
+/// and the tangent of half its vertical field of view. The image's x runs
+/// along `right`, its y down along `−up`, and a film point (fx, fy) of a
+/// `w × h` image, in pixels from the top left corner, looks along
+/// `forward + sx·right + sy·up` with `sx = (2fx/w − 1) · t · w/h` and
+/// `sy = (1 − 2fy/h) · t`, `t` = `half_fov_tan`.
+///
+/// The default is the demo's camera: at (0, −7, 5), looking at the
+/// origin, with the up of `+z`, and `t` = 0.45.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    /// The pinhole.
+    pub eye: Vec3,
+    /// The unit viewing direction.
+    pub forward: Vec3,
+    /// The unit direction of the image's +x.
+    pub right: Vec3,
+    /// The unit direction of the image's up (−y).
+    pub up: Vec3,
+    /// `tan(fov_y / 2)`, for the vertical field of view `fov_y`.
+    pub half_fov_tan: f64,
+}
+
+impl Default for Camera {
+    /// The demo's camera, its frame written out (forward towards the
+    /// origin, right along +x) so that its rays are the same to the last
+    /// bit as before the camera could be set; it is
+    /// `look_at(EYE, origin, +z)` to rounding.
+    fn default() -> Camera {
+        let forward = scale(sub([0.0; 3], EYE), 1.0 / dot(EYE, EYE).sqrt());
+        Camera {
+            eye: EYE,
+            forward,
+            right: [1.0, 0.0, 0.0],
+            up: [0.0, -forward[2], forward[1]],
+            half_fov_tan: HALF_FOV_TAN,
+        }
+    }
+}
+
+impl Camera {
+    /// The camera at `eye` looking at `target`, `up` giving the image's up
+    /// (Mitsuba's `lookat`: `forward = (target − eye)/|·|`,
+    /// `left = up × forward` normalised, `up' = forward × left`,
+    /// `right = −left`), with `tan(fov_y / 2) = half_fov_tan`; `None`
+    /// when `target` is the eye, `up` is parallel to the view, or the
+    /// tangent is not positive and finite.
+    pub fn look_at(eye: Vec3, target: Vec3, up: Vec3, half_fov_tan: f64) -> Option<Camera> {
+        let forward = sub(target, eye);
+        let left = cross(up, forward);
+        let ok = |v: Vec3| dot(v, v) > 0.0 && dot(v, v).is_finite();
+        if !(ok(forward) && ok(left) && half_fov_tan > 0.0 && half_fov_tan.is_finite()) {
+            return None;
+        }
+        let forward = normalize(forward);
+        let left = normalize(left);
+        Some(Camera {
+            eye,
+            forward,
+            right: scale(left, -1.0),
+            up: cross(forward, left),
+            half_fov_tan,
+        })
+    }
+
+    /// The unit direction through film point (fx, fy) of a `width ×
+    /// height` image (see the type's docs).
+    pub fn direction(&self, (fx, fy): (f64, f64), width: usize, height: usize) -> Vec3 {
+        let aspect = width as f64 / height as f64;
+        let sx = (fx / width as f64 * 2.0 - 1.0) * self.half_fov_tan * aspect;
+        let sy = (1.0 - fy / height as f64 * 2.0) * self.half_fov_tan;
+        normalize(add(
+            add(self.forward, scale(self.right, sx)),
+            scale(self.up, sy),
+        ))
+    }
+}
 
 /// A Lambertian point the camera sees, where the estimators shade: on the
 /// ground or on an occluder, with its normal, which gives every cosine at
@@ -79,29 +157,32 @@ impl Scene {
     /// light: every [`Surface`] lies outside every light, where light
     /// sampling's cone exists.
     pub fn seen(&self, px: usize, py: usize, width: usize, height: usize) -> Seen {
-        let aspect = width as f64 / height as f64;
-        let sx = ((px as f64 + 0.5) / width as f64 * 2.0 - 1.0) * HALF_FOV_TAN * aspect;
-        let sy = (1.0 - (py as f64 + 0.5) / height as f64 * 2.0) * HALF_FOV_TAN;
-        // Camera frame: forward towards the origin, right along +x, up.
-        let forward = scale(sub([0.0; 3], EYE), 1.0 / dot(EYE, EYE).sqrt());
-        let right = [1.0, 0.0, 0.0];
-        let up = [0.0, -forward[2], forward[1]];
-        let dir = normalize(add(add(forward, scale(right, sx)), scale(up, sy)));
-        // The ground, if the ray goes down, as (distance, what).
-        let mut nearest = (dir[2] < 0.0).then(|| (-EYE[2] / dir[2], Hit::Ground));
+        self.seen_at((px as f64 + 0.5, py as f64 + 0.5), width, height)
+    }
+
+    /// What the camera sees through film point (fx, fy) of a `width ×
+    /// height` image, in pixels from its top left corner (the centre of
+    /// pixel (px, py) is (px + ½, py + ½)): as [`seen`](Self::seen).
+    pub fn seen_at(&self, film: (f64, f64), width: usize, height: usize) -> Seen {
+        let camera = self.camera();
+        let eye = camera.eye;
+        let dir = camera.direction(film, width, height);
+        // The ground, if the ray goes down towards it from above, as
+        // (distance, what).
+        let mut nearest = (dir[2] < 0.0 && eye[2] > 0.0).then(|| (-eye[2] / dir[2], Hit::Ground));
         let mut closer = |t: f64, hit: Hit| {
             if nearest.is_none_or(|(best, _)| t < best) {
                 nearest = Some((t, hit));
             }
         };
         for (i, s) in self.occluders().iter().enumerate() {
-            if let Some(t) = first_hit(EYE, dir, s.centre, s.radius) {
+            if let Some(t) = first_hit(eye, dir, s.centre, s.radius) {
                 closer(t, Hit::Occluder(i));
             }
         }
         if self.has_area_lights() {
             for (i, l) in self.lights().iter().enumerate() {
-                if let Some(t) = l.hit(EYE, dir) {
+                if let Some(t) = l.hit(eye, dir) {
                     closer(t, Hit::Light(i));
                 }
             }
@@ -109,7 +190,7 @@ impl Scene {
         let Some((t, hit)) = nearest else {
             return Seen::Nothing;
         };
-        let point = add(EYE, scale(dir, t));
+        let point = add(eye, scale(dir, t));
         let surface = match hit {
             Hit::Light(i) => return Seen::Light(i),
             Hit::Ground => Surface::ground(point),

@@ -7,7 +7,8 @@ use rand::{Rng, RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::light::{Cone, cosine_direction, first_hit, frame};
-use super::{Light, LightPoint, Surface, Vec3, add, dot, luminance, scale, sub};
+use super::{Camera, Light, LightPoint, Surface, Vec3, add, dot, luminance, scale, sub};
+use ris::WeightError;
 use ris::cdf::AliasTable;
 
 /// A sphere that casts shadows.
@@ -68,6 +69,7 @@ pub struct Scene {
     pub(super) source: AliasTable,
     spheres: Vec<Sphere>,
     albedo: f64,
+    camera: Camera,
     /// Busy-loop iterations per shadow ray: stands in for the cost of
     /// tracing against real geometry.
     shadow_spins: u64,
@@ -127,8 +129,37 @@ impl Scene {
             source,
             spheres,
             albedo: 0.8,
+            camera: Camera::default(),
             shadow_spins: 0,
         }
+    }
+
+    /// A scene of given parts (a scene file's, [`crate::scene_file`]): the
+    /// ground, `spheres` as occluders, `lights` (all points or all
+    /// spheres, each above the ground and with its `power` set), one
+    /// `albedo` for every surface, seen by `camera`. The caller checks
+    /// the parts; the lights' powers must be positive and finite, for
+    /// light sampling's table.
+    ///
+    /// # Errors
+    ///
+    /// [`WeightError`] when the powers cannot make the alias table.
+    pub(crate) fn from_parts(
+        lights: Vec<Light>,
+        spheres: Vec<Sphere>,
+        albedo: f64,
+        camera: Camera,
+    ) -> Result<Scene, WeightError> {
+        let powers: Vec<f64> = lights.iter().map(|l| l.power).collect();
+        let source = AliasTable::new(&powers)?;
+        Ok(Scene {
+            lights,
+            source,
+            spheres,
+            albedo,
+            camera,
+            shadow_spins: 0,
+        })
     }
 
     /// The same scene with every light a sphere of `radius` (0 for point
@@ -193,6 +224,16 @@ impl Scene {
     /// The occluders.
     pub fn occluders(&self) -> &[Sphere] {
         &self.spheres
+    }
+
+    /// The albedo ρ of the ground and the occluders, grey.
+    pub fn albedo(&self) -> f64 {
+        self.albedo
+    }
+
+    /// The camera.
+    pub fn camera(&self) -> &Camera {
+        &self.camera
     }
 
     /// The cone light `light`'s sphere subtends from a shading point.
