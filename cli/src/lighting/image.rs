@@ -1,6 +1,7 @@
 //! An image of the scene: its pixels, the parallel per-row loop that
 //! fills one, and the exact reference.
 
+use rand::RngExt;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::{Progress, Scene, Seen, Surface, Vec3};
@@ -84,6 +85,28 @@ impl Scene {
         )
     }
 
+    /// One box-filtered estimate of the reference: at every pixel, the
+    /// reference's light ([`direct_light`](Self::direct_light), `strata`
+    /// × `strata` cells per partially occluded spherical light, or the
+    /// radiance of a light seen) at one point uniform in the pixel's
+    /// square, row `py` drawing from stream `py` of `seed`. Its
+    /// expectation is the pixel's mean radiance over its area, what a
+    /// renderer's box filter estimates (the reference itself takes the
+    /// pixel's centre); independent seeds give independent estimates.
+    pub fn reference_box_filtered(
+        &self,
+        (width, height): (usize, usize),
+        strata: usize,
+        seed: u64,
+    ) -> Image {
+        let film = |px: usize, py: usize, rng: &mut Xoshiro256PlusPlus| {
+            (px as f64 + rng.random::<f64>(), py as f64 + rng.random::<f64>())
+        };
+        self.per_pixel_at((width, height), seed, &|_, _| {}, film, |x, counts, rng| {
+            self.direct_light(x, strata, &mut counts.rays, rng)
+        })
+    }
+
     /// `shade(x, counts, rng)` at every pixel's [`Surface`] x, a spherical
     /// light's radiance where the pixel sees one and black where it sees
     /// nothing ([`Scene::seen`]), in parallel over rows, row `py` drawing
@@ -91,7 +114,7 @@ impl Scene {
     /// evaluations summed; `progress` hears of each row as it ends.
     pub(super) fn per_pixel<F>(
         &self,
-        (width, height): (usize, usize),
+        size: (usize, usize),
         seed: u64,
         progress: Progress<'_>,
         shade: F,
@@ -99,10 +122,32 @@ impl Scene {
     where
         F: Fn(Surface, &mut Counts, &mut Xoshiro256PlusPlus) -> Vec3 + Sync,
     {
+        // The centre draws nothing, so that the streams are as they were.
+        let centre = |px: usize, py: usize, _: &mut Xoshiro256PlusPlus| {
+            (px as f64 + 0.5, py as f64 + 0.5)
+        };
+        self.per_pixel_at(size, seed, progress, centre, shade)
+    }
+
+    /// [`per_pixel`](Self::per_pixel), each pixel (px, py) seen through
+    /// the film point `film(px, py, rng)` ([`Scene::seen_at`]), drawn
+    /// from the row's stream before the pixel is shaded.
+    fn per_pixel_at<P, F>(
+        &self,
+        (width, height): (usize, usize),
+        seed: u64,
+        progress: Progress<'_>,
+        film: P,
+        shade: F,
+    ) -> Image
+    where
+        P: Fn(usize, usize, &mut Xoshiro256PlusPlus) -> (f64, f64) + Sync,
+        F: Fn(Surface, &mut Counts, &mut Xoshiro256PlusPlus) -> Vec3 + Sync,
+    {
         let rows: Vec<(Vec<Vec3>, Counts)> = ris::batch::per_stream(seed, height, |py, mut rng| {
             let mut counts = Counts::default();
             let row = (0..width)
-                .map(|px| match self.seen(px, py, width, height) {
+                .map(|px| match self.seen_at(film(px, py, &mut rng), width, height) {
                     Seen::Surface(x) => shade(x, &mut counts, &mut rng),
                     Seen::Light(i) => self.lights()[i].radiance(),
                     Seen::Nothing => [0.0; 3],

@@ -19,6 +19,7 @@ mod all;
 mod check;
 mod convergence;
 mod error_image;
+mod scene_file;
 
 /// The methods `ris render` knows.
 #[derive(Debug, Clone, Copy, PartialEq, clap::ValueEnum)]
@@ -42,7 +43,7 @@ enum MethodName {
 }
 
 /// Flags of `ris render`.
-#[derive(Debug, clap::Args)]
+#[derive(Debug, Clone, clap::Args)]
 pub struct Args {
     /// L, the number of lights (at most 1048576).
     #[arg(long, default_value = "1000", value_parser = super::args::at_most::<{ check::MAX_LIGHTS }>, allow_negative_numbers = true)]
@@ -131,6 +132,18 @@ pub struct Args {
     /// against seconds, log–log, to `<out>-convergence.svg` beside --out.
     #[arg(long, conflicts_with = "method")]
     convergence: bool,
+    /// Render the scene of this Mitsuba 3 scene file (docs/scenes.md says
+    /// which subset) in place of the built-in one: its camera, and its
+    /// film size and sample count unless --size or --spp are given;
+    /// --lights and --light-radius do not apply.
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Write the scene this run would render, as a Mitsuba 3 scene file
+    /// (a name ending in `.xml`, or `-`), and render nothing: the lights
+    /// of the frame the image shows (the last of --frames with --motion,
+    /// else frame 0), at --size and --spp.
+    #[arg(long)]
+    export_scene: Option<PathBuf>,
 }
 
 /// The names of the MIS weights of reuse.
@@ -355,17 +368,27 @@ fn frames_rendered(method: Method, args: &Args) -> usize {
 /// `given` names the flags given on the command line (by clap id): one that
 /// the method does not use is an error.
 pub fn run(args: &Args, given: &[String]) -> Result<(), CliError> {
+    let (args, scene) = scene_file::scene_of(args, given)?;
+    let args = &args;
     check::applies(args, given)?;
     if args.light_radius > 0.0 && args.lights > MAX_AREA_LIGHTS {
+        let what = match args.scene {
+            Some(_) => "--scene's spherical lights must be",
+            None => "--light-radius needs --lights",
+        };
         return Err(CliError::usage(format!(
-            "--light-radius needs --lights {MAX_AREA_LIGHTS} or fewer: spherical lights are intersected one by one"
+            "{what} {MAX_AREA_LIGHTS} or fewer: spherical lights are intersected one by one"
         )));
+    }
+    if let Some(path) = &args.export_scene {
+        let target = Target::new("--export-scene", path).with_format("xml");
+        output::json_alone(args.json, &[&target])?;
+        target.check()?;
+        return scene_file::export(&scene, args, &target);
     }
     let out = Target::new("--out", &args.out).with_format("png");
     output::json_alone(args.json, &[&out])?;
-    let scene = Scene::new(args.lights, args.seed)
-        .with_light_radius(args.light_radius)
-        .with_shadow_ray_cost(args.shadow_ray_ns);
+    let scene = scene.with_shadow_ray_cost(args.shadow_ray_ns);
     check::need(args, &scene)?;
     let bar = progress::bar(
         args.json,
