@@ -82,12 +82,21 @@ fn read_npy(path: &Path) -> (Vec<usize>, Vec<f64>) {
     assert_eq!(&bytes[..6], b"\x93NUMPY", "not a .npy file");
     let (len, start) = match bytes[6] {
         1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
-        _ => (u32::from_le_bytes(bytes[8..12].try_into().unwrap()) as usize, 12),
+        _ => (
+            u32::from_le_bytes(bytes[8..12].try_into().unwrap()) as usize,
+            12,
+        ),
     };
     let header = std::str::from_utf8(&bytes[start..start + len]).unwrap();
     assert!(header.contains("'descr': '<f8'"), "{header}");
     assert!(header.contains("'fortran_order': False"), "{header}");
-    let shape_text = header.split("'shape': (").nth(1).unwrap().split(')').next().unwrap();
+    let shape_text = header
+        .split("'shape': (")
+        .nth(1)
+        .unwrap()
+        .split(')')
+        .next()
+        .unwrap();
     let shape: Vec<usize> = shape_text
         .split(',')
         .map(str::trim)
@@ -108,7 +117,7 @@ fn read_npy(path: &Path) -> (Vec<usize>, Vec<f64>) {
 fn npy_files_read_back() {
     let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
     let mut header = "{'descr': '<f8', 'fortran_order': False, 'shape': (1, 2, 3), }".to_string();
-    while (10 + header.len() + 1) % 64 != 0 {
+    while !(10 + header.len() + 1).is_multiple_of(64) {
         header.push(' ');
     }
     header.push('\n');
@@ -137,7 +146,9 @@ fn mitsuba_passes(path: &Path, spp: usize) -> Vec<Vec<Vec3>> {
         .arg(&out)
         .args(["--passes", &PASSES.to_string(), "--spp", &spp.to_string()])
         .status()
-        .unwrap_or_else(|e| panic!("{python}: {e} (set RIS_MITSUBA_PYTHON to a Python with Mitsuba)"));
+        .unwrap_or_else(|e| {
+            panic!("{python}: {e} (set RIS_MITSUBA_PYTHON to a Python with Mitsuba)")
+        });
     assert!(status.success(), "{python} {}: {status}", script.display());
     let (shape, data) = read_npy(&out);
     assert_eq!(shape, [PASSES, SIZE.1, SIZE.0, 3]);
@@ -175,7 +186,13 @@ fn worst_disagreement(name: &str, scene: &Scene, spp: usize) -> Worst {
         .map(|j| scene.reference_box_filtered(SIZE, STRATA, j).pixels)
         .collect();
     std::fs::remove_dir_all(&folder).unwrap();
-    let mut worst = Worst { t: 0.0, block: (0, 0), channel: 0, mitsuba: 0.0, demo: 0.0 };
+    let mut worst = Worst {
+        t: 0.0,
+        block: (0, 0),
+        channel: 0,
+        mitsuba: 0.0,
+        demo: 0.0,
+    };
     for by in 0..SIZE.1 / BLOCK {
         for bx in 0..SIZE.0 / BLOCK {
             for channel in 0..3 {
@@ -219,8 +236,15 @@ fn worst_disagreement(name: &str, scene: &Scene, spp: usize) -> Worst {
 fn assert_agrees(name: &str, scene: &Scene, spp: usize) {
     let critical = t_critical(PASSES - 1, common::ALPHA);
     let worst = worst_disagreement(name, scene, spp);
-    eprintln!("{name}: worst |t| {:.3} of at most {critical:.3}: {worst:?}", worst.t);
-    assert!(worst.t <= critical, "{name}: |t| {:.3} > {critical:.3}: {worst:?}", worst.t);
+    eprintln!(
+        "{name}: worst |t| {:.3} of at most {critical:.3}: {worst:?}",
+        worst.t
+    );
+    assert!(
+        worst.t <= critical,
+        "{name}: |t| {:.3} > {critical:.3}: {worst:?}",
+        worst.t
+    );
 }
 
 /// The built-in scene, 1 000 point lights of seed 1 over the ground and

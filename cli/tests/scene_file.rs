@@ -60,15 +60,36 @@ fn close(a: [f64; 3], b: [f64; 3], tolerance: f64) -> bool {
 #[test]
 fn the_sensor_is_read() {
     let file = parse(&scene("<!-- body -->")).unwrap();
-    assert_eq!((file.sensor.width, file.sensor.height, file.sensor.sample_count), (40, 20, 8));
+    assert_eq!(
+        (
+            file.sensor.width,
+            file.sensor.height,
+            file.sensor.sample_count
+        ),
+        (40, 20, 8)
+    );
     assert_eq!(file.sensor.line, 2);
     let text = scene("<!-- body -->");
-    let line = text.lines().position(|l| l.contains("<!-- body -->")).unwrap() + 1;
+    let line = text
+        .lines()
+        .position(|l| l.contains("<!-- body -->"))
+        .unwrap()
+        + 1;
     assert_eq!(line as u32, BODY_LINE);
-    let with_light = scene(r#"<emitter type="point"><point name="position" value="0, 0, 2"/><rgb name="intensity" value="1"/></emitter>"#);
+    let with_light = scene(
+        r#"<emitter type="point"><point name="position" value="0, 0, 2"/><rgb name="intensity" value="1"/></emitter>"#,
+    );
     let camera = *loaded(&with_light).unwrap().scene.camera();
-    let expected = Camera::look_at([0.0, -7.0, 5.0], [0.0; 3], [0.0, 0.0, 1.0], 25f64.to_radians().tan()).unwrap();
-    assert!(close(camera.eye, expected.eye, 1e-12) && close(camera.forward, expected.forward, 1e-12));
+    let expected = Camera::look_at(
+        [0.0, -7.0, 5.0],
+        [0.0; 3],
+        [0.0, 0.0, 1.0],
+        25f64.to_radians().tan(),
+    )
+    .unwrap();
+    assert!(
+        close(camera.eye, expected.eye, 1e-12) && close(camera.forward, expected.forward, 1e-12)
+    );
     assert!(close(camera.up, expected.up, 1e-12) && close(camera.right, expected.right, 1e-12));
     assert!((camera.half_fov_tan - expected.half_fov_tan).abs() < 1e-12);
     // fov along x: the vertical tangent is the horizontal's times h/w.
@@ -83,7 +104,11 @@ fn the_sensor_is_read() {
 #[test]
 fn every_element_of_the_subset_is_read() {
     let dir = scratch("scene-file", "elements");
-    fs::write(dir.join("quad.obj"), "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n").unwrap();
+    fs::write(
+        dir.join("quad.obj"),
+        "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n",
+    )
+    .unwrap();
     let text = format!(
         "<scene version=\"3.0.0\">\n<default name=\"r\" value=\"0.25\"/>\n{SENSOR}\n{}",
         r#"<bsdf type="diffuse" id="grey"><rgb name="reflectance" value="0.1, 0.2, 0.3"/></bsdf>
@@ -116,18 +141,51 @@ fn every_element_of_the_subset_is_read() {
     let shapes = &file.shapes;
     assert_eq!(shapes.len(), 5);
     // The ground of SENSOR, then the body's.
-    assert_eq!(shapes[1].geometry, Geometry::Sphere { centre: [0.0; 3], radius: 1.0 });
-    assert_eq!((shapes[1].reflectance, shapes[1].radiance), ([0.5; 3], None));
-    assert_eq!(shapes[2].geometry, Geometry::Sphere { centre: [1.0, 2.0, 3.0], radius: 0.25 });
-    assert_eq!((shapes[2].reflectance, shapes[2].radiance), ([0.1, 0.2, 0.3], Some([4.0; 3])));
-    let Geometry::Rectangle { to_world } = &shapes[3].geometry else { panic!("{:?}", shapes[3]) };
+    assert_eq!(
+        shapes[1].geometry,
+        Geometry::Sphere {
+            centre: [0.0; 3],
+            radius: 1.0
+        }
+    );
+    assert_eq!(
+        (shapes[1].reflectance, shapes[1].radiance),
+        ([0.5; 3], None)
+    );
+    assert_eq!(
+        shapes[2].geometry,
+        Geometry::Sphere {
+            centre: [1.0, 2.0, 3.0],
+            radius: 0.25
+        }
+    );
+    assert_eq!(
+        (shapes[2].reflectance, shapes[2].radiance),
+        ([0.1, 0.2, 0.3], Some([4.0; 3]))
+    );
+    let Geometry::Rectangle { to_world } = &shapes[3].geometry else {
+        panic!("{:?}", shapes[3])
+    };
     // Rotated a quarter turn about x, then lifted: local +y goes to +z.
-    assert!(close(to_world.point([0.0, 1.0, 0.0]), [0.0, 0.0, 3.0], 1e-12));
-    let Geometry::Mesh { filename, triangles } = &shapes[4].geometry else { panic!("{:?}", shapes[4]) };
+    assert!(close(
+        to_world.point([0.0, 1.0, 0.0]),
+        [0.0, 0.0, 3.0],
+        1e-12
+    ));
+    let Geometry::Mesh {
+        filename,
+        triangles,
+    } = &shapes[4].geometry
+    else {
+        panic!("{:?}", shapes[4])
+    };
     assert_eq!(filename, Path::new("quad.obj"));
     // The quad, triangulated; x scaled by 2, then moved by 1.
     assert_eq!(triangles.len(), 2);
-    assert!(close(triangles[0][1], [3.0, 0.0, 0.0], 1e-12), "{triangles:?}");
+    assert!(
+        close(triangles[0][1], [3.0, 0.0, 0.0], 1e-12),
+        "{triangles:?}"
+    );
     assert_eq!(shapes[4].radiance, Some([1.0, 2.0, 3.0]));
     assert_eq!(file.point_lights.len(), 1);
     assert_eq!(file.point_lights[0].position, [1.0, 2.0, 3.0]);
@@ -151,16 +209,34 @@ fn what_is_outside_the_subset_is_an_error() {
         (r#"<shape type="cube"/>"#, r#"<shape type="cube">"#),
         (r#"<texture type="bitmap"/>"#, r#"<texture type="bitmap">"#),
         (r#"<emitter type="envmap"/>"#, r#"<emitter type="envmap">"#),
-        (r#"<integrator type="path"/>"#, r#"<integrator type="path">"#),
-        (r#"<shape type="sphere"><bsdf type="conductor"/></shape>"#, r#"<bsdf type="conductor">"#),
-        (r#"<shape type="sphere"><float name="sharpness" value="1"/></shape>"#, r#"<shape type="sphere">"#),
-        (r#"<shape type="sphere"><spectrum name="x" value="1"/></shape>"#, r#"<spectrum name="x">"#),
+        (
+            r#"<integrator type="path"/>"#,
+            r#"<integrator type="path">"#,
+        ),
+        (
+            r#"<shape type="sphere"><bsdf type="conductor"/></shape>"#,
+            r#"<bsdf type="conductor">"#,
+        ),
+        (
+            r#"<shape type="sphere"><float name="sharpness" value="1"/></shape>"#,
+            r#"<shape type="sphere">"#,
+        ),
+        (
+            r#"<shape type="sphere"><spectrum name="x" value="1"/></shape>"#,
+            r#"<spectrum name="x">"#,
+        ),
     ] {
         let err = error_of(&scene(body));
-        assert!(matches!(err.kind, ErrorKind::Unsupported { .. }), "{body}: {err:?}");
+        assert!(
+            matches!(err.kind, ErrorKind::Unsupported { .. }),
+            "{body}: {err:?}"
+        );
         assert_eq!(err.line, Some(BODY_LINE), "{body}: {err}");
         let message = err.to_string();
-        assert!(message.starts_with(&format!("test.xml:{BODY_LINE}: {element}")), "{message}");
+        assert!(
+            message.starts_with(&format!("test.xml:{BODY_LINE}: {element}")),
+            "{message}"
+        );
     }
 }
 
@@ -169,14 +245,29 @@ fn what_is_outside_the_subset_is_an_error() {
 #[test]
 fn a_missing_value_is_an_error() {
     for (body, name) in [
-        (r#"<emitter type="point"><rgb name="intensity" value="1"/></emitter>"#, "position"),
+        (
+            r#"<emitter type="point"><rgb name="intensity" value="1"/></emitter>"#,
+            "position",
+        ),
         (r#"<shape type="obj"/>"#, "filename"),
-        (r#"<shape type="sphere"><float name="radius" value="$big"/></shape>"#, "$big"),
-        (r#"<shape type="sphere"><float value="1"/></shape>"#, "the attribute name"),
-        (r#"<shape type="sphere"><emitter type="area"/></shape>"#, "radiance"),
+        (
+            r#"<shape type="sphere"><float name="radius" value="$big"/></shape>"#,
+            "$big",
+        ),
+        (
+            r#"<shape type="sphere"><float value="1"/></shape>"#,
+            "the attribute name",
+        ),
+        (
+            r#"<shape type="sphere"><emitter type="area"/></shape>"#,
+            "radiance",
+        ),
     ] {
         let err = error_of(&scene(body));
-        assert!(matches!(err.kind, ErrorKind::Missing { .. }), "{body}: {err:?}");
+        assert!(
+            matches!(err.kind, ErrorKind::Missing { .. }),
+            "{body}: {err:?}"
+        );
         assert_eq!(err.line, Some(BODY_LINE), "{body}: {err}");
         assert!(err.to_string().contains(name), "{err}");
     }
@@ -199,7 +290,10 @@ fn a_malformed_number_is_an_error() {
         r#"<shape type="sphere"><integer name="radius" value="1.5"/></shape>"#,
     ] {
         let err = error_of(&scene(body));
-        assert!(matches!(err.kind, ErrorKind::Number { .. }), "{body}: {err:?}");
+        assert!(
+            matches!(err.kind, ErrorKind::Number { .. }),
+            "{body}: {err:?}"
+        );
         assert_eq!(err.line, Some(BODY_LINE), "{body}: {err}");
     }
 }
@@ -215,7 +309,11 @@ fn an_obj_that_does_not_load_is_an_error() {
         let body = format!(r#"<shape type="obj"><string name="filename" value="{name}"/></shape>"#);
         let err = SceneFile::parse(&scene(&body), &dir.join("scene.xml")).unwrap_err();
         assert!(matches!(err.kind, ErrorKind::Obj { .. }), "{name}: {err:?}");
-        assert_eq!((err.file.clone(), err.line), (dir.join(name), Some(BODY_LINE)), "{err}");
+        assert_eq!(
+            (err.file.clone(), err.line),
+            (dir.join(name), Some(BODY_LINE)),
+            "{err}"
+        );
     }
     fs::remove_dir_all(dir).unwrap();
 }
@@ -229,7 +327,10 @@ fn bad_xml_and_unreadable_files_are_errors() {
     assert!(err.to_string().contains("3:"), "{err}");
     let err = SceneFile::read(Path::new("/nonexistent/scene.xml")).unwrap_err();
     assert!(matches!(err.kind, ErrorKind::Io(_)), "{err:?}");
-    assert!(err.to_string().starts_with("/nonexistent/scene.xml: "), "{err}");
+    assert!(
+        err.to_string().starts_with("/nonexistent/scene.xml: "),
+        "{err}"
+    );
 }
 
 /// Values that are numbers but cannot be used are Invalid errors.
@@ -243,14 +344,22 @@ fn unusable_values_are_errors() {
         r#"<shape type="sphere"><bsdf type="diffuse"/><bsdf type="diffuse"/></shape>"#,
     ] {
         let err = error_of(&scene(body));
-        assert!(matches!(err.kind, ErrorKind::Invalid { .. }), "{body}: {err:?}");
+        assert!(
+            matches!(err.kind, ErrorKind::Invalid { .. }),
+            "{body}: {err:?}"
+        );
         assert!(err.line.is_some_and(|l| l >= BODY_LINE), "{body}: {err}");
     }
     let scaled = scene(r#"<emitter type="point"><point name="position" value="0,0,2"/><rgb name="intensity" value="1"/></emitter>"#)
         .replace("<lookat", "<scale value=\"2\"/><lookat");
     let err = error_of(&scaled);
-    assert!(matches!(err.kind, ErrorKind::Invalid { .. }) && err.line == Some(2), "{err:?}");
-    let dark = scene(r#"<emitter type="point"><point name="position" value="0,0,2"/><rgb name="intensity" value="0"/></emitter>"#);
+    assert!(
+        matches!(err.kind, ErrorKind::Invalid { .. }) && err.line == Some(2),
+        "{err:?}"
+    );
+    let dark = scene(
+        r#"<emitter type="point"><point name="position" value="0,0,2"/><rgb name="intensity" value="0"/></emitter>"#,
+    );
     assert!(matches!(error_of(&dark).kind, ErrorKind::Invalid { .. }));
 }
 
@@ -278,7 +387,12 @@ fn what_the_demo_cannot_render_is_an_error() {
         assert!(err.line.is_some_and(|l| l >= BODY_LINE), "{err}");
     }
     // No ground; a ground the camera sees past; a grey that is not grey.
-    let no_ground = scene(light).replace(r#"<shape type="rectangle">"#, r#"<shape type="sphere">"#).replace(r#"<transform name="to_world"><scale value="100"/></transform>"#, "");
+    let no_ground = scene(light)
+        .replace(r#"<shape type="rectangle">"#, r#"<shape type="sphere">"#)
+        .replace(
+            r#"<transform name="to_world"><scale value="100"/></transform>"#,
+            "",
+        );
     let small_ground = scene(light).replace(r#"<scale value="100"/>"#, r#"<scale value="3"/>"#);
     let coloured = scene(light).replace(r#"value="0.7""#, r#"value="0.7, 0.6, 0.7""#);
     let skyward = scene(light).replace(r#"target="0, 0, 0""#, r#"target="0, 10, 5""#);
@@ -302,7 +416,10 @@ fn round_trip(scene: &Scene, size: (usize, usize), spp: usize) {
     for (a, b) in back.lights().iter().zip(scene.lights()) {
         assert_eq!((a.position, a.radius), (b.position, b.radius));
         assert!(close(a.intensity, b.intensity, 1e-12), "{a:?} vs {b:?}");
-        assert!((a.power - b.power).abs() <= 1e-12 * b.power, "{a:?} vs {b:?}");
+        assert!(
+            (a.power - b.power).abs() <= 1e-12 * b.power,
+            "{a:?} vs {b:?}"
+        );
     }
     assert_eq!(back.occluders(), scene.occluders());
     assert_eq!(back.albedo(), scene.albedo());
@@ -327,7 +444,11 @@ fn the_built_in_scene_reads_back_the_same() {
     round_trip(&Scene::new(20, 1).at_frame(7), (16, 40), 1);
     // A scene read from a file writes back the same too.
     let text = write_scene(&Scene::new(5, 9), (20, 20), 2, "").unwrap();
-    round_trip(&parse(&text).unwrap().to_scene().unwrap().scene, (20, 20), 2);
+    round_trip(
+        &parse(&text).unwrap().to_scene().unwrap().scene,
+        (20, 20),
+        2,
+    );
 }
 
 fn path_str(p: &Path) -> &str {
@@ -341,13 +462,25 @@ fn path_str(p: &Path) -> &str {
 fn the_command_exports_and_renders_a_scene() {
     let dir = scratch("scene-file", "command");
     let xml: PathBuf = dir.join("scene.xml");
-    let flags = ["--lights", "6", "--light-radius", "0.1", "--size", "12x10", "--spp", "3"];
+    let flags = [
+        "--lights",
+        "6",
+        "--light-radius",
+        "0.1",
+        "--size",
+        "12x10",
+        "--spp",
+        "3",
+    ];
     let mut args = vec!["render", "--export-scene", path_str(&xml), "--json"];
     args.extend(flags);
     args.extend(["--motion", "--frames", "4"]);
     let report = json(&args);
     assert_eq!(report["frame"], 3);
-    assert_eq!((report["lights"].as_u64(), report["spp"].as_u64()), (Some(6), Some(3)));
+    assert_eq!(
+        (report["lights"].as_u64(), report["spp"].as_u64()),
+        (Some(6), Some(3))
+    );
     let read = SceneFile::read(&xml).unwrap().to_scene().unwrap();
     let moved = Scene::new(6, 1).with_light_radius(0.1).at_frame(3);
     assert_eq!(read.scene.lights()[5].position, moved.lights()[5].position);
@@ -361,10 +494,20 @@ fn the_command_exports_and_renders_a_scene() {
     let (a, b) = (dir.join("a.png"), dir.join("b.png"));
     let mut built_in = vec!["render", "--out", path_str(&a), "--json"];
     built_in.extend(flags);
-    let from_file = ["render", "--scene", path_str(&still), "--out", path_str(&b), "--json"];
+    let from_file = [
+        "render",
+        "--scene",
+        path_str(&still),
+        "--out",
+        path_str(&b),
+        "--json",
+    ];
     let (x, y) = (json(&built_in), json(&from_file));
     assert_eq!(fs::read(&a).unwrap(), fs::read(&b).unwrap());
-    assert_eq!((y["width"].as_u64(), y["spp"].as_u64(), y["lights"].as_u64()), (Some(12), Some(3), Some(6)));
+    assert_eq!(
+        (y["width"].as_u64(), y["spp"].as_u64(), y["lights"].as_u64()),
+        (Some(12), Some(3), Some(6))
+    );
     // A sphere's intensity comes back as π r² L: the same to rounding.
     let (p, q) = (x["mse"].as_f64().unwrap(), y["mse"].as_f64().unwrap());
     assert!((p - q).abs() <= 1e-9 * p, "{p} vs {q}");
@@ -379,20 +522,42 @@ fn the_command_refuses_what_does_not_apply() {
     let dir = scratch("scene-file", "refuses");
     let xml = dir.join("scene.xml");
     fs::write(&xml, scene(r#"<shape type="cube"/>"#)).unwrap();
-    let out = ris(&["render", "--scene", path_str(&xml), "--out", path_str(&dir.join("x.png"))]);
+    let out = ris(&[
+        "render",
+        "--scene",
+        path_str(&xml),
+        "--out",
+        path_str(&dir.join("x.png")),
+    ]);
     assert_eq!(out.status.code(), Some(2));
     let message = String::from_utf8_lossy(&out.stderr);
-    assert!(message.contains(&format!("scene.xml:{BODY_LINE}: <shape type=\"cube\">")), "{message}");
+    assert!(
+        message.contains(&format!("scene.xml:{BODY_LINE}: <shape type=\"cube\">")),
+        "{message}"
+    );
     fs::write(&xml, scene(r#"<emitter type="point"><point name="position" value="0,0,2"/><rgb name="intensity" value="1"/></emitter>"#)).unwrap();
-    for flags in [["--lights", "3"], ["--light-radius", "0.1"], ["--reference", "r.png"]] {
+    for flags in [
+        ["--lights", "3"],
+        ["--light-radius", "0.1"],
+        ["--reference", "r.png"],
+    ] {
         let mut args = vec!["render", "--scene", path_str(&xml)];
         args.extend(flags);
         let out = ris(&args);
         assert_eq!(out.status.code(), Some(2), "{flags:?}");
-        assert!(String::from_utf8_lossy(&out.stderr).contains(flags[0]), "{flags:?}");
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains(flags[0]),
+            "{flags:?}"
+        );
     }
     let wrong = dir.join("scene.txt");
-    let out = ris(&["render", "--lights", "3", "--export-scene", path_str(&wrong)]);
+    let out = ris(&[
+        "render",
+        "--lights",
+        "3",
+        "--export-scene",
+        path_str(&wrong),
+    ]);
     assert_eq!(out.status.code(), Some(2));
     assert!(!wrong.exists());
     fs::remove_dir_all(dir).unwrap();

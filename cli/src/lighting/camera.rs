@@ -242,6 +242,30 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_default_camera_is_its_look_at() {
+        // Written out for bit-identical rays, it is Mitsuba's lookat of
+        // the eye, the origin and +z to rounding, and its frame is
+        // right-handed as a lookat frame is: left × up = forward.
+        let camera = Camera::default();
+        let look = Camera::look_at(EYE, [0.0; 3], [0.0, 0.0, 1.0], HALF_FOV_TAN).unwrap();
+        for (a, b) in [
+            (camera.forward, look.forward),
+            (camera.right, look.right),
+            (camera.up, look.up),
+        ] {
+            assert!(dot(sub(a, b), sub(a, b)) < 1e-30, "{a:?} vs {b:?}");
+        }
+        assert_eq!((camera.eye, camera.half_fov_tan), (look.eye, look.half_fov_tan));
+        let handed = cross(scale(camera.right, -1.0), camera.up);
+        assert!(dot(sub(handed, camera.forward), sub(handed, camera.forward)) < 1e-30);
+        // The centre of the image looks straight ahead.
+        let centre = camera.direction((8.0, 4.0), 16, 8);
+        assert!(dot(sub(centre, camera.forward), sub(centre, camera.forward)) < 1e-30);
+        assert!(Camera::look_at(EYE, EYE, [0.0, 0.0, 1.0], 0.5).is_none());
+        assert!(Camera::look_at(EYE, [0.0; 3], sub([0.0; 3], EYE), 0.5).is_none());
+    }
+
+    #[test]
     fn occluder_points_lie_on_their_sphere_and_face_the_camera() {
         let scene = Scene::new(4, 2).with_light_radius(0.2);
         let (w, h) = (48, 48);

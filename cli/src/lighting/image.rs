@@ -100,7 +100,10 @@ impl Scene {
         seed: u64,
     ) -> Image {
         let film = |px: usize, py: usize, rng: &mut Xoshiro256PlusPlus| {
-            (px as f64 + rng.random::<f64>(), py as f64 + rng.random::<f64>())
+            (
+                px as f64 + rng.random::<f64>(),
+                py as f64 + rng.random::<f64>(),
+            )
         };
         self.per_pixel_at((width, height), seed, &|_, _| {}, film, |x, counts, rng| {
             self.direct_light(x, strata, &mut counts.rays, rng)
@@ -123,9 +126,8 @@ impl Scene {
         F: Fn(Surface, &mut Counts, &mut Xoshiro256PlusPlus) -> Vec3 + Sync,
     {
         // The centre draws nothing, so that the streams are as they were.
-        let centre = |px: usize, py: usize, _: &mut Xoshiro256PlusPlus| {
-            (px as f64 + 0.5, py as f64 + 0.5)
-        };
+        let centre =
+            |px: usize, py: usize, _: &mut Xoshiro256PlusPlus| (px as f64 + 0.5, py as f64 + 0.5);
         self.per_pixel_at(size, seed, progress, centre, shade)
     }
 
@@ -147,11 +149,13 @@ impl Scene {
         let rows: Vec<(Vec<Vec3>, Counts)> = ris::batch::per_stream(seed, height, |py, mut rng| {
             let mut counts = Counts::default();
             let row = (0..width)
-                .map(|px| match self.seen_at(film(px, py, &mut rng), width, height) {
-                    Seen::Surface(x) => shade(x, &mut counts, &mut rng),
-                    Seen::Light(i) => self.lights()[i].radiance(),
-                    Seen::Nothing => [0.0; 3],
-                })
+                .map(
+                    |px| match self.seen_at(film(px, py, &mut rng), width, height) {
+                        Seen::Surface(x) => shade(x, &mut counts, &mut rng),
+                        Seen::Light(i) => self.lights()[i].radiance(),
+                        Seen::Nothing => [0.0; 3],
+                    },
+                )
                 .collect();
             progress(1, height as u64);
             (row, counts)

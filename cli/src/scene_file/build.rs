@@ -47,7 +47,12 @@ impl SceneFile {
         let camera = camera(&self.sensor, path)?;
         let size = (self.sensor.width, self.sensor.height);
         if !(camera.eye[2] > 0.0) {
-            return Err(not_rendered(path, self.sensor.line, "<sensor type=\"perspective\">", "the camera must be above the ground, z > 0"));
+            return Err(not_rendered(
+                path,
+                self.sensor.line,
+                "<sensor type=\"perspective\">",
+                "the camera must be above the ground, z > 0",
+            ));
         }
         let corners = ground_corners(&camera, size).ok_or_else(|| {
             not_rendered(
@@ -62,11 +67,19 @@ impl SceneFile {
         for shape in &self.shapes {
             match (&shape.geometry, shape.radiance) {
                 (Geometry::Mesh { triangles, .. }, _) => {
-                    let why = format!("a triangle mesh ({} triangles): the demo's geometry is a ground plane and spheres", triangles.len());
+                    let why = format!(
+                        "a triangle mesh ({} triangles): the demo's geometry is a ground plane and spheres",
+                        triangles.len()
+                    );
                     return Err(not_rendered(path, shape.line, "<shape type=\"obj\">", &why));
                 }
                 (Geometry::Rectangle { .. }, Some(_)) => {
-                    return Err(not_rendered(path, shape.line, "<shape type=\"rectangle\">", "an emitting rectangle: the demo's lights are points and spheres"));
+                    return Err(not_rendered(
+                        path,
+                        shape.line,
+                        "<shape type=\"rectangle\">",
+                        "an emitting rectangle: the demo's lights are points and spheres",
+                    ));
                 }
                 (Geometry::Rectangle { to_world }, None) => {
                     if ground.is_some() || !is_ground(to_world, &corners) {
@@ -79,7 +92,9 @@ impl SceneFile {
                     }
                     ground = Some(shape);
                 }
-                (&Geometry::Sphere { centre, radius }, None) => occluders.push((shape, Sphere { centre, radius })),
+                (&Geometry::Sphere { centre, radius }, None) => {
+                    occluders.push((shape, Sphere { centre, radius }))
+                }
                 (&Geometry::Sphere { centre, radius }, Some(radiance)) => {
                     const ELEMENT: &str = "<shape type=\"sphere\">";
                     if shape.reflectance != [0.0; 3] {
@@ -91,27 +106,57 @@ impl SceneFile {
                         ));
                     }
                     if !(centre[2] > radius) {
-                        return Err(not_rendered(path, shape.line, ELEMENT, "a light must lie wholly above the ground, z > 0"));
+                        return Err(not_rendered(
+                            path,
+                            shape.line,
+                            ELEMENT,
+                            "a light must lie wholly above the ground, z > 0",
+                        ));
                     }
-                    lights.push((shape.line, ELEMENT, light(centre, scale(radiance, PI * radius * radius), radius)));
+                    lights.push((
+                        shape.line,
+                        ELEMENT,
+                        light(centre, scale(radiance, PI * radius * radius), radius),
+                    ));
                 }
             }
         }
         for emitter in &self.point_lights {
             const ELEMENT: &str = "<emitter type=\"point\">";
             if !(emitter.position[2] > 0.0) {
-                return Err(not_rendered(path, emitter.line, ELEMENT, "a light must lie above the ground, z > 0"));
+                return Err(not_rendered(
+                    path,
+                    emitter.line,
+                    ELEMENT,
+                    "a light must lie above the ground, z > 0",
+                ));
             }
-            lights.push((emitter.line, ELEMENT, light(emitter.position, emitter.intensity, 0.0)));
+            lights.push((
+                emitter.line,
+                ELEMENT,
+                light(emitter.position, emitter.intensity, 0.0),
+            ));
         }
         let Some(ground) = ground else {
-            return Err(not_rendered(path, self.sensor.line, "<scene>", "no ground: the demo renders a ground plane, a rectangle in z = 0 facing +z that covers all the camera sees"));
+            return Err(not_rendered(
+                path,
+                self.sensor.line,
+                "<scene>",
+                "no ground: the demo renders a ground plane, a rectangle in z = 0 facing +z that covers all the camera sees",
+            ));
         };
         let albedo = albedo(ground, path)?;
         for (shape, _) in &occluders {
             if shape.reflectance != ground.reflectance {
-                let why = format!("the demo shades every surface with one grey albedo, the ground's {albedo}");
-                return Err(not_rendered(path, shape.line, "<shape type=\"sphere\">", &why));
+                let why = format!(
+                    "the demo shades every surface with one grey albedo, the ground's {albedo}"
+                );
+                return Err(not_rendered(
+                    path,
+                    shape.line,
+                    "<shape type=\"sphere\">",
+                    &why,
+                ));
             }
         }
         if let (Some(point), Some(sphere)) = (
@@ -120,18 +165,34 @@ impl SceneFile {
         ) {
             let line = point.0.max(sphere.0);
             let element = if line == point.0 { point.1 } else { sphere.1 };
-            return Err(not_rendered(path, line, element, "point and spherical lights together: the demo's lights are all points or all spheres"));
+            return Err(not_rendered(
+                path,
+                line,
+                element,
+                "point and spherical lights together: the demo's lights are all points or all spheres",
+            ));
         }
         if let Some((line, element, _)) = lights.iter().find(|l| !(l.2.power > 0.0)) {
-            return Err(invalid(path, *line, element, "an emitter without power (its radiance or intensity is 0)"));
+            return Err(invalid(
+                path,
+                *line,
+                element,
+                "an emitter without power (its radiance or intensity is 0)",
+            ));
         }
         if lights.is_empty() {
             return Err(invalid(path, self.sensor.line, "<scene>", "no emitter"));
         }
         let lights = lights.into_iter().map(|l| l.2).collect();
         let spheres = occluders.into_iter().map(|o| o.1).collect();
-        let scene = Scene::from_parts(lights, spheres, albedo, camera)
-            .map_err(|err| invalid(path, self.sensor.line, "<scene>", &format!("the lights' powers: {err}")))?;
+        let scene = Scene::from_parts(lights, spheres, albedo, camera).map_err(|err| {
+            invalid(
+                path,
+                self.sensor.line,
+                "<scene>",
+                &format!("the lights' powers: {err}"),
+            )
+        })?;
         Ok(Loaded {
             scene,
             size,
@@ -170,8 +231,14 @@ fn light(position: Vec3, intensity: Vec3, radius: f64) -> Light {
 fn albedo(ground: &Shape, path: &Path) -> Result<f64, SceneFileError> {
     let [r, g, b] = ground.reflectance;
     if r != g || g != b || !(r <= 1.0) {
-        let why = format!("reflectance {r}, {g}, {b}: the demo shades with one grey albedo of at most 1");
-        return Err(not_rendered(path, ground.line, "<shape type=\"rectangle\">", &why));
+        let why =
+            format!("reflectance {r}, {g}, {b}: the demo shades with one grey albedo of at most 1");
+        return Err(not_rendered(
+            path,
+            ground.line,
+            "<shape type=\"rectangle\">",
+            &why,
+        ));
     }
     Ok(r)
 }
@@ -180,16 +247,36 @@ fn albedo(ground: &Shape, path: &Path) -> Result<f64, SceneFileError> {
 fn camera(sensor: &Sensor, path: &Path) -> Result<Camera, SceneFileError> {
     const ELEMENT: &str = "<sensor type=\"perspective\">";
     let m = &sensor.to_world;
-    let (left, up, forward) = (m.vector([1.0, 0.0, 0.0]), m.vector([0.0, 1.0, 0.0]), m.vector([0.0, 0.0, 1.0]));
+    let (left, up, forward) = (
+        m.vector([1.0, 0.0, 0.0]),
+        m.vector([0.0, 1.0, 0.0]),
+        m.vector([0.0, 0.0, 1.0]),
+    );
     let unit = |v: Vec3| (dot(v, v) - 1.0).abs() <= FRAME_TOLERANCE;
     let orthogonal = |a: Vec3, b: Vec3| dot(a, b).abs() <= FRAME_TOLERANCE;
-    if !(unit(left) && unit(up) && unit(forward) && orthogonal(left, up) && orthogonal(up, forward) && orthogonal(left, forward)) {
-        return Err(invalid(path, sensor.line, ELEMENT, "to_world must be a rotation and a translation, with no scale"));
+    if !(unit(left)
+        && unit(up)
+        && unit(forward)
+        && orthogonal(left, up)
+        && orthogonal(up, forward)
+        && orthogonal(left, forward))
+    {
+        return Err(invalid(
+            path,
+            sensor.line,
+            ELEMENT,
+            "to_world must be a rotation and a translation, with no scale",
+        ));
     }
     // A lookat frame has left × up = forward.
     let handed = crate::lighting::cross(left, up);
     if dot(handed, forward) < 0.0 {
-        return Err(invalid(path, sensor.line, ELEMENT, "to_world mirrors the camera"));
+        return Err(invalid(
+            path,
+            sensor.line,
+            ELEMENT,
+            "to_world mirrors the camera",
+        ));
     }
     let (w, h) = (sensor.width as f64, sensor.height as f64);
     let tan = (sensor.fov.to_radians() / 2.0).tan();
@@ -218,7 +305,10 @@ fn camera(sensor: &Sensor, path: &Path) -> Result<Camera, SceneFileError> {
 pub(super) fn ground_corners(camera: &Camera, (w, h): (usize, usize)) -> Option<[Vec3; 4]> {
     let (fw, fh) = (w as f64, h as f64);
     let mut out = [[0.0; 3]; 4];
-    for (corner, film) in out.iter_mut().zip([(0.0, 0.0), (fw, 0.0), (0.0, fh), (fw, fh)]) {
+    for (corner, film) in out
+        .iter_mut()
+        .zip([(0.0, 0.0), (fw, 0.0), (0.0, fh), (fw, fh)])
+    {
         let dir = camera.direction(film, w, h);
         if !(dir[2] < 0.0) {
             return None;
@@ -233,7 +323,10 @@ pub(super) fn ground_corners(camera: &Camera, (w, h): (usize, usize)) -> Option<
 /// and each corner `c + a u + b v` with |a|, |b| ≤ 1.
 fn is_ground(to_world: &Transform, corners: &[Vec3; 4]) -> bool {
     let centre = to_world.point([0.0; 3]);
-    let (u, v) = (to_world.vector([1.0, 0.0, 0.0]), to_world.vector([0.0, 1.0, 0.0]));
+    let (u, v) = (
+        to_world.vector([1.0, 0.0, 0.0]),
+        to_world.vector([0.0, 1.0, 0.0]),
+    );
     let det = u[0] * v[1] - u[1] * v[0];
     if centre[2] != 0.0 || u[2] != 0.0 || v[2] != 0.0 || !(det > 0.0) {
         return false;

@@ -29,7 +29,9 @@
 //! it.
 
 mod build;
+mod element;
 mod error;
+mod plugins;
 mod read;
 mod transform;
 mod write;

@@ -2,48 +2,14 @@
 //! name so that whatever is left is an error.
 
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use roxmltree::{Document, Node};
 
-use super::{
-    ErrorKind, FovAxis, Geometry, PointEmitter, SceneFile, SceneFileError, Sensor, Shape,
-    Transform,
-};
+use super::element::{Object, Property, Value, invalid};
+use super::plugins::{integrator, point_emitter, sensor, shape};
+use super::{ErrorKind, SceneFile, SceneFileError, Transform};
 use crate::lighting::Vec3;
-
-/// A parameter's value.
-#[derive(Debug, Clone)]
-enum Value {
-    Float(f64),
-    Integer(i64),
-    Boolean(bool),
-    Text(String),
-    Point(Vec3),
-    Rgb(Vec3),
-    Transform(Transform),
-}
-
-/// One parameter: its name, value and line.
-#[derive(Debug, Clone)]
-struct Property {
-    name: String,
-    value: Value,
-    line: u32,
-}
-
-/// An element of a plugin (`<shape type="sphere">`), its parameters and
-/// nested plugins not yet consumed.
-#[derive(Debug, Clone)]
-struct Object {
-    /// `<shape type="sphere">`, for messages.
-    label: String,
-    tag: String,
-    kind: String,
-    line: u32,
-    properties: Vec<Property>,
-    children: Vec<Object>,
-}
 
 /// The reading of one file: its path, its text's defaults and its named
 /// BSDFs.
@@ -81,7 +47,9 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<SceneFile, SceneFileError
             "default" => {}
             "bsdf" => {
                 let Some(id) = reader.attribute(node, "id")? else {
-                    return Err(reader.missing(node, "an id (a top-level BSDF is used by <ref id>)"));
+                    return Err(
+                        reader.missing(node, "an id (a top-level BSDF is used by <ref id>)")
+                    );
                 };
                 let object = reader.object(node)?;
                 reader.bsdfs.insert(id, object);
@@ -100,7 +68,12 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<SceneFile, SceneFileError
     }
     if sensors.len() > 1 {
         let line = sensors[1].line;
-        return Err(invalid(path, line, "<sensor>", "the scene has more than one sensor"));
+        return Err(invalid(
+            path,
+            line,
+            "<sensor>",
+            "the scene has more than one sensor",
+        ));
     }
     let Some(sensor) = sensors.pop() else {
         return Err(SceneFileError::new(
@@ -206,7 +179,13 @@ impl Reader<'_> {
     }
 
     /// `n` numbers separated by commas or spaces.
-    fn numbers(&self, node: Node, name: &str, text: &str, n: usize) -> Result<Vec<f64>, SceneFileError> {
+    fn numbers(
+        &self,
+        node: Node,
+        name: &str,
+        text: &str,
+        n: usize,
+    ) -> Result<Vec<f64>, SceneFileError> {
         let parts: Vec<&str> = text
             .split(|c: char| c == ',' || c.is_whitespace())
             .filter(|s| !s.is_empty())
@@ -400,374 +379,4 @@ impl Reader<'_> {
         }
         Ok(out)
     }
-}
-
-fn invalid(path: &Path, line: u32, element: &str, why: &str) -> SceneFileError {
-    SceneFileError::new(
-        path,
-        Some(line),
-        ErrorKind::Invalid {
-            element: element.into(),
-            why: why.into(),
-        },
-    )
-}
-
-impl Object {
-    fn take(&mut self, name: &str) -> Option<Property> {
-        let at = self.properties.iter().position(|p| p.name == name)?;
-        Some(self.properties.remove(at))
-    }
-
-    fn wrong(&self, path: &Path, p: &Property, kind: &str) -> SceneFileError {
-        SceneFileError::new(
-            path,
-            Some(p.line),
-            ErrorKind::Unsupported {
-                element: self.label.clone(),
-                what: format!("{} must be {kind}", p.name),
-            },
-        )
-    }
-
-    fn float(&mut self, path: &Path, name: &str) -> Result<Option<f64>, SceneFileError> {
-        let Some(p) = self.take(name) else {
-            return Ok(None);
-        };
-        match p.value {
-            Value::Float(x) => Ok(Some(x)),
-            Value::Integer(i) => Ok(Some(i as f64)),
-            _ => Err(self.wrong(path, &p, "a <float>")),
-        }
-    }
-
-    /// A count of at least 1 (a size, a sample count).
-    fn count(&mut self, path: &Path, name: &str) -> Result<Option<usize>, SceneFileError> {
-        let Some(p) = self.take(name) else {
-            return Ok(None);
-        };
-        match p.value {
-            Value::Integer(i) if i >= 1 => usize::try_from(i)
-                .map(Some)
-                .map_err(|_| self.wrong(path, &p, "a smaller <integer>")),
-            Value::Integer(_) => Err(invalid(path, p.line, &self.label, &format!("{name} must be at least 1"))),
-            _ => Err(self.wrong(path, &p, "an <integer>")),
-        }
-    }
-
-    fn boolean(&mut self, path: &Path, name: &str) -> Result<Option<bool>, SceneFileError> {
-        let Some(p) = self.take(name) else {
-            return Ok(None);
-        };
-        match p.value {
-            Value::Boolean(b) => Ok(Some(b)),
-            _ => Err(self.wrong(path, &p, "a <boolean>")),
-        }
-    }
-
-    fn text(&mut self, path: &Path, name: &str) -> Result<Option<String>, SceneFileError> {
-        let Some(p) = self.take(name) else {
-            return Ok(None);
-        };
-        match p.value {
-            Value::Text(s) => Ok(Some(s)),
-            _ => Err(self.wrong(path, &p, "a <string>")),
-        }
-    }
-
-    fn point(&mut self, path: &Path, name: &str) -> Result<Option<Vec3>, SceneFileError> {
-        let Some(p) = self.take(name) else {
-            return Ok(None);
-        };
-        match p.value {
-            Value::Point(v) => Ok(Some(v)),
-            _ => Err(self.wrong(path, &p, "a <point>")),
-        }
-    }
-
-    /// An RGB value (or a float, grey), each channel 0 or more.
-    fn rgb(&mut self, path: &Path, name: &str) -> Result<Option<Vec3>, SceneFileError> {
-        let Some(p) = self.take(name) else {
-            return Ok(None);
-        };
-        let rgb = match p.value {
-            Value::Rgb(v) => v,
-            Value::Float(x) => [x; 3],
-            _ => return Err(self.wrong(path, &p, "an <rgb> or a <float>")),
-        };
-        if rgb.iter().any(|c| *c < 0.0) {
-            return Err(invalid(path, p.line, &self.label, &format!("{name} must not be negative")));
-        }
-        Ok(Some(rgb))
-    }
-
-    fn transform(&mut self, path: &Path, name: &str) -> Result<Option<Transform>, SceneFileError> {
-        let Some(p) = self.take(name) else {
-            return Ok(None);
-        };
-        match p.value {
-            Value::Transform(t) => Ok(Some(t)),
-            _ => Err(self.wrong(path, &p, "a <transform>")),
-        }
-    }
-
-    /// The one nested plugin of tag `tag`, if any.
-    fn child(&mut self, path: &Path, tag: &str) -> Result<Option<Object>, SceneFileError> {
-        let mut found = self.children.iter().filter(|c| c.tag == tag).map(|c| c.line);
-        if let (Some(_), Some(line)) = (found.next(), found.next()) {
-            return Err(invalid(path, line, &self.label, &format!("more than one <{tag}>")));
-        }
-        let at = self.children.iter().position(|c| c.tag == tag);
-        Ok(at.map(|at| self.children.remove(at)))
-    }
-
-    /// An error for the first parameter or nested plugin left unread.
-    fn done(self, path: &Path) -> Result<(), SceneFileError> {
-        let left = self
-            .properties
-            .first()
-            .map(|p| (p.line, format!("the parameter {:?}", p.name)))
-            .or_else(|| self.children.first().map(|c| (c.line, c.label.clone())));
-        match left {
-            None => Ok(()),
-            Some((line, what)) => Err(SceneFileError::new(
-                path,
-                Some(line),
-                ErrorKind::Unsupported {
-                    element: self.label,
-                    what: format!("{what} is not in the subset this reader knows"),
-                },
-            )),
-        }
-    }
-
-    fn unsupported(&self, path: &Path, what: &str) -> SceneFileError {
-        SceneFileError::new(
-            path,
-            Some(self.line),
-            ErrorKind::Unsupported {
-                element: self.label.clone(),
-                what: what.into(),
-            },
-        )
-    }
-
-    fn required<T>(&self, path: &Path, name: &str, value: Option<T>) -> Result<T, SceneFileError> {
-        value.ok_or_else(|| {
-            SceneFileError::new(
-                path,
-                Some(self.line),
-                ErrorKind::Missing {
-                    element: self.label.clone(),
-                    name: name.into(),
-                },
-            )
-        })
-    }
-}
-
-/// `<integrator type="direct">`: its sample counts change only the noise.
-fn integrator(mut object: Object, path: &Path) -> Result<(), SceneFileError> {
-    if object.kind != "direct" {
-        return Err(object.unsupported(path, "not in the subset this reader knows (integrators: direct)"));
-    }
-    object.count(path, "emitter_samples")?;
-    object.count(path, "bsdf_samples")?;
-    object.done(path)
-}
-
-fn sensor(mut object: Object, path: &Path) -> Result<Sensor, SceneFileError> {
-    if object.kind != "perspective" {
-        return Err(object.unsupported(path, "not in the subset this reader knows (sensors: perspective)"));
-    }
-    let fov = object.float(path, "fov")?;
-    let fov = object.required(path, "a <float name=\"fov\">", fov)?;
-    if !(fov > 0.0 && fov < 180.0) {
-        return Err(invalid(path, object.line, &object.label, "fov must lie strictly between 0 and 180 degrees"));
-    }
-    let fov_axis = match object.text(path, "fov_axis")?.as_deref() {
-        None | Some("x") => FovAxis::X,
-        Some("y") => FovAxis::Y,
-        Some("diagonal") => FovAxis::Diagonal,
-        Some("smaller") => FovAxis::Smaller,
-        Some("larger") => FovAxis::Larger,
-        Some(other) => {
-            let what = format!("fov_axis {other:?} is not x, y, diagonal, smaller or larger");
-            return Err(object.unsupported(path, &what));
-        }
-    };
-    let to_world = object.transform(path, "to_world")?.unwrap_or_default();
-    let film = object.child(path, "film")?;
-    let film = object.required(path, "a <film type=\"hdrfilm\">", film)?;
-    let (width, height) = self::film(film, path)?;
-    let sample_count = match object.child(path, "sampler")? {
-        Some(sampler) => self::sampler(sampler, path)?,
-        // Mitsuba's independent sampler's default.
-        None => 4,
-    };
-    let line = object.line;
-    object.done(path)?;
-    Ok(Sensor {
-        to_world,
-        fov,
-        fov_axis,
-        width,
-        height,
-        sample_count,
-        line,
-    })
-}
-
-fn film(mut film: Object, path: &Path) -> Result<(usize, usize), SceneFileError> {
-    if film.kind != "hdrfilm" {
-        return Err(film.unsupported(path, "not in the subset this reader knows (films: hdrfilm)"));
-    }
-    // Mitsuba's defaults.
-    let width = film.count(path, "width")?.unwrap_or(768);
-    let height = film.count(path, "height")?.unwrap_or(576);
-    if let Some(format) = film.text(path, "pixel_format")?
-        && format != "rgb"
-    {
-        return Err(film.unsupported(path, "pixel_format must be rgb"));
-    }
-    if let Some(filter) = film.child(path, "rfilter")? {
-        if filter.kind != "box" {
-            return Err(filter.unsupported(path, "not in the subset this reader knows (reconstruction filters: box)"));
-        }
-        filter.done(path)?;
-    }
-    film.done(path)?;
-    Ok((width, height))
-}
-
-fn sampler(mut sampler: Object, path: &Path) -> Result<usize, SceneFileError> {
-    if !matches!(sampler.kind.as_str(), "independent" | "stratified" | "multijitter" | "orthogonal" | "ldsampler") {
-        return Err(sampler.unsupported(
-            path,
-            "not in the subset this reader knows (samplers: independent, stratified, multijitter, orthogonal, ldsampler)",
-        ));
-    }
-    let count = sampler.count(path, "sample_count")?.unwrap_or(4);
-    sampler.take("seed");
-    sampler.boolean(path, "jitter")?;
-    sampler.done(path)?;
-    Ok(count)
-}
-
-fn shape(mut object: Object, path: &Path) -> Result<Shape, SceneFileError> {
-    let geometry = match object.kind.as_str() {
-        "sphere" => {
-            let centre = object.point(path, "center")?.unwrap_or([0.0; 3]);
-            let radius = object.float(path, "radius")?.unwrap_or(1.0);
-            if !(radius > 0.0) {
-                return Err(invalid(path, object.line, &object.label, "radius must be positive"));
-            }
-            Geometry::Sphere { centre, radius }
-        }
-        "rectangle" => Geometry::Rectangle {
-            to_world: object.transform(path, "to_world")?.unwrap_or_default(),
-        },
-        "obj" => {
-            let filename = object.text(path, "filename")?;
-            let filename = object.required(path, "a <string name=\"filename\">", filename)?;
-            object.boolean(path, "face_normals")?;
-            let to_world = object.transform(path, "to_world")?.unwrap_or_default();
-            let folder = path.parent().unwrap_or(Path::new(""));
-            let file = folder.join(&filename);
-            let triangles = obj_triangles(&file, &to_world)
-                .map_err(|message| SceneFileError::new(&file, Some(object.line), ErrorKind::Obj { element: object.label.clone(), message }))?;
-            Geometry::Mesh {
-                filename: PathBuf::from(filename),
-                triangles,
-            }
-        }
-        _ => return Err(object.unsupported(path, "not in the subset this reader knows (shapes: sphere, rectangle, obj)")),
-    };
-    if object.boolean(path, "flip_normals")? == Some(true) {
-        return Err(object.unsupported(path, "flip_normals is not in the subset this reader knows"));
-    }
-    let reflectance = match object.child(path, "bsdf")? {
-        Some(bsdf) => diffuse(bsdf, path)?,
-        None => [0.5; 3],
-    };
-    let radiance = match object.child(path, "emitter")? {
-        Some(mut emitter) => {
-            if emitter.kind != "area" {
-                return Err(emitter.unsupported(path, "a shape's emitter must be area"));
-            }
-            let radiance = emitter.rgb(path, "radiance")?;
-            let radiance = emitter.required(path, "an <rgb name=\"radiance\">", radiance)?;
-            emitter.done(path)?;
-            Some(radiance)
-        }
-        None => None,
-    };
-    let line = object.line;
-    object.done(path)?;
-    Ok(Shape {
-        geometry,
-        reflectance,
-        radiance,
-        line,
-    })
-}
-
-fn diffuse(mut bsdf: Object, path: &Path) -> Result<Vec3, SceneFileError> {
-    if bsdf.kind != "diffuse" {
-        return Err(bsdf.unsupported(path, "not in the subset this reader knows (BSDFs: diffuse)"));
-    }
-    let reflectance = bsdf.rgb(path, "reflectance")?.unwrap_or([0.5; 3]);
-    bsdf.done(path)?;
-    Ok(reflectance)
-}
-
-fn point_emitter(mut object: Object, path: &Path) -> Result<PointEmitter, SceneFileError> {
-    match object.kind.as_str() {
-        "point" => {}
-        "area" => return Err(object.unsupported(path, "an area emitter goes inside the <shape> it lights from")),
-        _ => return Err(object.unsupported(path, "not in the subset this reader knows (emitters: point; area inside a shape)")),
-    }
-    let position = object.point(path, "position")?;
-    let position = object.required(path, "a <point name=\"position\">", position)?;
-    let intensity = object.rgb(path, "intensity")?;
-    let intensity = object.required(path, "an <rgb name=\"intensity\">", intensity)?;
-    let line = object.line;
-    object.done(path)?;
-    Ok(PointEmitter {
-        position,
-        intensity,
-        line,
-    })
-}
-
-/// The triangles of the OBJ file `file`, transformed by `to_world`; the
-/// loader's message, or "no triangles", when it does not load.
-fn obj_triangles(file: &Path, to_world: &Transform) -> Result<Vec<[Vec3; 3]>, String> {
-    let options = tobj::LoadOptions {
-        triangulate: true,
-        single_index: false,
-        ignore_points: true,
-        ignore_lines: true,
-    };
-    // The materials are not read: the scene file gives the BSDF.
-    let (models, _materials) = tobj::load_obj(file, &options).map_err(|err| err.to_string())?;
-    let mut triangles = Vec::new();
-    for model in &models {
-        let mesh = &model.mesh;
-        let vertex = |i: u32| -> Result<Vec3, String> {
-            let at = 3 * i as usize;
-            let p = mesh.positions.get(at..at + 3).ok_or("a face names a missing vertex")?;
-            Ok(to_world.point([p[0], p[1], p[2]]))
-        };
-        for face in mesh.indices.chunks_exact(3) {
-            triangles.push([vertex(face[0])?, vertex(face[1])?, vertex(face[2])?]);
-        }
-    }
-    if triangles.is_empty() {
-        return Err("no triangles".into());
-    }
-    if triangles.iter().flatten().flatten().any(|c| !c.is_finite()) {
-        return Err("a vertex is not finite".into());
-    }
-    Ok(triangles)
 }

@@ -84,8 +84,8 @@ impl Transform {
         let columns = [left, camera.up, camera.forward, origin];
         let mut out = Transform::default();
         for (j, column) in columns.iter().enumerate() {
-            for i in 0..3 {
-                out.m[i][j] = column[i];
+            for (row, value) in out.m.iter_mut().zip(column) {
+                row[j] = *value;
             }
         }
         Some(out)
@@ -94,7 +94,11 @@ impl Transform {
     /// The image of the point `p`.
     pub fn point(&self, p: Vec3) -> Vec3 {
         let v = self.vector(p);
-        [v[0] + self.m[0][3], v[1] + self.m[1][3], v[2] + self.m[2][3]]
+        [
+            v[0] + self.m[0][3],
+            v[1] + self.m[1][3],
+            v[2] + self.m[2][3],
+        ]
     }
 
     /// The image of the direction `v` (the translation left out).

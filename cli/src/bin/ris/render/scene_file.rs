@@ -87,7 +87,11 @@ pub fn export(scene: &Scene, args: &Args, target: &Target) -> Result<(), CliErro
     };
     let note = format!(
         "Written by ris render: {source}, at frame {frame}{}, {}x{} pixels, {} spp.",
-        if args.motion { " (the lights move between frames; this is the last one rendered)" } else { "" },
+        if args.motion {
+            " (the lights move between frames; this is the last one rendered)"
+        } else {
+            ""
+        },
         args.size.0,
         args.size.1,
         args.spp
