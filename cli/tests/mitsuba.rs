@@ -1,8 +1,11 @@
 //! Agreement with Mitsuba 3: the demo's exact light and Mitsuba's own
 //! render of the same exported scene file, in linear radiance.
 //!
-//! Each scene is written by `write_scene`, read back by `SceneFile` (the
-//! demo renders what it reads) and rendered by Mitsuba (`scalar_rgb`,
+//! Two scenes are written by `write_scene` and compared with the demo's
+//! scene itself, so that a fault of the writer fails the test; a third,
+//! `tests/mitsuba/handwritten.xml`, is read by `SceneFile`, and its
+//! demo's scene is what the reader makes of it. Each file is rendered by
+//! Mitsuba (`scalar_rgb`,
 //! the `direct` integrator, a box filter) in P = 32 independent passes of
 //! S spp each, by `tests/mitsuba/render.py`. The demo's reference takes
 //! each pixel's centre, Mitsuba's box filter its whole square; so the
@@ -16,8 +19,9 @@
 //! samples and 16 demo points, close to normal, so that `t = D̄ /
 //! (s_D / √P)` follows Student's t with P − 1 = 31 degrees of freedom.
 //! Each |t| is held to the two-sided quantile at ALPHA = 1e-6. Tests in
-//! this file: 2 scenes × 64 blocks × 3 channels = 384 t-tests, so a false
-//! alarm anywhere has probability at most 3.84e-4 (Bonferroni).
+//! this file: 2 exported scenes × 64 blocks × 3 channels, and a
+//! hand-written file's 60 blocks × 3 channels, 564 t-tests, so that a
+//! false alarm anywhere has probability at most 5.64e-4 (Bonferroni).
 //!
 //! The agreement tests need Mitsuba (`pip install -r
 //! cli/tests/mitsuba/requirements.txt`) and are ignored by default; run
@@ -35,7 +39,8 @@ use ris_cli::scene_file::{SceneFile, write_scene};
 
 /// P: independent passes of each side.
 const PASSES: usize = 32;
-/// The image: small, so that the passes stay cheap.
+/// The image of the exported scenes: small, so that the passes stay
+/// cheap.
 const SIZE: (usize, usize) = (32, 32);
 /// Pixels per side of a block.
 const BLOCK: usize = 4;
@@ -134,25 +139,24 @@ fn npy_files_read_back() {
     assert_eq!(data, [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]);
 }
 
-/// Mitsuba's P passes of the scene file at `path`, S spp each, as P
-/// images of linear RGB, row-major.
-fn mitsuba_passes(path: &Path, spp: usize) -> Vec<Vec<Vec3>> {
+/// Mitsuba's P passes of the scene file at `path`, of `size`, S spp
+/// each, as P images of linear RGB, row-major; its `.npy` goes to `out`.
+fn mitsuba_passes(path: &Path, out: &Path, size: (usize, usize), spp: usize) -> Vec<Vec<Vec3>> {
     let python = std::env::var("RIS_MITSUBA_PYTHON").unwrap_or_else(|_| "python3".into());
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/mitsuba/render.py");
-    let out = path.with_extension("npy");
     let status = Command::new(&python)
         .arg(&script)
         .arg(path)
-        .arg(&out)
+        .arg(out)
         .args(["--passes", &PASSES.to_string(), "--spp", &spp.to_string()])
         .status()
         .unwrap_or_else(|e| {
             panic!("{python}: {e} (set RIS_MITSUBA_PYTHON to a Python with Mitsuba)")
         });
     assert!(status.success(), "{python} {}: {status}", script.display());
-    let (shape, data) = read_npy(&out);
-    assert_eq!(shape, [PASSES, SIZE.1, SIZE.0, 3]);
-    data.chunks_exact(SIZE.0 * SIZE.1 * 3)
+    let (shape, data) = read_npy(out);
+    assert_eq!(shape, [PASSES, size.1, size.0, 3]);
+    data.chunks_exact(size.0 * size.1 * 3)
         .map(|pass| pass.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
         .collect()
 }
@@ -169,23 +173,24 @@ struct Worst {
     demo: f64,
 }
 
-/// Exports `scene`, renders it with Mitsuba at `spp` per pass and with
-/// the demo's box-filtered reference, and returns the largest |t| of
-/// every block and channel (see the file's docs).
-fn worst_disagreement(name: &str, scene: &Scene, spp: usize) -> Worst {
+/// A scratch folder for scene `name`.
+fn folder(name: &str) -> PathBuf {
     let folder = std::env::temp_dir().join(format!("ris-mitsuba-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&folder).unwrap();
-    let path: PathBuf = folder.join("scene.xml");
-    std::fs::write(&path, write_scene(scene, SIZE, spp, name).unwrap()).unwrap();
-    // What the demo reads back is what it renders; `scene_file.rs`
-    // checks that it is the scene written.
-    let read = SceneFile::read(&path).unwrap().to_scene().unwrap();
-    assert_eq!(read.scene.lights().len(), scene.lights().len());
-    let mitsuba = mitsuba_passes(&path, spp);
+    folder
+}
+
+/// Renders the scene file at `path` with Mitsuba at `spp` per pass, and
+/// `scene`, the demo's scene of that file, with its box-filtered
+/// reference, both at `size`, and returns the largest |t| of every
+/// block and channel (see the file's docs).
+fn worst_disagreement(path: &Path, scene: &Scene, size: (usize, usize), spp: usize) -> Worst {
+    let out = std::env::temp_dir().join(format!("ris-mitsuba-{}-passes.npy", std::process::id()));
+    let mitsuba = mitsuba_passes(path, &out, size, spp);
+    std::fs::remove_file(&out).unwrap();
     let demo: Vec<Vec<Vec3>> = (0..PASSES as u64)
-        .map(|j| scene.reference_box_filtered(SIZE, STRATA, j).pixels)
+        .map(|j| scene.reference_box_filtered(size, STRATA, j).pixels)
         .collect();
-    std::fs::remove_dir_all(&folder).unwrap();
     let mut worst = Worst {
         t: 0.0,
         block: (0, 0),
@@ -193,14 +198,14 @@ fn worst_disagreement(name: &str, scene: &Scene, spp: usize) -> Worst {
         mitsuba: 0.0,
         demo: 0.0,
     };
-    for by in 0..SIZE.1 / BLOCK {
-        for bx in 0..SIZE.0 / BLOCK {
+    for by in 0..size.1 / BLOCK {
+        for bx in 0..size.0 / BLOCK {
             for channel in 0..3 {
                 let block_mean = |image: &[Vec3]| {
                     let mut sum = 0.0;
                     for y in by * BLOCK..(by + 1) * BLOCK {
                         for x in bx * BLOCK..(bx + 1) * BLOCK {
-                            sum += image[y * SIZE.0 + x][channel];
+                            sum += image[y * size.0 + x][channel];
                         }
                     }
                     sum / (BLOCK * BLOCK) as f64
@@ -233,9 +238,11 @@ fn worst_disagreement(name: &str, scene: &Scene, spp: usize) -> Worst {
     worst
 }
 
-fn assert_agrees(name: &str, scene: &Scene, spp: usize) {
+/// Asserts that Mitsuba's render of the file at `path` agrees with the
+/// demo's `scene` in every block and channel.
+fn assert_agrees(name: &str, path: &Path, scene: &Scene, size: (usize, usize), spp: usize) {
     let critical = t_critical(PASSES - 1, common::ALPHA);
-    let worst = worst_disagreement(name, scene, spp);
+    let worst = worst_disagreement(path, scene, size, spp);
     eprintln!(
         "{name}: worst |t| {:.3} of at most {critical:.3}: {worst:?}",
         worst.t
@@ -257,7 +264,7 @@ fn assert_agrees(name: &str, scene: &Scene, spp: usize) {
 #[test]
 #[ignore = "needs Mitsuba 3: RIS_MITSUBA_PYTHON=<python> ... -- --ignored (docs/scenes.md)"]
 fn mitsuba_agrees_on_the_built_in_scene() {
-    assert_agrees("built-in", &Scene::new(1000, 1), 512);
+    assert_exported_agrees("built-in", &Scene::new(1000, 1), 512);
 }
 
 /// Sixteen spherical lights of radius 0.25 (penumbrae, lights the camera
@@ -266,5 +273,30 @@ fn mitsuba_agrees_on_the_built_in_scene() {
 #[test]
 #[ignore = "needs Mitsuba 3: RIS_MITSUBA_PYTHON=<python> ... -- --ignored (docs/scenes.md)"]
 fn mitsuba_agrees_with_spherical_lights() {
-    assert_agrees("spheres", &Scene::new(16, 1).with_light_radius(0.25), 64);
+    assert_exported_agrees("spheres", &Scene::new(16, 1).with_light_radius(0.25), 64);
+}
+
+/// A scene file written by hand, with what the exporter never writes
+/// (`fov` along x, a 40 × 24 film, a rotated and scaled ground, a BSDF
+/// by reference, float reflectances): the demo's scene of it, as the
+/// reader reads it, and Mitsuba's render of the file agree in every block
+/// and channel.
+#[test]
+#[ignore = "needs Mitsuba 3: RIS_MITSUBA_PYTHON=<python> ... -- --ignored (docs/scenes.md)"]
+fn mitsuba_agrees_on_a_handwritten_file() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/mitsuba/handwritten.xml");
+    let read = SceneFile::read(&path).unwrap().to_scene().unwrap();
+    assert_eq!(read.size, (40, 24));
+    assert_agrees("handwritten", &path, &read.scene, read.size, read.spp);
+}
+
+/// Exports `scene` at `SIZE` and `spp` and asserts that Mitsuba's render
+/// of the file agrees with the demo's scene itself, so that a fault of
+/// the writer shows as a fault of the file.
+fn assert_exported_agrees(name: &str, scene: &Scene, spp: usize) {
+    let folder = folder(name);
+    let path = folder.join("scene.xml");
+    std::fs::write(&path, write_scene(scene, SIZE, spp, name).unwrap()).unwrap();
+    assert_agrees(name, &path, scene, SIZE, spp);
+    std::fs::remove_dir_all(&folder).unwrap();
 }

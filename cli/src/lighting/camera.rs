@@ -255,7 +255,10 @@ mod tests {
         ] {
             assert!(dot(sub(a, b), sub(a, b)) < 1e-30, "{a:?} vs {b:?}");
         }
-        assert_eq!((camera.eye, camera.half_fov_tan), (look.eye, look.half_fov_tan));
+        assert_eq!(
+            (camera.eye, camera.half_fov_tan),
+            (look.eye, look.half_fov_tan)
+        );
         let handed = cross(scale(camera.right, -1.0), camera.up);
         assert!(dot(sub(handed, camera.forward), sub(handed, camera.forward)) < 1e-30);
         // The centre of the image looks straight ahead.
