@@ -560,5 +560,44 @@ fn the_command_refuses_what_does_not_apply() {
     ]);
     assert_eq!(out.status.code(), Some(2));
     assert!(!wrong.exists());
+    // A write that fails is status 1, never reported as done.
+    let nowhere = dir.join("missing-folder/scene.xml");
+    let out = ris(&[
+        "render",
+        "--lights",
+        "3",
+        "--export-scene",
+        path_str(&nowhere),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--export-scene"));
+    assert!(out.stdout.is_empty());
+    // So is a write that fails after the checks: a full device.
+    let out = ris(&["render", "--lights", "3", "--export-scene", "/dev/full"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/dev/full"));
+    assert!(out.stdout.is_empty());
     fs::remove_dir_all(dir).unwrap();
+}
+
+/// `--export-scene -` writes the file to standard output, whole, and its
+/// report to standard error; `--json` beside it is refused.
+#[test]
+fn the_scene_can_go_to_standard_output() {
+    let out = ris(&[
+        "render",
+        "--lights",
+        "3",
+        "--size",
+        "8x8",
+        "--export-scene",
+        "-",
+    ]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let read = parse(&text).unwrap().to_scene().unwrap();
+    assert_eq!((read.scene.lights().len(), read.size), (3, (8, 8)));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("written to standard output"));
+    let out = ris(&["render", "--lights", "3", "--export-scene", "-", "--json"]);
+    assert_eq!(out.status.code(), Some(2));
 }
