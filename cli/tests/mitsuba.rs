@@ -59,18 +59,9 @@ fn t_two_sided(t: f64, df: usize) -> f64 {
     common::simpson(integrand, 0.0, x, 20_000)
 }
 
-/// The `t` with `P(|T| ≥ t) = alpha`, by bisection.
+/// The `t` with `P(|T| ≥ t) = alpha`.
 fn t_critical(df: usize, alpha: f64) -> f64 {
-    let (mut low, mut high) = (0.0, 1000.0);
-    for _ in 0..100 {
-        let mid = 0.5 * (low + high);
-        if t_two_sided(mid, df) > alpha {
-            low = mid;
-        } else {
-            high = mid;
-        }
-    }
-    high
+    common::critical_value(|t| t_two_sided(t, df), alpha)
 }
 
 /// The quantile matches the tables: t₃₁ at 0.05 two-sided is 2.0395, at

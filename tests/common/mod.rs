@@ -268,13 +268,20 @@ pub fn two_sample(a: &[u64], b: &[u64], probabilities: &[f64]) -> f64 {
 /// false-alarm rate `alpha`: the `x` with `P(χ²_df ≥ x) = alpha`, by
 /// bisection.
 pub fn chi_square_critical(df: usize, alpha: f64) -> f64 {
+    critical_value(|x| chi_square_p_value(x, df), alpha)
+}
+
+/// The `x ≥ 0` where a falling tail probability `p_value(x)` reaches
+/// `alpha`, by doubling and then bisection: the critical value of any
+/// test whose statistic's tail is `p_value`.
+pub fn critical_value(p_value: impl Fn(f64) -> f64, alpha: f64) -> f64 {
     let (mut low, mut high) = (0.0, 1.0);
-    while chi_square_p_value(high, df) > alpha {
+    while p_value(high) > alpha {
         high *= 2.0;
     }
     for _ in 0..200 {
         let mid = 0.5 * (low + high);
-        if chi_square_p_value(mid, df) > alpha {
+        if p_value(mid) > alpha {
             low = mid;
         } else {
             high = mid;

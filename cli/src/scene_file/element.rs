@@ -50,32 +50,63 @@ pub(super) fn invalid(path: &Path, line: u32, element: &str, why: &str) -> Scene
     )
 }
 
+/// `fn name(&mut self, path, name) -> Result<Option<T>, _>`: the
+/// parameter `name` if given, which must be of `Value::variant`.
+macro_rules! accessor {
+    ($method:ident, $t:ty, $kind:literal, $variant:ident) => {
+        pub(super) fn $method(
+            &mut self,
+            path: &Path,
+            name: &str,
+        ) -> Result<Option<$t>, SceneFileError> {
+            let picked = self.typed(path, name, $kind, |v| match v {
+                Value::$variant(x) => Some(x),
+                _ => None,
+            })?;
+            Ok(picked.map(|(x, _)| x))
+        }
+    };
+}
+
 impl Object {
     pub(super) fn take(&mut self, name: &str) -> Option<Property> {
         let at = self.properties.iter().position(|p| p.name == name)?;
         Some(self.properties.remove(at))
     }
 
-    pub(super) fn wrong(&self, path: &Path, p: &Property, kind: &str) -> SceneFileError {
-        SceneFileError::new(
-            path,
-            Some(p.line),
-            ErrorKind::Unsupported {
-                element: self.label.clone(),
-                what: format!("{} must be {kind}", p.name),
-            },
-        )
-    }
-
-    pub(super) fn float(&mut self, path: &Path, name: &str) -> Result<Option<f64>, SceneFileError> {
+    /// The parameter `name`, if given, as `pick` makes it of its value,
+    /// with its line: an error naming `kind` when `pick` refuses it.
+    fn typed<T>(
+        &mut self,
+        path: &Path,
+        name: &str,
+        kind: &str,
+        pick: impl FnOnce(Value) -> Option<T>,
+    ) -> Result<Option<(T, u32)>, SceneFileError> {
         let Some(p) = self.take(name) else {
             return Ok(None);
         };
-        match p.value {
-            Value::Float(x) => Ok(Some(x)),
-            Value::Integer(i) => Ok(Some(i as f64)),
-            _ => Err(self.wrong(path, &p, "a <float>")),
+        match pick(p.value) {
+            Some(value) => Ok(Some((value, p.line))),
+            None => Err(SceneFileError::new(
+                path,
+                Some(p.line),
+                ErrorKind::Unsupported {
+                    element: self.label.clone(),
+                    what: format!("{name} must be {kind}"),
+                },
+            )),
         }
+    }
+
+    /// A float (an integer is taken as one).
+    pub(super) fn float(&mut self, path: &Path, name: &str) -> Result<Option<f64>, SceneFileError> {
+        let picked = self.typed(path, name, "a <float>", |v| match v {
+            Value::Float(x) => Some(x),
+            Value::Integer(i) => Some(i as f64),
+            _ => None,
+        })?;
+        Ok(picked.map(|(x, _)| x))
     }
 
     /// A count of at least 1 (a size, a sample count).
@@ -84,99 +115,47 @@ impl Object {
         path: &Path,
         name: &str,
     ) -> Result<Option<usize>, SceneFileError> {
-        let Some(p) = self.take(name) else {
-            return Ok(None);
-        };
-        match p.value {
-            Value::Integer(i) if i >= 1 => usize::try_from(i)
-                .map(Some)
-                .map_err(|_| self.wrong(path, &p, "a smaller <integer>")),
-            Value::Integer(_) => Err(invalid(
-                path,
-                p.line,
-                &self.label,
-                &format!("{name} must be at least 1"),
-            )),
-            _ => Err(self.wrong(path, &p, "an <integer>")),
+        let picked = self.typed(path, name, "an <integer>", |v| match v {
+            Value::Integer(i) => Some(i),
+            _ => None,
+        })?;
+        match picked {
+            None => Ok(None),
+            Some((i, line)) => match usize::try_from(i) {
+                Ok(n) if n >= 1 => Ok(Some(n)),
+                _ => Err(invalid(
+                    path,
+                    line,
+                    &self.label,
+                    &format!("{name} must be at least 1"),
+                )),
+            },
         }
     }
 
-    pub(super) fn boolean(
-        &mut self,
-        path: &Path,
-        name: &str,
-    ) -> Result<Option<bool>, SceneFileError> {
-        let Some(p) = self.take(name) else {
-            return Ok(None);
-        };
-        match p.value {
-            Value::Boolean(b) => Ok(Some(b)),
-            _ => Err(self.wrong(path, &p, "a <boolean>")),
-        }
-    }
-
-    pub(super) fn text(
-        &mut self,
-        path: &Path,
-        name: &str,
-    ) -> Result<Option<String>, SceneFileError> {
-        let Some(p) = self.take(name) else {
-            return Ok(None);
-        };
-        match p.value {
-            Value::Text(s) => Ok(Some(s)),
-            _ => Err(self.wrong(path, &p, "a <string>")),
-        }
-    }
-
-    pub(super) fn point(
-        &mut self,
-        path: &Path,
-        name: &str,
-    ) -> Result<Option<Vec3>, SceneFileError> {
-        let Some(p) = self.take(name) else {
-            return Ok(None);
-        };
-        match p.value {
-            Value::Point(v) => Ok(Some(v)),
-            _ => Err(self.wrong(path, &p, "a <point>")),
-        }
-    }
+    accessor!(boolean, bool, "a <boolean>", Boolean);
+    accessor!(text, String, "a <string>", Text);
+    accessor!(point, Vec3, "a <point>", Point);
 
     /// An RGB value (or a float, grey), each channel 0 or more.
     pub(super) fn rgb(&mut self, path: &Path, name: &str) -> Result<Option<Vec3>, SceneFileError> {
-        let Some(p) = self.take(name) else {
-            return Ok(None);
-        };
-        let rgb = match p.value {
-            Value::Rgb(v) => v,
-            Value::Float(x) => [x; 3],
-            _ => return Err(self.wrong(path, &p, "an <rgb> or a <float>")),
-        };
-        if rgb.iter().any(|c| *c < 0.0) {
-            return Err(invalid(
+        let picked = self.typed(path, name, "an <rgb> or a <float>", |v| match v {
+            Value::Rgb(c) => Some(c),
+            Value::Float(x) => Some([x; 3]),
+            _ => None,
+        })?;
+        match picked {
+            Some((rgb, line)) if rgb.iter().any(|c| *c < 0.0) => Err(invalid(
                 path,
-                p.line,
+                line,
                 &self.label,
                 &format!("{name} must not be negative"),
-            ));
+            )),
+            picked => Ok(picked.map(|(rgb, _)| rgb)),
         }
-        Ok(Some(rgb))
     }
 
-    pub(super) fn transform(
-        &mut self,
-        path: &Path,
-        name: &str,
-    ) -> Result<Option<Transform>, SceneFileError> {
-        let Some(p) = self.take(name) else {
-            return Ok(None);
-        };
-        match p.value {
-            Value::Transform(t) => Ok(Some(t)),
-            _ => Err(self.wrong(path, &p, "a <transform>")),
-        }
-    }
+    accessor!(transform, Transform, "a <transform>", Transform);
 
     /// The one nested plugin of tag `tag`, if any.
     pub(super) fn child(
