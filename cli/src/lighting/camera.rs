@@ -269,6 +269,24 @@ mod tests {
     }
 
     #[test]
+    fn the_default_camera_casts_the_rays_it_always_did() {
+        // The primary ray of the camera's constants as it was computed
+        // before the camera could be set: the same bits, so that every
+        // render of the built-in scene is unchanged.
+        let (w, h) = (37, 23);
+        for (px, py) in [(0, 0), (36, 22), (18, 11), (5, 17)] {
+            let aspect = w as f64 / h as f64;
+            let sx = ((px as f64 + 0.5) / w as f64 * 2.0 - 1.0) * HALF_FOV_TAN * aspect;
+            let sy = (1.0 - (py as f64 + 0.5) / h as f64 * 2.0) * HALF_FOV_TAN;
+            let forward = scale(sub([0.0; 3], EYE), 1.0 / dot(EYE, EYE).sqrt());
+            let up = [0.0, -forward[2], forward[1]];
+            let old = normalize(add(add(forward, scale([1.0, 0.0, 0.0], sx)), scale(up, sy)));
+            let new = Camera::default().direction((px as f64 + 0.5, py as f64 + 0.5), w, h);
+            assert_eq!(old.map(f64::to_bits), new.map(f64::to_bits), "{px}, {py}");
+        }
+    }
+
+    #[test]
     fn occluder_points_lie_on_their_sphere_and_face_the_camera() {
         let scene = Scene::new(4, 2).with_light_radius(0.2);
         let (w, h) = (48, 48);
