@@ -98,6 +98,55 @@ fn the_sensor_is_read() {
     assert!((camera.half_fov_tan - 25f64.to_radians().tan() * 20.0 / 40.0).abs() < 1e-12);
 }
 
+/// Every `fov_axis` spans the side it names: along y the tangent is
+/// itself, along x it is scaled by h/w, along the diagonal by
+/// h/√(w² + h²); on the 40 × 20 film the smaller side is y, the larger x.
+#[test]
+fn every_fov_axis_spans_its_side() {
+    let light = r#"<emitter type="point"><point name="position" value="0, 0, 2"/><rgb name="intensity" value="1"/></emitter>"#;
+    let tan = 25f64.to_radians().tan();
+    for (axis, expected) in [
+        ("y", tan),
+        ("x", tan * 20.0 / 40.0),
+        (
+            "diagonal",
+            tan * 20.0 / (40.0f64 * 40.0 + 20.0 * 20.0).sqrt(),
+        ),
+        ("smaller", tan),
+        ("larger", tan * 20.0 / 40.0),
+    ] {
+        let text = scene(light).replace(
+            r#"<string name="fov_axis" value="y"/>"#,
+            &format!(r#"<string name="fov_axis" value="{axis}"/>"#),
+        );
+        let camera = *loaded(&text).unwrap().scene.camera();
+        assert!((camera.half_fov_tan - expected).abs() < 1e-12, "{axis}");
+    }
+}
+
+/// A `matrix` step is the affine map it lists, row by row, and a
+/// projective one is refused.
+#[test]
+fn a_matrix_is_read_row_by_row() {
+    let body = r#"<shape type="rectangle"><transform name="to_world">
+        <matrix value="2 0 0 1  0 3 0 2  0 0 1 3  0 0 0 1"/>
+    </transform></shape>"#;
+    let file = parse(&scene(body)).unwrap();
+    let Geometry::Rectangle { to_world } = &file.shapes[1].geometry else {
+        panic!("{:?}", file.shapes[1])
+    };
+    assert!(close(
+        to_world.point([1.0, 1.0, 1.0]),
+        [3.0, 5.0, 4.0],
+        1e-12
+    ));
+    let projective = scene(body).replace("0 0 0 1\"", "0 0 1 1\"");
+    assert!(matches!(
+        error_of(&projective).kind,
+        ErrorKind::Invalid { .. }
+    ));
+}
+
 /// Spheres take Mitsuba's defaults, rectangles and meshes their
 /// transforms, BSDFs come inline or by reference, and emitters nest in
 /// shapes; `$name` takes its default.
