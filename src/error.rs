@@ -116,7 +116,16 @@ impl fmt::Display for ParamError {
 #[cfg(feature = "estimators")]
 impl core::error::Error for ParamError {}
 
-/// Why a finished reservoir or a combination of them was rejected.
+/// Why a finished reservoir or a combination of them was rejected, by the
+/// `try_` methods of [`reuse`](crate::reuse).
+///
+/// The plain methods never return it for a bad value: an invalid W,
+/// target or Jacobian counts as 0 there, is counted, and is never
+/// selected, as an invalid weight is in
+/// [`Reservoir::push`](crate::Reservoir::push). A combination set up
+/// wrongly (a canonical index out of range, pairwise MIS with confidences
+/// that do not add up) panics in the plain methods and is this error in
+/// the `try_` ones.
 ///
 /// # Example
 ///
@@ -125,21 +134,22 @@ impl core::error::Error for ParamError {}
 /// use ris::ReuseError;
 ///
 /// assert_eq!(
-///     Finished::new(1u32, f64::NAN, 4).unwrap_err(),
+///     Finished::try_new(1u32, f64::NAN, 1.0, 4).unwrap_err(),
 ///     ReuseError::InvalidContributionWeight
 /// );
-/// let inputs = [Finished::new(1u32, 0.5, 4)?];
+/// // The plain constructor makes the empty reservoir instead.
+/// assert!(Finished::new(1u32, f64::NAN, 1.0, 4).is_empty());
+/// let inputs = [Finished::new(1u32, 0.5, 2.0, 4)];
 /// let mut rng = <rand_xoshiro::Xoshiro256PlusPlus as rand::SeedableRng>::seed_from_u64(1);
 /// let mut reuse = Reuse::new(ReuseWeights::Pairwise);
-/// let error = reuse.combine(&inputs, 3, |_, _| 1.0, &mut rng).unwrap_err();
+/// let error = reuse.try_combine(&inputs, 3, |_, _| 1.0, &mut rng).unwrap_err();
 /// assert_eq!(error, ReuseError::NoCanonical);
-/// # Ok::<(), ReuseError>(())
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[non_exhaustive]
 pub enum ReuseError {
     /// A contribution weight W was NaN, negative or infinite, or its true
-    /// value exceeds `f64::MAX`.
+    /// value exceeds the largest finite value of its precision.
     InvalidContributionWeight,
     /// The index of the canonical input (this domain's own reservoir) is
     /// not an index of the inputs.
@@ -148,6 +158,13 @@ pub enum ReuseError {
     /// canonical input must cover this domain's target, so it must stand
     /// for at least one candidate.
     CanonicalWithoutConfidence,
+    /// A target value was NaN, negative or infinite.
+    InvalidTarget,
+    /// A shift's Jacobian was NaN, negative or infinite.
+    InvalidJacobian,
+    /// The neighbours added to a pairwise combination do not have the
+    /// total confidence it was started with.
+    ConfidenceMismatch,
 }
 
 impl fmt::Display for ReuseError {
@@ -159,6 +176,11 @@ impl fmt::Display for ReuseError {
             ReuseError::NoCanonical => "the canonical input's index is out of range",
             ReuseError::CanonicalWithoutConfidence => {
                 "pairwise MIS needs a canonical input of confidence at least 1"
+            }
+            ReuseError::InvalidTarget => "a target value must be finite and non-negative",
+            ReuseError::InvalidJacobian => "a Jacobian must be finite and non-negative",
+            ReuseError::ConfidenceMismatch => {
+                "the neighbours' confidences do not sum to the total the combination started with"
             }
         })
     }
@@ -213,6 +235,9 @@ mod tests {
             ReuseError::InvalidContributionWeight,
             ReuseError::NoCanonical,
             ReuseError::CanonicalWithoutConfidence,
+            ReuseError::InvalidTarget,
+            ReuseError::InvalidJacobian,
+            ReuseError::ConfidenceMismatch,
         ] {
             let s = e.to_string();
             assert!(!s.is_empty() && !s.contains('\n'));

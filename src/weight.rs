@@ -41,22 +41,45 @@
 /// }
 /// assert_eq!((reservoir.weight_sum(), reservoir.invalid()), (2.0, 1));
 /// ```
-pub trait Weight: Copy + sealed::Sealed {
+pub trait Weight: Copy + PartialEq + core::fmt::Debug + sealed::Sealed {
+    /// Zero in this precision.
+    const ZERO: Self;
+
     /// The weight as an `f64`, exactly.
     fn to_f64(self) -> f64;
+
+    /// `x` rounded to this precision, to nearest: exact for `f64`; for
+    /// `f32` a value beyond `f32::MAX` becomes `+inf` and one below half
+    /// the smallest `f32` subnormal becomes 0.
+    fn from_f64(x: f64) -> Self;
 }
 
 impl Weight for f64 {
+    const ZERO: f64 = 0.0;
+
     #[inline(always)]
     fn to_f64(self) -> f64 {
         self
     }
+
+    #[inline(always)]
+    fn from_f64(x: f64) -> f64 {
+        x
+    }
 }
 
 impl Weight for f32 {
+    const ZERO: f32 = 0.0;
+
     #[inline(always)]
     fn to_f64(self) -> f64 {
         f64::from(self)
+    }
+
+    #[inline(always)]
+    fn from_f64(x: f64) -> f32 {
+        // `as` rounds to nearest, ties to even, and saturates to ±inf.
+        x as f32
     }
 }
 

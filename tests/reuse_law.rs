@@ -1,22 +1,28 @@
 //! Reuse of finished reservoirs: the selection law and W of each MIS
 //! weighting against its formula, written out here a second time, with the
 //! canonical input first, in the middle and last, binding M-caps and
-//! confidences over orders of magnitude; the unbiasedness of the three
+//! confidences over orders of magnitude; the incremental combiner against
+//! the slice form (same law, same W); the unbiasedness of the three
 //! unbiased weightings over domains whose targets differ in support (and
-//! the constant weighting's bias, predicted exactly); and the unbiasedness
-//! of all four across a shift with Jacobian 2.
+//! the constant weighting's bias, predicted exactly); the unbiasedness of
+//! all four across a shift with Jacobian 2, and of the two that stream
+//! across it through the combiner's `Shift`; and a sample type without
+//! `Default` on every path.
 //!
-//! False alarms: 16 selection-law calls of [`goodness_of_fit`] (two tests
-//! each, p < [`ALPHA`] = 1e-6) and 8 z-bounds at 4.5σ (two-sided 6.8e-6
-//! each): about 8.6e-5 for the file.
+//! False alarms: 24 calls of [`goodness_of_fit`] and 8 of [`two_sample`]
+//! (two tests each, p < [`ALPHA`] = 1e-6: 64 tests) and 10 z-bounds at
+//! 4.5σ (two-sided 6.8e-6 each): about 1.3e-4 for the file.
 
 mod common;
 
-use common::{ALPHA, goodness_of_fit, probabilities, simpson};
+use common::{ALPHA, goodness_of_fit, probabilities, simpson, two_sample};
 use rand::{Rng, RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use ris::Reservoir;
-use ris::reuse::{Finished, Reuse, ReuseWeights};
+use ris::reuse::{Combiner, Finished, Reuse, ReuseWeights, Shift};
+
+/// The stand-in of an empty `u32` reservoir: no sample value.
+const NONE: u32 = u32::MAX;
 
 /// Eight sample values, five domains. Domain 0 is this one (canonical);
 /// domain 1 cannot produce 0 and 1, domain 2 cannot produce 6 and 7,
@@ -48,11 +54,19 @@ fn fresh<R: Rng>(domain: usize, m: usize, rng: &mut R) -> Finished<u32> {
         r.push(y, target(domain, &y) * 8.0, rng);
     }
     let g = r.sample().map_or(0.0, |y| target(domain, y));
-    Finished::from_reservoir(r, g).unwrap()
+    Finished::from_reservoir(r, g, NONE)
 }
 
-/// The sample and W that each domain's input brings; domain 4's is empty.
-const INPUTS: [(u32, f64); 5] = [(2, 0.7), (0, 1.3), (5, 0.2), (7, 0.9), (3, 0.0)];
+/// The sample and W that each domain's input brings, each where its own
+/// domain's target is positive (it travels with the sample); domain 3's
+/// sample has target 0 here, and domain 4's input is empty.
+const INPUTS: [(u32, f64); 5] = [(2, 0.7), (6, 1.3), (5, 0.2), (7, 0.9), (3, 0.0)];
+
+/// Domain d's input, carrying its target at its sample.
+fn input(d: usize, confidence: u32) -> Finished<u32> {
+    let (y, w) = INPUTS[d];
+    Finished::new(y, w, target(d, &y), confidence)
+}
 
 /// The normalised MIS weight `m_i(x)` of input i, from the formulas of
 /// `ReuseWeights` written out a second time, given every input's
@@ -154,7 +168,7 @@ fn each_weighting_selects_by_its_formula() {
         let order = arrangement.order;
         let canonical = order.iter().position(|&d| d == 0).unwrap();
         let inputs: Vec<Finished<u32>> = (order.iter())
-            .map(|&d| Finished::new(INPUTS[d].0, INPUTS[d].1, arrangement.confidence[d]).unwrap())
+            .map(|&d| input(d, arrangement.confidence[d]))
             .collect();
         let position_target = |j: usize, y: &u32| target(order[j], y);
         let at = |y: u32| -> Vec<f64> { (0..5).map(|j| position_target(j, &y)).collect() };
@@ -177,9 +191,7 @@ fn each_weighting_selects_by_its_formula() {
             let mut rng = Xoshiro256PlusPlus::seed_from_u64((10 * a + s) as u64);
             let mut counts = vec![0u64; inputs.len()];
             for _ in 0..trials {
-                let c = reuse
-                    .combine(&inputs, canonical, position_target, &mut rng)
-                    .unwrap();
+                let c = reuse.combine(&inputs, canonical, position_target, &mut rng);
                 let i = c.selected.unwrap();
                 counts[i] += 1;
                 let y = *inputs[i].sample().unwrap();
@@ -199,7 +211,7 @@ fn each_weighting_selects_by_its_formula() {
                     "{at_case}: W = {got} vs {expected}"
                 );
                 assert!((c.sample_probability / (w[i] / sum) - 1.0).abs() < 1e-12);
-                assert_eq!(c.target_at_sample, target(0, &y), "{at_case}");
+                assert_eq!(c.reservoir.target(), target(0, &y), "{at_case}");
                 assert_eq!(c.reservoir.confidence(), confidence, "{at_case}");
             }
             let p = goodness_of_fit(&counts, &probabilities(&w));
@@ -243,7 +255,7 @@ fn unbiased_weightings_converge_to_the_integral() {
             let mut inputs: Vec<Finished<u32>> =
                 (0..4).map(|d| fresh(d, confidences[d], &mut rng)).collect();
             inputs[3] = inputs[3].capped(3);
-            let c = reuse.combine(&inputs, 0, target, &mut rng).unwrap();
+            let c = reuse.combine(&inputs, 0, target, &mut rng);
             c.reservoir
                 .sample()
                 .map_or(0.0, |&y| integrand(y) * c.reservoir.contribution_weight())
@@ -305,7 +317,39 @@ fn fresh_on<R: Rng>(m: usize, width: f64, target: fn(f64) -> f64, rng: &mut R) -
         r.push(x, target(x) * width, rng);
     }
     let g = r.sample().map_or(0.0, |&x| target(x));
-    Finished::from_reservoir(r, g).unwrap()
+    Finished::from_reservoir(r, g, f64::NAN)
+}
+
+/// The shift of the Jacobian test: A's [0, 1] stretched onto C's [0, 2],
+/// `T(y) = 2y`, `|∂T/∂y| = 2`, and back, `|∂T⁻¹/∂x| = 1/2`.
+struct Stretch;
+
+impl Shift<f64> for Stretch {
+    fn shift(&self, y: &f64) -> Option<(f64, f64)> {
+        Some((2.0 * y, 2.0))
+    }
+    fn inverse(&self, x: &f64) -> Option<(f64, f64)> {
+        Some((x / 2.0, 0.5))
+    }
+}
+
+/// The mean of `f(Y) · W` if the Jacobian of [`Stretch`] divided where it
+/// should multiply (W/2 for 2W, A's contributions a quarter of their due):
+/// `Σ_i s_i ∫₀² m_i(x) f(x) dx` with `s_A = 1/4`, `s_C = 1` and the `m_i`
+/// of [`mis`] (for constant and 1/Z `E[f W] = Σ_i E[M_i W_i f(y_i) /
+/// D(y_i)]` too), by Simpson's rule.
+fn dividing_jacobian_mean(weights: ReuseWeights, f: fn(f64) -> f64) -> f64 {
+    let m = [8.0, 4.0];
+    let integrand = |x| {
+        let p = [carried(x), on_c(x)];
+        f(x) * (mis(weights, &m, 1, 0, &p) / 4.0 + mis(weights, &m, 1, 1, &p))
+    };
+    simpson(integrand, 0.0, 2.0, 2000)
+}
+
+/// f of the Jacobian tests: x².
+fn square(x: f64) -> f64 {
+    x * x
 }
 
 /// A shift with Jacobian 2: a reservoir of A (M = 8, on [0, 1]) moved into
@@ -316,29 +360,23 @@ fn fresh_on<R: Rng>(m: usize, width: f64, target: fn(f64) -> f64, rng: &mut R) -
 /// is C's, so the constant weighting is unbiased here too), within 4.5
 /// standard errors over 40 000 runs (false alarm 6.8e-6 per bound).
 ///
-/// Power against a Jacobian that divides where it should multiply (W/2 for
-/// 2W, A's contributions a quarter of their due): the mean would then be
-/// `Σ_i s_i ∫₀² m_i(x) f(x) dx` with `s_A = 1/4`, `s_C = 1` and the
-/// `m_i` of [`mis`] (for constant and 1/Z `E[f W] = Σ_i E[M_i W_i f(y_i) /
-/// D(y_i)]` too), by Simpson's rule; the test asserts that it lies at least
-/// 9σ from 8/3, so that a 4.5σ bound rejects it with probability above
+/// Power against a Jacobian that divides where it should multiply: the
+/// test asserts that [`dividing_jacobian_mean`] lies at least 9σ from
+/// 8/3, so that a 4.5σ bound rejects it with probability above
 /// `Φ(4.5) ≈ 0.999997`.
 #[test]
 fn a_shift_with_jacobian_two_is_unbiased() {
-    let f = |x: f64| x * x;
+    let f = square;
     let truth = 8.0 / 3.0;
-    let m = [8.0, 4.0];
     let target = |j: usize, x: &f64| if j == 1 { on_c(*x) } else { carried(*x) };
     let runs = 40_000;
     for (s, weights) in ReuseWeights::ALL.into_iter().enumerate() {
         let mut reuse = Reuse::new(weights);
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(200 + s as u64);
         let (mean, se) = mean_and_error((0..runs).map(|_| {
-            let a = fresh_on(8, 1.0, on_a, &mut rng)
-                .shifted(|y| 2.0 * y, 2.0)
-                .unwrap();
+            let a = fresh_on(8, 1.0, on_a, &mut rng).shifted(&Stretch);
             let c = fresh_on(4, 2.0, on_c, &mut rng);
-            let out = reuse.combine(&[a, c], 1, target, &mut rng).unwrap();
+            let out = reuse.combine(&[a, c], 1, target, &mut rng);
             out.reservoir
                 .sample()
                 .map_or(0.0, |&x| f(x) * out.reservoir.contribution_weight())
@@ -348,19 +386,196 @@ fn a_shift_with_jacobian_two_is_unbiased() {
             z.abs() <= 4.5,
             "{weights:?}: {mean} ± {se} against {truth}, z = {z}"
         );
-        let divided = simpson(
-            |x| {
-                let p = [carried(x), on_c(x)];
-                f(x) * (mis(weights, &m, 1, 0, &p) / 4.0 + mis(weights, &m, 1, 1, &p))
-            },
-            0.0,
-            2.0,
-            2000,
-        );
-        let power = (divided - truth).abs() / se;
+        let power = (dividing_jacobian_mean(weights, f) - truth).abs() / se;
         assert!(
             power >= 9.0,
             "{weights:?}: a dividing Jacobian is {power}σ off only"
         );
     }
+}
+
+/// The Jacobian-2 shift of [`a_shift_with_jacobian_two_is_unbiased`]
+/// through the [`Shift`] trait of the incremental combiner: A's reservoir
+/// (M = 8, in its own domain) is added to C's (M = 4, canonical) with
+/// [`Stretch`], `here` = p̂_C and `there` = p̂_A, for the two weightings
+/// that stream, constant and pairwise. `E[f(Y) · W] = 8/3` within 4.5
+/// standard errors over 40 000 runs (false alarm 6.8e-6 per bound), with
+/// the same power bound against a dividing Jacobian (at least 9σ off).
+#[test]
+fn the_combiner_shifts_with_jacobian_two_without_bias() {
+    let truth = 8.0 / 3.0;
+    let runs = 40_000;
+    for (s, weights) in [ReuseWeights::Constant, ReuseWeights::Pairwise]
+        .into_iter()
+        .enumerate()
+    {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(300 + s as u64);
+        let (mean, se) = mean_and_error((0..runs).map(|_| {
+            let a = fresh_on(8, 1.0, on_a, &mut rng);
+            let c = fresh_on(4, 2.0, on_c, &mut rng);
+            let mut combiner = Combiner::new(weights, c, 8).unwrap();
+            let (here, there) = (|x: &f64| on_c(*x), |y: &f64| on_a(*y));
+            combiner.add(a, &Stretch, here, there, &mut rng);
+            let out = combiner.finish(&mut rng);
+            out.reservoir
+                .sample()
+                .map_or(0.0, |&x| square(x) * out.reservoir.contribution_weight())
+        }));
+        let z = (mean - truth) / se;
+        assert!(
+            z.abs() <= 4.5,
+            "{weights:?}: {mean} ± {se} against {truth}, z = {z}"
+        );
+        let power = (dividing_jacobian_mean(weights, square) - truth).abs() / se;
+        assert!(power >= 9.0, "{weights:?}: {power}σ only");
+    }
+}
+
+/// The incremental combiner, its neighbours added in the reverse of the
+/// slice's order and its selections decided by the caller's uniforms
+/// ([`Combiner::add_with_uniform`], one per call, from a stream of their
+/// own), against the slice form [`Reuse::combine`] for every arrangement
+/// of [`ARRANGEMENTS`] under constant and pairwise weights: each selects
+/// input i with the probability of the formulas (`goodness_of_fit` of the
+/// combiner's counts), the two forms' counts come from one law
+/// (`two_sample`), and whenever both select the same input their W agree
+/// to a relative 1e-12, as do their probabilities. 20 000 trials each:
+/// 8 calls of each test, 32 tests in the file's count.
+#[test]
+fn the_incremental_combiner_has_the_slice_forms_law_and_w() {
+    let trials = 20_000;
+    for (a, arrangement) in ARRANGEMENTS.iter().enumerate() {
+        let order = arrangement.order;
+        let canonical = order.iter().position(|&d| d == 0).unwrap();
+        let inputs: Vec<Finished<u32>> = (order.iter())
+            .map(|&d| input(d, arrangement.confidence[d]))
+            .collect();
+        let position_target = |j: usize, y: &u32| target(order[j], y);
+        let at = |y: u32| -> Vec<f64> { (0..5).map(|j| position_target(j, &y)).collect() };
+        let m: Vec<f64> = inputs.iter().map(|i| f64::from(i.confidence())).collect();
+        // The neighbours in reverse order, as the combiner takes them.
+        let neighbours: Vec<usize> = (0..5).rev().filter(|&j| j != canonical).collect();
+        let rest: u64 = neighbours.iter().map(|&j| u64::from(inputs[j].confidence())).sum();
+        for (s, weights) in [ReuseWeights::Constant, ReuseWeights::Pairwise]
+            .into_iter()
+            .enumerate()
+        {
+            let w: Vec<f64> = (inputs.iter().enumerate())
+                .map(|(i, input)| match input.sample() {
+                    Some(&y) => {
+                        resampling_factor(weights, &m, canonical, i, &at(y))
+                            * target(0, &y)
+                            * input.contribution_weight()
+                    }
+                    None => 0.0,
+                })
+                .collect();
+            let mut reuse = Reuse::new(weights).with_cap(arrangement.cap);
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64((40 + 10 * a + s) as u64);
+            let mut uniforms = Xoshiro256PlusPlus::seed_from_u64((80 + 10 * a + s) as u64);
+            let (mut slice, mut incremental) = (vec![0u64; 5], vec![0u64; 5]);
+            let mut w_of: [Option<(f64, f64)>; 5] = [None; 5];
+            for _ in 0..trials {
+                let c = reuse.combine(&inputs, canonical, position_target, &mut rng);
+                let i = c.selected.unwrap();
+                slice[i] += 1;
+                w_of[i] = Some((c.reservoir.contribution_weight(), c.sample_probability));
+                let start = Combiner::new(weights, inputs[canonical], rest).unwrap();
+                let mut combiner = start.with_cap(arrangement.cap);
+                for &j in &neighbours {
+                    let here = |y: &u32| position_target(canonical, y);
+                    let there = |y: &u32| position_target(j, y);
+                    let u = uniforms.random::<f64>();
+                    let identity = ris::reuse::Identity;
+                    combiner.add_with_uniform(inputs[j], &identity, here, there, u);
+                }
+                let d = combiner.finish_with_uniform(uniforms.random::<f64>());
+                // 0 is the canonical, n the n-th neighbour added.
+                let n = d.selected.unwrap();
+                let j = if n == 0 { canonical } else { neighbours[n - 1] };
+                incremental[j] += 1;
+                assert_eq!(d.reservoir.sample(), inputs[j].sample());
+                assert_eq!(d.reservoir.confidence(), c.reservoir.confidence());
+                if let Some((w, p)) = w_of[j] {
+                    let got = d.reservoir.contribution_weight();
+                    assert!((got / w - 1.0).abs() < 1e-12, "{weights:?} {a}: {got} vs {w}");
+                    assert!((d.sample_probability / p - 1.0).abs() < 1e-12);
+                }
+            }
+            let p = probabilities(&w);
+            let fit = goodness_of_fit(&incremental, &p);
+            assert!(fit > ALPHA, "{weights:?}, arrangement {a}: {incremental:?} against {w:?}");
+            let same = two_sample(&slice, &incremental, &p);
+            assert!(same > ALPHA, "{weights:?}, arrangement {a}: {slice:?} and {incremental:?}");
+        }
+    }
+}
+
+/// A point on a line: a sample type with no `Default` (nor `Copy`).
+#[derive(Debug, Clone, PartialEq)]
+struct Point {
+    x: f64,
+}
+
+/// Shifts a point by one, Jacobian 1.
+struct Step;
+
+impl Shift<Point> for Step {
+    fn shift(&self, y: &Point) -> Option<(Point, f64)> {
+        Some((Point { x: y.x + 1.0 }, 1.0))
+    }
+    fn inverse(&self, x: &Point) -> Option<(Point, f64)> {
+        Some((Point { x: x.x - 1.0 }, 1.0))
+    }
+}
+
+/// A sample type without `Default` goes through every path: a fresh
+/// reservoir finished with a stand-in (and an empty one, which keeps its
+/// confidence), `map`, `shifted`, the combiner (constant and pairwise,
+/// with an empty canonical too: the result keeps the canonical's
+/// stand-in) and the slice form under every weighting; the stand-in is
+/// never returned as a sample.
+#[test]
+fn a_sample_type_without_default_goes_through_every_path() {
+    let stand_in = Point { x: f64::NAN };
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
+    let mut r = Reservoir::new();
+    for x in [0.5, 1.5] {
+        r.push(x, x, &mut rng);
+    }
+    let y = *r.sample().unwrap();
+    let fresh = Finished::from_reservoir(r, y, 0.0).map(|x| Point { x });
+    assert_eq!(fresh.sample(), Some(&Point { x: y }));
+    let empty = Finished::from_reservoir(Reservoir::<f64>::new(), 1.0, f64::NAN);
+    let empty = empty.map(|x| Point { x });
+    assert_eq!((empty.sample(), empty.confidence()), (None, 0));
+    let moved = fresh.clone().shifted(&Step);
+    assert_eq!(moved.sample(), Some(&Point { x: y + 1.0 }));
+    let target = |p: &Point| if p.x.is_nan() { f64::NAN } else { 1.0 };
+    for canonical in [fresh.clone(), Finished::empty(stand_in.clone(), 3)] {
+        for weights in [ReuseWeights::Constant, ReuseWeights::Pairwise] {
+            let confidence = u64::from(fresh.confidence());
+            let Some(mut c) = Combiner::new(weights, canonical.clone(), confidence) else {
+                unreachable!("constant and pairwise stream");
+            };
+            c.add(fresh.clone(), &Step, target, target, &mut rng);
+            let Ok(out) = c.try_finish(&mut rng) else {
+                assert_eq!(weights, ReuseWeights::Pairwise);
+                continue;
+            };
+            let sample = out.reservoir.sample().unwrap();
+            assert!(!sample.x.is_nan(), "{weights:?}: the stand-in came out");
+            assert_eq!(out.invalid, 0);
+        }
+        let inputs = [canonical.clone(), moved.clone(), empty.clone()];
+        for weights in ReuseWeights::ALL {
+            let mut reuse = Reuse::new(weights);
+            let out = reuse.combine(&inputs, 0, |_, p: &Point| target(p), &mut rng);
+            let x = out.reservoir.sample().unwrap().x;
+            assert!(x == y + 1.0 || (x == y && !canonical.is_empty()), "{x}");
+        }
+    }
+    let nothing = [Finished::empty(stand_in, 2), empty];
+    let out = Reuse::new(ReuseWeights::Z).combine(&nothing, 0, |_, p: &Point| target(p), &mut rng);
+    assert_eq!((out.reservoir.sample(), out.reservoir.confidence()), (None, 2));
 }

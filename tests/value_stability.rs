@@ -171,24 +171,30 @@ const ALIAS: [usize; 12] = [32, 41, 24, 48, 30, 37, 47, 13, 40, 8, 19, 30];
 const RIS: [u64; 2] = [4607121864964212105, 4608768952349078480];
 
 /// `Reuse::combine` under each MIS weighting: the selected input and W's
-/// bits over eight seeds, for seven inputs of three domains (one empty).
+/// bits over eight seeds, for seven inputs of three domains (two empty:
+/// input 3, and input 0, whose own domain's target at its sample is 0).
+/// The balance values are those of 0.1.0; the others changed in
+/// Unreleased (see `CHANGELOG.md`).
 #[test]
 fn reuse_values() {
     use ris::reuse::{Finished, Reuse, ReuseWeights};
+    let target = |domain: usize, y: &u32| ((domain as u32 * 3 + y) % 5) as f64 * 0.7;
+    // Input i carries its domain's target at its sample (0 for input 0,
+    // which is therefore empty).
     let inputs: Vec<Finished<u32>> = (0..7u32)
         .map(|i| match i {
-            3 => Finished::empty(5),
-            _ => Finished::new(i, 0.1 + f64::from(i) * 0.3, 1 + i % 4).unwrap(),
+            3 => Finished::empty(3, 5),
+            _ => {
+                let own = target(i as usize % 3, &i);
+                Finished::new(i, 0.1 + f64::from(i) * 0.3, own, 1 + i % 4)
+            }
         })
         .collect();
-    let target = |domain: usize, y: &u32| ((domain as u32 * 3 + y) % 5) as f64 * 0.7;
     let mut values = Vec::new();
     for weights in ReuseWeights::ALL {
         let mut reuse = Reuse::new(weights);
         for seed in 0..8 {
-            let c = reuse
-                .combine(&inputs, 1, |d, y| target(d % 3, y), &mut rng(seed))
-                .unwrap();
+            let c = reuse.combine(&inputs, 1, |d, y| target(d % 3, y), &mut rng(seed));
             values.push((
                 c.selected.unwrap(),
                 c.reservoir.contribution_weight().to_bits(),
@@ -199,22 +205,22 @@ fn reuse_values() {
 }
 /// Constant, z, balance and pairwise, eight seeds each.
 const REUSE: [(usize, u64); 32] = [
-    (5, 4604974771923855400),
-    (4, 4607778483456581150),
-    (6, 4603274883829210654),
-    (6, 4603274883829210654),
-    (6, 4603274883829210654),
-    (4, 4607778483456581150),
-    (5, 4604974771923855400),
-    (6, 4603274883829210654),
-    (5, 4609903343574887083),
-    (4, 4609903343574887083),
-    (6, 4603274883829210654),
-    (6, 4603274883829210654),
-    (6, 4603274883829210654),
-    (4, 4609903343574887083),
-    (5, 4609903343574887083),
-    (6, 4603274883829210654),
+    (6, 4603235146185439738),
+    (6, 4603235146185439738),
+    (6, 4603235146185439738),
+    (4, 4607738745812810234),
+    (6, 4603235146185439738),
+    (6, 4603235146185439738),
+    (6, 4603235146185439738),
+    (4, 4607738745812810234),
+    (5, 4609847048579544951),
+    (5, 4609847048579544951),
+    (6, 4603235146185439738),
+    (1, 4603235146185439738),
+    (5, 4609847048579544951),
+    (6, 4603235146185439738),
+    (6, 4603235146185439738),
+    (1, 4603235146185439738),
     (6, 4602489266745934236),
     (5, 4604053650763961961),
     (5, 4604053650763961961),
@@ -225,12 +231,12 @@ const REUSE: [(usize, u64); 32] = [
     (1, 4602489266745934236),
     (6, 4602692325626111755),
     (6, 4602692325626111755),
-    (5, 4604198027653056868),
-    (1, 4602692325626111755),
     (6, 4602692325626111755),
-    (1, 4602692325626111755),
+    (4, 4607195925253482251),
     (6, 4602692325626111755),
-    (1, 4602692325626111755),
+    (6, 4602692325626111755),
+    (6, 4602692325626111755),
+    (4, 4607195925253482251),
 ];
 
 /// The first outputs of `keyed(0, 0)`, `keyed(7, 1)` and `keyed(7, 2⁴⁰)`.

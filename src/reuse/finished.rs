@@ -1,13 +1,15 @@
 //! The finished reservoir: what a renderer stores per pixel and reuses.
 
+use super::Shift;
 use crate::error::ReuseError;
-use crate::weight::is_valid_weight;
+use crate::weight::{Weight, is_valid_weight};
 use crate::{MultiReservoir, Reservoir};
 
 /// A finished reservoir: the selected sample y, its unbiased contribution
-/// weight W and its confidence M, the number of candidates it stands for.
-/// It is what a pixel keeps from one frame to the next and hands to its
-/// neighbours, in 16 bytes for a `u32` sample.
+/// weight W, the target p̂(y) at it (RTXDI's `targetPdf`) and its
+/// confidence M, the number of candidates it stands for. It is what a
+/// pixel keeps from one frame to the next and hands to its neighbours: 16
+/// bytes for a `u32` sample in `f32`, 24 in `f64`.
 ///
 /// # Algorithm
 ///
@@ -15,20 +17,37 @@ use crate::{MultiReservoir, Reservoir};
 /// `W = Σw / (M · p̂(y))` estimates `∫ f` (Talbot et al. 2005), and W is an
 /// unbiased contribution weight: `E[W | y]` stands in for `1 / p_Y(y)`.
 /// That is all that generalised RIS needs to resample `y` again in another
-/// domain (Lin et al. 2022, §4): see [`Reuse`](super::Reuse). M is kept as
-/// the confidence that weighs this reservoir against others (Bitterli et
-/// al. 2020).
+/// domain (Lin et al. 2022, §4): see [`Combiner`](super::Combiner) and
+/// [`Reuse`](super::Reuse). p̂(y) travels with y so that a combination
+/// that needs a neighbour's target at its own sample (pairwise MIS) need
+/// not evaluate it again; M weighs this reservoir against others (Bitterli
+/// et al. 2020).
 ///
-/// An empty reservoir is W = 0, with a placeholder sample
-/// (`T::default()`); it combines as nothing, but its confidence still
-/// counts in the MIS weights, because its domain *could* have produced the
-/// samples the others bring.
+/// An empty reservoir has W = 0 (and p̂ = 0). It still holds a value of
+/// `T`, a *stand-in* that [`sample`](Self::sample) never returns, as
+/// RTXDI's empty reservoir holds an invalid light index, so that no
+/// `T: Default` is needed and the layout stays that of `T` (an
+/// `Option<u32>` would take 8 bytes, not 4). The library takes the stand-in
+/// from an input wherever one exists (a combination keeps the canonical
+/// input's sample, a shift that fails keeps the sample it could not
+/// move); where none exists, finishing a reservoir that selected nothing,
+/// the caller gives it ([`from_reservoir`](Self::from_reservoir),
+/// [`empty`](Self::empty)). An empty reservoir combines as nothing, but its
+/// confidence still counts in the MIS weights, because its domain *could*
+/// have produced the samples the others bring.
+///
+/// Precision: `F` is `f64` or `f32` ([`Weight`]). Every computation runs in
+/// `f64` and rounds W and p̂ to `F` once, when they are stored. A W or p̂
+/// that rounds to 0 in `f32` (below 2⁻¹⁵⁰) makes the reservoir empty; one
+/// that rounds to `+inf` (beyond `f32::MAX`) is invalid.
 ///
 /// # Performance
 ///
-/// `size_of::<Finished<u32>>()` is 16: the sample, a `u32` confidence and
-/// an `f64` W (a confidence above `u32::MAX` saturates). Making one costs
-/// the reservoir's contribution weight: a division. No random numbers.
+/// `#[repr(C)]`: W, p̂, M as `u32`, then the sample, so that
+/// `size_of::<Finished<u32, f32>>()` is 16 and
+/// `size_of::<Finished<u32, f64>>()` 24 (a confidence above `u32::MAX`
+/// saturates); `Copy` when `T` is. Making one from a reservoir costs its
+/// contribution weight, a division. No random numbers.
 ///
 /// # Example
 ///
@@ -37,98 +56,187 @@ use crate::{MultiReservoir, Reservoir};
 /// use ris::Reservoir;
 /// use ris::reuse::Finished;
 ///
+/// /// The stand-in of an empty reservoir: no light.
+/// const NO_LIGHT: u32 = u32::MAX;
 /// let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+/// // The target over two lights, p uniform: g(3) = 1, g(5) = 3.
+/// let g = |light: u32| if light == 3 { 1.0f32 } else { 3.0 };
 /// let mut r = Reservoir::new();
-/// for (y, w) in [(3u32, 1.0), (5, 3.0)] {
-///     r.push(y, w, &mut rng);
+/// for light in [3u32, 5] {
+///     r.push(light, g(light), &mut rng);
 /// }
-/// // The target at y; here g(3) = 1, g(5) = 3 (p uniform).
-/// let g = if r.sample() == Some(&3) { 1.0 } else { 3.0 };
-/// let finished = Finished::from_reservoir(r, g)?;
+/// let y = *r.sample().unwrap();
+/// let finished = Finished::from_reservoir(r, g(y), NO_LIGHT);
 /// assert_eq!(finished.confidence(), 2);
-/// assert_eq!(finished.contribution_weight(), 4.0 / (2.0 * g));
-/// assert_eq!(size_of::<Finished<u32>>(), 16);
-/// # Ok::<(), ris::ReuseError>(())
+/// assert_eq!(finished.target(), g(y));
+/// assert_eq!(finished.contribution_weight(), 4.0 / (2.0 * g(y)));
+/// assert_eq!(size_of::<Finished<u32, f32>>(), 16);
+/// // Nothing selected: empty, of confidence 0, holding the stand-in.
+/// let none = Finished::<u32, f32>::from_reservoir(Reservoir::new(), 0.0, NO_LIGHT);
+/// assert_eq!((none.sample(), none.confidence()), (None, 0));
 /// ```
 ///
 /// # Errors
 ///
-/// [`new`](Self::new), [`from_reservoir`](Self::from_reservoir) and
-/// [`from_slot`](Self::from_slot) return
-/// [`ReuseError::InvalidContributionWeight`] for a W that is NaN,
-/// negative or beyond `f64::MAX`.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Finished<T> {
-    sample: T,
+/// The plain constructors and [`shifted`](Self::shifted) never fail: an
+/// invalid W, target or Jacobian makes the reservoir empty (its
+/// confidence kept). Their `try_` variants return
+/// [`ReuseError::InvalidContributionWeight`] for a W that is NaN, negative
+/// or beyond `F`'s range, [`ReuseError::InvalidTarget`] for such a target
+/// and [`ReuseError::InvalidJacobian`] for such a Jacobian.
+///
+/// # Panics
+///
+/// [`from_slot`](Self::from_slot) and [`try_from_slot`](Self::try_from_slot)
+/// panic when the slot is not below K.
+#[derive(Debug, Clone, Copy)]
+#[repr(C)]
+pub struct Finished<T, F: Weight = f64> {
     /// W; 0 for an empty reservoir.
-    weight: f64,
+    weight: F,
+    /// p̂(y); 0 for an empty reservoir.
+    target: F,
     confidence: u32,
+    /// y, or the stand-in of an empty reservoir.
+    sample: T,
 }
 
-impl<T> Finished<T> {
+/// Empty reservoirs are equal whatever their stand-ins.
+impl<T: PartialEq, F: Weight> PartialEq for Finished<T, F> {
+    fn eq(&self, other: &Self) -> bool {
+        self.weight == other.weight
+            && self.target == other.target
+            && self.confidence == other.confidence
+            && self.sample() == other.sample()
+    }
+}
+
+/// The stored W and p̂ of `(W, p̂)` computed in `f64`: `Ok(None)` when
+/// either is 0 or rounds to 0 in `F` (empty), an error when either is
+/// invalid or rounds to `+inf`.
+pub(super) fn rounded<F: Weight>(w: f64, g: f64) -> Result<Option<(F, F)>, ReuseError> {
+    let (wf, gf) = (F::from_f64(w), F::from_f64(g));
+    if !is_valid_weight(wf.to_f64()) {
+        return Err(ReuseError::InvalidContributionWeight);
+    }
+    if !is_valid_weight(gf.to_f64()) {
+        return Err(ReuseError::InvalidTarget);
+    }
+    Ok((wf.to_f64() > 0.0 && gf.to_f64() > 0.0).then_some((wf, gf)))
+}
+
+impl<T, F: Weight> Finished<T, F> {
     /// A finished reservoir from its parts: the sample y, its contribution
-    /// weight W (0 makes it empty) and its confidence.
+    /// weight W, the target p̂(y) and the confidence. Empty when W or p̂ is
+    /// 0 or invalid (y is then the stand-in).
+    pub fn new(sample: T, contribution_weight: F, target: F, confidence: u32) -> Self {
+        Self::checked(sample, contribution_weight.to_f64(), target.to_f64(), confidence).0
+    }
+
+    /// [`new`](Self::new), or the reason W or p̂ is invalid.
     ///
     /// # Errors
     ///
-    /// [`ReuseError::InvalidContributionWeight`] unless W is finite and
+    /// [`ReuseError::InvalidContributionWeight`] or
+    /// [`ReuseError::InvalidTarget`] unless both are finite and
     /// non-negative (`-0.0` is 0).
-    pub fn new(sample: T, contribution_weight: f64, confidence: u32) -> Result<Self, ReuseError> {
-        if !is_valid_weight(contribution_weight) {
-            return Err(ReuseError::InvalidContributionWeight);
+    pub fn try_new(
+        sample: T,
+        contribution_weight: F,
+        target: F,
+        confidence: u32,
+    ) -> Result<Self, ReuseError> {
+        let w = contribution_weight.to_f64();
+        match Self::checked(sample, w, target.to_f64(), confidence) {
+            (_, Some(e)) => Err(e),
+            (f, None) => Ok(f),
         }
-        Ok(Finished {
-            sample,
-            // +0.0 for −0.0, so that an empty reservoir has one W.
-            weight: contribution_weight + 0.0,
-            confidence,
-        })
+    }
+
+    /// The finished reservoir of `(W, p̂)` in `f64`, rounded once, with
+    /// the error that made it empty, if any.
+    pub(super) fn checked(
+        sample: T,
+        w: f64,
+        g: f64,
+        confidence: u32,
+    ) -> (Self, Option<ReuseError>) {
+        match rounded::<F>(w, g) {
+            Ok(Some((weight, target))) => (
+                Finished {
+                    weight,
+                    target,
+                    confidence,
+                    sample,
+                },
+                None,
+            ),
+            Ok(None) => (Finished::empty(sample, confidence), None),
+            Err(e) => (Finished::empty(sample, confidence), Some(e)),
+        }
     }
 
     /// An empty reservoir that stands for `confidence` candidates, none of
-    /// which had a positive weight.
-    pub fn empty(confidence: u32) -> Self
-    where
-        T: Default,
-    {
+    /// which had a positive weight; it holds `stand_in`, which
+    /// [`sample`](Self::sample) never returns.
+    pub fn empty(stand_in: T, confidence: u32) -> Self {
         Finished {
-            sample: T::default(),
-            weight: 0.0,
+            weight: F::ZERO,
+            target: F::ZERO,
             confidence,
+            sample: stand_in,
         }
     }
 
     /// The reservoir's sample with `W = Σw / (M · p̂(y))`, given the
-    /// target `p̂(y)` at its sample; empty when it has no sample or the
-    /// target is not positive. The confidence is M, saturated at
-    /// `u32::MAX`.
+    /// target `p̂(y)` at its sample; empty, holding `stand_in`, when it has
+    /// no sample, or the target or W is 0 or invalid. The confidence is M,
+    /// saturated at `u32::MAX`.
+    pub fn from_reservoir(reservoir: Reservoir<T>, target_at_sample: F, stand_in: T) -> Self {
+        Self::of_reservoir(reservoir, target_at_sample, stand_in).0
+    }
+
+    /// [`from_reservoir`](Self::from_reservoir), or the reason the target
+    /// or W is invalid.
     ///
     /// # Errors
     ///
-    /// [`ReuseError::InvalidContributionWeight`] when W exceeds `f64::MAX`
-    /// (a target far below the sample's weight).
-    pub fn from_reservoir(
+    /// [`ReuseError::InvalidTarget`] for a target that is NaN, negative or
+    /// infinite; [`ReuseError::InvalidContributionWeight`] when W exceeds
+    /// `F`'s range (a target far below the sample's weight).
+    pub fn try_from_reservoir(
         reservoir: Reservoir<T>,
-        target_at_sample: f64,
-    ) -> Result<Self, ReuseError>
-    where
-        T: Default,
-    {
-        let weight = reservoir.contribution_weight(target_at_sample);
+        target_at_sample: F,
+        stand_in: T,
+    ) -> Result<Self, ReuseError> {
+        match Self::of_reservoir(reservoir, target_at_sample, stand_in) {
+            (_, Some(e)) => Err(e),
+            (f, None) => Ok(f),
+        }
+    }
+
+    fn of_reservoir(
+        reservoir: Reservoir<T>,
+        target: F,
+        stand_in: T,
+    ) -> (Self, Option<ReuseError>) {
+        let g = target.to_f64();
         let confidence = saturate(reservoir.candidates());
+        if !is_valid_weight(g) {
+            let sample = reservoir.into_sample().unwrap_or(stand_in);
+            return (Finished::empty(sample, confidence), Some(ReuseError::InvalidTarget));
+        }
+        let w = reservoir.contribution_weight(g);
         match reservoir.into_sample() {
-            Some(sample) if weight > 0.0 => Finished::new(sample, weight, confidence),
-            _ => Ok(Finished::empty(confidence)),
+            Some(sample) => Self::checked(sample, w, g, confidence),
+            None => (Finished::empty(stand_in, confidence), None),
         }
     }
 
     /// Slot `slot` of a [`MultiReservoir`] as a finished reservoir, given
     /// the target at its sample: each slot is an RIS sample over the same M
-    /// candidates, with the same W formula.
-    ///
-    /// # Errors
-    ///
-    /// As [`from_reservoir`](Self::from_reservoir).
+    /// candidates, with the same W formula. Empty, holding `stand_in`, as
+    /// [`from_reservoir`](Self::from_reservoir).
     ///
     /// # Panics
     ///
@@ -136,28 +244,87 @@ impl<T> Finished<T> {
     pub fn from_slot<const K: usize>(
         reservoir: &MultiReservoir<T, K>,
         slot: usize,
-        target_at_sample: f64,
+        target_at_sample: F,
+        stand_in: T,
+    ) -> Self
+    where
+        T: Clone,
+    {
+        Self::of_slot(reservoir, slot, target_at_sample, stand_in).0
+    }
+
+    /// [`from_slot`](Self::from_slot), or the reason the target or W is
+    /// invalid.
+    ///
+    /// # Errors
+    ///
+    /// As [`try_from_reservoir`](Self::try_from_reservoir).
+    ///
+    /// # Panics
+    ///
+    /// When `slot >= K`.
+    pub fn try_from_slot<const K: usize>(
+        reservoir: &MultiReservoir<T, K>,
+        slot: usize,
+        target_at_sample: F,
+        stand_in: T,
     ) -> Result<Self, ReuseError>
     where
-        T: Clone + Default,
+        T: Clone,
+    {
+        match Self::of_slot(reservoir, slot, target_at_sample, stand_in) {
+            (_, Some(e)) => Err(e),
+            (f, None) => Ok(f),
+        }
+    }
+
+    fn of_slot<const K: usize>(
+        reservoir: &MultiReservoir<T, K>,
+        slot: usize,
+        target: F,
+        stand_in: T,
+    ) -> (Self, Option<ReuseError>)
+    where
+        T: Clone,
     {
         assert!(slot < K, "slot {slot} of a reservoir with {K} slots");
-        let weight = reservoir.contribution_weight(target_at_sample);
+        let g = target.to_f64();
         let confidence = saturate(reservoir.candidates());
-        match reservoir.samples().nth(slot) {
-            Some(sample) if weight > 0.0 => Finished::new(sample.clone(), weight, confidence),
-            _ => Ok(Finished::empty(confidence)),
+        let sample = reservoir.samples().nth(slot).cloned();
+        if !is_valid_weight(g) {
+            let sample = sample.unwrap_or(stand_in);
+            return (Finished::empty(sample, confidence), Some(ReuseError::InvalidTarget));
+        }
+        match sample {
+            Some(sample) => Self::checked(sample, reservoir.contribution_weight(g), g, confidence),
+            None => (Finished::empty(stand_in, confidence), None),
         }
     }
 
     /// The sample, or `None` when the reservoir is empty (W = 0).
     pub fn sample(&self) -> Option<&T> {
-        (self.weight > 0.0).then_some(&self.sample)
+        (!self.is_empty()).then_some(&self.sample)
+    }
+
+    /// The sample, or the stand-in of an empty reservoir.
+    pub(super) fn stored(&self) -> &T {
+        &self.sample
+    }
+
+    /// The sample, or the stand-in of an empty reservoir, by value.
+    pub(super) fn into_stored(self) -> T {
+        self.sample
     }
 
     /// W, the unbiased contribution weight of the sample; 0 when empty.
-    pub fn contribution_weight(&self) -> f64 {
+    pub fn contribution_weight(&self) -> F {
         self.weight
+    }
+
+    /// p̂(y), the target at the sample in the domain the reservoir is
+    /// expressed in; 0 when empty.
+    pub fn target(&self) -> F {
+        self.target
     }
 
     /// The confidence: how many candidates the reservoir stands for.
@@ -167,7 +334,7 @@ impl<T> Finished<T> {
 
     /// Whether the reservoir has no sample (W = 0).
     pub fn is_empty(&self) -> bool {
-        self.weight == 0.0
+        self.weight == F::ZERO
     }
 
     /// The same reservoir with its confidence at most `cap`: the M-cap,
@@ -181,88 +348,187 @@ impl<T> Finished<T> {
         }
     }
 
-    /// The reservoir with its sample moved by a shift map T into another
-    /// domain: the sample becomes `shift(y)` and W is multiplied by the
-    /// Jacobian `|∂T/∂y|` of the map (1 for a rigid motion of a light), as
-    /// generalised RIS requires (Lin et al. 2022, eq. 8). Empty stays
-    /// empty.
+    /// The same reservoir with its sample (or stand-in) mapped by `f`,
+    /// which changes the sample's type (a light index to a light point,
+    /// say); W, p̂ and M are kept.
+    pub fn map<U>(self, f: impl FnOnce(T) -> U) -> Finished<U, F> {
+        Finished {
+            weight: self.weight,
+            target: self.target,
+            confidence: self.confidence,
+            sample: f(self.sample),
+        }
+    }
+
+    /// The reservoir moved into another domain by `shift`: the sample
+    /// becomes `T(y)`, W is multiplied by the Jacobian `|∂T/∂y|` and p̂ is
+    /// divided by it (the target carried along, so that `p̂ · W` is kept),
+    /// as generalised RIS requires (Lin et al. 2022, eq. 8). Empty stays
+    /// empty; a sample the shift cannot move, or an invalid Jacobian,
+    /// leaves it empty, holding the old sample as its stand-in.
+    pub fn shifted<S: Shift<T> + ?Sized>(self, shift: &S) -> Self {
+        self.shift_by(shift).0
+    }
+
+    /// [`shifted`](Self::shifted), or the reason the Jacobian or the
+    /// result is invalid.
     ///
     /// # Errors
     ///
-    /// [`ReuseError::InvalidContributionWeight`] when the Jacobian is
-    /// negative or NaN, or W times it exceeds `f64::MAX`.
-    pub fn shifted<U: Default>(
-        self,
-        shift: impl FnOnce(T) -> U,
-        jacobian: f64,
-    ) -> Result<Finished<U>, ReuseError> {
-        if self.is_empty() {
-            return Ok(Finished::empty(self.confidence));
+    /// [`ReuseError::InvalidJacobian`] when the Jacobian is NaN, negative
+    /// or infinite; [`ReuseError::InvalidContributionWeight`] or
+    /// [`ReuseError::InvalidTarget`] when `W · |J|` or `p̂ / |J|` leaves
+    /// `F`'s range.
+    pub fn try_shifted<S: Shift<T> + ?Sized>(self, shift: &S) -> Result<Self, ReuseError> {
+        match self.shift_by(shift) {
+            (_, Some(e)) => Err(e),
+            (f, None) => Ok(f),
         }
-        Finished::new(shift(self.sample), self.weight * jacobian, self.confidence)
+    }
+
+    fn shift_by<S: Shift<T> + ?Sized>(self, shift: &S) -> (Self, Option<ReuseError>) {
+        if self.is_empty() {
+            return (self, None);
+        }
+        let Some((moved, jacobian)) = shift.shift(&self.sample) else {
+            return (Finished::empty(self.sample, self.confidence), None);
+        };
+        if !(is_valid_weight(jacobian) && jacobian > 0.0) {
+            let error = (!is_valid_weight(jacobian)).then_some(ReuseError::InvalidJacobian);
+            return (Finished::empty(self.sample, self.confidence), error);
+        }
+        let w = self.weight.to_f64() * jacobian;
+        let g = self.target.to_f64() / jacobian;
+        Self::checked(moved, w, g, self.confidence)
     }
 }
 
 /// A candidate count as a confidence, saturated at `u32::MAX`.
-fn saturate(candidates: u64) -> u32 {
+pub(super) fn saturate(candidates: u64) -> u32 {
     u32::try_from(candidates).unwrap_or(u32::MAX)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::reuse::Identity;
     use rand::SeedableRng;
     use rand_xoshiro::Xoshiro256PlusPlus;
 
-    #[test]
-    fn a_finished_u32_reservoir_takes_16_bytes() {
-        assert_eq!(size_of::<Finished<u32>>(), 16);
-        assert_eq!(size_of::<Finished<f32>>(), 16);
+    /// A sample type with no `Default`, `Clone` only.
+    #[derive(Debug, Clone, PartialEq)]
+    struct Light(u32);
+
+    /// Doubles a real sample, `|J| = 2`; cannot move a negative one.
+    struct Double;
+
+    impl Shift<f64> for Double {
+        fn shift(&self, y: &f64) -> Option<(f64, f64)> {
+            (*y >= 0.0).then_some((2.0 * y, 2.0))
+        }
+        fn inverse(&self, y: &f64) -> Option<(f64, f64)> {
+            (*y >= 0.0).then_some((y / 2.0, 0.5))
+        }
+    }
+
+    /// A shift whose Jacobian is `j`.
+    struct Bad(f64);
+
+    impl Shift<u32> for Bad {
+        fn shift(&self, y: &u32) -> Option<(u32, f64)> {
+            Some((*y, self.0))
+        }
+        fn inverse(&self, y: &u32) -> Option<(u32, f64)> {
+            Some((*y, 1.0 / self.0))
+        }
     }
 
     #[test]
-    fn invalid_weights_are_rejected_and_minus_zero_is_empty() {
+    fn finished_reservoirs_take_16_and_24_bytes() {
+        assert_eq!(size_of::<Finished<u32, f32>>(), 16);
+        assert_eq!(size_of::<Finished<f32, f32>>(), 16);
+        assert_eq!(size_of::<Finished<u32, f64>>(), 24);
+        assert_eq!(size_of::<Finished<u32>>(), 24);
+    }
+
+    #[test]
+    fn invalid_values_make_it_empty_or_an_error() {
         for w in [f64::NAN, -1.0, f64::INFINITY, -f64::MIN_POSITIVE] {
             assert_eq!(
-                Finished::new(0u32, w, 1),
+                Finished::try_new(0u32, w, 1.0, 1),
                 Err(ReuseError::InvalidContributionWeight),
                 "{w}"
             );
+            assert_eq!(
+                Finished::try_new(0u32, 1.0, w, 1),
+                Err(ReuseError::InvalidTarget),
+                "{w}"
+            );
+            let f = Finished::new(0u32, w, 1.0, 3);
+            assert!(f.is_empty() && f.sample().is_none(), "{w}");
+            assert_eq!((f.confidence(), f.target()), (3, 0.0));
+            assert!(Finished::new(0u32, 1.0, w, 3).is_empty(), "{w}");
         }
-        let f = Finished::new(7u32, -0.0, 3).unwrap();
+        let f = Finished::new(7u32, -0.0f64, 1.0, 3);
         assert!(f.is_empty() && f.sample().is_none());
         assert!(f.contribution_weight().is_sign_positive());
-        let f = Finished::new(7u32, 5e-324, 3).unwrap();
+        assert!(Finished::new(7u32, 1.0, 0.0, 3).is_empty());
+        let f = Finished::new(7u32, 5e-324, 1.0, 3);
         assert_eq!(f.sample(), Some(&7));
+        assert_eq!(f.target(), 1.0);
     }
 
     #[test]
-    fn from_reservoir_keeps_w_and_m() {
+    fn f32_rounds_once_underflow_empties_and_overflow_is_invalid() {
+        let f = Finished::<u32, f32>::try_new(1, 0.1, 3.0, 2).unwrap();
+        assert_eq!(f.contribution_weight(), 0.1f32);
+        // Through f64: W·J rounded once, 0.1f32 · 3 in f64 then to f32.
+        let g = Finished::<u32, f32>::checked(1, f64::from(0.1f32) * 3.0, 1.0, 2).0;
+        assert_eq!(g.contribution_weight(), (f64::from(0.1f32) * 3.0) as f32);
+        let under = Finished::<u32, f32>::checked(1, 1e-46, 1.0, 2);
+        assert!(under.0.is_empty() && under.1.is_none());
+        let over = Finished::<u32, f32>::checked(1, 1e39, 1.0, 2);
+        assert!(over.0.is_empty());
+        assert_eq!(over.1, Some(ReuseError::InvalidContributionWeight));
+        let over = Finished::<u32, f32>::checked(1, 1.0, 1e39, 2);
+        assert_eq!(over.1, Some(ReuseError::InvalidTarget));
+    }
+
+    #[test]
+    fn from_reservoir_keeps_w_p_and_m() {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
         let mut r = Reservoir::new();
         r.push(9u32, 2.0, &mut rng);
         r.push(1u32, 0.0, &mut rng);
         r.push(2u32, f64::NAN, &mut rng);
-        let f = Finished::from_reservoir(r.clone(), 4.0).unwrap();
+        let f = Finished::from_reservoir(r.clone(), 4.0, 0);
         assert_eq!(f.sample(), Some(&9));
         assert_eq!(f.contribution_weight(), r.contribution_weight(4.0));
-        assert_eq!(f.confidence(), 3);
+        assert_eq!((f.target(), f.confidence()), (4.0, 3));
         // A target of 0 at the sample leaves nothing to reuse, but M stays;
         // and it is the one empty reservoir, not one that keeps a hidden
-        // sample (empty reservoirs compare equal whatever their history).
-        let f = Finished::from_reservoir(r, 0.0).unwrap();
+        // sample (empty reservoirs compare equal whatever their stand-in).
+        let f = Finished::from_reservoir(r.clone(), 0.0, 5);
         assert!(f.is_empty());
         assert_eq!(f.confidence(), 3);
-        assert_eq!(f, Finished::empty(3));
+        assert_eq!(f, Finished::empty(4, 3));
+        assert_ne!(f, Finished::empty(4, 2));
+        for bad in [f64::NAN, -1.0, f64::INFINITY] {
+            let f = Finished::from_reservoir(r.clone(), bad, 5);
+            assert_eq!((f.is_empty(), f.confidence()), (true, 3));
+            let e = Finished::try_from_reservoir(r.clone(), bad, 5);
+            assert_eq!(e, Err(ReuseError::InvalidTarget));
+        }
         // An empty reservoir, and a W beyond f64::MAX.
-        let f = Finished::<u32>::from_reservoir(Reservoir::new(), 1.0).unwrap();
+        let f = Finished::<u32>::from_reservoir(Reservoir::new(), 1.0, 0);
         assert_eq!((f.is_empty(), f.confidence()), (true, 0));
         let mut r = Reservoir::new();
         r.push(1u32, f64::MAX, &mut rng);
         assert_eq!(
-            Finished::from_reservoir(r, 0.5),
+            Finished::try_from_reservoir(r.clone(), 0.5, 0),
             Err(ReuseError::InvalidContributionWeight)
         );
+        assert!(Finished::from_reservoir(r, 0.5, 0).is_empty());
     }
 
     #[test]
@@ -274,35 +540,56 @@ mod tests {
         }
         let samples: Vec<u32> = r.samples().copied().collect();
         for (slot, &y) in samples.iter().enumerate() {
-            let f = Finished::from_slot(&r, slot, f64::from(y)).unwrap();
+            let f = Finished::from_slot(&r, slot, f64::from(y), 0);
             assert_eq!(f.sample(), Some(&y));
             assert_eq!(f.contribution_weight(), 15.0 / (5.0 * f64::from(y)));
-            assert_eq!(f.confidence(), 5);
+            assert_eq!((f.target(), f.confidence()), (f64::from(y), 5));
+            assert_eq!(Finished::try_from_slot(&r, slot, f64::from(y), 0), Ok(f));
         }
         let empty = MultiReservoir::<u32, 3>::new();
-        assert!(Finished::from_slot(&empty, 2, 1.0).unwrap().is_empty());
+        assert!(Finished::from_slot(&empty, 2, 1.0, 0).is_empty());
         // A target of 0 at a slot's sample gives the one empty reservoir.
-        assert_eq!(Finished::from_slot(&r, 0, 0.0).unwrap(), Finished::empty(5));
+        assert_eq!(Finished::from_slot(&r, 0, 0.0, 9), Finished::empty(0, 5));
+        assert_eq!(
+            Finished::try_from_slot(&r, 0, f64::NAN, 9),
+            Err(ReuseError::InvalidTarget)
+        );
+        assert!(Finished::from_slot(&r, 0, f64::NAN, 9).is_empty());
     }
 
     #[test]
     #[should_panic(expected = "slot 3")]
     fn a_slot_beyond_k_panics() {
-        let _ = Finished::from_slot(&MultiReservoir::<u32, 3>::new(), 3, 1.0);
+        let _ = Finished::from_slot(&MultiReservoir::<u32, 3>::new(), 3, 1.0, 0);
     }
 
     #[test]
-    fn capping_and_shifting() {
-        let f = Finished::new(2u32, 0.25, 100).unwrap();
+    fn capping_mapping_and_shifting() {
+        let f = Finished::new(2u32, 0.25, 3.0, 100);
         assert_eq!(f.capped(20).confidence(), 20);
         assert_eq!(f.capped(200).confidence(), 100);
-        let moved = f.shifted(|y| f64::from(y) + 0.5, 2.0).unwrap();
+        let light = f.map(Light);
+        assert_eq!(light.sample(), Some(&Light(2)));
+        assert_eq!((light.contribution_weight(), light.target()), (0.25, 3.0));
+        let moved = Finished::new(1.25, 0.25, 3.0, 100).shifted(&Double);
         assert_eq!(moved.sample(), Some(&2.5));
-        assert_eq!(moved.contribution_weight(), 0.5);
+        assert_eq!((moved.contribution_weight(), moved.target()), (0.5, 1.5));
         assert_eq!(moved.confidence(), 100);
-        assert!(f.shifted(|y| y, f64::NAN).is_err());
-        assert!(f.shifted(|y| y, -1.0).is_err());
-        let empty = Finished::<u32>::empty(4).shifted(|_| 1u8, 3.0).unwrap();
+        // A sample the shift cannot move: empty, confidence kept.
+        let lost = Finished::new(-1.0, 0.25, 3.0, 7).shifted(&Double);
+        assert_eq!((lost.is_empty(), lost.confidence()), (true, 7));
+        assert_eq!(Finished::new(-1.0, 0.25, 3.0, 7).try_shifted(&Double), Ok(lost));
+        for j in [f64::NAN, -1.0, f64::INFINITY] {
+            assert!(f.shifted(&Bad(j)).is_empty());
+            assert_eq!(f.try_shifted(&Bad(j)), Err(ReuseError::InvalidJacobian));
+        }
+        assert_eq!(f.try_shifted(&Bad(0.0)), Ok(Finished::empty(2, 100)));
+        assert_eq!(
+            Finished::new(1u32, f64::MAX, 1.0, 1).try_shifted(&Bad(4.0)),
+            Err(ReuseError::InvalidContributionWeight)
+        );
+        assert_eq!(f.shifted(&Identity), f);
+        let empty = Finished::<u32>::empty(4, 4).shifted(&Bad(3.0));
         assert_eq!((empty.is_empty(), empty.confidence()), (true, 4));
     }
 }

@@ -8,10 +8,12 @@
 /// sample `y_i` gets the resampling weight `w_i = m_i(y_i) · p̂(y_i) · W_i`,
 /// and the result `W = Σw / p̂(y)` is unbiased exactly when
 /// `Σ_{i: p̂_i(x) > 0} m_i(x) = 1` wherever `p̂(x) > 0` (Lin et al. 2022,
-/// §4.3). The cost counts calls of the caller's target function, with `s`
-/// the inputs that bring a sample and `k` the inputs of positive
-/// confidence, the canonical counted whatever its confidence; they are
-/// made whatever the values returned.
+/// §4.3). The cost counts calls of the caller's target functions, with
+/// `s` the inputs that bring a sample, `s'` the neighbours (inputs other
+/// than the canonical) that do, and `k` the inputs of positive confidence,
+/// the canonical counted whatever its confidence; they are made whatever
+/// the values returned. Each input's target at its own sample travels in
+/// its [`Finished`](super::Finished) and is never evaluated again.
 ///
 /// # Algorithm
 ///
@@ -28,12 +30,12 @@
 ///
 /// # Performance
 ///
-/// | weights | target evaluations | unbiased |
-/// |---|---|---|
-/// | `Constant` | `s` | only where every input's target covers this one's |
-/// | `Z` | `s + k − 1` (the `k − 1` once a sample is selected) | yes |
-/// | `Balance` | `s · k` | yes |
-/// | `Pairwise` | `2 s' + k` with the canonical's sample, `2 s'` without (`s'` neighbours with a sample) | yes |
+/// | weights | target evaluations | streams | unbiased |
+/// |---|---|---|---|
+/// | `Constant` | `s'` | yes ([`Combiner`](super::Combiner)) | only where every input's target covers this one's |
+/// | `Z` | `s'`, and once a sample is selected `k − 1` (`k − 2` for a neighbour's) | no | yes |
+/// | `Balance` | `s · (k − 1)` | no | yes |
+/// | `Pairwise` | `s' + k − 1` with the canonical's sample, `s'` without | yes ([`Combiner`](super::Combiner)) | yes |
 ///
 /// # Example
 ///
@@ -42,6 +44,7 @@
 ///
 /// assert!(ReuseWeights::Pairwise.is_unbiased());
 /// assert!(!ReuseWeights::Constant.is_unbiased());
+/// assert!(ReuseWeights::Pairwise.streams() && !ReuseWeights::Balance.streams());
 /// assert_eq!(ReuseWeights::ALL.len(), 4);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -62,7 +65,7 @@ pub enum ReuseWeights {
     Z,
     /// The generalised balance heuristic with confidence weights,
     /// `m_i(x) = M_i p̂_i(x) / Σ_j M_j p̂_j(x)` (Lin et al. 2022, eq. 17):
-    /// unbiased and the lowest variance of the four, at k target
+    /// unbiased and the lowest variance of the four, at k − 1 target
     /// evaluations per sample, O(k²) in all.
     Balance,
     /// Defensive pairwise MIS with a canonical input (Bitterli 2022; Lin
@@ -82,6 +85,13 @@ impl ReuseWeights {
         ReuseWeights::Balance,
         ReuseWeights::Pairwise,
     ];
+
+    /// Whether the weighting streams, one neighbour at a time, in a
+    /// [`Combiner`](super::Combiner): constant and pairwise. The others are
+    /// served by [`Reuse::combine`](super::Reuse::combine) only.
+    pub fn streams(self) -> bool {
+        matches!(self, ReuseWeights::Constant | ReuseWeights::Pairwise)
+    }
 
     /// Whether the combination is unbiased for inputs whose domains
     /// differ in support.
@@ -163,5 +173,7 @@ mod tests {
         assert_eq!(names, ["constant", "z", "balance", "pairwise"]);
         let unbiased: Vec<_> = ReuseWeights::ALL.iter().map(|w| w.is_unbiased()).collect();
         assert_eq!(unbiased, [false, true, true, true]);
+        let streams: Vec<_> = ReuseWeights::ALL.iter().map(|w| w.streams()).collect();
+        assert_eq!(streams, [true, false, false, true]);
     }
 }

@@ -1,0 +1,260 @@
+//! The selection of a reuse: a reservoir over weights held as mantissa and
+//! exponent, one at a time.
+
+use rand::Rng;
+
+use super::{Combined, Finished};
+use crate::Reservoir;
+use crate::error::ReuseError;
+use crate::float::{ldexp, scaled_product, scaled_quotient};
+use crate::weight::Weight;
+
+/// How far above the anchor a weight may lie before the reservoir is
+/// re-anchored: 2⁵¹², so that a pushed weight and the running sum of any
+/// realistic count of them stay far from `f64::MAX`.
+const HEADROOM: i32 = 512;
+
+/// One weighted selection among the inputs of a reuse, offered one at a
+/// time: the resampling weights `w_i = m_i · p̂(y_i) · W_i` may pass
+/// `f64::MAX` or fall below its subnormals, so each comes as mantissa and
+/// exponent ([`scaled_product`]), and the reservoir sees it scaled by
+/// `2^-anchor`, with the anchor the exponent of the first positive weight
+/// (scaling by a power of two changes no decision of the reservoir). A
+/// weight more than 2⁵¹² above the anchor re-anchors at its own exponent:
+/// the reservoir so far is pushed into a fresh one as one candidate of its
+/// total weight, which is a merge (Bitterli et al. 2020, Alg. 4) and keeps
+/// the law; a total that falls below the subnormals there had probability
+/// below 2⁻¹⁰⁷⁴ against the new weight.
+#[derive(Debug, Clone)]
+pub(super) struct Selection<S> {
+    reservoir: Reservoir<S>,
+    /// The exponent of the weights' common scale; `None` before the
+    /// first positive weight.
+    anchor: Option<i32>,
+    /// The selected input's weight (mantissa, exponent) and target.
+    chosen: Option<Chosen>,
+}
+
+/// What the selection keeps of the selected input besides its sample.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Chosen {
+    mantissa: f64,
+    exponent: i32,
+    /// This domain's target at the selected sample.
+    pub(super) target: f64,
+    /// Which input it was.
+    pub(super) input: usize,
+}
+
+/// The outcome of a selection.
+#[derive(Debug)]
+pub(super) struct Selected<S> {
+    /// The sample and what was kept of it; `None` when no weight was
+    /// positive.
+    pub(super) chosen: Option<(S, Chosen)>,
+    /// `w_y / Σw`; 0 when nothing was selected.
+    pub(super) probability: f64,
+    /// `ln Σw`; `-inf` when no weight was positive.
+    pub(super) log_weight_sum: f64,
+    /// `Σw / (p̂(y) · divisor)` is [`Selected::contribution_weight`].
+    sum: f64,
+    anchor: i32,
+}
+
+impl<S> Selected<S> {
+    /// `W = Σw / (p̂(y) · divisor)`, finite whenever its true value is; 0
+    /// when nothing was selected.
+    pub(super) fn contribution_weight(&self, divisor: f64) -> f64 {
+        match &self.chosen {
+            Some((_, c)) => scaled_quotient(self.sum, self.anchor, c.target, divisor),
+            None => 0.0,
+        }
+    }
+
+    /// The report of a combination of confidence `confidence` whose W is
+    /// divided by `divisor`: the result's sample is `sample(selected)`,
+    /// its stand-in when nothing was selected; with the error of a W
+    /// beyond `F`'s range. A W lost in `F` (beyond its range, or rounded
+    /// to 0) empties the result and is counted in `invalid`.
+    pub(super) fn into_combined<T, F: Weight>(
+        self,
+        sample: impl FnOnce(Option<S>) -> T,
+        divisor: f64,
+        confidence: u32,
+        (evaluations, invalid): (u64, u32),
+    ) -> (Combined<T, F>, Option<ReuseError>) {
+        let w = self.contribution_weight(divisor);
+        let (reservoir, error, input) = match self.chosen {
+            Some((s, chosen)) => {
+                let (f, e) = Finished::checked(sample(Some(s)), w, chosen.target, confidence);
+                (f, e, Some(chosen.input))
+            }
+            None => (Finished::empty(sample(None), confidence), None, None),
+        };
+        let lost = input.is_some() && reservoir.is_empty();
+        let combined = Combined {
+            reservoir,
+            selected: input,
+            sample_probability: self.probability,
+            log_weight_sum: self.log_weight_sum,
+            evaluations,
+            invalid: invalid + u32::from(lost),
+        };
+        (combined, error)
+    }
+}
+
+impl<S> Selection<S> {
+    pub(super) const fn new() -> Self {
+        Selection {
+            reservoir: Reservoir::new(),
+            anchor: None,
+            chosen: None,
+        }
+    }
+
+    /// The weight `m · g · w` as the reservoir takes it, re-anchoring
+    /// first when it lies too far above the anchor; `None` for a weight
+    /// that is not positive.
+    fn scaled(&mut self, m: f64, g: f64, w: f64) -> Option<(f64, Chosen)> {
+        if !(m > 0.0 && g > 0.0 && w > 0.0) {
+            return None;
+        }
+        let (mantissa, exponent) = scaled_product(m, g, w);
+        let anchor = *self.anchor.get_or_insert(exponent);
+        if exponent - anchor > HEADROOM {
+            let before = core::mem::replace(&mut self.reservoir, Reservoir::new());
+            let total = ldexp(before.weight_sum(), anchor - exponent);
+            if let Some(sample) = before.into_sample() {
+                // The first positive weight of a fresh reservoir is taken
+                // whatever the uniform: no random number is drawn.
+                if !self.reservoir.push_with_uniform(sample, total, 0.0) {
+                    self.chosen = None;
+                }
+            }
+            self.anchor = Some(exponent);
+        }
+        let chosen = Chosen {
+            mantissa,
+            exponent,
+            target: g,
+            input: 0,
+        };
+        Some((ldexp(mantissa, exponent - self.anchor.unwrap_or(exponent)), chosen))
+    }
+
+    /// Offers input `input`'s sample with weight `m · g · w` (its MIS
+    /// factor, this domain's target at it and its W), drawing from `rng`.
+    pub(super) fn offer<R: Rng + ?Sized>(
+        &mut self,
+        sample: S,
+        (m, g, w): (f64, f64, f64),
+        input: usize,
+        rng: &mut R,
+    ) {
+        if let Some((weight, chosen)) = self.scaled(m, g, w)
+            && self.reservoir.push(sample, weight, rng)
+        {
+            self.chosen = Some(Chosen { input, ..chosen });
+        }
+    }
+
+    /// [`offer`](Self::offer), deciding by the caller's uniform `u` in
+    /// [0, 1) ([`Reservoir::push_with_uniform`]).
+    pub(super) fn offer_with_uniform(
+        &mut self,
+        sample: S,
+        (m, g, w): (f64, f64, f64),
+        input: usize,
+        u: f64,
+    ) {
+        if let Some((weight, chosen)) = self.scaled(m, g, w)
+            && self.reservoir.push_with_uniform(sample, weight, u)
+        {
+            self.chosen = Some(Chosen { input, ..chosen });
+        }
+    }
+
+    /// The selected sample, its probability and `ln Σw`.
+    pub(super) fn finish(self) -> Selected<S> {
+        let anchor = self.anchor.unwrap_or(0);
+        let sum = self.reservoir.weight_sum();
+        let log_weight_sum =
+            self.reservoir.log_weight_sum() + f64::from(anchor) * core::f64::consts::LN_2;
+        let chosen = match (self.reservoir.into_sample(), self.chosen) {
+            (Some(sample), Some(chosen)) => Some((sample, chosen)),
+            _ => None,
+        };
+        let probability = match &chosen {
+            // w_y / Σw at the common anchor, at most 1.
+            Some((_, c)) => scaled_quotient(c.mantissa, c.exponent - anchor, sum, 1.0).min(1.0),
+            None => 0.0,
+        };
+        Selected {
+            chosen,
+            probability,
+            log_weight_sum,
+            sum,
+            anchor,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    #[test]
+    fn weights_beyond_any_f64_select_by_their_ratio() {
+        // 2^-1000, then twice 2^750 · 2^750 = 2^1500, beyond f64::MAX: the
+        // second re-anchors, where the first's total, 2^-2500 of it, is 0.
+        let big = 2f64.powi(750);
+        let mut s = Selection::new();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+        s.offer(0u8, (1.0, 2f64.powi(-1000), 1.0), 0, &mut rng);
+        s.offer(1u8, (1.0, big, big), 1, &mut rng);
+        s.offer(2u8, (1.0, big, big), 2, &mut rng);
+        let out = s.finish();
+        let (sample, chosen) = out.chosen.unwrap();
+        assert!(sample == 1 || sample == 2);
+        assert_eq!(chosen.input, usize::from(sample));
+        assert_eq!(out.probability, 0.5);
+        let expected = 2f64.ln() + 1500.0 * 2f64.ln();
+        assert!((out.log_weight_sum - expected).abs() < 1e-12);
+        // W = 2 · 2^1500 / (2^750 · 1) = 2^751.
+        assert_eq!(out.contribution_weight(1.0), 2f64.powi(751));
+    }
+
+    #[test]
+    fn a_re_anchored_total_competes_with_its_weight() {
+        // Two weights 2^600 apart: the first is kept as the total of the
+        // re-anchored reservoir, with probability 1/(1 + 2^600) ≈ 0; a
+        // third weight equal to the first total's, after, shares evenly.
+        let mut s = Selection::new();
+        let u = [0.0, 0.5, 0.4];
+        // 1 = 0.125 · 2^3 and 2^600 = 0.125 · 2^603 as scaled products.
+        s.offer_with_uniform(0u8, (1.0, 1.0, 1.0), 0, u[0]);
+        assert_eq!(s.anchor, Some(3));
+        s.offer_with_uniform(1u8, (1.0, 2f64.powi(600), 1.0), 1, u[1]);
+        assert_eq!(s.anchor, Some(603));
+        s.offer_with_uniform(2u8, (1.0, 2f64.powi(600), 1.0), 2, u[2]);
+        let out = s.finish();
+        // u = 0.4: 0.4 · (2^600 + 1 + 2^600) ≤ 2^600, so input 2.
+        assert_eq!(out.chosen.unwrap().1.input, 2);
+        assert!((out.probability - 0.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn nothing_positive_selects_nothing() {
+        let mut s = Selection::<u8>::new();
+        s.offer_with_uniform(0, (0.0, 1.0, 1.0), 0, 0.5);
+        s.offer_with_uniform(1, (1.0, 0.0, 1.0), 1, 0.5);
+        s.offer_with_uniform(2, (1.0, 1.0, 0.0), 2, 0.5);
+        let out = s.finish();
+        assert!(out.chosen.is_none());
+        assert_eq!((out.probability, out.log_weight_sum), (0.0, f64::NEG_INFINITY));
+        assert_eq!(out.contribution_weight(1.0), 0.0);
+    }
+}
