@@ -288,16 +288,11 @@ impl Reuse {
         let divisor = match (self.weights, &selected.chosen) {
             (ReuseWeights::Z, &Some((s, _))) => {
                 // Z: the confidence of the domains that could have produced
-                // y: the canonical's and the selected input's (their
-                // targets at y are positive) and the others' where theirs
-                // is.
+                // y; the canonical's target at y is the positive p̂(y).
                 let y = inputs[s].stored();
                 let mut z = f64::from(inputs[canonical].confidence());
                 for (j, input) in inputs.iter().enumerate() {
-                    if j != canonical
-                        && input.confidence() > 0
-                        && (j == s || eval(j, y, &mut invalid) > 0.0)
-                    {
+                    if j != canonical && input.confidence() > 0 && eval(j, y, &mut invalid) > 0.0 {
                         z += f64::from(input.confidence());
                     }
                 }
@@ -355,8 +350,7 @@ mod tests {
         match (weights, selected) {
             (ReuseWeights::Constant, _) => s_n,
             (ReuseWeights::Z, None) => s_n,
-            (ReuseWeights::Z, Some(i)) if i == canonical => s_n + k - 1,
-            (ReuseWeights::Z, Some(_)) => s_n + k - 2,
+            (ReuseWeights::Z, Some(_)) => s_n + k - 1,
             (ReuseWeights::Balance, _) => s * (k - 1),
             _ => s_n + if own { k - 1 } else { 0 },
         }
@@ -559,6 +553,25 @@ mod tests {
             assert_eq!(c.selected, Some(1), "{weights:?}");
             assert!(c.reservoir.contribution_weight() > 0.0, "{weights:?}");
         }
+    }
+
+    #[test]
+    fn a_sample_no_domain_could_produce_is_selected_but_empty() {
+        // 1/Z with a canonical of confidence 0: the neighbour's sample has
+        // a positive target here, but the target function gives none in
+        // its own domain, against the target it carries; Z = 0. The
+        // selection stands, and nothing is reused (no W of 0/0).
+        let contradicting = |j: usize, _: &u32| if j == 0 { 2.0 } else { 0.0 };
+        let inputs = [Finished::empty(7, 0), Finished::new(3, 0.5, 1.0, 4)];
+        let c = Reuse::new(ReuseWeights::Z)
+            .with_cap(3)
+            .try_combine(&inputs, 0, contradicting, &mut rng())
+            .unwrap();
+        assert_eq!((c.selected, c.sample_probability), (Some(1), 1.0));
+        assert!(c.reservoir.is_empty());
+        assert_eq!((c.reservoir.confidence(), c.invalid), (3, 0));
+        assert_eq!(c.reservoir.target(), 0.0);
+        assert!((c.log_weight_sum - (4.0f64 * 2.0 * 0.5).ln()).abs() < 1e-15);
     }
 
     #[test]

@@ -75,7 +75,10 @@ impl<S> Selected<S> {
     /// divided by `divisor`: the result's sample is `sample(selected)`,
     /// its stand-in when nothing was selected; with the error of a W
     /// beyond `F`'s range. A W lost in `F` (beyond its range, or rounded
-    /// to 0) empties the result and is counted in `invalid`.
+    /// to 0) empties the result and is counted in `invalid`. A divisor of
+    /// 0 (1/Z where no domain could have produced y: target functions
+    /// that contradict the targets the inputs carry) leaves nothing to
+    /// reuse, but the selection stands.
     pub(super) fn into_combined<T, F: Weight>(
         self,
         sample: impl FnOnce(Option<S>) -> T,
@@ -85,13 +88,16 @@ impl<S> Selected<S> {
     ) -> (Combined<T, F>, Option<ReuseError>) {
         let w = self.contribution_weight(divisor);
         let (reservoir, error, input) = match self.chosen {
+            Some((s, chosen)) if !(divisor > 0.0) => {
+                (Finished::empty(sample(Some(s)), confidence), None, Some(chosen.input))
+            }
             Some((s, chosen)) => {
                 let (f, e) = Finished::checked(sample(Some(s)), w, chosen.target, confidence);
                 (f, e, Some(chosen.input))
             }
             None => (Finished::empty(sample(None), confidence), None, None),
         };
-        let lost = input.is_some() && reservoir.is_empty();
+        let lost = input.is_some() && reservoir.is_empty() && divisor > 0.0;
         let combined = Combined {
             reservoir,
             selected: input,

@@ -33,7 +33,7 @@
 /// | weights | target evaluations | streams | unbiased |
 /// |---|---|---|---|
 /// | `Constant` | `s'` | yes ([`Combiner`](super::Combiner)) | only where every input's target covers this one's |
-/// | `Z` | `s'`, and once a sample is selected `k − 1` (`k − 2` for a neighbour's) | no | yes |
+/// | `Z` | `s'`, and `k − 1` more once a sample is selected | no | yes |
 /// | `Balance` | `s · (k − 1)` | no | yes |
 /// | `Pairwise` | `s' + k − 1` with the canonical's sample, `s'` without | yes ([`Combiner`](super::Combiner)) | yes |
 ///
