@@ -199,8 +199,9 @@ fn constant_weights_darken_spherical_lights() {
 /// n = k + 1 inputs to a spatial one and 2 to a temporal one, all of which
 /// bring a sample here: point lights above the ground with no occluders,
 /// so that every pixel shows the ground and every target is positive.
-/// Spatial: constant n, z 2n − 1, balance n², pairwise 3n − 2; temporal:
-/// 2, 3, 4 and 4.
+/// Each input's target at its own sample travels with it. Spatial:
+/// constant n − 1, z 2n − 2, balance n(n − 1), pairwise 2n − 2; temporal:
+/// 1, 2, 2 and 2.
 #[test]
 fn target_evaluations_are_counted_exactly() {
     let scene = Scene::new(30, 2).without_occluders();
@@ -209,10 +210,10 @@ fn target_evaluations_are_counted_exactly() {
     let n = k + 1;
     for weights in ReuseWeights::ALL {
         let (spatial_count, temporal_count) = match weights {
-            ReuseWeights::Constant => (n, 2),
-            ReuseWeights::Z => (2 * n - 1, 3),
-            ReuseWeights::Balance => (n * n, 4),
-            _ => (3 * n - 2, 4),
+            ReuseWeights::Constant => (n - 1, 1),
+            ReuseWeights::Z => (2 * n - 2, 2),
+            ReuseWeights::Balance => (n * (n - 1), 2),
+            _ => (2 * n - 2, 2),
         };
         for frames in [1u64, 4] {
             let f = Frames {

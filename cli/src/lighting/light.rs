@@ -26,10 +26,8 @@ pub struct Light {
 }
 
 /// A point on a light, the sample of the lighting estimators: the light's
-/// position for a point light, a point of its sphere otherwise. The
-/// default, light 0 at the origin, is the placeholder of an empty
-/// finished reservoir.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+/// position for a point light, a point of its sphere otherwise.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LightPoint {
     /// Which light.
     pub light: usize,

@@ -3,8 +3,8 @@
 
 use std::borrow::Cow;
 
-use rand::RngExt;
-use ris::reuse::{Finished, ReuseWeights};
+use rand::{Rng, RngExt};
+use ris::reuse::{Combined, Combiner, Finished, ReuseWeights, Shift};
 
 use super::{Image, LightPoint, Progress, Scene, Seen, Surface, Vec3, add, scale};
 
@@ -275,37 +275,30 @@ impl Scene {
     ) -> (Vec<Stored>, u64) {
         let rows: Vec<Row<Stored>> = ris::batch::per_stream(seed, height, |py, mut rng| {
             let mut reuse = ris::reuse::Reuse::new(params.weights).with_cap(cap);
+            let mut buffer = Vec::with_capacity(2);
             let mut evaluations = 0;
             let row = (0..width)
                 .map(|px| {
                     let p = py * width + px;
                     let x = points[p]?;
-                    let r = self.candidates(x, params.candidates, &mut rng);
+                    let fresh = self.fresh(x, params.candidates, &mut rng);
                     evaluations += params.candidates as u64;
-                    let g = r.sample().map_or(0.0, |s| s.1);
-                    let fresh = Finished::from_reservoir(r, g)
-                        .expect("W = Σ(g/p) / (M g(y)) stays far below f64::MAX here")
-                        .shifted(|(y, _)| y, 1.0)
-                        .expect("a Jacobian of 1 keeps W");
+                    // The previous sample moves with its light; its domain
+                    // is this pixel's surface in the previous frame.
                     let (Some((before, seen_before)), Some(old)) = (previous, history[p]) else {
                         return Some(fresh);
                     };
-                    // The previous sample moves with its light; its domain
-                    // is this pixel's surface in the previous frame, whose
-                    // target is read at the point before the move.
-                    let x_before = seen_before[p].expect("a pixel with history showed a surface");
-                    let moved = old
-                        .capped(cap)
-                        .shifted(|y| self.follow(before, &y), 1.0)
-                        .expect("a Jacobian of 1 keeps W");
-                    let inputs = [fresh, moved];
-                    let target = |domain: usize, y: &LightPoint| match domain {
-                        0 => self.target(x, y),
-                        _ => before.target(x_before, &before.follow(self, y)),
+                    // A pixel with history showed a surface then.
+                    let Some(x_before) = seen_before[p] else {
+                        return Some(fresh);
                     };
-                    let c = reuse
-                        .combine(&inputs, 0, target, &mut rng)
-                        .expect("the fresh reservoir is canonical, of confidence M ≥ 1");
+                    let old = Neighbour {
+                        reservoir: old.capped(cap),
+                        scene: before,
+                        surface: x_before,
+                    };
+                    let buffers = (&mut reuse, &mut buffer);
+                    let c = self.combine(x, fresh, &[old], (params, cap), buffers, &mut rng);
                     evaluations += c.evaluations;
                     Some(c.reservoir)
                 })
@@ -333,29 +326,27 @@ impl Scene {
         let rows: Vec<Row<(Stored, Vec3)>> = ris::batch::per_stream(seed, height, |py, mut rng| {
             let mut reuse = ris::reuse::Reuse::new(params.weights).with_cap(cap);
             let (mut rays, mut evaluations) = (0, 0);
-            let mut inputs = Vec::with_capacity(params.neighbours + 1);
-            let mut domains = Vec::with_capacity(params.neighbours + 1);
+            let mut neighbours = Vec::with_capacity(params.neighbours);
+            let mut buffer = Vec::with_capacity(params.neighbours + 1);
             let row = (0..width)
                 .map(|px| {
                     let p = py * width + px;
                     let (Some(x), Some(own)) = (points[p], reservoirs[p]) else {
                         return (None, [0.0; 3]);
                     };
-                    inputs.clear();
-                    domains.clear();
-                    inputs.push(own);
-                    domains.push(x);
+                    neighbours.clear();
                     for _ in 0..params.neighbours {
                         let q = neighbour((px, py), (width, height), params.radius, &mut rng);
-                        if let (Some(xq), Some(rq)) = (points[q], reservoirs[q]) {
-                            inputs.push(rq);
-                            domains.push(xq);
+                        if let (Some(surface), Some(reservoir)) = (points[q], reservoirs[q]) {
+                            neighbours.push(Neighbour {
+                                reservoir,
+                                scene: self,
+                                surface,
+                            });
                         }
                     }
-                    let target = |domain: usize, y: &LightPoint| self.target(domains[domain], y);
-                    let c = reuse
-                        .combine(&inputs, 0, target, &mut rng)
-                        .expect("the pixel's own reservoir is canonical, of confidence M ≥ 1");
+                    let buffers = (&mut reuse, &mut buffer);
+                    let c = self.combine(x, own, &neighbours, (params, cap), buffers, &mut rng);
                     evaluations += c.evaluations;
                     let colour = match c.reservoir.sample() {
                         Some(y) if self.visible(x, y, &mut rays) => {
@@ -372,6 +363,102 @@ impl Scene {
         let (rays, evaluations) = rows.iter().fold((0, 0), |(a, b), r| (a + r.1, b + r.2));
         let (stored, colours) = rows.into_iter().flat_map(|r| r.0).unzip();
         (stored, colours, rays, evaluations)
+    }
+
+    /// A fresh reservoir at `x` over `m` light-sampled candidates,
+    /// finished with the target at its sample: `m` target evaluations. An
+    /// empty one holds [`no_light`] as its stand-in.
+    fn fresh<R: Rng + ?Sized>(&self, x: Surface, m: usize, rng: &mut R) -> Finished<LightPoint> {
+        let r = self.candidates(x, m, rng);
+        // The candidates carry their target; the finished reservoir keeps
+        // the selected one's, and the sample alone.
+        let g = r.sample().map_or(0.0, |s| s.1);
+        Finished::from_reservoir(r, g, (no_light(x), 0.0)).map(|(y, _)| y)
+    }
+
+    /// Combines `own`, this pixel's reservoir at `x`, with `neighbours`
+    /// under the settings' weights: one neighbour at a time by a
+    /// [`Combiner`] for the weightings that stream (constant, pairwise),
+    /// else by the slice form over the neighbours moved here.
+    fn combine<R: Rng + ?Sized>(
+        &self,
+        x: Surface,
+        own: Finished<LightPoint>,
+        neighbours: &[Neighbour<'_>],
+        (params, cap): (Reuse, u32),
+        (reuse, inputs): (&mut ris::reuse::Reuse, &mut Vec<Finished<LightPoint>>),
+        rng: &mut R,
+    ) -> Combined<LightPoint> {
+        let here = |y: &LightPoint| self.target(x, y);
+        let rest = neighbours.iter().map(|n| u64::from(n.reservoir.confidence()));
+        if let Some(combiner) = Combiner::new(params.weights, own, rest.sum()) {
+            let mut combiner = combiner.with_cap(cap);
+            for n in neighbours {
+                let there = |y: &LightPoint| n.scene.target(n.surface, y);
+                combiner.add(n.reservoir, &n.motion(self), here, there, rng);
+            }
+            return combiner.finish(rng);
+        }
+        inputs.clear();
+        inputs.push(own);
+        inputs.extend(neighbours.iter().map(|n| n.reservoir.shifted(&n.motion(self))));
+        // Input j > 0's domain is neighbour j − 1's, its target read at the
+        // light point moved back (Jacobian 1).
+        let target = |j: usize, y: &LightPoint| match j.checked_sub(1) {
+            None => here(y),
+            Some(n) => {
+                let n = &neighbours[n];
+                n.scene.target(n.surface, &n.scene.follow(self, y))
+            }
+        };
+        reuse.combine(inputs, 0, target, rng)
+    }
+}
+
+/// The stand-in of an empty finished reservoir at `x`: no light (an index
+/// past every light, as RTXDI's invalid light index), never shaded.
+fn no_light(x: Surface) -> LightPoint {
+    LightPoint {
+        light: usize::MAX,
+        point: x.point,
+    }
+}
+
+/// A neighbour of a reuse: its finished reservoir and its domain, a
+/// surface of a scene (this frame's, or the previous one's).
+#[derive(Debug, Clone, Copy)]
+struct Neighbour<'a> {
+    reservoir: Finished<LightPoint>,
+    scene: &'a Scene,
+    surface: Surface,
+}
+
+impl<'a> Neighbour<'a> {
+    /// The shift from this neighbour's scene to `to`: every light point
+    /// moves with its light.
+    fn motion(&self, to: &'a Scene) -> Motion<'a> {
+        Motion {
+            from: self.scene,
+            to,
+        }
+    }
+}
+
+/// The shift of a light point from one frame's scene to another's: it
+/// moves rigidly with its light ([`Scene::follow`]), so `|J| = 1` both
+/// ways.
+struct Motion<'a> {
+    from: &'a Scene,
+    to: &'a Scene,
+}
+
+impl Shift<LightPoint> for Motion<'_> {
+    fn shift(&self, y: &LightPoint) -> Option<(LightPoint, f64)> {
+        Some((self.to.follow(self.from, y), 1.0))
+    }
+
+    fn inverse(&self, x: &LightPoint) -> Option<(LightPoint, f64)> {
+        Some((self.from.follow(self.to, x), 1.0))
     }
 }
 
