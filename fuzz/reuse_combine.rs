@@ -1,5 +1,11 @@
 //! Arbitrary finished reservoirs and target values, any bit patterns,
-//! through `Reuse::combine` under each weighting.
+//! through `Reuse::try_combine` under each weighting, and under constant
+//! and pairwise weights through the incremental `Combiner` too, its
+//! neighbours added in the reverse order: the same Σw, confidence and
+//! evaluations, and on the same selection the same W and probability.
+//! Each input carries its own domain's target at its sample, read from
+//! the same target function (an input whose target there is 0 or invalid
+//! is empty).
 //!
 //! Besides the documented evaluation counts, the capped confidence, a
 //! valid W and the input selected, every combination is recomputed from
@@ -15,7 +21,7 @@
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use ris::ReuseError;
-use ris::reuse::{Combined, Finished, Reuse, ReuseWeights};
+use ris::reuse::{Combined, Combiner, Finished, Identity, Reuse, ReuseWeights};
 
 #[derive(Debug, Clone, arbitrary::Arbitrary)]
 pub struct Input {
@@ -333,21 +339,29 @@ pub fn run(input: Input) {
 
 fn check(input: Input) {
     let weights = ReuseWeights::ALL[usize::from(input.weights % 4)];
-    let mut inputs = Vec::new();
-    for &(bits, confidence, sample) in input.inputs.iter().take(24) {
-        let w = f64::from_bits(bits);
-        match Finished::new(sample, w, confidence) {
-            Ok(f) => inputs.push(f),
-            Err(e) => {
-                assert!(!valid(w), "{w} rejected");
-                assert_eq!(e, ReuseError::InvalidContributionWeight);
-            }
-        }
-    }
     let target = |domain: usize, y: &u8| match input.targets.len() {
         0 => 1.0,
         n => f64::from_bits(input.targets[(7 * domain + usize::from(*y)) % n]),
     };
+    let mut inputs = Vec::new();
+    for &(bits, confidence, sample) in input.inputs.iter().take(24) {
+        let w = f64::from_bits(bits);
+        let own = target(inputs.len(), &sample);
+        let plain = Finished::new(sample, w, own, confidence);
+        match Finished::try_new(sample, w, own, confidence) {
+            Ok(f) => assert_eq!(f, plain),
+            Err(e) => {
+                let expected = if valid(w) {
+                    ReuseError::InvalidTarget
+                } else {
+                    ReuseError::InvalidContributionWeight
+                };
+                assert_eq!(e, expected, "{w} {own}");
+                assert!(plain.is_empty() && plain.confidence() == confidence);
+            }
+        }
+        inputs.push(plain);
+    }
     let canonical = usize::from(input.canonical);
     let mut calls = 0u64;
     let counted = |d: usize, y: &u8| {
@@ -357,7 +371,7 @@ fn check(input: Input) {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(input.seed);
     let result = Reuse::new(weights)
         .with_cap(input.cap)
-        .combine(&inputs, canonical, counted, &mut rng);
+        .try_combine(&inputs, canonical, counted, &mut rng);
     let Some(own) = inputs.get(canonical) else {
         assert_eq!(result.unwrap_err(), ReuseError::NoCanonical);
         return;
@@ -375,6 +389,9 @@ fn check(input: Input) {
         };
         plain.check(&result);
     }
+    if weights.streams() {
+        incremental(&input, weights, &inputs, canonical, &target, &result);
+    }
     let c = match result {
         // Only a true W beyond f64::MAX is refused.
         Err(e) => {
@@ -390,11 +407,12 @@ fn check(input: Input) {
         .filter(|&(j, f)| j == canonical || f.confidence() > 0)
         .count() as u64;
     let own_sample = u64::from(brings(own));
+    let s_n = s - own_sample;
     let expected = match weights {
-        ReuseWeights::Constant => s,
-        ReuseWeights::Z => s + if c.selected.is_some() { k - 1 } else { 0 },
-        ReuseWeights::Balance => s * k,
-        _ => 2 * (s - own_sample) + own_sample * k,
+        ReuseWeights::Constant => s_n,
+        ReuseWeights::Z => s_n + if c.selected.is_some() { k - 1 } else { 0 },
+        ReuseWeights::Balance => s * (k - 1),
+        _ => s_n + own_sample * (k - 1),
     };
     assert_eq!((c.evaluations, calls), (expected, expected), "{weights:?}");
     assert!(u64::from(c.invalid) <= c.evaluations);
@@ -413,13 +431,64 @@ fn check(input: Input) {
             assert!(valid(g) && g > 0.0, "selected a target of {g}");
             assert!(c.sample_probability > 0.0);
             if !c.reservoir.is_empty() {
-                assert_eq!(c.target_at_sample.to_bits(), g.to_bits());
+                assert_eq!(c.reservoir.target().to_bits(), g.to_bits());
                 assert_eq!(c.reservoir.sample(), chosen.sample());
             }
         }
         None => {
             assert!(c.reservoir.is_empty());
-            assert_eq!(c.target_at_sample, 0.0);
+            assert_eq!(c.reservoir.target(), 0.0);
         }
+    }
+}
+
+/// The incremental combiner over the same inputs, its neighbours added in
+/// the reverse of the slice's order, with a stream of its own: the same
+/// ln Σw (to [`TOLERANCE`]), confidence, evaluations and invalid values as
+/// the slice form, the same error, and on the same selection the same W
+/// and probability.
+fn incremental(
+    input: &Input,
+    weights: ReuseWeights,
+    inputs: &[Finished<u8>],
+    canonical: usize,
+    target: &dyn Fn(usize, &u8) -> f64,
+    slice: &Result<Combined<u8>, ReuseError>,
+) {
+    let rest: u64 = (inputs.iter().enumerate())
+        .filter(|&(j, _)| j != canonical)
+        .map(|(_, f)| u64::from(f.confidence()))
+        .sum();
+    let mut combiner = Combiner::new(weights, inputs[canonical], rest)
+        .unwrap()
+        .with_cap(input.cap);
+    let neighbours: Vec<usize> = (0..inputs.len()).rev().filter(|&j| j != canonical).collect();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(input.seed ^ 0x1c);
+    for &j in &neighbours {
+        let here = |y: &u8| target(canonical, y);
+        let there = |y: &u8| target(j, y);
+        combiner.add(inputs[j], &Identity, here, there, &mut rng);
+    }
+    let ours = combiner.try_finish(&mut rng);
+    let (c, d) = match (slice, ours) {
+        (Ok(c), Ok(d)) => (c, d),
+        // Which selection meets a W beyond f64::MAX is random.
+        (Err(_), _) | (_, Err(_)) => return,
+    };
+    assert_eq!(c.reservoir.confidence(), d.reservoir.confidence());
+    assert_eq!((c.evaluations, c.invalid), (d.evaluations, d.invalid));
+    let close = |a: f64, b: f64| a == b || (a - b).abs() <= TOLERANCE * a.abs().max(b.abs());
+    assert!(
+        close(c.log_weight_sum, d.log_weight_sum),
+        "ln Σw {} and {}",
+        c.log_weight_sum,
+        d.log_weight_sum
+    );
+    let selected = d.selected.map(|n| if n == 0 { canonical } else { neighbours[n - 1] });
+    assert_eq!(c.selected.is_some(), selected.is_some());
+    if selected == c.selected {
+        let (a, b) = (c.reservoir.contribution_weight(), d.reservoir.contribution_weight());
+        assert!(close(a, b), "W {a} and {b}");
+        assert!(close(c.sample_probability, d.sample_probability));
     }
 }

@@ -352,8 +352,8 @@ fn combine_each(
 #[test]
 fn plain_reuse_matches_the_formulas() {
     let inputs = [
-        Finished::new(0u8, 0.5, 3).unwrap(),
-        Finished::new(1u8, 0.25, 1).unwrap(),
+        Finished::new(0u8, 0.5, 1.0, 3),
+        Finished::new(1u8, 0.25, 4.0, 1),
     ];
     let target = |j: usize, y: &u8| [[1.0, 0.0], [2.0, 4.0]][j][usize::from(*y)];
     for (weights, w) in [
