@@ -94,7 +94,8 @@ fn main() {
                 let mut rng = keyed(7, key(p));
                 let old = previous[p].capped(CAP);
                 let here = |&y: &u32| target(&lights, p, y);
-                let mut c = Combiner::pairwise(fresh(&lights, p, &mut rng), old.confidence().into());
+                let mut c =
+                    Combiner::pairwise(fresh(&lights, p, &mut rng), old.confidence().into());
                 c.add(old, &Identity, here, here, &mut rng);
                 c.finish(&mut rng).reservoir
             })
@@ -105,7 +106,10 @@ fn main() {
         for p in 0..PIXELS {
             let mut rng = keyed(8, key(p));
             let domains = [p.saturating_sub(1), (p + 1).min(PIXELS - 1)];
-            let rest = domains.iter().map(|&d| u64::from(temporal[d].confidence())).sum();
+            let rest = domains
+                .iter()
+                .map(|&d| u64::from(temporal[d].confidence()))
+                .sum();
             let mut combiner = Combiner::pairwise(temporal[p], rest);
             for d in domains {
                 let here = |&y: &u32| target(&lights, p, y);

@@ -462,7 +462,10 @@ fn incremental(
     let mut combiner = Combiner::new(weights, inputs[canonical], rest)
         .unwrap()
         .with_cap(input.cap);
-    let neighbours: Vec<usize> = (0..inputs.len()).rev().filter(|&j| j != canonical).collect();
+    let neighbours: Vec<usize> = (0..inputs.len())
+        .rev()
+        .filter(|&j| j != canonical)
+        .collect();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(input.seed ^ 0x1c);
     for &j in &neighbours {
         let here = |y: &u8| target(canonical, y);
@@ -484,10 +487,15 @@ fn incremental(
         c.log_weight_sum,
         d.log_weight_sum
     );
-    let selected = d.selected.map(|n| if n == 0 { canonical } else { neighbours[n - 1] });
+    let selected = d
+        .selected
+        .map(|n| if n == 0 { canonical } else { neighbours[n - 1] });
     assert_eq!(c.selected.is_some(), selected.is_some());
     if selected == c.selected {
-        let (a, b) = (c.reservoir.contribution_weight(), d.reservoir.contribution_weight());
+        let (a, b) = (
+            c.reservoir.contribution_weight(),
+            d.reservoir.contribution_weight(),
+        );
         assert!(close(a, b), "W {a} and {b}");
         assert!(close(c.sample_probability, d.sample_probability));
     }

@@ -15,8 +15,9 @@
 //!   acceptance (about `ln M`), mergeable across streams;
 //! - [`MultiReservoir`]: K independent draws with replacement from one pass,
 //!   and [`DynMultiReservoir`] with K chosen at run time;
-//! - [`reuse`]: finished reservoirs (sample, W, confidence) and their
-//!   combination across pixels and frames by generalised RIS with the MIS
+//! - [`reuse`]: finished reservoirs (sample, W, the target at the sample,
+//!   confidence) and their combination across pixels and frames, one
+//!   neighbour at a time or over a slice, by generalised RIS with the MIS
 //!   weights of ReSTIR (Bitterli et al. 2020; Lin et al. 2022);
 //! - [`stream`]: random streams the caller controls: [`stream::keyed`]
 //!   gives the stream of any key (a pixel, a frame) in O(1);

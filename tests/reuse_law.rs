@@ -455,7 +455,10 @@ fn the_incremental_combiner_has_the_slice_forms_law_and_w() {
         let m: Vec<f64> = inputs.iter().map(|i| f64::from(i.confidence())).collect();
         // The neighbours in reverse order, as the combiner takes them.
         let neighbours: Vec<usize> = (0..5).rev().filter(|&j| j != canonical).collect();
-        let rest: u64 = neighbours.iter().map(|&j| u64::from(inputs[j].confidence())).sum();
+        let rest: u64 = neighbours
+            .iter()
+            .map(|&j| u64::from(inputs[j].confidence()))
+            .sum();
         for (s, weights) in [ReuseWeights::Constant, ReuseWeights::Pairwise]
             .into_iter()
             .enumerate()
@@ -498,15 +501,24 @@ fn the_incremental_combiner_has_the_slice_forms_law_and_w() {
                 assert_eq!(d.reservoir.confidence(), c.reservoir.confidence());
                 if let Some((w, p)) = w_of[j] {
                     let got = d.reservoir.contribution_weight();
-                    assert!((got / w - 1.0).abs() < 1e-12, "{weights:?} {a}: {got} vs {w}");
+                    assert!(
+                        (got / w - 1.0).abs() < 1e-12,
+                        "{weights:?} {a}: {got} vs {w}"
+                    );
                     assert!((d.sample_probability / p - 1.0).abs() < 1e-12);
                 }
             }
             let p = probabilities(&w);
             let fit = goodness_of_fit(&incremental, &p);
-            assert!(fit > ALPHA, "{weights:?}, arrangement {a}: {incremental:?} against {w:?}");
+            assert!(
+                fit > ALPHA,
+                "{weights:?}, arrangement {a}: {incremental:?} against {w:?}"
+            );
             let same = two_sample(&slice, &incremental, &p);
-            assert!(same > ALPHA, "{weights:?}, arrangement {a}: {slice:?} and {incremental:?}");
+            assert!(
+                same > ALPHA,
+                "{weights:?}, arrangement {a}: {slice:?} and {incremental:?}"
+            );
         }
     }
 }
@@ -577,5 +589,8 @@ fn a_sample_type_without_default_goes_through_every_path() {
     }
     let nothing = [Finished::empty(stand_in, 2), empty];
     let out = Reuse::new(ReuseWeights::Z).combine(&nothing, 0, |_, p: &Point| target(p), &mut rng);
-    assert_eq!((out.reservoir.sample(), out.reservoir.confidence()), (None, 2));
+    assert_eq!(
+        (out.reservoir.sample(), out.reservoir.confidence()),
+        (None, 2)
+    );
 }

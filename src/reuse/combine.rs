@@ -471,7 +471,11 @@ mod tests {
             (&tiny, 1e-10, 3e-10),
             (&tiny, f64::MAX, f64::MAX),
         ] {
-            for weights in [ReuseWeights::Constant, ReuseWeights::Z, ReuseWeights::Balance] {
+            for weights in [
+                ReuseWeights::Constant,
+                ReuseWeights::Z,
+                ReuseWeights::Balance,
+            ] {
                 let inputs = [
                     Finished::new(0, w0, t(0, &0), 1),
                     Finished::new(1, w1, t(1, &1), 3),

@@ -321,7 +321,9 @@ impl<T, F: Weight> Combiner<T, F> {
         R: Rng + ?Sized,
     {
         let a = self.weigh(&neighbour, shift, here, there);
-        self.commit(a, neighbour.confidence(), |s, y, w, i| s.offer(y, w, i, rng));
+        self.commit(a, neighbour.confidence(), |s, y, w, i| {
+            s.offer(y, w, i, rng)
+        });
     }
 
     /// [`add`](Self::add), or the first bad value, leaving the combiner
@@ -348,7 +350,9 @@ impl<T, F: Weight> Combiner<T, F> {
         if let Some(e) = a.error {
             return Err(e);
         }
-        self.commit(a, neighbour.confidence(), |s, y, w, i| s.offer(y, w, i, rng));
+        self.commit(a, neighbour.confidence(), |s, y, w, i| {
+            s.offer(y, w, i, rng)
+        });
         Ok(())
     }
 
@@ -411,7 +415,10 @@ impl<T, F: Weight> Combiner<T, F> {
             ReuseWeights::Constant => m_c,
             _ => m_c / self.total() + self.canonical_share,
         };
-        let (g, w) = (self.canonical.target(), self.canonical.contribution_weight());
+        let (g, w) = (
+            self.canonical.target(),
+            self.canonical.contribution_weight(),
+        );
         (mis, g.to_f64(), w.to_f64())
     }
 
@@ -601,7 +608,13 @@ mod tests {
         let here = |_: &u32| 2.0;
         let there = |y: &u32| if *y == 1 { 3.0 } else { f64::NAN };
         let mut c = Combiner::pairwise(Finished::new(6u32, 1.0, 1.0, 1), 3);
-        c.add_with_uniform(Finished::new(2, 0.5, 4.0, 3), &Offset(5, 2.0), here, there, 0.5);
+        c.add_with_uniform(
+            Finished::new(2, 0.5, 4.0, 3),
+            &Offset(5, 2.0),
+            here,
+            there,
+            0.5,
+        );
         let (w_n, w_c) = (9.0 / 16.0 * 2.0 * 1.0, (0.25 + 3.0 / 22.0) * 1.0 * 1.0);
         for (u, selected) in [(0.99, 1), (0.01, 0)] {
             let out = c.clone().finish_with_uniform(u);
@@ -642,7 +655,10 @@ mod tests {
         let neighbour = Finished::new(1u32, 1.0, 1.0, 2);
         let r = c.try_add(neighbour, &Identity, good, |_: &u32| f64::NAN, &mut rng());
         assert_eq!(r, Err(ReuseError::InvalidTarget));
-        assert!(c.try_add(neighbour, &Identity, good, good, &mut rng()).is_ok());
+        assert!(
+            c.try_add(neighbour, &Identity, good, good, &mut rng())
+                .is_ok()
+        );
         assert_eq!(c.try_finish(&mut rng()).map(|c| c.invalid), Ok(0));
     }
 
@@ -651,7 +667,13 @@ mod tests {
         let one = |_: &u32| 1.0;
         let canonical = Finished::new(0u32, 0.5, 1.0, 2);
         let mut c = Combiner::pairwise(canonical, 5);
-        c.add(Finished::new(1, 1.0, 1.0, 3), &Identity, one, one, &mut rng());
+        c.add(
+            Finished::new(1, 1.0, 1.0, 3),
+            &Identity,
+            one,
+            one,
+            &mut rng(),
+        );
         assert_eq!(
             c.clone().try_finish(&mut rng()),
             Err(ReuseError::ConfidenceMismatch)
@@ -712,7 +734,8 @@ mod tests {
         let canonical = Finished::<u32, f32>::new(3, 1.0, 1e-30, 1);
         let mut c = Combiner::constant(canonical);
         let neighbour = Finished::new(4, 1e30, 1.0, 1);
-        c.try_add_with_uniform(neighbour, &Identity, one, one, 0.5).unwrap();
+        c.try_add_with_uniform(neighbour, &Identity, one, one, 0.5)
+            .unwrap();
         assert_eq!(
             c.clone().try_finish_with_uniform(0.0),
             Err(ReuseError::InvalidContributionWeight)

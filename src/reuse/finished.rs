@@ -130,7 +130,13 @@ impl<T, F: Weight> Finished<T, F> {
     /// weight W, the target p̂(y) and the confidence. Empty when W or p̂ is
     /// 0 or invalid (y is then the stand-in).
     pub fn new(sample: T, contribution_weight: F, target: F, confidence: u32) -> Self {
-        Self::checked(sample, contribution_weight.to_f64(), target.to_f64(), confidence).0
+        Self::checked(
+            sample,
+            contribution_weight.to_f64(),
+            target.to_f64(),
+            confidence,
+        )
+        .0
     }
 
     /// [`new`](Self::new), or the reason W or p̂ is invalid.
@@ -215,16 +221,15 @@ impl<T, F: Weight> Finished<T, F> {
         }
     }
 
-    fn of_reservoir(
-        reservoir: Reservoir<T>,
-        target: F,
-        stand_in: T,
-    ) -> (Self, Option<ReuseError>) {
+    fn of_reservoir(reservoir: Reservoir<T>, target: F, stand_in: T) -> (Self, Option<ReuseError>) {
         let g = target.to_f64();
         let confidence = saturate(reservoir.candidates());
         if !is_valid_weight(g) {
             let sample = reservoir.into_sample().unwrap_or(stand_in);
-            return (Finished::empty(sample, confidence), Some(ReuseError::InvalidTarget));
+            return (
+                Finished::empty(sample, confidence),
+                Some(ReuseError::InvalidTarget),
+            );
         }
         let w = reservoir.contribution_weight(g);
         match reservoir.into_sample() {
@@ -293,7 +298,10 @@ impl<T, F: Weight> Finished<T, F> {
         let sample = reservoir.samples().nth(slot).cloned();
         if !is_valid_weight(g) {
             let sample = sample.unwrap_or(stand_in);
-            return (Finished::empty(sample, confidence), Some(ReuseError::InvalidTarget));
+            return (
+                Finished::empty(sample, confidence),
+                Some(ReuseError::InvalidTarget),
+            );
         }
         match sample {
             Some(sample) => Self::checked(sample, reservoir.contribution_weight(g), g, confidence),
@@ -578,7 +586,10 @@ mod tests {
         // A sample the shift cannot move: empty, confidence kept.
         let lost = Finished::new(-1.0, 0.25, 3.0, 7).shifted(&Double);
         assert_eq!((lost.is_empty(), lost.confidence()), (true, 7));
-        assert_eq!(Finished::new(-1.0, 0.25, 3.0, 7).try_shifted(&Double), Ok(lost));
+        assert_eq!(
+            Finished::new(-1.0, 0.25, 3.0, 7).try_shifted(&Double),
+            Ok(lost)
+        );
         for j in [f64::NAN, -1.0, f64::INFINITY] {
             assert!(f.shifted(&Bad(j)).is_empty());
             assert_eq!(f.try_shifted(&Bad(j)), Err(ReuseError::InvalidJacobian));

@@ -88,9 +88,11 @@ impl<S> Selected<S> {
     ) -> (Combined<T, F>, Option<ReuseError>) {
         let w = self.contribution_weight(divisor);
         let (reservoir, error, input) = match self.chosen {
-            Some((s, chosen)) if !(divisor > 0.0) => {
-                (Finished::empty(sample(Some(s)), confidence), None, Some(chosen.input))
-            }
+            Some((s, chosen)) if !(divisor > 0.0) => (
+                Finished::empty(sample(Some(s)), confidence),
+                None,
+                Some(chosen.input),
+            ),
             Some((s, chosen)) => {
                 let (f, e) = Finished::checked(sample(Some(s)), w, chosen.target, confidence);
                 (f, e, Some(chosen.input))
@@ -129,7 +131,7 @@ impl<S> Selection<S> {
         let (mantissa, exponent) = scaled_product(m, g, w);
         let anchor = *self.anchor.get_or_insert(exponent);
         if exponent - anchor > HEADROOM {
-            let before = core::mem::replace(&mut self.reservoir, Reservoir::new());
+            let before = core::mem::take(&mut self.reservoir);
             let total = ldexp(before.weight_sum(), anchor - exponent);
             if let Some(sample) = before.into_sample() {
                 // The first positive weight of a fresh reservoir is taken
@@ -146,7 +148,10 @@ impl<S> Selection<S> {
             target: g,
             input: 0,
         };
-        Some((ldexp(mantissa, exponent - self.anchor.unwrap_or(exponent)), chosen))
+        Some((
+            ldexp(mantissa, exponent - self.anchor.unwrap_or(exponent)),
+            chosen,
+        ))
     }
 
     /// Offers input `input`'s sample with weight `m · g · w` (its MIS
@@ -260,7 +265,10 @@ mod tests {
         s.offer_with_uniform(2, (1.0, 1.0, 0.0), 2, 0.5);
         let out = s.finish();
         assert!(out.chosen.is_none());
-        assert_eq!((out.probability, out.log_weight_sum), (0.0, f64::NEG_INFINITY));
+        assert_eq!(
+            (out.probability, out.log_weight_sum),
+            (0.0, f64::NEG_INFINITY)
+        );
         assert_eq!(out.contribution_weight(1.0), 0.0);
     }
 }

@@ -390,7 +390,9 @@ impl Scene {
         rng: &mut R,
     ) -> Combined<LightPoint> {
         let here = |y: &LightPoint| self.target(x, y);
-        let rest = neighbours.iter().map(|n| u64::from(n.reservoir.confidence()));
+        let rest = neighbours
+            .iter()
+            .map(|n| u64::from(n.reservoir.confidence()));
         if let Some(combiner) = Combiner::new(params.weights, own, rest.sum()) {
             let mut combiner = combiner.with_cap(cap);
             for n in neighbours {
@@ -401,7 +403,11 @@ impl Scene {
         }
         inputs.clear();
         inputs.push(own);
-        inputs.extend(neighbours.iter().map(|n| n.reservoir.shifted(&n.motion(self))));
+        inputs.extend(
+            neighbours
+                .iter()
+                .map(|n| n.reservoir.shifted(&n.motion(self))),
+        );
         // Input j > 0's domain is neighbour j − 1's, its target read at the
         // light point moved back (Jacobian 1).
         let target = |j: usize, y: &LightPoint| match j.checked_sub(1) {
