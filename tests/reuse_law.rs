@@ -152,6 +152,48 @@ const ARRANGEMENTS: [Arrangement; 4] = [
     },
 ];
 
+impl Arrangement {
+    /// The canonical input's position and the inputs, in this order.
+    fn inputs(&self) -> (usize, Vec<Finished<u32>>) {
+        let canonical = self.order.iter().position(|&d| d == 0).unwrap();
+        let inputs = (self.order.iter())
+            .map(|&d| input(d, self.confidence[d]))
+            .collect();
+        (canonical, inputs)
+    }
+
+    /// The target of the domain at input position j.
+    fn target(&self, j: usize, y: &u32) -> f64 {
+        target(self.order[j], y)
+    }
+
+    /// Every input position's domain target at y.
+    fn targets_at(&self, y: u32) -> Vec<f64> {
+        (0..5).map(|j| self.target(j, &y)).collect()
+    }
+}
+
+/// Each input's resampling weight `w_i = factor_i · p̂(y_i) · W_i` by the
+/// formulas above, `p[j]` giving input j's domain target at a sample.
+fn resampling_weights(
+    weights: ReuseWeights,
+    inputs: &[Finished<u32>],
+    canonical: usize,
+    p: impl Fn(u32) -> Vec<f64>,
+) -> Vec<f64> {
+    let m: Vec<f64> = inputs.iter().map(|i| f64::from(i.confidence())).collect();
+    (inputs.iter().enumerate())
+        .map(|(i, input)| match input.sample() {
+            Some(&y) => {
+                resampling_factor(weights, &m, canonical, i, &p(y))
+                    * target(0, &y)
+                    * input.contribution_weight()
+            }
+            None => 0.0,
+        })
+        .collect()
+}
+
 /// For every arrangement of [`ARRANGEMENTS`] (the canonical input first,
 /// in the middle and last; binding M-caps; confidences over five orders of
 /// magnitude), each weighting selects input i with probability `w_i / Σw`,
@@ -165,27 +207,14 @@ const ARRANGEMENTS: [Arrangement; 4] = [
 fn each_weighting_selects_by_its_formula() {
     let trials = 20_000;
     for (a, arrangement) in ARRANGEMENTS.iter().enumerate() {
-        let order = arrangement.order;
-        let canonical = order.iter().position(|&d| d == 0).unwrap();
-        let inputs: Vec<Finished<u32>> = (order.iter())
-            .map(|&d| input(d, arrangement.confidence[d]))
-            .collect();
-        let position_target = |j: usize, y: &u32| target(order[j], y);
-        let at = |y: u32| -> Vec<f64> { (0..5).map(|j| position_target(j, &y)).collect() };
+        let (canonical, inputs) = arrangement.inputs();
+        let position_target = |j: usize, y: &u32| arrangement.target(j, y);
+        let at = |y: u32| arrangement.targets_at(y);
         let m: Vec<f64> = inputs.iter().map(|i| f64::from(i.confidence())).collect();
         let total: f64 = m.iter().sum();
         let confidence = (total as u32).min(arrangement.cap);
         for (s, weights) in ReuseWeights::ALL.into_iter().enumerate() {
-            let w: Vec<f64> = (inputs.iter().enumerate())
-                .map(|(i, input)| match input.sample() {
-                    Some(&y) => {
-                        resampling_factor(weights, &m, canonical, i, &at(y))
-                            * target(0, &y)
-                            * input.contribution_weight()
-                    }
-                    None => 0.0,
-                })
-                .collect();
+            let w = resampling_weights(weights, &inputs, canonical, at);
             let sum: f64 = w.iter().sum();
             let mut reuse = Reuse::new(weights).with_cap(arrangement.cap);
             let mut rng = Xoshiro256PlusPlus::seed_from_u64((10 * a + s) as u64);
@@ -367,7 +396,6 @@ fn square(x: f64) -> f64 {
 #[test]
 fn a_shift_with_jacobian_two_is_unbiased() {
     let f = square;
-    let truth = 8.0 / 3.0;
     let target = |j: usize, x: &f64| if j == 1 { on_c(*x) } else { carried(*x) };
     let runs = 40_000;
     for (s, weights) in ReuseWeights::ALL.into_iter().enumerate() {
@@ -381,17 +409,25 @@ fn a_shift_with_jacobian_two_is_unbiased() {
                 .sample()
                 .map_or(0.0, |&x| f(x) * out.reservoir.contribution_weight())
         }));
-        let z = (mean - truth) / se;
-        assert!(
-            z.abs() <= 4.5,
-            "{weights:?}: {mean} ± {se} against {truth}, z = {z}"
-        );
-        let power = (dividing_jacobian_mean(weights, f) - truth).abs() / se;
-        assert!(
-            power >= 9.0,
-            "{weights:?}: a dividing Jacobian is {power}σ off only"
-        );
+        check_jacobian_two(weights, mean, se);
     }
+}
+
+/// Asserts that `mean ± se` of `f(Y) · W` with `f(x) = x²` is within 4.5σ
+/// of `∫₀² x² dx = 8/3`, and that [`dividing_jacobian_mean`] lies at least
+/// 9σ from it.
+fn check_jacobian_two(weights: ReuseWeights, mean: f64, se: f64) {
+    let truth = 8.0 / 3.0;
+    let z = (mean - truth) / se;
+    assert!(
+        z.abs() <= 4.5,
+        "{weights:?}: {mean} ± {se} against {truth}, z = {z}"
+    );
+    let power = (dividing_jacobian_mean(weights, square) - truth).abs() / se;
+    assert!(
+        power >= 9.0,
+        "{weights:?}: a dividing Jacobian is {power}σ off only"
+    );
 }
 
 /// The Jacobian-2 shift of [`a_shift_with_jacobian_two_is_unbiased`]
@@ -403,7 +439,6 @@ fn a_shift_with_jacobian_two_is_unbiased() {
 /// the same power bound against a dividing Jacobian (at least 9σ off).
 #[test]
 fn the_combiner_shifts_with_jacobian_two_without_bias() {
-    let truth = 8.0 / 3.0;
     let runs = 40_000;
     for (s, weights) in [ReuseWeights::Constant, ReuseWeights::Pairwise]
         .into_iter()
@@ -421,13 +456,7 @@ fn the_combiner_shifts_with_jacobian_two_without_bias() {
                 .sample()
                 .map_or(0.0, |&x| square(x) * out.reservoir.contribution_weight())
         }));
-        let z = (mean - truth) / se;
-        assert!(
-            z.abs() <= 4.5,
-            "{weights:?}: {mean} ± {se} against {truth}, z = {z}"
-        );
-        let power = (dividing_jacobian_mean(weights, square) - truth).abs() / se;
-        assert!(power >= 9.0, "{weights:?}: {power}σ only");
+        check_jacobian_two(weights, mean, se);
     }
 }
 
@@ -445,14 +474,9 @@ fn the_combiner_shifts_with_jacobian_two_without_bias() {
 fn the_incremental_combiner_has_the_slice_forms_law_and_w() {
     let trials = 20_000;
     for (a, arrangement) in ARRANGEMENTS.iter().enumerate() {
-        let order = arrangement.order;
-        let canonical = order.iter().position(|&d| d == 0).unwrap();
-        let inputs: Vec<Finished<u32>> = (order.iter())
-            .map(|&d| input(d, arrangement.confidence[d]))
-            .collect();
-        let position_target = |j: usize, y: &u32| target(order[j], y);
-        let at = |y: u32| -> Vec<f64> { (0..5).map(|j| position_target(j, &y)).collect() };
-        let m: Vec<f64> = inputs.iter().map(|i| f64::from(i.confidence())).collect();
+        let (canonical, inputs) = arrangement.inputs();
+        let position_target = |j: usize, y: &u32| arrangement.target(j, y);
+        let at = |y: u32| arrangement.targets_at(y);
         // The neighbours in reverse order, as the combiner takes them.
         let neighbours: Vec<usize> = (0..5).rev().filter(|&j| j != canonical).collect();
         let rest: u64 = neighbours
@@ -463,16 +487,7 @@ fn the_incremental_combiner_has_the_slice_forms_law_and_w() {
             .into_iter()
             .enumerate()
         {
-            let w: Vec<f64> = (inputs.iter().enumerate())
-                .map(|(i, input)| match input.sample() {
-                    Some(&y) => {
-                        resampling_factor(weights, &m, canonical, i, &at(y))
-                            * target(0, &y)
-                            * input.contribution_weight()
-                    }
-                    None => 0.0,
-                })
-                .collect();
+            let w = resampling_weights(weights, &inputs, canonical, at);
             let mut reuse = Reuse::new(weights).with_cap(arrangement.cap);
             let mut rng = Xoshiro256PlusPlus::seed_from_u64((40 + 10 * a + s) as u64);
             let mut uniforms = Xoshiro256PlusPlus::seed_from_u64((80 + 10 * a + s) as u64);

@@ -7,7 +7,7 @@ use rand::Rng;
 
 use super::selection::Selection;
 use super::weights::valid_target;
-use super::{Combined, Combiner, Finished, Identity, ReuseWeights};
+use super::{Combined, Combiner, Finished, Identity, ReuseWeights, strict};
 use crate::error::ReuseError;
 use crate::weight::Weight;
 
@@ -170,10 +170,7 @@ impl Reuse {
         G: FnMut(usize, &T) -> f64,
         R: Rng + ?Sized,
     {
-        match self.combined(inputs, canonical, target, rng)? {
-            (_, Some(e)) => Err(e),
-            (c, None) => Ok(c),
-        }
+        strict(self.combined(inputs, canonical, target, rng)?)
     }
 
     /// The combination, with the error of a W beyond `F`'s range; the

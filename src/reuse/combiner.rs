@@ -5,7 +5,7 @@ use rand::Rng;
 use super::finished::saturate;
 use super::selection::Selection;
 use super::weights::share;
-use super::{Combined, Finished, ReuseWeights, Shift};
+use super::{Combined, Finished, ReuseWeights, Shift, strict};
 use crate::error::ReuseError;
 use crate::weight::{Weight, is_valid_weight};
 
@@ -302,6 +302,29 @@ impl<T, F: Weight> Combiner<T, F> {
         }
     }
 
+    /// Weighs `neighbour` and, unless `strict` meets a bad value (an
+    /// error, leaving the combiner unchanged), commits it, offering its
+    /// sample by `offer`.
+    fn add_by<S, H, N>(
+        &mut self,
+        neighbour: Finished<T, F>,
+        (shift, here, there): (&S, H, N),
+        strict: bool,
+        offer: impl FnOnce(&mut Selection<Option<T>>, Option<T>, (f64, f64, f64), usize),
+    ) -> Result<(), ReuseError>
+    where
+        S: Shift<T> + ?Sized,
+        H: FnOnce(&T) -> f64,
+        N: FnOnce(&T) -> f64,
+    {
+        let a = self.weigh(&neighbour, shift, here, there);
+        if let (true, Some(e)) = (strict, a.error) {
+            return Err(e);
+        }
+        self.commit(a, neighbour.confidence(), offer);
+        Ok(())
+    }
+
     /// Adds `neighbour`, a finished reservoir of another domain, moved
     /// here by `shift`: `here(x)` is this domain's target at its shifted
     /// sample x, and `there(y)` the neighbour domain's target at a sample
@@ -320,10 +343,9 @@ impl<T, F: Weight> Combiner<T, F> {
         N: FnOnce(&T) -> f64,
         R: Rng + ?Sized,
     {
-        let a = self.weigh(&neighbour, shift, here, there);
-        self.commit(a, neighbour.confidence(), |s, y, w, i| {
-            s.offer(y, w, i, rng)
-        });
+        let offer = |s: &mut Selection<_>, y, w, i| s.offer(y, w, i, rng);
+        // Not strict: never an error.
+        let _ = self.add_by(neighbour, (shift, here, there), false, offer);
     }
 
     /// [`add`](Self::add), or the first bad value, leaving the combiner
@@ -346,14 +368,8 @@ impl<T, F: Weight> Combiner<T, F> {
         N: FnOnce(&T) -> f64,
         R: Rng + ?Sized,
     {
-        let a = self.weigh(&neighbour, shift, here, there);
-        if let Some(e) = a.error {
-            return Err(e);
-        }
-        self.commit(a, neighbour.confidence(), |s, y, w, i| {
-            s.offer(y, w, i, rng)
-        });
-        Ok(())
+        let offer = |s: &mut Selection<_>, y, w, i| s.offer(y, w, i, rng);
+        self.add_by(neighbour, (shift, here, there), true, offer)
     }
 
     /// [`add`](Self::add), deciding the selection by the caller's uniform
@@ -371,11 +387,8 @@ impl<T, F: Weight> Combiner<T, F> {
         H: FnOnce(&T) -> f64,
         N: FnOnce(&T) -> f64,
     {
-        assert!((0.0..1.0).contains(&u), "a uniform in [0, 1), not {u}");
-        let a = self.weigh(&neighbour, shift, here, there);
-        self.commit(a, neighbour.confidence(), |s, y, w, i| {
-            s.offer_with_uniform(y, w, i, u)
-        });
+        let offer = uniform_offer(u);
+        let _ = self.add_by(neighbour, (shift, here, there), false, offer);
     }
 
     /// [`add_with_uniform`](Self::add_with_uniform), or the first bad
@@ -397,15 +410,7 @@ impl<T, F: Weight> Combiner<T, F> {
         H: FnOnce(&T) -> f64,
         N: FnOnce(&T) -> f64,
     {
-        assert!((0.0..1.0).contains(&u), "a uniform in [0, 1), not {u}");
-        let a = self.weigh(&neighbour, shift, here, there);
-        if let Some(e) = a.error {
-            return Err(e);
-        }
-        self.commit(a, neighbour.confidence(), |s, y, w, i| {
-            s.offer_with_uniform(y, w, i, u)
-        });
-        Ok(())
+        self.add_by(neighbour, (shift, here, there), true, uniform_offer(u))
     }
 
     /// The canonical input's resampling weight, `(m_c, p̂(y_c), W_c)`.
@@ -462,6 +467,13 @@ impl<T, F: Weight> Combiner<T, F> {
             .into_combined(sample, divisor, confidence, report)
     }
 
+    /// Panics for a combination set up wrongly.
+    fn assert_setup(&self) {
+        if let Some(e) = self.setup_error() {
+            panic!("a pairwise combination set up wrongly: {e}");
+        }
+    }
+
     /// Adds the canonical input and finishes the combination (see the
     /// type's docs), drawing from `rng`.
     ///
@@ -469,9 +481,7 @@ impl<T, F: Weight> Combiner<T, F> {
     ///
     /// As stated on the type.
     pub fn finish<R: Rng + ?Sized>(self, rng: &mut R) -> Combined<T, F> {
-        if let Some(e) = self.setup_error() {
-            panic!("a pairwise combination set up wrongly: {e}");
-        }
+        self.assert_setup();
         self.finish_parts(rng).0
     }
 
@@ -491,13 +501,8 @@ impl<T, F: Weight> Combiner<T, F> {
     ///
     /// As stated on the type.
     pub fn try_finish<R: Rng + ?Sized>(self, rng: &mut R) -> Result<Combined<T, F>, ReuseError> {
-        if let Some(e) = self.setup_error() {
-            return Err(e);
-        }
-        match self.finish_parts(rng) {
-            (_, Some(e)) => Err(e),
-            (c, None) => Ok(c),
-        }
+        self.setup_error().map_or(Ok(()), Err)?;
+        strict(self.finish_parts(rng))
     }
 
     /// [`finish`](Self::finish), deciding by the caller's uniform `u` in
@@ -507,11 +512,9 @@ impl<T, F: Weight> Combiner<T, F> {
     ///
     /// As stated on the type.
     pub fn finish_with_uniform(self, u: f64) -> Combined<T, F> {
-        assert!((0.0..1.0).contains(&u), "a uniform in [0, 1), not {u}");
-        if let Some(e) = self.setup_error() {
-            panic!("a pairwise combination set up wrongly: {e}");
-        }
-        self.close(|s, w| s.offer_with_uniform(None, w, 0, u)).0
+        let offer = uniform_offer(u);
+        self.assert_setup();
+        self.close(|s, w| offer(s, None, w, 0)).0
     }
 
     /// [`finish_with_uniform`](Self::finish_with_uniform), or the reason
@@ -521,15 +524,21 @@ impl<T, F: Weight> Combiner<T, F> {
     ///
     /// As stated on the type.
     pub fn try_finish_with_uniform(self, u: f64) -> Result<Combined<T, F>, ReuseError> {
-        assert!((0.0..1.0).contains(&u), "a uniform in [0, 1), not {u}");
-        if let Some(e) = self.setup_error() {
-            return Err(e);
-        }
-        match self.close(|s, w| s.offer_with_uniform(None, w, 0, u)) {
-            (_, Some(e)) => Err(e),
-            (c, None) => Ok(c),
-        }
+        let offer = uniform_offer(u);
+        self.setup_error().map_or(Ok(()), Err)?;
+        strict(self.close(|s, w| offer(s, None, w, 0)))
     }
+}
+
+/// Offers by the caller's uniform `u`, checked at once.
+///
+/// # Panics
+///
+/// When `u` is not in [0, 1): a uniform out of range is a bug of the
+/// caller's sampler, and would bias every choice.
+fn uniform_offer<S>(u: f64) -> impl FnOnce(&mut Selection<S>, S, (f64, f64, f64), usize) {
+    assert!((0.0..1.0).contains(&u), "a uniform in [0, 1), not {u}");
+    move |s, y, w, i| s.offer_with_uniform(y, w, i, u)
 }
 
 #[cfg(test)]

@@ -1,6 +1,6 @@
 //! The finished reservoir: what a renderer stores per pixel and reuses.
 
-use super::Shift;
+use super::{Shift, strict};
 use crate::error::ReuseError;
 use crate::weight::{Weight, is_valid_weight};
 use crate::{MultiReservoir, Reservoir};
@@ -153,10 +153,7 @@ impl<T, F: Weight> Finished<T, F> {
         confidence: u32,
     ) -> Result<Self, ReuseError> {
         let w = contribution_weight.to_f64();
-        match Self::checked(sample, w, target.to_f64(), confidence) {
-            (_, Some(e)) => Err(e),
-            (f, None) => Ok(f),
-        }
+        strict(Self::checked(sample, w, target.to_f64(), confidence))
     }
 
     /// The finished reservoir of `(W, p̂)` in `f64`, rounded once, with
@@ -215,10 +212,7 @@ impl<T, F: Weight> Finished<T, F> {
         target_at_sample: F,
         stand_in: T,
     ) -> Result<Self, ReuseError> {
-        match Self::of_reservoir(reservoir, target_at_sample, stand_in) {
-            (_, Some(e)) => Err(e),
-            (f, None) => Ok(f),
-        }
+        strict(Self::of_reservoir(reservoir, target_at_sample, stand_in))
     }
 
     fn of_reservoir(reservoir: Reservoir<T>, target: F, stand_in: T) -> (Self, Option<ReuseError>) {
@@ -277,10 +271,7 @@ impl<T, F: Weight> Finished<T, F> {
     where
         T: Clone,
     {
-        match Self::of_slot(reservoir, slot, target_at_sample, stand_in) {
-            (_, Some(e)) => Err(e),
-            (f, None) => Ok(f),
-        }
+        strict(Self::of_slot(reservoir, slot, target_at_sample, stand_in))
     }
 
     fn of_slot<const K: usize>(
@@ -388,10 +379,7 @@ impl<T, F: Weight> Finished<T, F> {
     /// [`ReuseError::InvalidTarget`] when `W · |J|` or `p̂ / |J|` leaves
     /// `F`'s range.
     pub fn try_shifted<S: Shift<T> + ?Sized>(self, shift: &S) -> Result<Self, ReuseError> {
-        match self.shift_by(shift) {
-            (_, Some(e)) => Err(e),
-            (f, None) => Ok(f),
-        }
+        strict(self.shift_by(shift))
     }
 
     fn shift_by<S: Shift<T> + ?Sized>(self, shift: &S) -> (Self, Option<ReuseError>) {

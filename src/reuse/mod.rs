@@ -29,7 +29,14 @@ pub use finished::Finished;
 pub use shift::{Identity, Shift};
 pub use weights::ReuseWeights;
 
+use crate::error::ReuseError;
 use crate::weight::Weight;
+
+/// A value made whatever its inputs, or the error that came with it: the
+/// `try_` form of a plain method.
+fn strict<C>((c, e): (C, Option<ReuseError>)) -> Result<C, ReuseError> {
+    e.map_or(Ok(c), Err)
+}
 
 /// The result of a combination ([`Combiner::finish`], [`Reuse::combine`]):
 /// the finished reservoir for this domain, paired with its probability and
