@@ -639,13 +639,15 @@ mod tests {
     #[test]
     fn bad_values_count_as_zero_and_try_add_refuses_them() {
         let good = |_: &u32| 1.0;
-        for (shift, here, error) in [
-            (Offset(0, f64::NAN), 1.0, ReuseError::InvalidJacobian),
-            (Offset(0, -1.0), 1.0, ReuseError::InvalidJacobian),
-            (Offset(0, f64::INFINITY), 1.0, ReuseError::InvalidJacobian),
-            (Offset(0, 1.0), f64::NAN, ReuseError::InvalidTarget),
-            (Offset(0, 1.0), -1.0, ReuseError::InvalidTarget),
-            (Offset(0, 1e300), 1.0, ReuseError::InvalidContributionWeight),
+        // The count: both Jacobians where NaN or negative (the inverse's
+        // is 1/J), the shift's alone where infinite (the inverse's is 0).
+        for (shift, here, error, count) in [
+            (Offset(0, f64::NAN), 1.0, ReuseError::InvalidJacobian, 2),
+            (Offset(0, -1.0), 1.0, ReuseError::InvalidJacobian, 2),
+            (Offset(0, f64::INFINITY), 1.0, ReuseError::InvalidJacobian, 1),
+            (Offset(0, 1.0), f64::NAN, ReuseError::InvalidTarget, 1),
+            (Offset(0, 1.0), -1.0, ReuseError::InvalidTarget, 1),
+            (Offset(0, 1e300), 1.0, ReuseError::InvalidContributionWeight, 1),
         ] {
             let canonical = Finished::new(0u32, 0.5, 1.0, 2);
             let neighbour = Finished::new(1u32, 1e10, 1.0, 2);
@@ -657,8 +659,15 @@ mod tests {
             c.add(neighbour, &shift, |_: &u32| here, good, &mut rng());
             let out = c.finish(&mut rng());
             assert_eq!(out.selected, Some(0), "{}", shift.1);
-            assert!(out.invalid >= 1);
+            assert_eq!(out.invalid, count, "{}", shift.1);
         }
+        // A Jacobian of 0: the shifted W is 0, nothing to offer, nothing
+        // invalid, and `here` is not called.
+        let mut c = Combiner::constant(Finished::new(0u32, 0.5, 1.0, 2));
+        let never = |_: &u32| -> f64 { unreachable!("no sample to weigh") };
+        c.add(Finished::new(1u32, 1.0, 1.0, 2), &Offset(0, 0.0), never, good, &mut rng());
+        let out = c.finish(&mut rng());
+        assert_eq!((out.selected, out.invalid, out.evaluations), (Some(0), 0, 0));
         // A neighbour's target that is bad at the canonical's sample.
         let mut c = Combiner::pairwise(Finished::new(0u32, 0.5, 1.0, 2), 2);
         let neighbour = Finished::new(1u32, 1.0, 1.0, 2);
