@@ -644,10 +644,20 @@ mod tests {
         for (shift, here, error, count) in [
             (Offset(0, f64::NAN), 1.0, ReuseError::InvalidJacobian, 2),
             (Offset(0, -1.0), 1.0, ReuseError::InvalidJacobian, 2),
-            (Offset(0, f64::INFINITY), 1.0, ReuseError::InvalidJacobian, 1),
+            (
+                Offset(0, f64::INFINITY),
+                1.0,
+                ReuseError::InvalidJacobian,
+                1,
+            ),
             (Offset(0, 1.0), f64::NAN, ReuseError::InvalidTarget, 1),
             (Offset(0, 1.0), -1.0, ReuseError::InvalidTarget, 1),
-            (Offset(0, 1e300), 1.0, ReuseError::InvalidContributionWeight, 1),
+            (
+                Offset(0, 1e300),
+                1.0,
+                ReuseError::InvalidContributionWeight,
+                1,
+            ),
         ] {
             let canonical = Finished::new(0u32, 0.5, 1.0, 2);
             let neighbour = Finished::new(1u32, 1e10, 1.0, 2);
@@ -665,9 +675,18 @@ mod tests {
         // invalid, and `here` is not called.
         let mut c = Combiner::constant(Finished::new(0u32, 0.5, 1.0, 2));
         let never = |_: &u32| -> f64 { unreachable!("no sample to weigh") };
-        c.add(Finished::new(1u32, 1.0, 1.0, 2), &Offset(0, 0.0), never, good, &mut rng());
+        c.add(
+            Finished::new(1u32, 1.0, 1.0, 2),
+            &Offset(0, 0.0),
+            never,
+            good,
+            &mut rng(),
+        );
         let out = c.finish(&mut rng());
-        assert_eq!((out.selected, out.invalid, out.evaluations), (Some(0), 0, 0));
+        assert_eq!(
+            (out.selected, out.invalid, out.evaluations),
+            (Some(0), 0, 0)
+        );
         // A neighbour's target that is bad at the canonical's sample.
         let mut c = Combiner::pairwise(Finished::new(0u32, 0.5, 1.0, 2), 2);
         let neighbour = Finished::new(1u32, 1.0, 1.0, 2);
