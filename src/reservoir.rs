@@ -1,11 +1,14 @@
 //! One weighted draw from a stream: the single-sample reservoir.
 
+use core::convert::Infallible;
+use core::ops::ControlFlow;
+
 use rand::Rng;
 
 use crate::error::{WeightError, is_valid_weight};
 use crate::float::{product_exceeds, scaled_quotient};
 use crate::slice::{select_in_slice, slice_sum, two_pass};
-use crate::sum::{BLOCK, LIMIT, WeightSum, block_sum};
+use crate::sum::{BLOCK, LIMIT, Walk, WeightSum, walk};
 use crate::uniform::open_closed;
 use crate::weight::Weight;
 
@@ -254,11 +257,8 @@ impl<T> Reservoir<T> {
             self.invalid += 1;
             return false;
         }
-        let mut next = self.jump.sum.plus(weight * self.jump.sum.scale());
-        if next.scaled() > LIMIT {
-            self.jump = self.jump.rescaled_for(weight);
-            next = self.jump.sum.plus(weight * self.jump.sum.scale());
-        }
+        let next = self.jump.sum.plus(weight * self.jump.sum.scale());
+        let next = self.jump.within_limit(next, weight);
         let scaled = weight * next.scale();
         // u·S ≤ w, exactly: the complement of u·S > w. A zero weight has
         // u·S > 0 unless u = 0, so it is tested apart.
@@ -366,32 +366,13 @@ impl<T> Reservoir<T> {
             }
             return chosen.is_some();
         }
-        let mut selected = None;
-        let blocks = weights.chunks_exact(BLOCK);
-        let tail = blocks.remainder();
-        for (b, block) in blocks.enumerate() {
-            let block: &[W; BLOCK] = block.try_into().expect("chunks_exact gives whole blocks");
-            let total = block_sum(block);
-            let next = self.jump.sum.plus(total * self.jump.sum.scale());
-            // `total < inf` is false for NaN: a block with an invalid weight,
-            // or whose sum overflows, goes weight by weight.
-            if total < f64::INFINITY && !(next.scaled() > self.jump.bound) {
-                self.jump.sum = next;
-                self.candidates += BLOCK as u64;
-                continue;
-            }
-            for (j, w) in block.iter().enumerate() {
-                if self.offer(w.to_f64(), rng) {
-                    selected = Some(b * BLOCK + j);
-                }
-            }
-        }
-        let start = weights.len() - tail.len();
-        for (j, w) in tail.iter().enumerate() {
-            if self.offer(w.to_f64(), rng) {
-                selected = Some(start + j);
-            }
-        }
+        let mut pass = Streaming {
+            reservoir: &mut *self,
+            rng,
+            selected: None,
+        };
+        let ControlFlow::Continue(()) = walk(&mut pass, weights);
+        let selected = pass.selected;
         if let Some(i) = selected {
             self.sample = Some(make(i));
             self.sample_weight = weights[i].to_f64();
@@ -546,6 +527,42 @@ impl<T> Reservoir<T> {
     }
 }
 
+/// The streaming pass of [`Reservoir::extend_with`]: the index of the last
+/// acceptance, whose sample is built at the end.
+struct Streaming<'a, T, R: ?Sized> {
+    reservoir: &'a mut Reservoir<T>,
+    rng: &'a mut R,
+    selected: Option<usize>,
+}
+
+impl<T, W: Weight, R: Rng + ?Sized> Walk<W> for Streaming<'_, T, R> {
+    type Stop = Infallible;
+
+    /// A block whose sum stays within the bound, which nothing below the
+    /// next acceptance passes, is skipped.
+    #[inline(always)]
+    fn whole(&mut self, total: f64) -> bool {
+        let r = &mut *self.reservoir;
+        let next = r.jump.sum.plus(total * r.jump.sum.scale());
+        let skipped = !(next.scaled() > r.jump.bound);
+        if skipped {
+            r.jump.sum = next;
+            r.candidates += BLOCK as u64;
+        }
+        skipped
+    }
+
+    #[inline(always)]
+    fn each(&mut self, first: usize, weights: &[W], _: Option<f64>) -> ControlFlow<Infallible> {
+        for (j, w) in weights.iter().enumerate() {
+            if self.reservoir.offer(w.to_f64(), self.rng) {
+                self.selected = Some(first + j);
+            }
+        }
+        ControlFlow::Continue(())
+    }
+}
+
 /// The uniform of a [`Jump`] whose fresh start is not drawn yet; never a
 /// drawn uniform, which lies in (0, 1].
 const PENDING: f64 = 0.0;
@@ -580,17 +597,14 @@ impl Jump {
     #[inline(always)]
     pub(crate) fn cross<R: Rng + ?Sized>(
         &mut self,
-        mut next: WeightSum,
+        next: WeightSum,
         weight: f64,
         rng: &mut R,
     ) -> bool {
         if self.u == PENDING {
             self.draw_pending(rng);
         }
-        if next.scaled() > LIMIT {
-            *self = self.rescaled_for(weight);
-            next = self.sum.plus(weight * self.sum.scale());
-        }
+        let next = self.within_limit(next, weight);
         self.sum = next;
         let running = next.scaled();
         let accepted = product_exceeds(running, self.u, self.accepted_sum);
@@ -619,6 +633,18 @@ impl Jump {
     fn draw_pending<R: Rng + ?Sized>(&mut self, rng: &mut R) {
         self.u = open_closed(rng);
         self.bound = bound(self.accepted_sum, self.u);
+    }
+
+    /// `next`, the running sum with `weight` added, when it is within
+    /// [`LIMIT`]; else the state is rescaled by 2⁻⁶⁴ as often as that needs
+    /// (exact, thresholds included) and the sum is added again.
+    #[inline(always)]
+    fn within_limit(&mut self, next: WeightSum, weight: f64) -> WeightSum {
+        if next.scaled() > LIMIT {
+            *self = self.rescaled_for(weight);
+            return self.sum.plus(weight * self.sum.scale());
+        }
+        next
     }
 
     /// The state rescaled by 2⁻⁶⁴ as often as adding `weight` needs.

@@ -8,9 +8,11 @@
 //! interval of running sums holds `u · Σ` for each slot's uniform `u`, so
 //! that index i has probability `w_i / Σ` in every slot, independently.
 
+use core::ops::ControlFlow;
+
 use crate::error::is_valid_weight;
 use crate::float::product_exceeds;
-use crate::sum::{BLOCK, LIMIT, WeightSum, block_sum};
+use crate::sum::{LIMIT, Walk, WeightSum, walk};
 use crate::weight::Weight;
 
 /// One reservoir's slices up to this length go through the two-pass path:
@@ -48,36 +50,60 @@ pub(crate) fn two_pass(len: usize, draws: usize, scaled: f64) -> bool {
 }
 
 /// The compensated sum of a slice of weights (invalid ones as 0) and the
-/// number of invalid ones: whole blocks of [`BLOCK`] at once where valid,
-/// the rest weight by weight. It is the one procedure whose running sums
-/// [`select_sorted`] retraces. `None` when the sum would pass [`LIMIT`]
-/// and need rescaling.
+/// number of invalid ones: whole blocks of [`BLOCK`](crate::sum::BLOCK) at
+/// once where valid, the rest weight by weight ([`walk`]). It is the one
+/// procedure whose running sums [`select_sorted`] retraces. `None` when
+/// the sum would pass [`LIMIT`] and need rescaling.
 pub(crate) fn slice_sum<W: Weight>(weights: &[W]) -> Option<(WeightSum, u64)> {
-    let mut sum = WeightSum::ZERO;
-    let mut invalid = 0;
-    let mut add = |sum: &mut WeightSum, w: f64| {
-        if is_valid_weight(w) {
-            *sum = sum.plus(w);
-        } else {
-            invalid += 1;
-        }
+    let mut pass = SliceSum {
+        sum: WeightSum::ZERO,
+        invalid: 0,
     };
-    let blocks = weights.chunks_exact(BLOCK);
-    let tail = blocks.remainder();
-    for block in blocks {
-        let block: &[W; BLOCK] = block.try_into().expect("chunks_exact gives whole blocks");
-        let total = block_sum(block);
-        if total < f64::INFINITY {
-            sum = sum.plus(total);
-        } else {
-            block.iter().for_each(|&w| add(&mut sum, w.to_f64()));
+    walk(&mut pass, weights)
+        .is_continue()
+        .then_some((pass.sum, pass.invalid))
+}
+
+/// The pass of [`slice_sum`].
+struct SliceSum {
+    sum: WeightSum,
+    invalid: u64,
+}
+
+impl<W: Weight> Walk<W> for SliceSum {
+    /// The sum passed [`LIMIT`].
+    type Stop = ();
+
+    #[inline(always)]
+    fn whole(&mut self, total: f64) -> bool {
+        let next = self.sum.plus(total);
+        // Refused only when the block's sum passes LIMIT: `each` stops.
+        let fits = next.scaled() <= LIMIT;
+        if fits {
+            self.sum = next;
         }
-        if !(sum.scaled() <= LIMIT) {
-            return None;
+        fits
+    }
+
+    #[inline(always)]
+    fn each(&mut self, _: usize, weights: &[W], total: Option<f64>) -> ControlFlow<()> {
+        if total.is_some() {
+            return ControlFlow::Break(());
+        }
+        for w in weights {
+            let w = w.to_f64();
+            if is_valid_weight(w) {
+                self.sum = self.sum.plus(w);
+            } else {
+                self.invalid += 1;
+            }
+        }
+        if self.sum.scaled() <= LIMIT {
+            ControlFlow::Continue(())
+        } else {
+            ControlFlow::Break(())
         }
     }
-    tail.iter().for_each(|&w| add(&mut sum, w.to_f64()));
-    (sum.scaled() <= LIMIT).then_some((sum, invalid))
 }
 
 /// The index whose interval of [`slice_sum`]'s running sums holds `u · Σ`,
@@ -104,94 +130,123 @@ pub(crate) fn select_in_slice<W: Weight>(weights: &[W], total: f64, u: f64) -> u
 /// pass serves all the uniforms, and each gets the index it would get
 /// alone.
 #[inline]
-pub(crate) fn select_sorted<W: Weight>(
+pub(crate) fn select_sorted<W: Weight, U: Fn(usize) -> f64, C: FnMut(usize, usize)>(
     weights: &[W],
     total: f64,
-    (n, u): (usize, impl Fn(usize) -> f64),
-    mut chosen: impl FnMut(usize, usize),
+    (n, u): (usize, U),
+    chosen: C,
 ) {
     debug_assert!((1..n).all(|t| u(t - 1) <= u(t)));
-    // `beyond(t, q)`: u(t)·Σ > q exactly, so its index lies past q.
-    let beyond = |t: usize, q: f64| product_exceeds(total, u(t), q);
-    let mut t = 0;
-    let mut sum = WeightSum::ZERO;
-    // Weight by weight, as `slice_sum` adds them: the first positive weight
-    // whose running sum reaches u·Σ. Returns whether every uniform is done.
-    #[inline(always)]
-    fn one_by_one<C: FnMut(usize, usize), W: Weight>(
-        (sum, t, chosen): (&mut WeightSum, &mut usize, &mut C),
-        beyond: impl Fn(usize, f64) -> bool,
-        n: usize,
-        first: usize,
-        weights: &[W],
-    ) -> bool {
-        for (j, w) in weights.iter().enumerate() {
-            let w = w.to_f64();
-            if is_valid_weight(w) {
-                *sum = sum.plus(w);
-                while w > 0.0 && *t < n && !beyond(*t, sum.scaled()) {
-                    chosen(*t, first + j);
-                    *t += 1;
-                }
-                if *t == n {
-                    return true;
-                }
-            }
-        }
-        false
-    }
     if n == 0 {
         return;
     }
-    let blocks = weights.chunks_exact(BLOCK);
-    let tail = blocks.remainder();
-    for (b, block) in blocks.enumerate() {
-        let block: &[W; BLOCK] = block.try_into().expect("chunks_exact gives whole blocks");
-        let block_total = block_sum(block);
-        if !(block_total < f64::INFINITY) {
-            if one_by_one((&mut sum, &mut t, &mut chosen), beyond, n, b * BLOCK, block) {
-                return;
-            }
-            continue;
-        }
-        let start = sum.scaled();
-        sum = sum.plus(block_total);
-        let end = sum.scaled();
-        if beyond(t, end) {
-            continue;
-        }
-        // Some uniforms end in this block, whose total is positive (u·Σ > 0
-        // and u·Σ exceeded the running sum before it).
-        let mut partial = 0.0;
-        let mut last = 0;
-        for (j, w) in block.iter().enumerate() {
-            let w = w.to_f64();
-            if w > 0.0 {
-                partial += w;
-                last = j;
-                while t < n && !beyond(t, start + partial) {
-                    chosen(t, b * BLOCK + j);
-                    t += 1;
-                }
-            }
-        }
-        while t < n && !beyond(t, end) {
-            chosen(t, b * BLOCK + last);
-            t += 1;
-        }
-        if t == n {
-            return;
-        }
-    }
-    let first = weights.len() - tail.len();
-    if one_by_one((&mut sum, &mut t, &mut chosen), beyond, n, first, tail) {
+    let mut pass = Select {
+        sum: WeightSum::ZERO,
+        start: 0.0,
+        t: 0,
+        n,
+        total,
+        u,
+        chosen,
+    };
+    if walk(&mut pass, weights).is_break() {
         return;
     }
+    let Select { t, mut chosen, .. } = pass;
     // u·Σ ≤ Σ, the last running sum: unreachable, but the last positive
     // weight is the safe answer.
     debug_assert!(false, "u·Σ lies beyond Σ");
     let last = crate::cdf::last_positive(weights).expect("Σ is positive");
     for t in t..n {
         chosen(t, last);
+    }
+}
+
+/// The pass of [`select_sorted`]: the running sum of [`slice_sum`], the
+/// next uniform `t` of `n`, and where the choices go.
+struct Select<U, C> {
+    sum: WeightSum,
+    /// The running sum before the block [`whole`](Walk::whole) last saw.
+    start: f64,
+    t: usize,
+    n: usize,
+    total: f64,
+    u: U,
+    chosen: C,
+}
+
+impl<U: Fn(usize) -> f64, C: FnMut(usize, usize)> Select<U, C> {
+    /// Whether `u(t)·Σ > q` exactly: uniform t's index lies past q.
+    #[inline(always)]
+    fn beyond(&self, t: usize, q: f64) -> bool {
+        product_exceeds(self.total, (self.u)(t), q)
+    }
+
+    /// Gives `index` to every uniform from `t` on that ends at running sum
+    /// `q` or before.
+    #[inline(always)]
+    fn choose_up_to(&mut self, q: f64, index: usize) {
+        while self.t < self.n && !self.beyond(self.t, q) {
+            (self.chosen)(self.t, index);
+            self.t += 1;
+        }
+    }
+}
+
+impl<W: Weight, U: Fn(usize) -> f64, C: FnMut(usize, usize)> Walk<W> for Select<U, C> {
+    /// Every uniform has its index.
+    type Stop = ();
+
+    /// A block that ends below the next u·Σ is passed whole. Either way
+    /// the sum moves to the block's end, which a refused block's `each`
+    /// reads, with its start.
+    #[inline(always)]
+    fn whole(&mut self, total: f64) -> bool {
+        self.start = self.sum.scaled();
+        self.sum = self.sum.plus(total);
+        self.beyond(self.t, self.sum.scaled())
+    }
+
+    #[inline(always)]
+    fn each(&mut self, first: usize, weights: &[W], total: Option<f64>) -> ControlFlow<()> {
+        if total.is_some() {
+            // Some uniforms end in this block, whose total is positive (u·Σ
+            // > 0 and u·Σ exceeded the running sum before it): its running
+            // sums are `start + partial`, and its last positive weight
+            // takes what rounding leaves short of the end, as `slice_sum`
+            // added the block at once.
+            let start = self.start;
+            let mut partial = 0.0;
+            let mut last = 0;
+            for (j, w) in weights.iter().enumerate() {
+                let w = w.to_f64();
+                if w > 0.0 {
+                    partial += w;
+                    last = j;
+                    self.choose_up_to(start + partial, first + j);
+                }
+            }
+            self.choose_up_to(self.sum.scaled(), first + last);
+        } else {
+            // Weight by weight, as `slice_sum` adds them: the first positive
+            // weight whose running sum reaches u·Σ.
+            for (j, w) in weights.iter().enumerate() {
+                let w = w.to_f64();
+                if is_valid_weight(w) {
+                    self.sum = self.sum.plus(w);
+                    if w > 0.0 {
+                        self.choose_up_to(self.sum.scaled(), first + j);
+                    }
+                    if self.t == self.n {
+                        break;
+                    }
+                }
+            }
+        }
+        if self.t == self.n {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
     }
 }

@@ -1,4 +1,7 @@
-//! The running weight sum: compensated, and scaled so it cannot overflow.
+//! The running weight sum: compensated, and scaled so it cannot overflow;
+//! and the walk over a slice of weights by blocks.
+
+use core::ops::ControlFlow;
 
 use crate::float::{frexp, ldexp};
 use crate::math;
@@ -161,6 +164,56 @@ pub(crate) fn block_sum<W: Weight>(block: &[W; BLOCK]) -> f64 {
         ((sums[0] + sums[1]) + (sums[2] + sums[3])) + ((sums[4] + sums[5]) + (sums[6] + sums[7]));
     let least = mins.iter().fold(0.0f64, |m, &x| if x < m { x } else { m });
     if least < 0.0 { f64::NAN } else { total }
+}
+
+/// A pass over a slice of weights by blocks of [`BLOCK`], for [`walk`]:
+/// the one loop of every pass over weights in memory (the reservoirs'
+/// `extend`, the two-pass path's sum and its selection).
+///
+/// The methods are inlined into the loop (`#[inline(always)]` on each
+/// implementation), so that the pass's state stays in registers.
+pub(crate) trait Walk<W: Weight> {
+    /// What the pass stops with when it stops early.
+    type Stop;
+
+    /// Takes a whole block of valid weights of finite sum `total` as one
+    /// addition when no decision can lie inside it; returns whether it
+    /// did. A refused block goes to [`each`](Self::each).
+    fn whole(&mut self, total: f64) -> bool;
+
+    /// Takes `weights`, whose first has index `first` in the slice, one by
+    /// one: a block that [`whole`](Self::whole) refused (`total` its sum),
+    /// a block with an invalid weight or an infinite sum, or the tail of
+    /// fewer than [`BLOCK`] weights (`total` `None`). Breaking stops the
+    /// pass.
+    fn each(&mut self, first: usize, weights: &[W], total: Option<f64>) -> ControlFlow<Self::Stop>;
+}
+
+/// Walks `weights` by blocks of [`BLOCK`]: each whole block is summed at
+/// once by [`block_sum`] and, when its weights are valid and its sum
+/// finite, offered to [`Walk::whole`]; every other block, and the tail, go
+/// to [`Walk::each`]. Returns where the pass stopped, if it did.
+///
+/// The blocks cost about one instruction per weight (vector adds and
+/// minima) and one call of `whole`; only the blocks `each` takes are
+/// walked weight by weight.
+#[inline(always)]
+pub(crate) fn walk<W: Weight, P: Walk<W>>(pass: &mut P, weights: &[W]) -> ControlFlow<P::Stop> {
+    let blocks = weights.chunks_exact(BLOCK);
+    let tail = blocks.remainder();
+    for (b, block) in blocks.enumerate() {
+        let block: &[W; BLOCK] = block.try_into().expect("chunks_exact gives whole blocks");
+        let total = block_sum(block);
+        // NaN (an invalid weight) and +inf fail `< inf`: weight by weight.
+        // Each call knows whether it has a total, so that `each` is
+        // inlined with its branch on `total` resolved.
+        if !(total < f64::INFINITY) {
+            pass.each(b * BLOCK, block, None)?;
+        } else if !pass.whole(total) {
+            pass.each(b * BLOCK, block, Some(total))?;
+        }
+    }
+    pass.each(weights.len() - tail.len(), tail, None)
 }
 
 #[cfg(test)]

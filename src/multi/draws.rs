@@ -1,5 +1,8 @@
 //! The state of K reservoirs that share one stream, over any slot storage.
 
+use core::convert::Infallible;
+use core::ops::ControlFlow;
+
 use rand::Rng;
 
 use super::coins::{UNIT, coin_mask};
@@ -7,7 +10,7 @@ use super::threshold::{Threshold, cross, direct};
 use crate::error::is_valid_weight;
 use crate::reservoir::{contribution_weight, probability};
 use crate::slice::{select_sorted, slice_sum, two_pass};
-use crate::sum::{BLOCK, LIMIT, WeightSum, block_sum};
+use crate::sum::{BLOCK, LIMIT, Walk, WeightSum, walk};
 use crate::weight::Weight;
 
 /// One draw of a multi-draw reservoir: its sample and the sample's weight.
@@ -106,12 +109,7 @@ impl<S> Draws<S> {
     /// index `i` by `make(i)` whenever some slot takes it; whole blocks
     /// that cannot reach the threshold are summed at once and skipped, as
     /// in [`Reservoir::extend_with`](crate::Reservoir::extend_with).
-    pub(crate) fn extend_with<T, F, W, R>(
-        &mut self,
-        weights: &[W],
-        mut make: F,
-        rng: &mut R,
-    ) -> bool
+    pub(crate) fn extend_with<T, F, W, R>(&mut self, weights: &[W], make: F, rng: &mut R) -> bool
     where
         S: AsMut<[Slot<T>]>,
         T: Clone,
@@ -128,27 +126,14 @@ impl<S> Draws<S> {
             self.invalid += invalid;
             return self.extend_by_scan(weights, part, make, rng);
         }
-        let mut any = false;
-        let blocks = weights.chunks_exact(BLOCK);
-        let start = weights.len() - blocks.remainder().len();
-        for (b, block) in blocks.enumerate() {
-            let block: &[W; BLOCK] = block.try_into().expect("chunks_exact gives whole blocks");
-            let total = block_sum(block);
-            let next = self.sum.plus(total * self.sum.scale());
-            // NaN (an invalid weight) and +inf fail `< inf`: weight by weight.
-            if total < f64::INFINITY && !self.threshold.reached(next.scaled()) {
-                self.sum = next;
-                self.candidates += BLOCK as u64;
-                continue;
-            }
-            for (j, &w) in block.iter().enumerate() {
-                any |= self.push_with(|| make(b * BLOCK + j), w, rng);
-            }
-        }
-        for (j, &w) in weights[start..].iter().enumerate() {
-            any |= self.push_with(|| make(start + j), w, rng);
-        }
-        any
+        let mut pass = Streaming {
+            draws: self,
+            make,
+            rng,
+            any: false,
+        };
+        let ControlFlow::Continue(()) = walk(&mut pass, weights);
+        pass.any
     }
 
     /// The two-pass path of [`extend_with`](Self::extend_with) for a short
@@ -268,5 +253,47 @@ impl<S> Draws<S> {
     /// `w / Σw` for a weight as pushed.
     pub(crate) fn probability(&self, weight: f64) -> f64 {
         probability(weight, &self.sum)
+    }
+}
+
+/// The streaming pass of [`Draws::extend_with`].
+struct Streaming<'a, S, F, R: ?Sized> {
+    draws: &'a mut Draws<S>,
+    make: F,
+    rng: &'a mut R,
+    /// Whether some slot took a candidate.
+    any: bool,
+}
+
+impl<S, T, F, W, R> Walk<W> for Streaming<'_, S, F, R>
+where
+    S: AsMut<[Slot<T>]>,
+    T: Clone,
+    F: FnMut(usize) -> T,
+    W: Weight,
+    R: Rng + ?Sized,
+{
+    type Stop = Infallible;
+
+    /// A block whose sum cannot reach the threshold is skipped.
+    #[inline(always)]
+    fn whole(&mut self, total: f64) -> bool {
+        let draws = &mut *self.draws;
+        let next = draws.sum.plus(total * draws.sum.scale());
+        let skipped = !draws.threshold.reached(next.scaled());
+        if skipped {
+            draws.sum = next;
+            draws.candidates += BLOCK as u64;
+        }
+        skipped
+    }
+
+    #[inline(always)]
+    fn each(&mut self, first: usize, weights: &[W], _: Option<f64>) -> ControlFlow<Infallible> {
+        for (j, &w) in weights.iter().enumerate() {
+            let make = &mut self.make;
+            self.any |= self.draws.push_with(|| make(first + j), w, self.rng);
+        }
+        ControlFlow::Continue(())
     }
 }
