@@ -1,15 +1,9 @@
 //! One weighted draw from a stream: the single-sample reservoir.
 
-use core::convert::Infallible;
-use core::ops::ControlFlow;
-
 use rand::Rng;
 
-use crate::error::{WeightError, is_valid_weight};
-use crate::float::{product_exceeds, scaled_quotient};
-use crate::slice::{select_in_slice, slice_sum, two_pass};
-use crate::sum::{BLOCK, LIMIT, Walk, WeightSum, walk};
-use crate::uniform::open_closed;
+use crate::error::WeightError;
+use crate::multi::{Cell, Draws};
 use crate::weight::Weight;
 
 /// One weighted draw from a stream of candidates, in O(1) memory.
@@ -60,6 +54,15 @@ use crate::weight::Weight;
 /// reach `u·Σ`, decided exactly). The jump rule is memoryless (from any
 /// running sum S it accepts nothing up to S_b with probability S/S_b), so a
 /// fresh threshold drawn after the slice continues the same law.
+///
+/// The jump rule is WRSWR-SKIP's shared threshold for one slot (the
+/// largest of one uniform is the uniform), so this type is the K = 1 case
+/// of the one engine behind [`MultiReservoir`](crate::MultiReservoir) and
+/// [`DynMultiReservoir`](crate::DynMultiReservoir): for the same seed and
+/// calls, `MultiReservoir<T, 1>` selects the same samples with the same
+/// random numbers (`tests/dyn_multi.rs`). The engine keeps the weight of
+/// the selected sample; the sample itself is built here once the engine
+/// has taken it, so it need not be `Clone`.
 ///
 /// # Performance
 ///
@@ -112,12 +115,10 @@ use crate::weight::Weight;
 #[derive(Debug, Clone, PartialEq)]
 pub struct Reservoir<T> {
     sample: Option<T>,
-    /// The weight of the selected sample, as pushed (not scaled).
-    sample_weight: f64,
-    /// The running sum and the last acceptance.
-    jump: Jump,
-    candidates: u64,
-    invalid: u64,
+    /// The engine of [`MultiReservoir`](crate::MultiReservoir) with one
+    /// slot, which keeps the weight of the sample; the sample is built
+    /// here, once the engine has taken it, so that it need not be `Clone`.
+    draws: Draws<[Cell<(), ()>; 1]>,
 }
 
 impl<T> Default for Reservoir<T> {
@@ -131,10 +132,7 @@ impl<T> Reservoir<T> {
     pub const fn new() -> Self {
         Reservoir {
             sample: None,
-            sample_weight: 0.0,
-            jump: Jump::START,
-            candidates: 0,
-            invalid: 0,
+            draws: Draws::with_slots([Cell::ONE]),
         }
     }
 
@@ -169,34 +167,11 @@ impl<T> Reservoir<T> {
         W: Weight,
         R: Rng + ?Sized,
     {
-        let weight = weight.to_f64();
-        let accepted = self.offer(weight, rng);
-        if accepted {
+        let taken = self.draws.push_by(|| (), weight, rng);
+        if taken {
             self.sample = Some(make());
-            self.sample_weight = weight;
         }
-        accepted
-    }
-
-    /// Counts one candidate of weight `weight` and advances the jump rule;
-    /// returns whether it is accepted. The caller stores the sample.
-    /// Always inlined: it is the whole hot loop of every push.
-    #[inline(always)]
-    fn offer<R: Rng + ?Sized>(&mut self, weight: f64, rng: &mut R) -> bool {
-        self.candidates += 1;
-        if !is_valid_weight(weight) {
-            self.invalid += 1;
-            return false;
-        }
-        let next = self.jump.sum.plus(weight * self.jump.sum.scale());
-        // The bound is at most both S/u and LIMIT, so below it nothing can
-        // be accepted and nothing needs rescaling. A zero weight leaves the
-        // sum unchanged and never passes it.
-        if next.scaled() > self.jump.bound {
-            return self.jump.cross(next, weight, rng);
-        }
-        self.jump.sum = next;
-        false
+        taken
     }
 
     /// Offers `sample` with weight `weight`, decided by the caller's own
@@ -251,22 +226,9 @@ impl<T> Reservoir<T> {
     #[inline]
     pub fn push_with_uniform<W: Weight>(&mut self, sample: T, weight: W, u: f64) -> bool {
         assert!((0.0..1.0).contains(&u), "a uniform in [0, 1), not {u}");
-        let weight = weight.to_f64();
-        self.candidates += 1;
-        if !is_valid_weight(weight) {
-            self.invalid += 1;
-            return false;
-        }
-        let next = self.jump.sum.plus(weight * self.jump.sum.scale());
-        let next = self.jump.within_limit(next, weight);
-        let scaled = weight * next.scale();
-        // u·S ≤ w, exactly: the complement of u·S > w. A zero weight has
-        // u·S > 0 unless u = 0, so it is tested apart.
-        let taken = scaled > 0.0 && !product_exceeds(u, next.scaled(), scaled);
-        self.jump = Jump::pending(next);
+        let taken = self.draws.push_with_uniform(|| (), weight.to_f64(), u);
         if taken {
             self.sample = Some(sample);
-            self.sample_weight = weight;
         }
         taken
     }
@@ -293,11 +255,8 @@ impl<T> Reservoir<T> {
     /// When `u` is not in [0, 1).
     pub fn merge_with_uniform(&mut self, other: Reservoir<T>, u: f64) {
         assert!((0.0..1.0).contains(&u), "a uniform in [0, 1), not {u}");
-        self.candidates += other.candidates;
-        self.invalid += other.invalid;
-        if self.jump.merge_by(&other.jump.sum, u) {
+        if self.draws.merge_with_uniform(other.draws, u) {
             self.sample = other.sample;
-            self.sample_weight = other.sample_weight;
         }
     }
 
@@ -355,59 +314,14 @@ impl<T> Reservoir<T> {
         W: Weight,
         R: Rng + ?Sized,
     {
-        // Into a reservoir that already holds weight, the jump rule's
-        // acceptances are few (about Σ_slice/Σw) and the jump path wins.
-        if two_pass(weights.len(), 1, self.jump.sum.scaled())
-            && let Some(chosen) = self.extend_by_scan(weights, rng)
-        {
-            if let Some(i) = chosen {
-                self.sample = Some(make(i));
-                self.sample_weight = weights[i].to_f64();
-            }
-            return chosen.is_some();
-        }
-        let mut pass = Streaming {
-            reservoir: &mut *self,
-            rng,
-            selected: None,
-        };
-        let ControlFlow::Continue(()) = walk(&mut pass, weights);
-        let selected = pass.selected;
+        // The engine reports each taken index; only the last, the
+        // selection, is built.
+        let mut selected = None;
+        let taken = self.draws.extend_by(weights, |i| selected = Some(i), rng);
         if let Some(i) = selected {
             self.sample = Some(make(i));
-            self.sample_weight = weights[i].to_f64();
         }
-        selected.is_some()
-    }
-
-    /// The two-pass path of [`extend_with`](Self::extend_with) for a short
-    /// slice into a reservoir that holds no weight yet: the slice's
-    /// compensated sum Σ, and one index chosen in a second pass with
-    /// probability `w_i / Σ`; the jump rule then starts afresh at Σ, its
-    /// uniform drawn when a later candidate reaches it. Returns
-    /// `Some(choice)` (`None` for a slice of no weight), or `None`,
-    /// untouched, when the slice's sum would need rescaling (past 2⁹⁶⁰),
-    /// which the jump path handles.
-    ///
-    /// The law is the jump rule's: both select index i with probability
-    /// `w_i / Σw` up to the rounding of the running sums (which differ, as
-    /// the block sums of the jump path do), and both leave a reservoir
-    /// whose next acceptance has the law of a fresh threshold at Σw.
-    fn extend_by_scan<W: Weight, R: Rng + ?Sized>(
-        &mut self,
-        weights: &[W],
-        rng: &mut R,
-    ) -> Option<Option<usize>> {
-        let (part, invalid) = slice_sum(weights)?;
-        self.candidates += weights.len() as u64;
-        self.invalid += invalid;
-        let total = part.scaled();
-        if total == 0.0 {
-            return Some(None);
-        }
-        let chosen = select_in_slice(weights, total, open_closed(rng));
-        self.jump = Jump::pending(part);
-        Some(Some(chosen))
+        taken
     }
 
     /// Like [`push`](Self::push), but rejects an invalid weight.
@@ -444,11 +358,8 @@ impl<T> Reservoir<T> {
     /// assert_eq!((left.candidates(), left.invalid(), left.weight_sum()), (3, 1, 4.0));
     /// ```
     pub fn merge<R: Rng + ?Sized>(&mut self, other: Reservoir<T>, rng: &mut R) {
-        self.candidates += other.candidates;
-        self.invalid += other.invalid;
-        if self.jump.merge(&other.jump.sum, rng) {
+        if self.draws.merge(other.draws, rng) {
             self.sample = other.sample;
-            self.sample_weight = other.sample_weight;
         }
     }
 
@@ -472,7 +383,7 @@ impl<T> Reservoir<T> {
     /// case.
     #[inline]
     pub fn weight_sum(&self) -> f64 {
-        self.jump.sum.value()
+        self.draws.sum.value()
     }
 
     /// `ln Σw`, finite whenever some weight was positive, even when Σw
@@ -489,26 +400,26 @@ impl<T> Reservoir<T> {
     /// assert!((r.log_weight_sum() - (f64::MAX.ln() + 4f64.ln())).abs() < 1e-12);
     /// ```
     pub fn log_weight_sum(&self) -> f64 {
-        self.jump.sum.ln()
+        self.draws.sum.ln()
     }
 
     /// M, the number of candidates pushed, invalid ones included.
     #[inline]
     pub fn candidates(&self) -> u64 {
-        self.candidates
+        self.draws.candidates
     }
 
     /// How many of the candidates had a NaN, negative or infinite weight.
     #[inline]
     pub fn invalid(&self) -> u64 {
-        self.invalid
+        self.draws.invalid
     }
 
     /// `w_y / Σw`, the probability with which the selected sample was chosen
     /// among the candidates, or 0 when there is no sample.
     pub fn sample_probability(&self) -> f64 {
         if self.sample.is_some() {
-            probability(self.sample_weight, &self.jump.sum)
+            self.draws.probability(self.draws.slots[0].weight)
         } else {
             0.0
         }
@@ -523,229 +434,8 @@ impl<T> Reservoir<T> {
         if self.sample.is_none() {
             return 0.0;
         }
-        contribution_weight(&self.jump.sum, self.candidates, target_at_sample)
+        self.draws.contribution_weight(target_at_sample)
     }
-}
-
-/// The streaming pass of [`Reservoir::extend_with`]: the index of the last
-/// acceptance, whose sample is built at the end.
-struct Streaming<'a, T, R: ?Sized> {
-    reservoir: &'a mut Reservoir<T>,
-    rng: &'a mut R,
-    selected: Option<usize>,
-}
-
-impl<T, W: Weight, R: Rng + ?Sized> Walk<W> for Streaming<'_, T, R> {
-    type Stop = Infallible;
-
-    /// A block whose sum stays within the bound, which nothing below the
-    /// next acceptance passes, is skipped.
-    #[inline(always)]
-    fn whole(&mut self, total: f64) -> bool {
-        let r = &mut *self.reservoir;
-        let next = r.jump.sum.plus(total * r.jump.sum.scale());
-        let skipped = !(next.scaled() > r.jump.bound);
-        if skipped {
-            r.jump.sum = next;
-            r.candidates += BLOCK as u64;
-        }
-        skipped
-    }
-
-    #[inline(always)]
-    fn each(&mut self, first: usize, weights: &[W], _: Option<f64>) -> ControlFlow<Infallible> {
-        for (j, w) in weights.iter().enumerate() {
-            if self.reservoir.offer(w.to_f64(), self.rng) {
-                self.selected = Some(first + j);
-            }
-        }
-        ControlFlow::Continue(())
-    }
-}
-
-/// The uniform of a [`Jump`] whose fresh start is not drawn yet; never a
-/// drawn uniform, which lies in (0, 1].
-const PENDING: f64 = 0.0;
-
-/// The scalar state of one reservoir's jump rule: the scaled running sum,
-/// and the scaled sum S and uniform u of the last acceptance. The next
-/// candidate is accepted when its running sum s has s·u > S exactly.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Jump {
-    pub(crate) sum: WeightSum,
-    accepted_sum: f64,
-    u: f64,
-    /// At most min(S/u, LIMIT): below it, a push needs no check.
-    pub(crate) bound: f64,
-}
-
-impl Jump {
-    /// S = 0 and u = 1: the first positive weight has s·1 > 0, so it is
-    /// accepted with probability w/S = 1.
-    pub(crate) const START: Jump = Jump {
-        sum: WeightSum::ZERO,
-        accepted_sum: 0.0,
-        u: 1.0,
-        bound: 0.0,
-    };
-
-    /// Takes a valid weight whose running sum `next` passed the bound:
-    /// rescales if needed, then decides the acceptance exactly and, on
-    /// acceptance, draws the next uniform. Inlined into the push loop: an
-    /// out-of-line call would force the state out of registers on every
-    /// push. Only the rare rescaling is out of line.
-    #[inline(always)]
-    pub(crate) fn cross<R: Rng + ?Sized>(
-        &mut self,
-        next: WeightSum,
-        weight: f64,
-        rng: &mut R,
-    ) -> bool {
-        if self.u == PENDING {
-            self.draw_pending(rng);
-        }
-        let next = self.within_limit(next, weight);
-        self.sum = next;
-        let running = next.scaled();
-        let accepted = product_exceeds(running, self.u, self.accepted_sum);
-        if accepted {
-            self.restart(running, rng);
-        } else {
-            self.bound = bound(self.accepted_sum, self.u);
-        }
-        accepted
-    }
-
-    /// A fresh start at running sum `running` whose uniform is drawn only
-    /// when a candidate first reaches it: a reservoir that is read out
-    /// after one [`Reservoir::extend_with`] never pays for it.
-    pub(crate) fn pending(sum: WeightSum) -> Jump {
-        Jump {
-            sum,
-            accepted_sum: sum.scaled(),
-            u: PENDING,
-            bound: 0.0,
-        }
-    }
-
-    /// Draws the uniform of a [`pending`](Self::pending) start.
-    #[cold]
-    fn draw_pending<R: Rng + ?Sized>(&mut self, rng: &mut R) {
-        self.u = open_closed(rng);
-        self.bound = bound(self.accepted_sum, self.u);
-    }
-
-    /// `next`, the running sum with `weight` added, when it is within
-    /// [`LIMIT`]; else the state is rescaled by 2⁻⁶⁴ as often as that needs
-    /// (exact, thresholds included) and the sum is added again.
-    #[inline(always)]
-    fn within_limit(&mut self, next: WeightSum, weight: f64) -> WeightSum {
-        if next.scaled() > LIMIT {
-            *self = self.rescaled_for(weight);
-            return self.sum.plus(weight * self.sum.scale());
-        }
-        next
-    }
-
-    /// The state rescaled by 2⁻⁶⁴ as often as adding `weight` needs.
-    #[cold]
-    #[inline(never)]
-    fn rescaled_for(mut self, weight: f64) -> Jump {
-        while self.sum.plus(weight * self.sum.scale()).scaled() > LIMIT {
-            self.rescale();
-        }
-        self
-    }
-
-    /// Records an acceptance at scaled running sum `running` and draws the
-    /// uniform for the next one: one random number.
-    pub(crate) fn restart<R: Rng + ?Sized>(&mut self, running: f64, rng: &mut R) {
-        // The next acceptance comes when s·u > S: by running sum S_b with
-        // probability P(u ≤ S/S_b) = S/S_b.
-        self.accepted_sum = running;
-        self.u = open_closed(rng);
-        self.bound = bound(running, self.u);
-    }
-
-    /// Divides the scaled sums by 2⁶⁴, exactly.
-    fn rescale(&mut self) {
-        let factor = self.sum.rescale();
-        self.accepted_sum *= factor;
-        self.bound = bound(self.accepted_sum, self.u);
-    }
-
-    /// Merges the sum of a reservoir over a disjoint stream; returns whether
-    /// its sample replaces this one's, which happens when u·total ≤
-    /// Σw_other, exactly: probability Σw_other/total. An empty other side
-    /// is never taken (u·total > 0), an empty own side always. Draws two
-    /// random numbers when the total is positive.
-    /// Merges the sum of a reservoir over a disjoint stream, deciding by the
-    /// caller's uniform `u ∈ [0, 1)`: its sample replaces this one's when
-    /// u·total ≤ Σw_other and Σw_other > 0, exactly. The jump rule then
-    /// resumes afresh at the total.
-    pub(crate) fn merge_by(&mut self, other: &WeightSum, u: f64) -> bool {
-        // The rescaling factor of the thresholds is moot: the rule restarts.
-        self.sum.absorb(*other);
-        let theirs = self.sum.scaled_in(other);
-        let total = self.sum.scaled();
-        *self = Jump::pending(self.sum);
-        theirs > 0.0 && !product_exceeds(u, total, theirs)
-    }
-
-    pub(crate) fn merge<R: Rng + ?Sized>(&mut self, other: &WeightSum, rng: &mut R) -> bool {
-        let factor = self.sum.absorb(*other);
-        self.accepted_sum *= factor;
-        let theirs = self.sum.scaled_in(other);
-        let total = self.sum.scaled();
-        if total > 0.0 {
-            let take = !product_exceeds(open_closed(rng), total, theirs);
-            self.restart(total, rng);
-            take
-        } else {
-            self.bound = bound(self.accepted_sum, self.u);
-            false
-        }
-    }
-}
-
-/// The lowest scaled running sum that might be accepted after an acceptance
-/// at `accepted_sum` with uniform `u`: below the exact S/u, and at most
-/// [`LIMIT`], where the sum must be rescaled.
-///
-/// fl(S/u) errs by at most 2⁻⁵³ relative in the normal range, so
-/// fl(S/u)·(1 − 2⁻⁵²) lies below S/u; subtracting the smallest subnormal
-/// does the same in the subnormal range, where errors are absolute, and
-/// changes nothing above it. For S = 0 the bound is 0.
-#[inline]
-pub(crate) fn bound(accepted_sum: f64, u: f64) -> f64 {
-    const BELOW_ONE: f64 = 1.0 - f64::EPSILON;
-    let below = (accepted_sum / u) * BELOW_ONE - f64::from_bits(1);
-    // Compare-and-select, which compiles to max and min instructions.
-    let below = if below > 0.0 { below } else { 0.0 };
-    if below < LIMIT { below } else { LIMIT }
-}
-
-/// `w / Σw` for a weight `w` as pushed and a scaled sum.
-pub(crate) fn probability(weight: f64, sum: &WeightSum) -> f64 {
-    // w·scale may lose a weight below 2⁻¹⁰⁰⁰ of the sum: its probability
-    // is 0 in f64 anyway.
-    (weight * sum.scale() / sum.scaled()).min(1.0)
-}
-
-/// `W = Σw / (M · g)`, exact to a few ulps and finite whenever the true
-/// value is, however large Σw or small g; 0 when g is not positive.
-#[inline]
-pub(crate) fn contribution_weight(sum: &WeightSum, candidates: u64, target: f64) -> f64 {
-    if !(target > 0.0) || target == f64::INFINITY || sum.scaled() == 0.0 {
-        return 0.0;
-    }
-    // Fast path: unscaled sum and target well inside the normal range, so
-    // M·g (M < 2⁶⁴) and the quotient neither overflow nor underflow.
-    const SAFE: core::ops::RangeInclusive<f64> = 1e-250..=1e250;
-    if sum.exponent() == 0 && SAFE.contains(&sum.scaled()) && SAFE.contains(&target) {
-        return sum.scaled() / (candidates as f64 * target);
-    }
-    scaled_quotient(sum.scaled(), sum.exponent(), target, candidates as f64)
 }
 
 #[cfg(test)]

@@ -106,16 +106,6 @@ impl<W: Weight> Walk<W> for SliceSum {
     }
 }
 
-/// The index whose interval of [`slice_sum`]'s running sums holds `u · Σ`,
-/// for `u ∈ (0, 1]` and `total` that sum: [`select_sorted`] for one
-/// uniform.
-#[inline]
-pub(crate) fn select_in_slice<W: Weight>(weights: &[W], total: f64, u: f64) -> usize {
-    let mut chosen = 0;
-    select_sorted(weights, total, (1, |_| u), |_, i| chosen = i);
-    chosen
-}
-
 /// For each of `n` uniforms `u(t) ∈ (0, 1]`, `t < n`, in ascending order,
 /// the index whose interval of [`slice_sum`]'s running sums holds
 /// `u(t) · Σ` (`total` that sum), reported as `chosen(t, index)` in the

@@ -78,6 +78,14 @@ pub(super) fn coin_mask<R: Rng + ?Sized>(n: usize, w: f64, x: f64, rng: &mut R) 
     mask
 }
 
+/// One slot's coin for weight `w` at running sum `x`: a uniform `u` of
+/// [`open_closed`] takes it when `u · x ≤ w` exactly, with probability
+/// `⌊2⁵³ w/x⌋ / 2⁵³`, as a lane of [`coin_mask`] would. One random word.
+#[inline]
+pub(super) fn coin<R: Rng + ?Sized>(w: f64, x: f64, rng: &mut R) -> bool {
+    !product_exceeds(open_closed(rng), x, w)
+}
+
 /// Whether the uniform `(j + 1)·2⁻⁵³` has `u · x ≤ w`, exactly: rounding is
 /// monotone, so `fl(u·x)` above (below) `w` means `u·x` is above (below)
 /// `w`; only a tie needs the exact product.
@@ -106,7 +114,8 @@ pub(super) fn below<R: Rng + ?Sized>(n: usize, rng: &mut R) -> usize {
 /// `V` distributed as the largest of K uniforms of [`open_closed`],
 /// `P(V ≤ v) = v^K` on the grid of 2⁻⁵³.
 ///
-/// For K ≤ [`MAX_OF_UNIFORMS`] it is that largest uniform, exactly, with its
+/// For K = 1 it is one uniform of [`open_closed`]. For K ≤
+/// [`MAX_OF_UNIFORMS`] it is that largest uniform, exactly, with its
 /// bits drawn lazily: the top 16 bits of the K uniforms come four to a
 /// random word; the largest of them is the top of `V`, and its low 37 bits
 /// are the largest of the low bits of the uniforms that share that top
@@ -117,6 +126,11 @@ pub(super) fn below<R: Rng + ?Sized>(n: usize, rng: &mut R) -> usize {
 /// most `1.5 · 36.8/K` ulps).
 #[inline(always)]
 pub(super) fn root_uniform<R: Rng + ?Sized>(k: usize, rng: &mut R) -> f64 {
+    if k == 1 {
+        // The largest of one uniform is the uniform: one word, the jump
+        // rule's.
+        return open_closed(rng);
+    }
     if k > MAX_OF_UNIFORMS {
         return math::exp(math::ln(open_closed(rng)) / k as f64);
     }

@@ -1,40 +1,99 @@
-//! The state of K reservoirs that share one stream, over any slot storage.
+//! The one selection engine: K reservoirs that share one stream, over any
+//! slot storage, with K = 1 the single [`Reservoir`](crate::Reservoir).
 
 use core::convert::Infallible;
+use core::marker::PhantomData;
 use core::ops::ControlFlow;
 
 use rand::Rng;
 
-use super::coins::{UNIT, coin_mask};
-use super::threshold::{Threshold, cross, direct};
+use super::coins::{UNIT, coin, coin_mask};
+use super::threshold::{Threshold, cross, cross_cold, direct, within_limit};
 use crate::error::is_valid_weight;
-use crate::reservoir::{contribution_weight, probability};
+use crate::float::{product_exceeds, scaled_quotient};
 use crate::slice::{select_sorted, slice_sum, two_pass};
 use crate::sum::{BLOCK, LIMIT, Walk, WeightSum, walk};
 use crate::weight::Weight;
 
-/// One draw of a multi-draw reservoir: its sample and the sample's weight.
+/// One draw of the engine: what it holds (`P`), the weight of its sample
+/// as pushed, and its entry of the slot permutation (`O`).
+///
+/// [`MultiReservoir`](crate::MultiReservoir) keeps its samples in the
+/// slots ([`Slot`]: `P = Option<T>`, `O = usize`). The one draw of a
+/// [`Reservoir`](crate::Reservoir) keeps nothing but the weight (`P` and
+/// `O` are `()`): it needs no permutation, and it builds its sample itself
+/// once the engine says the candidate was taken, so that its samples need
+/// not be `Clone`.
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) struct Slot<T> {
-    pub(crate) sample: Option<T>,
+pub(crate) struct Cell<P, O> {
+    pub(crate) sample: P,
     pub(crate) weight: f64,
     /// This slot's entry of a permutation of the slot indices, kept from
     /// crossing to crossing, from which the partial Fisher–Yates draws the
     /// slots to replace.
-    pub(super) order: usize,
+    pub(super) order: O,
 }
 
+/// A slot of a multi-draw reservoir: its sample, if any, and its weight.
+pub(crate) type Slot<T> = Cell<Option<T>, usize>;
+
 impl<T> Slot<T> {
-    pub(crate) const EMPTY: Slot<T> = Slot {
+    pub(crate) const EMPTY: Slot<T> = Cell {
         sample: None,
         weight: 0.0,
         order: 0,
     };
 }
 
+impl Cell<(), ()> {
+    /// The one draw of a [`Reservoir`](crate::Reservoir): only its weight.
+    pub(crate) const ONE: Cell<(), ()> = Cell {
+        sample: (),
+        weight: 0.0,
+        order: (),
+    };
+}
+
+/// An entry of the slot permutation: the index itself, or nothing for one
+/// slot, which never needs a permutation.
+pub(crate) trait Order: Copy {
+    /// The entry of slot `i` in the identity permutation.
+    fn of(i: usize) -> Self;
+    /// The slot index this entry names.
+    fn index(self) -> usize;
+}
+
+impl Order for usize {
+    #[inline(always)]
+    fn of(i: usize) -> Self {
+        i
+    }
+    #[inline(always)]
+    fn index(self) -> usize {
+        self
+    }
+}
+
+impl Order for () {
+    #[inline(always)]
+    fn of(_: usize) -> Self {}
+    #[inline(always)]
+    fn index(self) -> usize {
+        0
+    }
+}
+
 /// The state of K reservoirs that share one stream, over any slot storage:
-/// an array for [`MultiReservoir`], a reused `Vec` for an estimator whose K
-/// is known only at run time.
+/// an array for [`MultiReservoir`](crate::MultiReservoir) (one cell for
+/// [`Reservoir`](crate::Reservoir)), a `Vec` for
+/// [`DynMultiReservoir`](crate::DynMultiReservoir) and for an estimator
+/// whose K is known only at run time.
+///
+/// Every decision is made here, whatever K is: the running sum, the one
+/// threshold and its crossings (for K = 1 the jump rule of
+/// [`Reservoir`](crate::Reservoir), whose root is the uniform itself), the
+/// direct coins of the first 2K candidates (K ≥ 2), the two-pass path of
+/// short slices, merges and the caller-uniform decisions of one slot.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Draws<S> {
     pub(crate) slots: S,
@@ -55,12 +114,34 @@ impl<S> Draws<S> {
         }
     }
 
-    #[inline]
-    pub(crate) fn push_with<T, F, W, R>(&mut self, make: F, weight: W, rng: &mut R) -> bool
+    /// Offers a candidate of weight `weight` to every slot; `make` builds
+    /// what a slot holds, once, if some slot takes it. Returns whether one
+    /// did.
+    #[inline(always)]
+    pub(crate) fn push_by<P, O, F, W, R>(&mut self, make: F, weight: W, rng: &mut R) -> bool
     where
-        S: AsMut<[Slot<T>]>,
-        T: Clone,
-        F: FnOnce() -> T,
+        S: AsMut<[Cell<P, O>]>,
+        P: Clone,
+        O: Order,
+        F: FnOnce() -> P,
+        W: Weight,
+        R: Rng + ?Sized,
+    {
+        self.offer::<true, P, O, F, W, R>(make, weight, rng)
+    }
+
+    /// [`push_by`](Self::push_by), with one slot's crossing inlined when
+    /// `INLINE`: in a loop of pushes it saves a call at about `ln M` of
+    /// the M pushes; in [`extend_by`](Self::extend_by), where most weights
+    /// pass in whole blocks, its code would crowd the block loop's
+    /// registers.
+    #[inline(always)]
+    fn offer<const INLINE: bool, P, O, F, W, R>(&mut self, make: F, weight: W, rng: &mut R) -> bool
+    where
+        S: AsMut<[Cell<P, O>]>,
+        P: Clone,
+        O: Order,
+        F: FnOnce() -> P,
         W: Weight,
         R: Rng + ?Sized,
     {
@@ -71,10 +152,13 @@ impl<S> Draws<S> {
             return false;
         }
         let next = self.sum.plus(weight * self.sum.scale());
-        // One multiply and compare against the one threshold, whatever K is.
+        // One compare against the one threshold's bound, whatever K is:
+        // below it nothing crosses and nothing needs rescaling. A zero
+        // weight leaves the sum unchanged and never passes it.
         if self.threshold.reached(next.scaled()) {
             let slots = self.slots.as_mut();
-            if self.threshold.direct && slots.len() <= 64 && !(next.scaled() > LIMIT) {
+            let k = slots.len();
+            if k > 1 && self.threshold.is_direct() && k <= 64 && !(next.scaled() > LIMIT) {
                 // The direct phase, inline so that K is known where it is.
                 let running = next.scaled();
                 let w = weight * next.scale();
@@ -83,20 +167,37 @@ impl<S> Draws<S> {
                     return false;
                 }
                 let taken = direct(slots, w, running, make, weight, rng);
-                self.threshold = Threshold::after(self.candidates, running, slots.len(), rng);
+                self.threshold = Threshold::after(self.candidates, running, k, rng);
                 return taken;
             }
             // The sum and threshold go by value and only the slots by
-            // reference, so the hot fields can stay in registers.
-            let (sum, threshold, taken) = cross(
-                slots,
-                (self.sum, next),
-                self.threshold,
-                make,
-                weight,
-                self.candidates,
-                rng,
-            );
+            // reference, so the hot fields can stay in registers. One slot
+            // crosses about ln M times in M pushes, often enough at small M
+            // that its crossing is inlined into the loop (an out-of-line
+            // call would force the state out of registers on every push);
+            // K ≥ 2 slots cross out of line.
+            let state = (self.sum, next);
+            let (sum, threshold, taken) = if INLINE && k == 1 {
+                cross(
+                    slots,
+                    state,
+                    self.threshold,
+                    make,
+                    weight,
+                    self.candidates,
+                    rng,
+                )
+            } else {
+                cross_cold(
+                    slots,
+                    state,
+                    self.threshold,
+                    make,
+                    weight,
+                    self.candidates,
+                    rng,
+                )
+            };
             self.sum = sum;
             self.threshold = threshold;
             return taken;
@@ -105,15 +206,50 @@ impl<S> Draws<S> {
         false
     }
 
-    /// Pushes every weight of `weights` in order, building the sample of
-    /// index `i` by `make(i)` whenever some slot takes it; whole blocks
-    /// that cannot reach the threshold are summed at once and skipped, as
-    /// in [`Reservoir::extend_with`](crate::Reservoir::extend_with).
-    pub(crate) fn extend_with<T, F, W, R>(&mut self, weights: &[W], make: F, rng: &mut R) -> bool
+    /// [`push_by`](Self::push_by) for slots that hold an `Option` of the
+    /// sample: `make` builds the sample.
+    #[inline]
+    pub(crate) fn push_with<T, F, W, R>(&mut self, make: F, weight: W, rng: &mut R) -> bool
+    where
+        S: AsMut<[Slot<T>]>,
+        T: Clone,
+        F: FnOnce() -> T,
+        W: Weight,
+        R: Rng + ?Sized,
+    {
+        self.push_by(|| Some(make()), weight, rng)
+    }
+
+    /// [`extend_by`](Self::extend_by) for slots that hold an `Option` of
+    /// the sample: `make(i)` builds the sample of index `i`.
+    pub(crate) fn extend_with<T, F, W, R>(
+        &mut self,
+        weights: &[W],
+        mut make: F,
+        rng: &mut R,
+    ) -> bool
     where
         S: AsMut<[Slot<T>]>,
         T: Clone,
         F: FnMut(usize) -> T,
+        W: Weight,
+        R: Rng + ?Sized,
+    {
+        self.extend_by(weights, |i| Some(make(i)), rng)
+    }
+
+    /// Pushes every weight of `weights` in order, building what a slot
+    /// holds of index `i` by `make(i)` whenever some slot takes it; whole
+    /// blocks that cannot reach the threshold are summed at once and
+    /// skipped ([`walk`]). A short slice into draws that hold no weight yet
+    /// takes the two-pass path instead. Returns whether some slot took a
+    /// candidate.
+    pub(crate) fn extend_by<P, O, F, W, R>(&mut self, weights: &[W], make: F, rng: &mut R) -> bool
+    where
+        S: AsMut<[Cell<P, O>]>,
+        P: Clone,
+        O: Order,
+        F: FnMut(usize) -> P,
         W: Weight,
         R: Rng + ?Sized,
     {
@@ -126,30 +262,68 @@ impl<S> Draws<S> {
             self.invalid += invalid;
             return self.extend_by_scan(weights, part, make, rng);
         }
-        let mut pass = Streaming {
-            draws: self,
-            make,
-            rng,
-            any: false,
-        };
-        let ControlFlow::Continue(()) = walk(&mut pass, weights);
-        pass.any
+        self.extend_streaming(weights, make, rng)
     }
 
-    /// The two-pass path of [`extend_with`](Self::extend_with) for a short
+    /// The streaming path of [`extend_by`](Self::extend_by), out of line so
+    /// that the two-pass path's code does not crowd its loop's registers.
+    ///
+    /// It runs on a view of the draws whose scalar state is a local copy,
+    /// written back at the end: the slots are then the only memory that a
+    /// crossing touches, so the running sum and the threshold stay in
+    /// registers across the whole loop.
+    #[inline(never)]
+    fn extend_streaming<P, O, F, W, R>(&mut self, weights: &[W], make: F, rng: &mut R) -> bool
+    where
+        S: AsMut<[Cell<P, O>]>,
+        P: Clone,
+        O: Order,
+        F: FnMut(usize) -> P,
+        W: Weight,
+        R: Rng + ?Sized,
+    {
+        let mut view = Draws {
+            slots: self.slots.as_mut(),
+            sum: self.sum,
+            threshold: self.threshold,
+            candidates: self.candidates,
+            invalid: self.invalid,
+        };
+        let mut make = make;
+        let mut pass = Streaming {
+            draws: &mut view,
+            make: &mut make,
+            rng,
+            any: false,
+            order: PhantomData::<O>,
+        };
+        let ControlFlow::Continue(()) = walk(&mut pass, weights);
+        let any = pass.any;
+        let Draws {
+            sum,
+            threshold,
+            candidates,
+            invalid,
+            ..
+        } = view;
+        (self.sum, self.threshold) = (sum, threshold);
+        (self.candidates, self.invalid) = (candidates, invalid);
+        any
+    }
+
+    /// The two-pass path of [`extend_by`](Self::extend_by) for a short
     /// slice of compensated sum `part` into draws that hold no weight yet:
     /// each of the `K ≤ 64` slots draws its own uniform `u`, and one pass
     /// over the slice ([`select_sorted`], the uniforms in ascending order,
     /// each still bound to its slot) gives every slot the index whose
     /// interval holds `u · Σ`: index i with probability `w_i / Σ`, in every
-    /// slot independently, as [`Reservoir::extend_with`](crate::Reservoir)
-    /// chooses. A sample is built once per index chosen (the uniforms that
-    /// choose it are adjacent in that order) and cloned into its slots.
-    /// What decides the next candidate is drawn afresh at Σ, as after any
-    /// decision (given the slots, the law of what follows depends on the
-    /// sum only), and a threshold's root only when a later push needs it
-    /// ([`Threshold::deferred`]).
-    fn extend_by_scan<T, F, W, R>(
+    /// slot independently. A sample is built once per index chosen (the
+    /// uniforms that choose it are adjacent in that order) and cloned into
+    /// its slots. What decides the next candidate is drawn afresh at Σ, as
+    /// after any decision (given the slots, the law of what follows depends
+    /// on the sum only), and a threshold's root only when a later push
+    /// needs it ([`Threshold::deferred`]).
+    fn extend_by_scan<P, O, F, W, R>(
         &mut self,
         weights: &[W],
         part: WeightSum,
@@ -157,9 +331,10 @@ impl<S> Draws<S> {
         rng: &mut R,
     ) -> bool
     where
-        S: AsMut<[Slot<T>]>,
-        T: Clone,
-        F: FnMut(usize) -> T,
+        S: AsMut<[Cell<P, O>]>,
+        P: Clone,
+        O: Order,
+        F: FnMut(usize) -> P,
         W: Weight,
         R: Rng + ?Sized,
     {
@@ -187,7 +362,7 @@ impl<S> Draws<S> {
         }
         // The uniform of rank t, as `open_closed` makes it from its bits.
         let u = |t: usize| ((sorted[t] >> 6) + 1) as f64 * UNIT;
-        let mut built: Option<(usize, T)> = None;
+        let mut built: Option<(usize, P)> = None;
         select_sorted(weights, total, (k, u), |t, index| {
             let sample = match &built {
                 Some((i, sample)) if *i == index => sample.clone(),
@@ -198,11 +373,11 @@ impl<S> Draws<S> {
                 }
             };
             let slot = &mut slots[(sorted[t] & 63) as usize];
-            slot.sample = Some(sample);
+            slot.sample = sample;
             slot.weight = weights[index].to_f64();
         });
         for (i, slot) in slots.iter_mut().enumerate() {
-            slot.order = i;
+            slot.order = O::of(i);
         }
         self.sum = part;
         self.threshold = Threshold::deferred(self.candidates, total, k);
@@ -213,10 +388,12 @@ impl<S> Draws<S> {
     /// the other side's sample with probability `Σw_other / Σw` (decided
     /// exactly), and a fresh threshold is drawn from the merged sum. The
     /// inputs' thresholds are dropped: given the slots, the law of what
-    /// follows depends on the merged sum only.
-    pub(crate) fn merge<T, R>(&mut self, other: Draws<S>, rng: &mut R)
+    /// follows depends on the merged sum only. Returns whether some slot
+    /// took the other side's.
+    pub(crate) fn merge<P, O, R>(&mut self, other: Draws<S>, rng: &mut R) -> bool
     where
-        S: AsMut<[Slot<T>]> + IntoIterator<Item = Slot<T>>,
+        S: AsMut<[Cell<P, O>]> + IntoIterator<Item = Cell<P, O>>,
+        O: Order,
         R: Rng + ?Sized,
     {
         self.candidates += other.candidates;
@@ -225,24 +402,33 @@ impl<S> Draws<S> {
         let theirs = self.sum.scaled_in(&other.sum);
         let total = self.sum.scaled();
         if !(total > 0.0) {
-            return;
+            return false;
         }
         // Each slot's coin: u · total ≤ Σw_other, exactly.
         let theirs = theirs.min(total);
         let slots = self.slots.as_mut();
         let k = slots.len();
         let mut other = other.slots.into_iter();
+        let mut any = false;
         for (c, chunk) in slots.chunks_mut(64).enumerate() {
-            let mask = coin_mask(chunk.len(), theirs, total, rng);
+            // One slot's coin is one uniform: the lanes of `coin_mask` save
+            // words only when slots share them.
+            let mask = if k == 1 {
+                u64::from(coin(theirs, total, rng))
+            } else {
+                coin_mask(chunk.len(), theirs, total, rng)
+            };
+            any |= mask != 0;
             for (i, (slot, their)) in chunk.iter_mut().zip(other.by_ref()).enumerate() {
                 if mask >> i & 1 == 1 {
                     slot.sample = their.sample;
                     slot.weight = their.weight;
                 }
-                slot.order = 64 * c + i;
+                slot.order = O::of(64 * c + i);
             }
         }
         self.threshold = Threshold::draw(total, k, rng);
+        any
     }
 
     /// `W = Σw / (M · g(y))`, or 0 without samples or a positive target.
@@ -252,30 +438,108 @@ impl<S> Draws<S> {
 
     /// `w / Σw` for a weight as pushed.
     pub(crate) fn probability(&self, weight: f64) -> f64 {
-        probability(weight, &self.sum)
+        // w·scale may lose a weight below 2⁻¹⁰⁰⁰ of the sum: its probability
+        // is 0 in f64 anyway.
+        (weight * self.sum.scale() / self.sum.scaled()).min(1.0)
     }
 }
 
-/// The streaming pass of [`Draws::extend_with`].
-struct Streaming<'a, S, F, R: ?Sized> {
+/// The decisions of one slot by the caller's uniforms (RTXDI's
+/// `RTXDI_StreamSample` and `RTXDI_CombineDIReservoirs`): one uniform per
+/// call, whatever the weights. K slots would need K uniforms per call.
+impl<P, O: Order> Draws<[Cell<P, O>; 1]> {
+    /// Counts a candidate of weight `weight` and takes it when `u · Σw ≤
+    /// w` exactly (Σw including `w`), building what the slot holds by
+    /// `make`; returns whether it was taken. The threshold then restarts
+    /// at Σw, its uniform drawn when a later push reaches it.
+    #[inline]
+    pub(crate) fn push_with_uniform<F: FnOnce() -> P>(
+        &mut self,
+        make: F,
+        weight: f64,
+        u: f64,
+    ) -> bool {
+        self.candidates += 1;
+        if !is_valid_weight(weight) {
+            self.invalid += 1;
+            return false;
+        }
+        let next = self.sum.plus(weight * self.sum.scale());
+        let next = within_limit(&mut self.sum, &mut self.threshold, next, weight);
+        let scaled = weight * next.scale();
+        // u·S ≤ w, exactly: the complement of u·S > w. A zero weight has
+        // u·S > 0 unless u = 0, so it is tested apart.
+        let taken = scaled > 0.0 && !product_exceeds(u, next.scaled(), scaled);
+        self.sum = next;
+        self.threshold = Threshold::deferred(self.candidates, next.scaled(), 1);
+        if taken {
+            let slot = &mut self.slots[0];
+            slot.sample = make();
+            slot.weight = weight;
+        }
+        taken
+    }
+
+    /// Merges the draws of a disjoint stream, deciding by the caller's
+    /// uniform `u ∈ [0, 1)`: the other side's sample replaces this one's
+    /// when u·total ≤ Σw_other and Σw_other > 0, exactly. The threshold
+    /// restarts at the total. Returns whether it was replaced.
+    pub(crate) fn merge_with_uniform(&mut self, other: Draws<[Cell<P, O>; 1]>, u: f64) -> bool {
+        self.candidates += other.candidates;
+        self.invalid += other.invalid;
+        // The rescaling factor of the threshold is moot: it restarts.
+        self.sum.absorb(other.sum);
+        let theirs = self.sum.scaled_in(&other.sum);
+        let total = self.sum.scaled();
+        self.threshold = Threshold::deferred(self.candidates, total, 1);
+        let taken = theirs > 0.0 && !product_exceeds(u, total, theirs);
+        if taken {
+            let [theirs] = other.slots;
+            self.slots[0].sample = theirs.sample;
+            self.slots[0].weight = theirs.weight;
+        }
+        taken
+    }
+}
+
+/// `W = Σw / (M · g)`, exact to a few ulps and finite whenever the true
+/// value is, however large Σw or small g; 0 when g is not positive.
+#[inline]
+pub(crate) fn contribution_weight(sum: &WeightSum, candidates: u64, target: f64) -> f64 {
+    if !(target > 0.0) || target == f64::INFINITY || sum.scaled() == 0.0 {
+        return 0.0;
+    }
+    // Fast path: unscaled sum and target well inside the normal range, so
+    // M·g (M < 2⁶⁴) and the quotient neither overflow nor underflow.
+    const SAFE: core::ops::RangeInclusive<f64> = 1e-250..=1e250;
+    if sum.exponent() == 0 && SAFE.contains(&sum.scaled()) && SAFE.contains(&target) {
+        return sum.scaled() / (candidates as f64 * target);
+    }
+    scaled_quotient(sum.scaled(), sum.exponent(), target, candidates as f64)
+}
+
+/// The streaming pass of [`Draws::extend_by`], over cells of order `O`.
+struct Streaming<'a, S, F, R: ?Sized, O> {
     draws: &'a mut Draws<S>,
-    make: F,
+    make: &'a mut F,
     rng: &'a mut R,
     /// Whether some slot took a candidate.
     any: bool,
+    order: PhantomData<O>,
 }
 
-impl<S, T, F, W, R> Walk<W> for Streaming<'_, S, F, R>
+impl<S, P, O, F, W, R> Walk<W> for Streaming<'_, S, F, R, O>
 where
-    S: AsMut<[Slot<T>]>,
-    T: Clone,
-    F: FnMut(usize) -> T,
+    S: AsMut<[Cell<P, O>]>,
+    P: Clone,
+    O: Order,
+    F: FnMut(usize) -> P,
     W: Weight,
     R: Rng + ?Sized,
 {
     type Stop = Infallible;
 
-    /// A block whose sum cannot reach the threshold is skipped.
+    /// A block whose sum stays within the threshold's bound is skipped.
     #[inline(always)]
     fn whole(&mut self, total: f64) -> bool {
         let draws = &mut *self.draws;
@@ -291,8 +555,11 @@ where
     #[inline(always)]
     fn each(&mut self, first: usize, weights: &[W], _: Option<f64>) -> ControlFlow<Infallible> {
         for (j, &w) in weights.iter().enumerate() {
-            let make = &mut self.make;
-            self.any |= self.draws.push_with(|| make(first + j), w, self.rng);
+            // The closure holds `make` itself, not the pass, so that a
+            // crossing out of line sees none of the pass's state.
+            let make = &mut *self.make;
+            let make = move || make(first + j);
+            self.any |= self.draws.offer::<true, _, _, _, _, _>(make, w, self.rng);
         }
         ControlFlow::Continue(())
     }

@@ -10,7 +10,7 @@ mod words;
 
 use rand::Rng;
 
-pub(crate) use draws::{Draws, Slot};
+pub(crate) use draws::{Cell, Draws, Slot};
 pub use dynamic::DynMultiReservoir;
 
 use crate::error::WeightError;
@@ -199,13 +199,15 @@ pub(crate) use shared_methods;
 /// whose interval of running sums holds `u · Σw`, in one pass over the
 /// slice for all K uniforms taken in ascending order (each still bound to
 /// its slot, so no slot sees an order statistic). Three more shortcuts
-/// keep the same law. The first 2K candidates, which slots often
-/// take, are decided directly by per-slot coins: each slot takes
+/// keep the same law. For K ≥ 2, the first 2K candidates, which slots
+/// often take, are decided directly by per-slot coins: each slot takes
 /// candidate j independently with probability `w_j / S_j`, with no
 /// threshold. A crossing where `r ≥ 1` is likely (`K p ≥ 1` for K ≤ 64, or
 /// `p > 1/2`) draws its slots by coins too, redrawn until one takes the
 /// candidate, which conditions on `r ≥ 1`. And for K ≤ 8, `V` is the
-/// largest of K uniforms itself, its bits drawn lazily. A merge keeps the
+/// largest of K uniforms itself, its bits drawn lazily (for K = 1 one
+/// uniform, the jump rule of [`Reservoir`](crate::Reservoir), which is
+/// this engine with one slot). A merge keeps the
 /// other side's sample in each slot independently, with probability
 /// `Σw_other / Σw`, and draws a fresh threshold from the merged sum (given
 /// the slots, what follows depends on that sum only; adding the two
@@ -260,7 +262,7 @@ pub(crate) use shared_methods;
 ///   random words (K ≤ 8) or one word, a `ln` and an `exp`. Candidate j
 ///   crosses with probability `1 − (1 − p_j)^K ≤ K p_j`: about
 ///   `K ln(M/K)` crossings after the first 2K candidates of M similar ones.
-/// - Each of the first 2K candidates, and a crossing decided by coins,
+/// - Each of the first 2K candidates (K ≥ 2), and a crossing decided by coins,
 ///   costs `⌈K/4⌉` random words (15 bits per slot, compared four at a
 ///   time, plus a word for a slot whose 15 bits tie, probability 2⁻¹⁴) and a clone per taker. (For
 ///   K > 64 a crossing uses coins only when `p > 1/2` or `K p > 64`: O(K),
@@ -386,7 +388,7 @@ mod tests {
         assert!(a.samples().all(|&s| s == 1));
         assert_eq!(a.draws.threshold.accepted_sum, 4.0);
         assert_eq!(a.draws.threshold.v, 1.0);
-        assert!(!a.draws.threshold.direct);
+        assert!(!a.draws.threshold.is_direct());
     }
 
     #[test]

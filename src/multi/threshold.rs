@@ -1,12 +1,12 @@
-//! What decides the next candidate of a multi-draw reservoir: direct
-//! per-slot coins, or one threshold shared by the K slots; and the crossing
-//! that replaces slots.
+//! What decides the next candidate of the engine: direct per-slot coins,
+//! or one threshold shared by the K slots (for K = 1 the jump rule of
+//! [`Reservoir`](crate::Reservoir)); and the crossing that replaces slots.
 
 use rand::Rng;
 
-use super::Slot;
 use super::binomial::truncated_binomial;
 use super::coins::{below, coin_mask, root_uniform};
+use super::draws::{Cell, Order};
 use crate::float::product_exceeds;
 use crate::sum::{LIMIT, WeightSum};
 use crate::uniform::open_closed;
@@ -19,14 +19,23 @@ use crate::uniform::open_closed;
 const DIRECT: f64 = 2.0;
 
 /// The root `v` of a [`Threshold::deferred`] threshold: never a drawn root,
-/// which lies in (0, 1], and reached by every push of a positive sum.
+/// which lies in (0, 1], and reached by every push of a positive sum (its
+/// bound S/∞ is 0).
 const DEFERRED: f64 = f64::INFINITY;
 
+/// The root `v` of direct decisions ([`Threshold::direct`]): never a drawn
+/// root, and positive, so that one slot, never decided directly, reads
+/// [`Threshold::START`] as a threshold at 0 that every positive sum
+/// crosses.
+const DIRECT_ROOT: f64 = 2.0;
+
 /// Whether the candidate after the `seen`-th of K slots is still decided
-/// directly: the first `DIRECT · K` are.
+/// directly: the first `DIRECT · K` are, for K ≥ 2. One slot has no direct
+/// phase: its coin would cost a uniform per candidate, where its threshold
+/// (the jump rule) draws one per acceptance.
 #[inline]
 fn in_direct_phase(seen: u64, k: usize) -> bool {
-    (seen as f64) < DIRECT * k as f64
+    k > 1 && (seen as f64) < DIRECT * k as f64
 }
 
 /// The K up to which a crossing with `K p ≥ 1` draws its slots by coins
@@ -36,16 +45,16 @@ const COINS_UP_TO: usize = 64;
 /// Puts the candidate into `slot`, building it on the first call of a push
 /// and cloning it after.
 #[inline]
-fn put<T: Clone, F: FnOnce() -> T>(
-    slot: &mut Slot<T>,
-    built: &mut Option<T>,
+fn put<P: Clone, O, F: FnOnce() -> P>(
+    slot: &mut Cell<P, O>,
+    built: &mut Option<P>,
     make: &mut Option<F>,
     weight: f64,
 ) {
     if built.is_none() {
         *built = make.take().map(|make| make());
     }
-    slot.sample.clone_from(built);
+    slot.sample.clone_from(built.as_ref().expect("built once"));
     slot.weight = weight;
 }
 
@@ -53,18 +62,18 @@ fn put<T: Clone, F: FnOnce() -> T>(
 /// all the slots, 64 at a time; the sample is built at the first taker.
 /// Returns whether any slot took it.
 #[inline(always)]
-fn coins<T, F, R>(
-    slots: &mut [Slot<T>],
+fn coins<P, O, F, R>(
+    slots: &mut [Cell<P, O>],
     w: f64,
     x: f64,
-    built: &mut Option<T>,
+    built: &mut Option<P>,
     make: &mut Option<F>,
     weight: f64,
     rng: &mut R,
 ) -> bool
 where
-    T: Clone,
-    F: FnOnce() -> T,
+    P: Clone,
+    F: FnOnce() -> P,
     R: Rng + ?Sized,
 {
     let mut any = false;
@@ -86,8 +95,8 @@ where
 /// independently with probability `w / running` ([`coin_mask`]) otherwise.
 /// The sample is built at most once and moved into the last taker.
 #[inline(always)]
-pub(super) fn direct<T, F, R>(
-    slots: &mut [Slot<T>],
+pub(super) fn direct<P, O, F, R>(
+    slots: &mut [Cell<P, O>],
     w: f64,
     running: f64,
     make: F,
@@ -95,14 +104,15 @@ pub(super) fn direct<T, F, R>(
     rng: &mut R,
 ) -> bool
 where
-    T: Clone,
-    F: FnOnce() -> T,
+    P: Clone,
+    O: Order,
+    F: FnOnce() -> P,
     R: Rng + ?Sized,
 {
     let n = slots.len();
     let mut mask = if w >= running {
         for (i, slot) in slots.iter_mut().enumerate() {
-            slot.order = i;
+            slot.order = O::of(i);
         }
         u64::MAX >> (64 - n)
     } else {
@@ -118,10 +128,10 @@ where
         let slot = &mut slots[i];
         slot.weight = weight;
         if mask == 0 {
-            slot.sample = Some(sample);
+            slot.sample = sample;
             return true;
         }
-        slot.sample = Some(sample.clone());
+        slot.sample = sample.clone();
     }
 }
 
@@ -129,32 +139,59 @@ where
 ///
 /// A threshold drawn at scaled running sum `S` with root `V`: a running
 /// sum `x` replaces at least one slot when `x · V > S`, which no slot does
-/// before `x` with probability `P(V ≤ S/x) = (S/x)^K`. A push with
-/// `fl(x · V) < S` has `x · V < S` (rounding is monotone), so that one
-/// multiply and compare passes it; the rest are decided exactly.
+/// before `x` with probability `P(V ≤ S/x) = (S/x)^K`. For K = 1, `V` is
+/// the uniform `u` of the jump rule. A push whose running sum is at most
+/// `bound`, below the exact `S/V` and at most [`LIMIT`], crosses nothing
+/// and needs no rescaling, so one compare passes it; the rest are decided
+/// exactly.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Threshold {
+    /// S; for direct decisions, the running sum they start from.
     pub(super) accepted_sum: f64,
+    /// V in (0, 1]; [`DEFERRED`] until drawn; [`DIRECT_ROOT`] when the next
+    /// candidate is decided directly, by coins.
     pub(super) v: f64,
-    /// Whether the next candidate is decided directly, by coins; then
-    /// `v = 1` and `accepted_sum` is the float just above the running sum,
-    /// so that every push that raises the running sum is decided.
-    pub(super) direct: bool,
+    /// At most min(S/V, LIMIT); S itself for direct decisions, so that
+    /// every push that raises the running sum is decided.
+    pub(super) bound: f64,
 }
 
 impl Threshold {
-    /// Direct decisions before any positive weight: the first fills every
-    /// slot.
+    /// Direct decisions before any positive weight, which holds all the
+    /// weight so far and fills every slot. One slot reads it as the
+    /// threshold S = 0 with root 2 (x·2 > 0), which the first positive
+    /// weight crosses.
     pub(super) const START: Threshold = Threshold {
-        accepted_sum: f64::from_bits(1),
-        v: 1.0,
-        direct: true,
+        accepted_sum: 0.0,
+        v: DIRECT_ROOT,
+        bound: 0.0,
     };
 
     /// Whether a push to scaled running sum `running` needs a decision.
-    #[inline]
+    #[inline(always)]
     pub(super) fn reached(&self, running: f64) -> bool {
-        !(running * self.v < self.accepted_sum)
+        running > self.bound
+    }
+
+    /// Whether the next candidate is decided directly, by coins.
+    #[inline(always)]
+    pub(super) fn is_direct(&self) -> bool {
+        self.v == DIRECT_ROOT
+    }
+
+    /// A threshold at `accepted_sum` with root `v`, and its bound.
+    #[inline(always)]
+    fn at(accepted_sum: f64, v: f64) -> Threshold {
+        let bound = if v == DIRECT_ROOT {
+            accepted_sum
+        } else {
+            bound(accepted_sum, v)
+        };
+        Threshold {
+            accepted_sum,
+            v,
+            bound,
+        }
     }
 
     /// Direct decisions from scaled running sum `running` on. A push that
@@ -162,12 +199,15 @@ impl Threshold {
     /// small to move the running sum as one `f64` (at most about an ulp of
     /// it, which a slot would take with probability at most 2⁻⁵²), which
     /// cannot cross a threshold either.
+    #[inline(always)]
     fn direct(running: f64) -> Threshold {
-        Threshold {
-            accepted_sum: running.next_up(),
-            v: 1.0,
-            direct: true,
-        }
+        Threshold::at(running, DIRECT_ROOT)
+    }
+
+    /// The threshold with its sums scaled by `factor`, a power of two
+    /// (exact: both sides of `x · V > S` scale alike).
+    fn rescaled(self, factor: f64) -> Threshold {
+        Threshold::at(self.accepted_sum * factor, self.v)
     }
 
     /// What decides the candidate after the `seen`-th, at scaled running
@@ -180,7 +220,7 @@ impl Threshold {
     /// similar weights) costs more than coins. Either way the law is the
     /// same: given the slots, each slot takes the next candidate
     /// independently with probability `w'/S'`.
-    #[inline]
+    #[inline(always)]
     pub(super) fn after<R: Rng + ?Sized>(
         seen: u64,
         running: f64,
@@ -204,33 +244,97 @@ impl Threshold {
         if in_direct_phase(seen, k) {
             return Threshold::direct(running);
         }
-        Threshold {
-            accepted_sum: running,
-            v: DEFERRED,
-            direct: false,
-        }
+        Threshold::at(running, DEFERRED)
     }
 
     /// A fresh threshold from the scaled running sum `running`.
     #[inline]
     pub(super) fn draw<R: Rng + ?Sized>(running: f64, k: usize, rng: &mut R) -> Threshold {
-        Threshold {
-            accepted_sum: running,
-            v: root_uniform(k, rng),
-            direct: false,
-        }
+        Threshold::at(running, root_uniform(k, rng))
     }
 }
 
-/// A push that reached the threshold: rescales if needed, decides exactly
-/// whether the running sum crosses the threshold, then which slots take
-/// the candidate; builds the sample once, clones it into them, and chooses
-/// what decides the next candidate. Returns the new sum, the new threshold
-/// and whether any slot took the candidate.
+/// The lowest scaled running sum that might cross a threshold at
+/// `accepted_sum` with root `v`: below the exact S/v, and at most
+/// [`LIMIT`], where the sum must be rescaled.
+///
+/// fl(S/v) errs by at most 2⁻⁵³ relative in the normal range, so
+/// fl(S/v)·(1 − 2⁻⁵²) lies below S/v; subtracting the smallest subnormal
+/// does the same in the subnormal range, where errors are absolute, and
+/// changes nothing above it. For S = 0 or v = ∞ the bound is 0.
+#[inline]
+fn bound(accepted_sum: f64, v: f64) -> f64 {
+    const BELOW_ONE: f64 = 1.0 - f64::EPSILON;
+    let below = (accepted_sum / v) * BELOW_ONE - f64::from_bits(1);
+    // Compare-and-select, which compiles to max and min instructions.
+    let below = if below > 0.0 { below } else { 0.0 };
+    if below < LIMIT { below } else { LIMIT }
+}
+
+/// `next`, the running sum with `weight` added, when it is within
+/// [`LIMIT`]; else the sum and the threshold are rescaled by 2⁻⁶⁴ as often
+/// as that needs (exact) and the weight is added again. The one rescaling
+/// step of every push.
+#[inline(always)]
+pub(super) fn within_limit(
+    sum: &mut WeightSum,
+    threshold: &mut Threshold,
+    next: WeightSum,
+    weight: f64,
+) -> WeightSum {
+    if next.scaled() > LIMIT {
+        (*sum, *threshold) = rescaled_for(*sum, *threshold, weight);
+        return sum.plus(weight * sum.scale());
+    }
+    next
+}
+
+/// The sum and threshold rescaled by 2⁻⁶⁴ as often as adding `weight`
+/// needs; out of line, as it is rare.
 #[cold]
-pub(super) fn cross<T, F, R>(
-    slots: &mut [Slot<T>],
-    (mut sum, mut next): (WeightSum, WeightSum),
+#[inline(never)]
+fn rescaled_for(
+    mut sum: WeightSum,
+    mut threshold: Threshold,
+    weight: f64,
+) -> (WeightSum, Threshold) {
+    while sum.plus(weight * sum.scale()).scaled() > LIMIT {
+        threshold = threshold.rescaled(sum.rescale());
+    }
+    (sum, threshold)
+}
+
+/// [`cross`], out of line: the crossing of K ≥ 2 slots, whose code would
+/// crowd the push loop.
+#[cold]
+#[allow(clippy::type_complexity)]
+pub(super) fn cross_cold<P, O, F, R>(
+    slots: &mut [Cell<P, O>],
+    sums: (WeightSum, WeightSum),
+    threshold: Threshold,
+    make: F,
+    weight: f64,
+    seen: u64,
+    rng: &mut R,
+) -> (WeightSum, Threshold, bool)
+where
+    P: Clone,
+    O: Order,
+    F: FnOnce() -> P,
+    R: Rng + ?Sized,
+{
+    cross(slots, sums, threshold, make, weight, seen, rng)
+}
+
+/// A push that reached the threshold's bound: rescales if needed, decides
+/// exactly whether the running sum crosses the threshold, then which slots
+/// take the candidate; builds the sample once, clones it into them, and
+/// chooses what decides the next candidate. Returns the new sum, the new
+/// threshold and whether any slot took the candidate.
+#[inline(always)]
+pub(super) fn cross<P, O, F, R>(
+    slots: &mut [Cell<P, O>],
+    (mut sum, next): (WeightSum, WeightSum),
     mut threshold: Threshold,
     make: F,
     weight: f64,
@@ -238,24 +342,25 @@ pub(super) fn cross<T, F, R>(
     rng: &mut R,
 ) -> (WeightSum, Threshold, bool)
 where
-    T: Clone,
-    F: FnOnce() -> T,
+    P: Clone,
+    O: Order,
+    F: FnOnce() -> P,
     R: Rng + ?Sized,
 {
-    while next.scaled() > LIMIT {
-        // Exact: both sides of `x · V > S` scale by 2⁻⁶⁴.
-        threshold.accepted_sum *= sum.rescale();
-        next = sum.plus(weight * sum.scale());
-    }
+    let next = within_limit(&mut sum, &mut threshold, next, weight);
     if threshold.v == DEFERRED {
         // A deferred threshold, drawn from the sum it was marked at.
         threshold = Threshold::draw(threshold.accepted_sum, slots.len(), rng);
     }
+    let k = slots.len();
     let running = next.scaled();
     // The weight as the sum holds it: 0 for a zero weight (or one below
     // 2⁻¹⁰⁷⁴ of the scale), which no slot may take.
     let w = weight * next.scale();
-    let direct = threshold.direct;
+    // One slot is never decided directly (`in_direct_phase`; `START` it
+    // reads as a threshold): saying so here keeps the coins out of its
+    // inlined crossing.
+    let direct = k > 1 && threshold.is_direct();
     // fl(x·V) > S implies x·V > S (monotone rounding); a tie is decided
     // exactly.
     let product = running * threshold.v;
@@ -266,7 +371,6 @@ where
     if w == 0.0 || !crossed {
         return (next, threshold, false);
     }
-    let k = slots.len();
     let mut make = Some(make);
     let mut built = None;
     let p = w / running;
@@ -276,14 +380,17 @@ where
         // slot, no random number; the permutation restarts.
         for (i, slot) in slots.iter_mut().enumerate() {
             put(slot, &mut built, &mut make, weight);
-            slot.order = i;
+            slot.order = O::of(i);
         }
     } else if direct {
         // Each slot independently with probability w/S.
         coins(slots, w, running, &mut built, &mut make, weight, rng);
     } else if k == 1 {
-        // A crossing of one slot replaces it.
-        put(&mut slots[0], &mut built, &mut make, weight);
+        // A crossing of one slot replaces it: the jump rule's acceptance.
+        let slot = &mut slots[0];
+        slot.sample = make.take().map(|make| make()).expect("built once");
+        slot.weight = weight;
+        return (next, Threshold::after(seen, running, k, rng), true);
     } else if p > 0.5 || kp > 64.0 || (k <= COINS_UP_TO && kp >= 1.0) {
         // A crossing with r ≥ 1 likely: coins, redrawn until some slot
         // takes the candidate, which conditions on r ≥ 1. The first taker
@@ -295,7 +402,7 @@ where
         if r == 1 {
             // One uniform slot; the permutation stays as it is.
             let slot = &mut slots[below(k, rng)];
-            slot.sample = make.take().map(|make| make());
+            slot.sample = make.take().map(|make| make()).expect("built once");
             slot.weight = weight;
             return (next, Threshold::after(seen, running, k, rng), true);
         }
@@ -308,16 +415,16 @@ where
             slots[i].order = chosen;
         }
         for i in 0..r - 1 {
-            let target = slots[i].order;
+            let target = slots[i].order.index();
             put(&mut slots[target], &mut built, &mut make, weight);
         }
         // The last taker gets the sample itself.
-        let target = slots[r - 1].order;
+        let target = slots[r - 1].order.index();
         let sample = built
             .take()
             .or_else(|| make.take().map(|make| make()))
             .expect("built once");
-        slots[target].sample = Some(sample);
+        slots[target].sample = sample;
         slots[target].weight = weight;
         return (next, Threshold::after(seen, running, k, rng), true);
     }
