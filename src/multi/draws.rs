@@ -2,13 +2,12 @@
 //! slot storage, with K = 1 the single [`Reservoir`](crate::Reservoir).
 
 use core::convert::Infallible;
-use core::marker::PhantomData;
 use core::ops::ControlFlow;
 
 use rand::Rng;
 
 use super::coins::{UNIT, coin, coin_mask};
-use super::threshold::{Threshold, cross, cross_cold, direct, within_limit};
+use super::threshold::{Crossing, Threshold, direct, within_limit};
 use crate::error::is_valid_weight;
 use crate::float::{product_exceeds, scaled_quotient};
 use crate::slice::{select_sorted, slice_sum, two_pass};
@@ -83,6 +82,44 @@ impl Order for () {
     }
 }
 
+/// The slot storage of the engine: an array of cells, a `Vec` of them, or
+/// a borrowed slice.
+pub(crate) trait Cells {
+    /// What a slot holds.
+    type Sample: Clone;
+    /// A slot's entry of the permutation.
+    type Order: Order;
+    /// The cells, in slot order.
+    fn cells(&mut self) -> &mut [Cell<Self::Sample, Self::Order>];
+}
+
+impl<P: Clone, O: Order, const K: usize> Cells for [Cell<P, O>; K] {
+    type Sample = P;
+    type Order = O;
+    #[inline(always)]
+    fn cells(&mut self) -> &mut [Cell<P, O>] {
+        self
+    }
+}
+
+impl<P: Clone, O: Order> Cells for Vec<Cell<P, O>> {
+    type Sample = P;
+    type Order = O;
+    #[inline(always)]
+    fn cells(&mut self) -> &mut [Cell<P, O>] {
+        self
+    }
+}
+
+impl<P: Clone, O: Order> Cells for &mut [Cell<P, O>] {
+    type Sample = P;
+    type Order = O;
+    #[inline(always)]
+    fn cells(&mut self) -> &mut [Cell<P, O>] {
+        self
+    }
+}
+
 /// The state of K reservoirs that share one stream, over any slot storage:
 /// an array for [`MultiReservoir`](crate::MultiReservoir) (one cell for
 /// [`Reservoir`](crate::Reservoir)), a `Vec` for
@@ -113,21 +150,20 @@ impl<S> Draws<S> {
             invalid: 0,
         }
     }
+}
 
+impl<S: Cells> Draws<S> {
     /// Offers a candidate of weight `weight` to every slot; `make` builds
     /// what a slot holds, once, if some slot takes it. Returns whether one
     /// did.
     #[inline(always)]
-    pub(crate) fn push_by<P, O, F, W, R>(&mut self, make: F, weight: W, rng: &mut R) -> bool
+    pub(crate) fn push_by<F, W, R>(&mut self, make: F, weight: W, rng: &mut R) -> bool
     where
-        S: AsMut<[Cell<P, O>]>,
-        P: Clone,
-        O: Order,
-        F: FnOnce() -> P,
+        F: FnOnce() -> S::Sample,
         W: Weight,
         R: Rng + ?Sized,
     {
-        self.offer::<true, P, O, F, W, R>(make, weight, rng)
+        self.offer::<true, F, W, R>(make, weight, rng)
     }
 
     /// [`push_by`](Self::push_by), with one slot's crossing inlined when
@@ -136,12 +172,9 @@ impl<S> Draws<S> {
     /// pass in whole blocks, its code would crowd the block loop's
     /// registers.
     #[inline(always)]
-    fn offer<const INLINE: bool, P, O, F, W, R>(&mut self, make: F, weight: W, rng: &mut R) -> bool
+    fn offer<const INLINE: bool, F, W, R>(&mut self, make: F, weight: W, rng: &mut R) -> bool
     where
-        S: AsMut<[Cell<P, O>]>,
-        P: Clone,
-        O: Order,
-        F: FnOnce() -> P,
+        F: FnOnce() -> S::Sample,
         W: Weight,
         R: Rng + ?Sized,
     {
@@ -156,7 +189,7 @@ impl<S> Draws<S> {
         // below it nothing crosses and nothing needs rescaling. A zero
         // weight leaves the sum unchanged and never passes it.
         if self.threshold.reached(next.scaled()) {
-            let slots = self.slots.as_mut();
+            let slots = self.slots.cells();
             let k = slots.len();
             if k > 1 && self.threshold.is_direct() && k <= 64 && !(next.scaled() > LIMIT) {
                 // The direct phase, inline so that K is known where it is.
@@ -176,27 +209,19 @@ impl<S> Draws<S> {
             // that its crossing is inlined into the loop (an out-of-line
             // call would force the state out of registers on every push);
             // K ≥ 2 slots cross out of line.
-            let state = (self.sum, next);
+            let crossing = Crossing {
+                slots,
+                sum: self.sum,
+                next,
+                threshold: self.threshold,
+                make,
+                weight,
+                seen: self.candidates,
+            };
             let (sum, threshold, taken) = if INLINE && k == 1 {
-                cross(
-                    slots,
-                    state,
-                    self.threshold,
-                    make,
-                    weight,
-                    self.candidates,
-                    rng,
-                )
+                crossing.decide(rng)
             } else {
-                cross_cold(
-                    slots,
-                    state,
-                    self.threshold,
-                    make,
-                    weight,
-                    self.candidates,
-                    rng,
-                )
+                crossing.decide_cold(rng)
             };
             self.sum = sum;
             self.threshold = threshold;
@@ -206,54 +231,19 @@ impl<S> Draws<S> {
         false
     }
 
-    /// [`push_by`](Self::push_by) for slots that hold an `Option` of the
-    /// sample: `make` builds the sample.
-    #[inline]
-    pub(crate) fn push_with<T, F, W, R>(&mut self, make: F, weight: W, rng: &mut R) -> bool
-    where
-        S: AsMut<[Slot<T>]>,
-        T: Clone,
-        F: FnOnce() -> T,
-        W: Weight,
-        R: Rng + ?Sized,
-    {
-        self.push_by(|| Some(make()), weight, rng)
-    }
-
-    /// [`extend_by`](Self::extend_by) for slots that hold an `Option` of
-    /// the sample: `make(i)` builds the sample of index `i`.
-    pub(crate) fn extend_with<T, F, W, R>(
-        &mut self,
-        weights: &[W],
-        mut make: F,
-        rng: &mut R,
-    ) -> bool
-    where
-        S: AsMut<[Slot<T>]>,
-        T: Clone,
-        F: FnMut(usize) -> T,
-        W: Weight,
-        R: Rng + ?Sized,
-    {
-        self.extend_by(weights, |i| Some(make(i)), rng)
-    }
-
     /// Pushes every weight of `weights` in order, building what a slot
     /// holds of index `i` by `make(i)` whenever some slot takes it; whole
     /// blocks that cannot reach the threshold are summed at once and
     /// skipped ([`walk`]). A short slice into draws that hold no weight yet
     /// takes the two-pass path instead. Returns whether some slot took a
     /// candidate.
-    pub(crate) fn extend_by<P, O, F, W, R>(&mut self, weights: &[W], make: F, rng: &mut R) -> bool
+    pub(crate) fn extend_by<F, W, R>(&mut self, weights: &[W], make: F, rng: &mut R) -> bool
     where
-        S: AsMut<[Cell<P, O>]>,
-        P: Clone,
-        O: Order,
-        F: FnMut(usize) -> P,
+        F: FnMut(usize) -> S::Sample,
         W: Weight,
         R: Rng + ?Sized,
     {
-        let k = self.slots.as_mut().len();
+        let k = self.slots.cells().len();
         if k <= 64
             && two_pass(weights.len(), k, self.sum.scaled())
             && let Some((part, invalid)) = slice_sum(weights)
@@ -273,17 +263,14 @@ impl<S> Draws<S> {
     /// crossing touches, so the running sum and the threshold stay in
     /// registers across the whole loop.
     #[inline(never)]
-    fn extend_streaming<P, O, F, W, R>(&mut self, weights: &[W], make: F, rng: &mut R) -> bool
+    fn extend_streaming<F, W, R>(&mut self, weights: &[W], make: F, rng: &mut R) -> bool
     where
-        S: AsMut<[Cell<P, O>]>,
-        P: Clone,
-        O: Order,
-        F: FnMut(usize) -> P,
+        F: FnMut(usize) -> S::Sample,
         W: Weight,
         R: Rng + ?Sized,
     {
         let mut view = Draws {
-            slots: self.slots.as_mut(),
+            slots: self.slots.cells(),
             sum: self.sum,
             threshold: self.threshold,
             candidates: self.candidates,
@@ -295,7 +282,6 @@ impl<S> Draws<S> {
             make: &mut make,
             rng,
             any: false,
-            order: PhantomData::<O>,
         };
         let ControlFlow::Continue(()) = walk(&mut pass, weights);
         let any = pass.any;
@@ -323,7 +309,7 @@ impl<S> Draws<S> {
     /// after any decision (given the slots, the law of what follows depends
     /// on the sum only), and a threshold's root only when a later push
     /// needs it ([`Threshold::deferred`]).
-    fn extend_by_scan<P, O, F, W, R>(
+    fn extend_by_scan<F, W, R>(
         &mut self,
         weights: &[W],
         part: WeightSum,
@@ -331,10 +317,7 @@ impl<S> Draws<S> {
         rng: &mut R,
     ) -> bool
     where
-        S: AsMut<[Cell<P, O>]>,
-        P: Clone,
-        O: Order,
-        F: FnMut(usize) -> P,
+        F: FnMut(usize) -> S::Sample,
         W: Weight,
         R: Rng + ?Sized,
     {
@@ -342,7 +325,7 @@ impl<S> Draws<S> {
         if total == 0.0 {
             return false;
         }
-        let slots = self.slots.as_mut();
+        let slots = self.slots.cells();
         let k = slots.len();
         // Each slot's uniform (the 53 bits of `open_closed`) above its index
         // (K ≤ 64: six bits), so that keys are distinct and their order is
@@ -362,7 +345,7 @@ impl<S> Draws<S> {
         }
         // The uniform of rank t, as `open_closed` makes it from its bits.
         let u = |t: usize| ((sorted[t] >> 6) + 1) as f64 * UNIT;
-        let mut built: Option<(usize, P)> = None;
+        let mut built: Option<(usize, S::Sample)> = None;
         select_sorted(weights, total, (k, u), |t, index| {
             let sample = match &built {
                 Some((i, sample)) if *i == index => sample.clone(),
@@ -377,7 +360,7 @@ impl<S> Draws<S> {
             slot.weight = weights[index].to_f64();
         });
         for (i, slot) in slots.iter_mut().enumerate() {
-            slot.order = O::of(i);
+            slot.order = S::Order::of(i);
         }
         self.sum = part;
         self.threshold = Threshold::deferred(self.candidates, total, k);
@@ -390,10 +373,9 @@ impl<S> Draws<S> {
     /// inputs' thresholds are dropped: given the slots, the law of what
     /// follows depends on the merged sum only. Returns whether some slot
     /// took the other side's.
-    pub(crate) fn merge<P, O, R>(&mut self, other: Draws<S>, rng: &mut R) -> bool
+    pub(crate) fn merge<R>(&mut self, other: Draws<S>, rng: &mut R) -> bool
     where
-        S: AsMut<[Cell<P, O>]> + IntoIterator<Item = Cell<P, O>>,
-        O: Order,
+        S: IntoIterator<Item = Cell<S::Sample, S::Order>>,
         R: Rng + ?Sized,
     {
         self.candidates += other.candidates;
@@ -406,7 +388,7 @@ impl<S> Draws<S> {
         }
         // Each slot's coin: u · total ≤ Σw_other, exactly.
         let theirs = theirs.min(total);
-        let slots = self.slots.as_mut();
+        let slots = self.slots.cells();
         let k = slots.len();
         let mut other = other.slots.into_iter();
         let mut any = false;
@@ -424,7 +406,7 @@ impl<S> Draws<S> {
                     slot.sample = their.sample;
                     slot.weight = their.weight;
                 }
-                slot.order = O::of(64 * c + i);
+                slot.order = S::Order::of(64 * c + i);
             }
         }
         self.threshold = Threshold::draw(total, k, rng);
@@ -441,6 +423,32 @@ impl<S> Draws<S> {
         // w·scale may lose a weight below 2⁻¹⁰⁰⁰ of the sum: its probability
         // is 0 in f64 anyway.
         (weight * self.sum.scale() / self.sum.scaled()).min(1.0)
+    }
+}
+
+/// The engine over slots that hold an `Option` of the sample.
+impl<T: Clone, S: Cells<Sample = Option<T>>> Draws<S> {
+    /// [`push_by`](Self::push_by) for slots that hold an `Option` of the
+    /// sample: `make` builds the sample.
+    #[inline]
+    pub(crate) fn push_with<F, W, R>(&mut self, make: F, weight: W, rng: &mut R) -> bool
+    where
+        F: FnOnce() -> T,
+        W: Weight,
+        R: Rng + ?Sized,
+    {
+        self.push_by(|| Some(make()), weight, rng)
+    }
+
+    /// [`extend_by`](Self::extend_by) for slots that hold an `Option` of
+    /// the sample: `make(i)` builds the sample of index `i`.
+    pub(crate) fn extend_with<F, W, R>(&mut self, weights: &[W], mut make: F, rng: &mut R) -> bool
+    where
+        F: FnMut(usize) -> T,
+        W: Weight,
+        R: Rng + ?Sized,
+    {
+        self.extend_by(weights, |i| Some(make(i)), rng)
     }
 }
 
@@ -518,22 +526,19 @@ pub(crate) fn contribution_weight(sum: &WeightSum, candidates: u64, target: f64)
     scaled_quotient(sum.scaled(), sum.exponent(), target, candidates as f64)
 }
 
-/// The streaming pass of [`Draws::extend_by`], over cells of order `O`.
-struct Streaming<'a, S, F, R: ?Sized, O> {
+/// The streaming pass of [`Draws::extend_by`].
+struct Streaming<'a, S, F, R: ?Sized> {
     draws: &'a mut Draws<S>,
     make: &'a mut F,
     rng: &'a mut R,
     /// Whether some slot took a candidate.
     any: bool,
-    order: PhantomData<O>,
 }
 
-impl<S, P, O, F, W, R> Walk<W> for Streaming<'_, S, F, R, O>
+impl<S, F, W, R> Walk<W> for Streaming<'_, S, F, R>
 where
-    S: AsMut<[Cell<P, O>]>,
-    P: Clone,
-    O: Order,
-    F: FnMut(usize) -> P,
+    S: Cells,
+    F: FnMut(usize) -> S::Sample,
     W: Weight,
     R: Rng + ?Sized,
 {
@@ -559,7 +564,7 @@ where
             // crossing out of line sees none of the pass's state.
             let make = &mut *self.make;
             let make = move || make(first + j);
-            self.any |= self.draws.offer::<true, _, _, _, _, _>(make, w, self.rng);
+            self.any |= self.draws.offer::<true, _, _, _>(make, w, self.rng);
         }
         ControlFlow::Continue(())
     }

@@ -304,130 +304,126 @@ fn rescaled_for(
     (sum, threshold)
 }
 
-/// [`cross`], out of line: the crossing of K ≥ 2 slots, whose code would
-/// crowd the push loop.
-#[cold]
-#[allow(clippy::type_complexity)]
-pub(super) fn cross_cold<P, O, F, R>(
-    slots: &mut [Cell<P, O>],
-    sums: (WeightSum, WeightSum),
-    threshold: Threshold,
-    make: F,
-    weight: f64,
-    seen: u64,
-    rng: &mut R,
-) -> (WeightSum, Threshold, bool)
-where
-    P: Clone,
-    O: Order,
-    F: FnOnce() -> P,
-    R: Rng + ?Sized,
-{
-    cross(slots, sums, threshold, make, weight, seen, rng)
+/// A push whose running sum `next` reached the threshold's bound, with
+/// what deciding it needs: the slots, the sum before it, the threshold,
+/// the candidate (`make` builds what a slot holds, `weight` as pushed) and
+/// the count of candidates seen.
+pub(super) struct Crossing<'a, P, O, F> {
+    pub(super) slots: &'a mut [Cell<P, O>],
+    pub(super) sum: WeightSum,
+    pub(super) next: WeightSum,
+    pub(super) threshold: Threshold,
+    pub(super) make: F,
+    pub(super) weight: f64,
+    pub(super) seen: u64,
 }
 
-/// A push that reached the threshold's bound: rescales if needed, decides
-/// exactly whether the running sum crosses the threshold, then which slots
-/// take the candidate; builds the sample once, clones it into them, and
-/// chooses what decides the next candidate. Returns the new sum, the new
-/// threshold and whether any slot took the candidate.
-#[inline(always)]
-pub(super) fn cross<P, O, F, R>(
-    slots: &mut [Cell<P, O>],
-    (mut sum, next): (WeightSum, WeightSum),
-    mut threshold: Threshold,
-    make: F,
-    weight: f64,
-    seen: u64,
-    rng: &mut R,
-) -> (WeightSum, Threshold, bool)
-where
-    P: Clone,
-    O: Order,
-    F: FnOnce() -> P,
-    R: Rng + ?Sized,
-{
-    let next = within_limit(&mut sum, &mut threshold, next, weight);
-    if threshold.v == DEFERRED {
-        // A deferred threshold, drawn from the sum it was marked at.
-        threshold = Threshold::draw(threshold.accepted_sum, slots.len(), rng);
+impl<P: Clone, O: Order, F: FnOnce() -> P> Crossing<'_, P, O, F> {
+    /// [`decide`](Self::decide), out of line: the crossing of K ≥ 2 slots,
+    /// whose code would crowd the push loop.
+    #[cold]
+    pub(super) fn decide_cold<R: Rng + ?Sized>(self, rng: &mut R) -> (WeightSum, Threshold, bool) {
+        self.decide(rng)
     }
-    let k = slots.len();
-    let running = next.scaled();
-    // The weight as the sum holds it: 0 for a zero weight (or one below
-    // 2⁻¹⁰⁷⁴ of the scale), which no slot may take.
-    let w = weight * next.scale();
-    // One slot is never decided directly (`in_direct_phase`; `START` it
-    // reads as a threshold): saying so here keeps the coins out of its
-    // inlined crossing.
-    let direct = k > 1 && threshold.is_direct();
-    // fl(x·V) > S implies x·V > S (monotone rounding); a tie is decided
-    // exactly.
-    let product = running * threshold.v;
-    let crossed = direct
-        || product > threshold.accepted_sum
-        || (product == threshold.accepted_sum
-            && product_exceeds(running, threshold.v, threshold.accepted_sum));
-    if w == 0.0 || !crossed {
-        return (next, threshold, false);
-    }
-    let mut make = Some(make);
-    let mut built = None;
-    let p = w / running;
-    let kp = k as f64 * p;
-    if w >= running {
-        // All the weight so far (the first positive one): p = 1, every
-        // slot, no random number; the permutation restarts.
-        for (i, slot) in slots.iter_mut().enumerate() {
-            put(slot, &mut built, &mut make, weight);
-            slot.order = O::of(i);
+
+    /// Rescales if needed, decides exactly whether the running sum crosses
+    /// the threshold, then which slots take the candidate; builds the
+    /// sample once, clones it into them, and chooses what decides the next
+    /// candidate. Returns the new sum, the new threshold and whether any
+    /// slot took the candidate.
+    #[inline(always)]
+    pub(super) fn decide<R: Rng + ?Sized>(self, rng: &mut R) -> (WeightSum, Threshold, bool) {
+        let Crossing {
+            slots,
+            mut sum,
+            next,
+            mut threshold,
+            make,
+            weight,
+            seen,
+        } = self;
+        let next = within_limit(&mut sum, &mut threshold, next, weight);
+        if threshold.v == DEFERRED {
+            // A deferred threshold, drawn from the sum it was marked at.
+            threshold = Threshold::draw(threshold.accepted_sum, slots.len(), rng);
         }
-    } else if direct {
-        // Each slot independently with probability w/S.
-        coins(slots, w, running, &mut built, &mut make, weight, rng);
-    } else if k == 1 {
-        // A crossing of one slot replaces it: the jump rule's acceptance.
-        let slot = &mut slots[0];
-        slot.sample = make.take().map(|make| make()).expect("built once");
-        slot.weight = weight;
-        return (next, Threshold::after(seen, running, k, rng), true);
-    } else if p > 0.5 || kp > 64.0 || (k <= COINS_UP_TO && kp >= 1.0) {
-        // A crossing with r ≥ 1 likely: coins, redrawn until some slot
-        // takes the candidate, which conditions on r ≥ 1. The first taker
-        // builds it, so a redrawn round has built nothing.
-        while !coins(slots, w, running, &mut built, &mut make, weight, rng) {}
-    } else {
-        // A crossing: r ~ Binomial(K, p) conditioned on r ≥ 1.
-        let r = truncated_binomial(k, p, open_closed(rng));
-        if r == 1 {
-            // One uniform slot; the permutation stays as it is.
-            let slot = &mut slots[below(k, rng)];
+        let k = slots.len();
+        let running = next.scaled();
+        // The weight as the sum holds it: 0 for a zero weight (or one below
+        // 2⁻¹⁰⁷⁴ of the scale), which no slot may take.
+        let w = weight * next.scale();
+        // One slot is never decided directly (`in_direct_phase`; `START` it
+        // reads as a threshold): saying so here keeps the coins out of its
+        // inlined crossing.
+        let direct = k > 1 && threshold.is_direct();
+        // fl(x·V) > S implies x·V > S (monotone rounding); a tie is decided
+        // exactly.
+        let product = running * threshold.v;
+        let crossed = direct
+            || product > threshold.accepted_sum
+            || (product == threshold.accepted_sum
+                && product_exceeds(running, threshold.v, threshold.accepted_sum));
+        if w == 0.0 || !crossed {
+            return (next, threshold, false);
+        }
+        let mut make = Some(make);
+        let mut built = None;
+        let p = w / running;
+        let kp = k as f64 * p;
+        if w >= running {
+            // All the weight so far (the first positive one): p = 1, every
+            // slot, no random number; the permutation restarts.
+            for (i, slot) in slots.iter_mut().enumerate() {
+                put(slot, &mut built, &mut make, weight);
+                slot.order = O::of(i);
+            }
+        } else if direct {
+            // Each slot independently with probability w/S.
+            coins(slots, w, running, &mut built, &mut make, weight, rng);
+        } else if k == 1 {
+            // A crossing of one slot replaces it: the jump rule's acceptance.
+            let slot = &mut slots[0];
             slot.sample = make.take().map(|make| make()).expect("built once");
             slot.weight = weight;
             return (next, Threshold::after(seen, running, k, rng), true);
+        } else if p > 0.5 || kp > 64.0 || (k <= COINS_UP_TO && kp >= 1.0) {
+            // A crossing with r ≥ 1 likely: coins, redrawn until some slot
+            // takes the candidate, which conditions on r ≥ 1. The first taker
+            // builds it, so a redrawn round has built nothing.
+            while !coins(slots, w, running, &mut built, &mut make, weight, rng) {}
+        } else {
+            // A crossing: r ~ Binomial(K, p) conditioned on r ≥ 1.
+            let r = truncated_binomial(k, p, open_closed(rng));
+            if r == 1 {
+                // One uniform slot; the permutation stays as it is.
+                let slot = &mut slots[below(k, rng)];
+                slot.sample = make.take().map(|make| make()).expect("built once");
+                slot.weight = weight;
+                return (next, Threshold::after(seen, running, k, rng), true);
+            }
+            // Partial Fisher–Yates: the first r entries of the permutation
+            // become a uniform r-subset of the slots, whatever it was before.
+            for i in 0..r {
+                let j = i + below(k - i, rng);
+                let chosen = slots[j].order;
+                slots[j].order = slots[i].order;
+                slots[i].order = chosen;
+            }
+            for i in 0..r - 1 {
+                let target = slots[i].order.index();
+                put(&mut slots[target], &mut built, &mut make, weight);
+            }
+            // The last taker gets the sample itself.
+            let target = slots[r - 1].order.index();
+            let sample = built
+                .take()
+                .or_else(|| make.take().map(|make| make()))
+                .expect("built once");
+            slots[target].sample = sample;
+            slots[target].weight = weight;
+            return (next, Threshold::after(seen, running, k, rng), true);
         }
-        // Partial Fisher–Yates: the first r entries of the permutation
-        // become a uniform r-subset of the slots, whatever it was before.
-        for i in 0..r {
-            let j = i + below(k - i, rng);
-            let chosen = slots[j].order;
-            slots[j].order = slots[i].order;
-            slots[i].order = chosen;
-        }
-        for i in 0..r - 1 {
-            let target = slots[i].order.index();
-            put(&mut slots[target], &mut built, &mut make, weight);
-        }
-        // The last taker gets the sample itself.
-        let target = slots[r - 1].order.index();
-        let sample = built
-            .take()
-            .or_else(|| make.take().map(|make| make()))
-            .expect("built once");
-        slots[target].sample = sample;
-        slots[target].weight = weight;
-        return (next, Threshold::after(seen, running, k, rng), true);
+        let taken = built.is_some();
+        (next, Threshold::after(seen, running, k, rng), taken)
     }
-    let taken = built.is_some();
-    (next, Threshold::after(seen, running, k, rng), taken)
 }
