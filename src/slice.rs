@@ -240,3 +240,36 @@ impl<W: Weight, U: Fn(usize) -> f64, C: FnMut(usize, usize)> Walk<W> for Select<
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sum::BLOCK;
+
+    /// The rounding slack of a block: its running sums `start + partial`
+    /// stop short of its end (the block sum adds in another order), and a
+    /// uniform in the slack goes to the block's last positive weight, at
+    /// its index in the slice.
+    #[test]
+    fn the_slack_of_a_block_goes_to_its_last_positive_weight() {
+        // A block of zeros, then 1 and fifteen 1e-16: added one by one the
+        // 1e-16 are lost (1 + 1e-16 rounds to 1), while the block sum keeps
+        // them (eight lanes of pairs), so the end lies above 1.
+        let mut weights = vec![0.0; BLOCK];
+        weights.push(1.0);
+        weights.extend([1e-16; BLOCK - 1]);
+        let (sum, invalid) = slice_sum(&weights).expect("a small sum");
+        let total = sum.scaled();
+        assert_eq!(invalid, 0);
+        assert!(total > 1.0, "{total}");
+        let chosen = |u: f64| {
+            let mut index = None;
+            select_sorted(&weights, total, (1, |_| u), |_, i| index = Some(i));
+            index.expect("every uniform gets an index")
+        };
+        // u·Σ at most 1: the weight 1 reaches it.
+        assert_eq!(chosen(1.0 / total), BLOCK);
+        // u·Σ in the slack above 1: the last positive weight of the block.
+        assert_eq!(chosen(1.0), 2 * BLOCK - 1);
+    }
+}
