@@ -1,6 +1,7 @@
 //! The one selection engine: K reservoirs that share one stream, over any
 //! slot storage, with K = 1 the single [`Reservoir`](crate::Reservoir).
 
+use alloc::vec::Vec;
 use core::convert::Infallible;
 use core::ops::ControlFlow;
 
