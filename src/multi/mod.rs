@@ -259,7 +259,9 @@ pub(crate) use shared_methods;
 ///   random word for `r` (rarely, about `P(r ≥ 2)`, also a `ln1p`, an
 ///   `expm1`, an `exp` and up to `r` ratio steps), `r` random indices, one
 ///   build and `r − 1` clones, and for the next threshold `⌈K/4⌉ + 1`
-///   random words (K ≤ 8) or one word, a `ln` and an `exp`. Candidate j
+///   random words (2 ≤ K ≤ 8; one word for K = 1) or one word, a `ln` and
+///   an `exp`, and one division for the bound below `S/V` that the pushes
+///   compare against. Candidate j
 ///   crosses with probability `1 − (1 − p_j)^K ≤ K p_j`: about
 ///   `K ln(M/K)` crossings after the first 2K candidates of M similar ones.
 /// - Each of the first 2K candidates (K ≥ 2), and a crossing decided by coins,
