@@ -58,3 +58,63 @@ pub(crate) mod moments {
         }
     }
 }
+
+pub(crate) mod finished {
+    use serde::de::{self, Deserializer};
+    use serde::{Deserialize, Serialize, Serializer};
+
+    use crate::reuse::Finished;
+    use crate::weight::Weight;
+
+    /// `Finished` as stored: W, p̂(y), M and the sample (or the stand-in
+    /// of an empty reservoir).
+    #[derive(Serialize)]
+    #[serde(rename = "Finished")]
+    struct StoredRef<'a, T, F> {
+        contribution_weight: F,
+        target: F,
+        confidence: u32,
+        sample: &'a T,
+    }
+
+    #[derive(Deserialize)]
+    #[serde(rename = "Finished")]
+    struct Stored<T, F> {
+        contribution_weight: F,
+        target: F,
+        confidence: u32,
+        sample: T,
+    }
+
+    impl<T: Serialize, F: Weight + Serialize> Serialize for Finished<T, F> {
+        fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+            let (contribution_weight, target, confidence, sample) = self.parts();
+            StoredRef {
+                contribution_weight,
+                target,
+                confidence,
+                sample,
+            }
+            .serialize(serializer)
+        }
+    }
+
+    impl<'de, T, F> Deserialize<'de> for Finished<T, F>
+    where
+        T: Deserialize<'de>,
+        F: Weight + Deserialize<'de>,
+    {
+        fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+            let s = Stored::<T, F>::deserialize(deserializer)?;
+            let (w, g) = (s.contribution_weight.to_f64(), s.target.to_f64());
+            // A finished reservoir has both W and p̂ positive, or both 0.
+            if (w > 0.0) != (g > 0.0) {
+                return Err(de::Error::custom(
+                    "Finished: contribution_weight and target must both be positive or both 0",
+                ));
+            }
+            Finished::try_new(s.sample, s.contribution_weight, s.target, s.confidence)
+                .map_err(|e| de::Error::custom(format_args!("Finished: {e}")))
+        }
+    }
+}

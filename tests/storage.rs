@@ -6,6 +6,7 @@
 //! Run with `cargo test --release --features serde,bytemuck --test storage`.
 
 use ris::batch::Moments;
+use ris::reuse::{Finished, Packed32};
 
 /// JSON text of a value, and the value read back.
 fn round_trip<T: serde::Serialize + serde::de::DeserializeOwned>(value: &T) -> T {
@@ -54,6 +55,59 @@ fn impossible_moments_are_refused() {
         (r#"{"count":0,"mean":1.0,"squares":0.0}"#, "no values"),
     ] {
         let message = refused::<Moments>(text);
+        assert!(message.contains(says), "{text}: {message}");
+    }
+}
+
+/// Finished reservoirs read back are the ones written, in f32 and f64,
+/// empty ones with their confidence and their stand-in; the stored form
+/// names W, p̂, M and the sample.
+#[test]
+fn finished_reservoirs_round_trip() {
+    let f = Finished::<u32, f32>::new(7, 0.375, 2.5, 33);
+    assert_eq!(round_trip(&f), f);
+    let text = serde_json::to_string(&f).unwrap();
+    assert_eq!(
+        text,
+        r#"{"contribution_weight":0.375,"target":2.5,"confidence":33,"sample":7}"#
+    );
+    let g = Finished::<(u32, [f64; 2]), f64>::new((3, [0.25, 0.5]), 1e-300, 1e300, u32::MAX);
+    assert_eq!(round_trip(&g), g);
+    let empty = Finished::<u32, f32>::empty(u32::MAX, 12);
+    let back = round_trip(&empty);
+    assert_eq!((back.sample(), back.confidence()), (None, 12));
+    // The stand-in survives too (equality ignores it; the packed form shows it).
+    assert_eq!(Packed32::from(back).sample, u32::MAX);
+}
+
+/// A negative W, a W without a target (or a target without a W), and a W
+/// beyond `f32`'s range read as `f32` are refused, each with its reason.
+#[test]
+fn impossible_finished_reservoirs_are_refused() {
+    for (text, says) in [
+        (
+            r#"{"contribution_weight":-1.0,"target":2.0,"confidence":3,"sample":1}"#,
+            "both be positive or both 0",
+        ),
+        (
+            r#"{"contribution_weight":1.0,"target":0.0,"confidence":3,"sample":1}"#,
+            "both be positive or both 0",
+        ),
+        (
+            r#"{"contribution_weight":0.0,"target":5.0,"confidence":3,"sample":1}"#,
+            "both be positive or both 0",
+        ),
+        (
+            // serde_json itself refuses an f32 beyond its range.
+            r#"{"contribution_weight":1e39,"target":2.0,"confidence":3,"sample":1}"#,
+            "out of range",
+        ),
+        (
+            r#"{"contribution_weight":1.0,"target":-0.5,"confidence":3,"sample":1}"#,
+            "both be positive or both 0",
+        ),
+    ] {
+        let message = refused::<Finished<u32, f32>>(text);
         assert!(message.contains(says), "{text}: {message}");
     }
 }

@@ -179,6 +179,17 @@ impl<T, F: Weight> Finished<T, F> {
         }
     }
 
+    /// W, p̂, M and the sample (or the stand-in), as stored.
+    pub(crate) fn into_parts(self) -> (F, F, u32, T) {
+        (self.weight, self.target, self.confidence, self.sample)
+    }
+
+    /// W, p̂, M and the sample (or the stand-in), borrowed.
+    #[cfg(feature = "serde")]
+    pub(crate) fn parts(&self) -> (F, F, u32, &T) {
+        (self.weight, self.target, self.confidence, &self.sample)
+    }
+
     /// An empty reservoir that stands for `confidence` candidates, none of
     /// which had a positive weight; it holds `stand_in`, which
     /// [`sample`](Self::sample) never returns.

@@ -19,6 +19,7 @@
 mod combine;
 mod combiner;
 mod finished;
+mod packed;
 mod selection;
 mod shift;
 mod weights;
@@ -26,6 +27,7 @@ mod weights;
 pub use combine::Reuse;
 pub use combiner::Combiner;
 pub use finished::Finished;
+pub use packed::{Packed32, Packed64};
 pub use shift::{Identity, Shift};
 pub use weights::ReuseWeights;
 
