@@ -1,4 +1,5 @@
-//! Streaming resampled importance sampling (RIS) on weighted reservoirs.
+//! Weighted reservoirs for resampled importance sampling (RIS), for
+//! renderers and Monte Carlo integrators.
 //!
 //! RIS estimates `I = ∫ f` from M candidates `x_j` drawn from an
 //! easy-to-sample source density `p`. Each candidate gets the weight
@@ -6,39 +7,51 @@
 //! one sample `y` is picked with probability `w_j / Σw`, and
 //! `f(y) · W` with `W = Σw / (M · g(y))` estimates `I` without bias wherever
 //! `g > 0` covers `f ≠ 0` (Talbot et al. 2005). With M = 1 it is plain
-//! importance sampling.
-//!
-//! The textbook implementation stores the M candidates and scans their CDF.
-//! This crate streams them through a weighted reservoir instead:
+//! importance sampling. The textbook implementation stores the M
+//! candidates and scans their CDF; this crate streams them through a
+//! weighted reservoir instead, with the same law:
 //!
 //! - [`Reservoir`]: one draw, O(1) memory, one random number per
-//!   acceptance (about `ln M`), mergeable across streams;
+//!   acceptance (about `ln M`), or one caller uniform per call
+//!   ([`Reservoir::push_with_uniform`]); weights in `f32` or `f64`
+//!   ([`Weight`]); mergeable across streams;
 //! - [`MultiReservoir`]: K independent draws with replacement from one pass,
 //!   and [`DynMultiReservoir`] with K chosen at run time;
 //! - [`reuse`]: finished reservoirs (sample, W, the target at the sample,
-//!   confidence) and their combination across pixels and frames, one
-//!   neighbour at a time or over a slice, by generalised RIS with the MIS
-//!   weights of ReSTIR (Bitterli et al. 2020; Lin et al. 2022);
+//!   confidence; 16 bytes for a `u32` sample in `f32`) and their
+//!   combination across pixels and frames, one neighbour at a time
+//!   ([`reuse::Combiner`]) or over a slice ([`reuse::Reuse`]), by
+//!   generalised RIS with the MIS weights of ReSTIR (Bitterli et al. 2020;
+//!   Lin et al. 2022);
 //! - [`stream`]: random streams the caller controls: [`stream::keyed`]
 //!   gives the stream of any key (a pixel, a frame) in O(1);
-//! - [`cdf`]: the classic resamplers it is measured against;
-//! - [`Ris`] and [`ImportanceSampling`]: estimators over a [`Problem`],
-//!   whose integrand is an `f64` or any [`Value`] (RGB, `[f64; N]`);
-//! - [`StratifiedRis`] and [`MisRis`]: RIS with stratified candidates
-//!   ([`stratified`]) and with candidates from several sources, multiple
-//!   importance sampling ([`mis`]);
-//! - [`Estimator`]: the trait they all implement, whose
-//!   [`run`](Estimator::run) makes parallel batches ([`batch`]) with
-//!   bit-identical results on any thread count;
-//! - [`tune`]: the speed–accuracy trade of M and K, measured on a problem;
-//! - [`problems`]: integrals with known values.
+//! - [`cdf`]: the classic resamplers it is measured against.
+//!
+#![cfg_attr(
+    feature = "estimators",
+    doc = "With the `estimators` feature (a default one):
+
+- [`Ris`] and [`ImportanceSampling`]: estimators over a [`Problem`],
+  whose integrand is an `f64` or any [`Value`] (RGB, `[f64; N]`);
+- [`StratifiedRis`] and [`MisRis`]: RIS with stratified candidates
+  ([`stratified`]) and with candidates from several sources, multiple
+  importance sampling ([`mis`]);
+- [`Estimator`]: the trait they all implement, whose
+  [`run`](Estimator::run) makes parallel batches ([`batch`]) with
+  bit-identical results on any thread count;
+- [`problems`]: integrals with known values."
+)]
+#![cfg_attr(
+    feature = "tune",
+    doc = "- [`tune`]: the speed–accuracy trade of M and K, measured on a problem."
+)]
 //!
 //! # Value stability
 //!
 //! For a given seed and input, the samplers return the same values from
 //! release to release: `tests/value_stability.rs` pins the exact outputs of
 //! [`Reservoir`], [`MultiReservoir`], [`cdf::Cdf`], [`cdf::AliasTable`],
-//! [`reuse::Reuse`], [`stream::keyed`] and [`Ris`] estimates, and a change
+//! [`reuse::Reuse`], [`stream::keyed`] and the RIS estimates, and a change
 //! to any of them is a breaking change, made only with a new major version
 //! (a new minor one before 1.0) and said in the changelog
 //! (`CHANGELOG.md`), as rand does for its distributions.
@@ -53,33 +66,51 @@
 //! not depend on the platform.
 //!
 //! - `std`: links `std`.
-//! - `estimators`: [`Problem`] and the estimators over it, [`Summary`],
-//!   [`batch`] and [`problems`]; implies `std`.
+//! - `estimators`: `Problem` and the estimators over it, `Summary`,
+//!   `batch` and `problems`; implies `std`.
 //! - `parallel` (default): batches on every core with `rayon`, with the
 //!   same results bit for bit as on one thread; implies `estimators`.
-//! - `tune` (default): the tuner [`tune`]; implies `estimators`.
+//! - `tune` (default): the tuner `tune`; implies `estimators`.
+//! - `serde`: `Serialize` and `Deserialize` for the reservoirs, the
+//!   finished reservoirs and the summaries; reading refuses a state the
+//!   library could not have made.
+//! - `bytemuck`: `Pod` and `Zeroable` for [`reuse::Packed32`] and
+//!   [`reuse::Packed64`].
 //!
 //! The `ris` command-line tool and its direct-lighting demonstration scene
 //! are the repository's unpublished `ris-cli` package.
 //!
 //! # Example
 //!
-//! ```
-//! use rand::{RngExt, SeedableRng};
-//! use rand_xoshiro::Xoshiro256PlusPlus;
-//! use ris::Reservoir;
+//! A pixel's reservoir over a light list, in the renderer's `f32`, from
+//! the pixel's own keyed stream, finished into what the next frame and the
+//! neighbours reuse:
 //!
-//! // Estimate ∫₀² x² sin x dx with p(x) = x/2, g(x) = x sin x, M = 32.
-//! let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
-//! let mut reservoir = Reservoir::new();
-//! for _ in 0..32 {
-//!     let x = 2.0 * rng.random::<f64>().sqrt();
-//!     let (p, g) = (x / 2.0, x * x.sin());
-//!     reservoir.push((x, g), g / p, &mut rng);
+//! ```
+//! use rand::RngExt;
+//! use ris::Reservoir;
+//! use ris::reuse::Finished;
+//! use ris::stream::keyed;
+//!
+//! // Eight lights of powers 1..=8, picked uniformly (p = 1/8); the target
+//! // is a light's power.
+//! let target = |light: u32| (light + 1) as f32;
+//! let (frame, pixel) = (3u64, 1027u64);
+//! let mut rng = keyed(frame, pixel);
+//! let (mut reservoir, mut g) = (Reservoir::new(), 0.0);
+//! for _ in 0..16 {
+//!     let light = rng.random_range(0..8u32);
+//!     // Keep the target of the candidate the reservoir holds.
+//!     if reservoir.push(light, target(light) * 8.0, &mut rng) {
+//!         g = target(light);
+//!     }
 //! }
-//! let &(y, g) = reservoir.sample().unwrap();
-//! let estimate = y * y * y.sin() * reservoir.contribution_weight(g);
-//! assert!(estimate > 0.0 && estimate < 8.0);
+//! let finished: Finished<u32, f32> = Finished::from_reservoir(reservoir, g, u32::MAX);
+//! let y = *finished.sample().unwrap();
+//! // f(y) · W estimates the total power, 36, without bias.
+//! let estimate = target(y) * finished.contribution_weight();
+//! assert!(estimate > 0.0 && estimate < 64.0);
+//! assert_eq!((finished.confidence(), size_of_val(&finished)), (16, 16));
 //! ```
 
 #![cfg_attr(not(any(feature = "std", test)), no_std)]
