@@ -113,6 +113,14 @@ use crate::weight::Weight;
 /// [`extend`](Self::extend) panics when its samples and weights differ in
 /// length. Nothing else panics.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize),
+    serde(
+        try_from = "crate::stored::reservoir::Stored<T>",
+        bound = "T: serde::Deserialize<'de>"
+    )
+)]
 pub struct Reservoir<T> {
     sample: Option<T>,
     /// The engine of [`MultiReservoir`](crate::MultiReservoir) with one
@@ -423,6 +431,18 @@ impl<T> Reservoir<T> {
         } else {
             0.0
         }
+    }
+
+    /// The selected sample and the engine, as stored (`crate::stored`).
+    #[cfg(feature = "serde")]
+    pub(crate) fn stored_parts(&self) -> (Option<&T>, &Draws<[Cell<(), ()>; 1]>) {
+        (self.sample.as_ref(), &self.draws)
+    }
+
+    /// The reservoir from its stored parts, checked by the caller.
+    #[cfg(feature = "serde")]
+    pub(crate) fn from_stored_parts(sample: Option<T>, draws: Draws<[Cell<(), ()>; 1]>) -> Self {
+        Reservoir { sample, draws }
     }
 
     /// The unbiased contribution weight `W = Σw / (M · g(y))`, given the

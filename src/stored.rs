@@ -58,3 +58,250 @@ pub(crate) mod moments {
         }
     }
 }
+
+/// The engine's state as stored, shared by the three reservoirs: the
+/// compensated, scaled weight sum, what decides the next candidate and
+/// the counts. The bound that pushes compare against is a function of the
+/// threshold, and is recomputed on reading rather than trusted.
+pub(crate) mod draws {
+    use serde::{Deserialize, Serialize};
+
+    use crate::error::is_valid_weight;
+    use crate::sum::WeightSum;
+
+    /// The weight sum as stored: `(hi + lo) · 2^exponent` with `scale =
+    /// 2^−exponent` (see [`WeightSum`]).
+    #[derive(Serialize, Deserialize)]
+    pub(crate) struct Sum {
+        hi: f64,
+        lo: f64,
+        scale: f64,
+    }
+
+    impl Sum {
+        pub(crate) fn of(sum: &WeightSum) -> Sum {
+            let (hi, lo, scale) = sum.parts();
+            Sum { hi, lo, scale }
+        }
+
+        pub(crate) fn read(self) -> Result<WeightSum, &'static str> {
+            WeightSum::from_parts(self.hi, self.lo, self.scale)
+        }
+    }
+
+    /// What decides the next candidate: direct per-slot coins from the
+    /// scaled running sum `at`, a threshold marked at `at` whose root is
+    /// drawn when a push reaches it, or a threshold at `at` with its root
+    /// in (0, 1].
+    #[derive(Serialize, Deserialize)]
+    #[serde(rename_all = "snake_case")]
+    pub(crate) enum Next {
+        Direct { at: f64 },
+        Deferred { at: f64 },
+        Threshold { at: f64, root: f64 },
+    }
+
+    /// Checks the weight of one slot as pushed and that it has a sample
+    /// exactly when it has a weight (the engine never takes a zero one).
+    pub(crate) fn check_slot(filled: bool, weight: f64) -> Result<(), &'static str> {
+        if !is_valid_weight(weight) {
+            return Err("weight: negative or not finite");
+        }
+        match (filled, weight > 0.0) {
+            (true, false) => Err("weight: a sample without weight"),
+            (false, true) => Err("weight: a weight without sample"),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// `Reservoir<T>` as stored: the sample and its weight, then the engine.
+pub(crate) mod reservoir {
+    use alloc::format;
+    use alloc::string::String;
+
+    use serde::{Deserialize, Serialize, Serializer};
+
+    use super::draws::{Next, Sum, check_slot};
+    use crate::multi::{Cell, Draws};
+    use crate::reservoir::Reservoir;
+
+    #[derive(Serialize, Deserialize)]
+    #[serde(rename = "Reservoir")]
+    pub(crate) struct Stored<X> {
+        sample: Option<X>,
+        weight: f64,
+        sum: Sum,
+        next: Next,
+        candidates: u64,
+        invalid: u64,
+    }
+
+    /// Written through a borrowed view, so that `T` need not be `Clone`
+    /// (serde's `into` would clone the reservoir).
+    impl<T: Serialize> Serialize for Reservoir<T> {
+        fn serialize<Z: Serializer>(&self, serializer: Z) -> Result<Z::Ok, Z::Error> {
+            let (sample, draws) = self.stored_parts();
+            Stored {
+                sample,
+                weight: draws.slots[0].weight,
+                sum: Sum::of(&draws.sum),
+                next: draws.stored_next(),
+                candidates: draws.candidates,
+                invalid: draws.invalid,
+            }
+            .serialize(serializer)
+        }
+    }
+
+    impl<T> TryFrom<Stored<T>> for Reservoir<T> {
+        type Error = String;
+
+        fn try_from(s: Stored<T>) -> Result<Self, Self::Error> {
+            let error = |e| format!("Reservoir: {e}");
+            let filled = s.sample.is_some();
+            check_slot(filled, s.weight).map_err(error)?;
+            let slot = Cell {
+                sample: (),
+                weight: s.weight,
+                order: (),
+            };
+            let sum = s.sum.read().map_err(error)?;
+            let draws = Draws::from_stored([slot], filled, sum, s.next, s.candidates, s.invalid)
+                .map_err(error)?;
+            Ok(Reservoir::from_stored_parts(s.sample, draws))
+        }
+    }
+}
+
+/// `MultiReservoir<T, K>` and `DynMultiReservoir<T>` as stored: the
+/// slots (sample, weight as pushed, entry of the slot permutation), then
+/// the engine.
+pub(crate) mod multi {
+    use alloc::format;
+    use alloc::string::String;
+    use alloc::vec::Vec;
+
+    use serde::{Deserialize, Serialize, Serializer};
+
+    use super::draws::{Next, Sum, check_slot};
+    use crate::multi::{Cell, Draws, DynMultiReservoir, MultiReservoir, Slot};
+
+    #[derive(Serialize, Deserialize)]
+    #[serde(rename = "Slot")]
+    pub(crate) struct StoredSlot<X> {
+        sample: Option<X>,
+        weight: f64,
+        order: usize,
+    }
+
+    #[derive(Serialize, Deserialize)]
+    #[serde(rename = "MultiReservoir")]
+    pub(crate) struct Stored<X> {
+        slots: Vec<StoredSlot<X>>,
+        sum: Sum,
+        next: Next,
+        candidates: u64,
+        invalid: u64,
+    }
+
+    /// The borrowed view of an engine over `slots`, to write.
+    fn view<'a, T: Clone, S>(draws: &Draws<S>, slots: &'a [Slot<T>]) -> Stored<&'a T> {
+        Stored {
+            slots: slots
+                .iter()
+                .map(|slot| StoredSlot {
+                    sample: slot.sample.as_ref(),
+                    weight: slot.weight,
+                    order: slot.order,
+                })
+                .collect(),
+            sum: Sum::of(&draws.sum),
+            next: draws.stored_next(),
+            candidates: draws.candidates,
+            invalid: draws.invalid,
+        }
+    }
+
+    /// The slots of a stored engine, checked: at least one; each with a
+    /// sample exactly when it has a valid positive weight; all filled or
+    /// none (the first positive weight fills every slot); when filled,
+    /// entries that are a permutation of the slot indices, and when
+    /// empty, the entries of new slots (0). Returns the slots and whether
+    /// they are filled.
+    fn slots<T>(stored: Vec<StoredSlot<T>>) -> Result<(Vec<Slot<T>>, bool), &'static str> {
+        let k = stored.len();
+        let Some(first) = stored.first() else {
+            return Err("slots: none");
+        };
+        let filled = first.sample.is_some();
+        let mut seen = alloc::vec![false; k];
+        for slot in &stored {
+            if slot.sample.is_some() != filled {
+                return Err("slots: some filled and some empty");
+            }
+            check_slot(filled, slot.weight)?;
+            if filled {
+                match seen.get_mut(slot.order) {
+                    Some(seen) if !*seen => *seen = true,
+                    _ => return Err("order: not a permutation of the slots"),
+                }
+            } else if slot.order != 0 {
+                return Err("order: an empty slot's entry is not 0");
+            }
+        }
+        let slots = stored
+            .into_iter()
+            .map(|s| Cell {
+                sample: s.sample,
+                weight: s.weight,
+                order: s.order,
+            })
+            .collect();
+        Ok((slots, filled))
+    }
+
+    impl<T: Clone + Serialize, const K: usize> Serialize for MultiReservoir<T, K> {
+        fn serialize<Z: Serializer>(&self, serializer: Z) -> Result<Z::Ok, Z::Error> {
+            let draws = self.engine();
+            view(draws, &draws.slots).serialize(serializer)
+        }
+    }
+
+    impl<T: Clone + Serialize> Serialize for DynMultiReservoir<T> {
+        fn serialize<Z: Serializer>(&self, serializer: Z) -> Result<Z::Ok, Z::Error> {
+            let draws = self.engine();
+            view(draws, &draws.slots).serialize(serializer)
+        }
+    }
+
+    impl<T: Clone, const K: usize> TryFrom<Stored<T>> for MultiReservoir<T, K> {
+        type Error = String;
+
+        fn try_from(s: Stored<T>) -> Result<Self, Self::Error> {
+            let error = |e| format!("MultiReservoir: {e}");
+            let count = s.slots.len();
+            let (slots, filled) = slots(s.slots).map_err(error)?;
+            let slots: [Slot<T>; K] = slots.try_into().map_err(|_| {
+                format!("MultiReservoir: slots: {count} stored, but this type has K = {K}")
+            })?;
+            let sum = s.sum.read().map_err(error)?;
+            Draws::from_stored(slots, filled, sum, s.next, s.candidates, s.invalid)
+                .map(MultiReservoir::from_engine)
+                .map_err(error)
+        }
+    }
+
+    impl<T: Clone> TryFrom<Stored<T>> for DynMultiReservoir<T> {
+        type Error = String;
+
+        fn try_from(s: Stored<T>) -> Result<Self, Self::Error> {
+            let error = |e| format!("DynMultiReservoir: {e}");
+            let (slots, filled) = slots(s.slots).map_err(error)?;
+            let sum = s.sum.read().map_err(error)?;
+            Draws::from_stored(slots, filled, sum, s.next, s.candidates, s.invalid)
+                .map(DynMultiReservoir::from_engine)
+                .map_err(error)
+        }
+    }
+}

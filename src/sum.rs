@@ -137,6 +137,38 @@ impl WeightSum {
     pub(crate) fn scaled_in(&self, other: &WeightSum) -> f64 {
         Self::convert(other.scaled(), other.exponent(), self.exponent())
     }
+
+    /// `hi`, `lo` and `scale`, as stored.
+    #[cfg(feature = "serde")]
+    pub(crate) fn parts(&self) -> (f64, f64, f64) {
+        (self.hi, self.lo, self.scale)
+    }
+
+    /// The sum from stored parts, checked as the sum keeps them: `hi` in
+    /// [0, LIMIT], a compensation `lo` no larger than `hi` (the rounding
+    /// errors of sums of at most 2⁶⁴ terms below `hi`, so `hi + lo` is not
+    /// negative), and a scale 2^(−64 n) (the rescaling step, never below
+    /// the normal range; so `exponent` reads it exactly).
+    #[cfg(feature = "serde")]
+    pub(crate) fn from_parts(hi: f64, lo: f64, scale: f64) -> Result<WeightSum, &'static str> {
+        if !(0.0..=LIMIT).contains(&hi) {
+            return Err("sum.hi: negative, not finite or beyond 2^960");
+        }
+        if !(lo.abs() <= hi) {
+            return Err("sum.lo: larger than sum.hi, or not finite");
+        }
+        if !(hi + lo <= LIMIT) {
+            return Err("sum: beyond 2^960 (the sum rescales before that)");
+        }
+        let mut step = 1.0;
+        while step > scale && step >= f64::MIN_POSITIVE {
+            step *= STEP;
+        }
+        if step != scale || !(scale >= f64::MIN_POSITIVE) {
+            return Err("sum.scale: not 2^(-64 n) in the normal range");
+        }
+        Ok(WeightSum { hi, lo, scale })
+    }
 }
 
 /// Weights per block of the slice APIs.

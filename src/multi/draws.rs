@@ -12,6 +12,8 @@ use super::threshold::{Crossing, Threshold, direct, within_limit};
 use crate::error::is_valid_weight;
 use crate::float::{product_exceeds, scaled_quotient};
 use crate::slice::{select_sorted, slice_sum, two_pass};
+#[cfg(feature = "serde")]
+use crate::stored::draws::Next;
 use crate::sum::{BLOCK, LIMIT, Walk, WeightSum, walk};
 use crate::weight::Weight;
 
@@ -31,7 +33,7 @@ pub(crate) struct Cell<P, O> {
     /// This slot's entry of a permutation of the slot indices, kept from
     /// crossing to crossing, from which the partial Fisher–Yates draws the
     /// slots to replace.
-    pub(super) order: O,
+    pub(crate) order: O,
 }
 
 /// A slot of a multi-draw reservoir: its sample, if any, and its weight.
@@ -424,6 +426,55 @@ impl<S: Cells> Draws<S> {
         // w·scale may lose a weight below 2⁻¹⁰⁰⁰ of the sum: its probability
         // is 0 in f64 anyway.
         (weight * self.sum.scale() / self.sum.scaled()).min(1.0)
+    }
+}
+
+/// The engine's state as stored (`crate::stored`).
+#[cfg(feature = "serde")]
+impl<S> Draws<S> {
+    /// What decides the next candidate, as stored.
+    pub(crate) fn stored_next(&self) -> Next {
+        self.threshold.stored()
+    }
+}
+
+#[cfg(feature = "serde")]
+impl<S: Cells> Draws<S> {
+    /// The engine from stored parts, checked against each other: the
+    /// threshold ([`Threshold::from_stored`], its bound recomputed), at
+    /// most as many invalid candidates as candidates, and slots that hold
+    /// samples (`filled`, all of them: the first positive weight fills
+    /// every slot) exactly when the sum is positive, which needs a valid
+    /// candidate. The slots themselves are checked by the caller.
+    pub(crate) fn from_stored(
+        mut slots: S,
+        filled: bool,
+        sum: WeightSum,
+        next: Next,
+        candidates: u64,
+        invalid: u64,
+    ) -> Result<Self, &'static str> {
+        let threshold = Threshold::from_stored(next, slots.cells().len())?;
+        if invalid > candidates {
+            return Err("invalid: more invalid candidates than candidates");
+        }
+        let weighed = sum.scaled() > 0.0;
+        if weighed && !filled {
+            return Err("sum: positive, but no sample");
+        }
+        if filled && !weighed {
+            return Err("sum: a sample, but no weight in the sum");
+        }
+        if weighed && candidates == invalid {
+            return Err("candidates: a positive sum, but no valid candidate");
+        }
+        Ok(Draws {
+            slots,
+            sum,
+            threshold,
+            candidates,
+            invalid,
+        })
     }
 }
 

@@ -60,6 +60,14 @@ use crate::weight::Weight;
 /// below K; [`extend`](Self::extend) when its samples and weights differ in
 /// length.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize),
+    serde(
+        try_from = "crate::stored::multi::Stored<T>",
+        bound = "T: serde::Deserialize<'de>"
+    )
+)]
 pub struct DynMultiReservoir<T: Clone> {
     draws: Draws<Vec<Slot<T>>>,
 }
@@ -101,6 +109,18 @@ impl<T: Clone> DynMultiReservoir<T> {
             "merged reservoirs need the same number of draws"
         );
         self.draws.merge(other.draws, rng);
+    }
+
+    /// The engine, as stored (`crate::stored`).
+    #[cfg(feature = "serde")]
+    pub(crate) fn engine(&self) -> &Draws<Vec<Slot<T>>> {
+        &self.draws
+    }
+
+    /// The reservoir of a stored engine, checked by the caller.
+    #[cfg(feature = "serde")]
+    pub(crate) fn from_engine(draws: Draws<Vec<Slot<T>>>) -> Self {
+        DynMultiReservoir { draws }
     }
 
     /// Consumes the reservoir and returns its K samples, or `None` when no

@@ -315,6 +315,14 @@ pub(crate) use shared_methods;
 /// weights differ in length. `MultiReservoir<T, 0>` does not compile.
 /// Nothing else panics.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize),
+    serde(
+        try_from = "crate::stored::multi::Stored<T>",
+        bound = "T: serde::Deserialize<'de>"
+    )
+)]
 pub struct MultiReservoir<T: Clone, const K: usize> {
     draws: Draws<[Slot<T>; K]>,
 }
@@ -347,6 +355,18 @@ impl<T: Clone, const K: usize> MultiReservoir<T, K> {
     /// K + 1 random numbers when the merged sum is positive.
     pub fn merge<R: Rng + ?Sized>(&mut self, other: MultiReservoir<T, K>, rng: &mut R) {
         self.draws.merge(other.draws, rng);
+    }
+
+    /// The engine, as stored (`crate::stored`).
+    #[cfg(feature = "serde")]
+    pub(crate) fn engine(&self) -> &Draws<[Slot<T>; K]> {
+        &self.draws
+    }
+
+    /// The reservoir of a stored engine, checked by the caller.
+    #[cfg(feature = "serde")]
+    pub(crate) fn from_engine(draws: Draws<[Slot<T>; K]>) -> Self {
+        MultiReservoir { draws }
     }
 
     /// Consumes the reservoir and returns its K samples, or `None` when no

@@ -8,6 +8,8 @@ use super::binomial::truncated_binomial;
 use super::coins::{below, coin_mask, root_uniform};
 use super::draws::{Cell, Order};
 use crate::float::product_exceeds;
+#[cfg(feature = "serde")]
+use crate::stored::draws::Next;
 use crate::sum::{LIMIT, WeightSum};
 use crate::uniform::open_closed;
 
@@ -251,6 +253,45 @@ impl Threshold {
     #[inline]
     pub(super) fn draw<R: Rng + ?Sized>(running: f64, k: usize, rng: &mut R) -> Threshold {
         Threshold::at(running, root_uniform(k, rng))
+    }
+
+    /// What decides the next candidate, as stored: the bound is left out,
+    /// as [`at`](Self::at) recomputes it.
+    #[cfg(feature = "serde")]
+    pub(super) fn stored(&self) -> Next {
+        let at = self.accepted_sum;
+        match self.v {
+            DIRECT_ROOT => Next::Direct { at },
+            DEFERRED => Next::Deferred { at },
+            root => Next::Threshold { at, root },
+        }
+    }
+
+    /// The threshold of `k` slots from its stored form, checked: a sum
+    /// in [0, LIMIT] (every running sum is), a drawn root in (0, 1], and
+    /// direct decisions for one slot only before any weight (`START`: one
+    /// slot has no direct phase).
+    #[cfg(feature = "serde")]
+    pub(super) fn from_stored(next: Next, k: usize) -> Result<Threshold, &'static str> {
+        let (at, v) = match next {
+            Next::Direct { at } => {
+                if k == 1 && at != 0.0 {
+                    return Err("next: direct decisions of one slot after a weight");
+                }
+                (at, DIRECT_ROOT)
+            }
+            Next::Deferred { at } => (at, DEFERRED),
+            Next::Threshold { at, root } => {
+                if !(root > 0.0 && root <= 1.0) {
+                    return Err("next.root: not in (0, 1]");
+                }
+                (at, root)
+            }
+        };
+        if !(0.0..=LIMIT).contains(&at) {
+            return Err("next.at: negative, not finite or beyond 2^960");
+        }
+        Ok(Threshold::at(at, v))
     }
 }
 
