@@ -315,3 +315,266 @@ fn postcard_is_compact() {
     println!("MultiReservoir<u32, 4>: {multi} bytes in postcard");
     assert!(multi <= 58 + 1 + 3 * 16 + 4 * 2, "{multi} bytes");
 }
+
+/// The message of reading `value`, with `edit` applied, as a `D`.
+fn refused_edit<D: DeserializeOwned + std::fmt::Debug>(
+    value: &serde_json::Value,
+    edit: impl FnOnce(&mut serde_json::Value),
+) -> String {
+    let mut value = value.clone();
+    edit(&mut value);
+    refused::<D>(&value.to_string())
+}
+
+/// A `Reservoir` that holds a sample, with a drawn threshold, as JSON.
+fn filled_reservoir() -> (Reservoir<u32>, serde_json::Value) {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+    let mut r = Reservoir::new();
+    push_all(&mut r, 0, &[1.0, 2.0, 0.5, f64::NAN, 3.0], &mut rng);
+    let value = serde_json::to_value(&r).unwrap();
+    assert!(value["next"]["threshold"]["root"].is_f64(), "{value}");
+    (r, value)
+}
+
+/// A `Reservoir` state the engine could not have made is refused, with a
+/// message naming the field: a negative weight, a sample without weight
+/// and a weight without sample; a negative `hi`, a compensation larger
+/// than the sum, a sum past 2^960; scales that are not 2^(−64 n) in the
+/// normal range; roots outside (0, 1], a negative threshold sum, direct
+/// decisions of one slot after a weight; more invalid candidates than
+/// candidates, a positive sum without valid candidate, without sample,
+/// and a sample without sum.
+#[test]
+fn impossible_reservoirs_are_refused() {
+    use serde_json::{Value, json};
+    let (_, value) = filled_reservoir();
+    let candidates = value["candidates"].as_u64().unwrap();
+    let cases: Vec<(&str, Box<dyn FnOnce(&mut Value)>)> = vec![
+        ("weight: negative", Box::new(|v| v["weight"] = json!(-1.0))),
+        (
+            "a sample without weight",
+            Box::new(|v| v["weight"] = json!(0.0)),
+        ),
+        (
+            "a weight without sample",
+            Box::new(|v| v["sample"] = Value::Null),
+        ),
+        ("sum.hi", Box::new(|v| v["sum"]["hi"] = json!(-1.0))),
+        (
+            "sum.hi",
+            Box::new(|v| v["sum"]["hi"] = json!(2f64.powi(961))),
+        ),
+        ("sum.lo", Box::new(|v| v["sum"]["lo"] = json!(1e10))),
+        ("sum.scale", Box::new(|v| v["sum"]["scale"] = json!(0.75))),
+        ("sum.scale", Box::new(|v| v["sum"]["scale"] = json!(2.0))),
+        (
+            "sum.scale",
+            Box::new(|v| v["sum"]["scale"] = json!(2f64.powi(-32))),
+        ),
+        ("sum.scale", Box::new(|v| v["sum"]["scale"] = json!(0.0))),
+        // 2^(−64·16) is a step of the rescaling, but subnormal.
+        (
+            "sum.scale",
+            Box::new(|v| v["sum"]["scale"] = json!(2f64.powi(-1024))),
+        ),
+        (
+            "next.root",
+            Box::new(|v| v["next"]["threshold"]["root"] = json!(1.5)),
+        ),
+        (
+            "next.root",
+            Box::new(|v| v["next"]["threshold"]["root"] = json!(0.0)),
+        ),
+        (
+            "next.root",
+            Box::new(|v| v["next"]["threshold"]["root"] = json!(-0.5)),
+        ),
+        (
+            "next.at",
+            Box::new(|v| v["next"]["threshold"]["at"] = json!(-1.0)),
+        ),
+        (
+            "direct decisions of one slot",
+            Box::new(|v| v["next"] = json!({"direct": {"at": 3.0}})),
+        ),
+        (
+            "more invalid candidates than candidates",
+            Box::new(move |v| v["invalid"] = json!(candidates + 1)),
+        ),
+        (
+            "no valid candidate",
+            Box::new(move |v| v["invalid"] = json!(candidates)),
+        ),
+        (
+            "a sample, but no weight in the sum",
+            Box::new(|v| v["sum"] = json!({"hi": 0.0, "lo": 0.0, "scale": 1.0})),
+        ),
+    ];
+    for (says, edit) in cases {
+        let message = refused_edit::<Reservoir<u32>>(&value, edit);
+        assert!(message.contains("Reservoir: "), "{message}");
+        assert!(message.contains(says), "{says}: {message}");
+    }
+    // An empty reservoir with a positive sum.
+    let empty = serde_json::to_value(Reservoir::<u32>::new()).unwrap();
+    let message = refused_edit::<Reservoir<u32>>(&empty, |v| v["sum"]["hi"] = json!(1.0));
+    assert!(message.contains("positive, but no sample"), "{message}");
+}
+
+/// `Reservoir<u32>`'s postcard form, written field by field, to reach
+/// the values JSON cannot hold (NaN and infinities).
+#[derive(Serialize, Clone)]
+struct RawReservoir {
+    sample: Option<u32>,
+    weight: f64,
+    sum: (f64, f64, f64),
+    next: RawNext,
+    candidates: u64,
+    invalid: u64,
+}
+
+#[derive(Serialize, Clone)]
+#[allow(dead_code)] // the variants before `Threshold` give it its tag
+enum RawNext {
+    Direct { at: f64 },
+    Deferred { at: f64 },
+    Threshold { at: f64, root: f64 },
+}
+
+/// Non-finite weights, sums, threshold sums and roots are refused (in
+/// postcard, which holds them, where JSON cannot); the same bytes with
+/// finite values read back as the reservoir they were taken from, so each
+/// refusal is of the one field changed. (postcard's error keeps no
+/// message: the messages of the same checks are shown through JSON by
+/// `impossible_reservoirs_are_refused`.)
+#[test]
+fn non_finite_values_are_refused() {
+    let (r, value) = filled_reservoir();
+    let f = |path: &str| value.pointer(path).unwrap().as_f64().unwrap();
+    let raw = RawReservoir {
+        sample: Some(value["sample"].as_u64().unwrap() as u32),
+        weight: f("/weight"),
+        sum: (f("/sum/hi"), f("/sum/lo"), f("/sum/scale")),
+        next: RawNext::Threshold {
+            at: f("/next/threshold/at"),
+            root: f("/next/threshold/root"),
+        },
+        candidates: value["candidates"].as_u64().unwrap(),
+        invalid: value["invalid"].as_u64().unwrap(),
+    };
+    let read = |raw: &RawReservoir| {
+        postcard::from_bytes::<Reservoir<u32>>(&postcard::to_allocvec(raw).unwrap())
+    };
+    assert_eq!(read(&raw).unwrap(), r);
+    assert_eq!(
+        postcard::to_allocvec(&raw).unwrap(),
+        postcard::to_allocvec(&r).unwrap()
+    );
+    let (at, root) = (f("/next/threshold/at"), f("/next/threshold/root"));
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let mut cases = vec![("weight", raw.clone()); 5];
+        cases[0].1.weight = bad;
+        cases[1] = ("sum.hi", raw.clone());
+        cases[1].1.sum.0 = bad;
+        cases[2] = ("sum.lo", raw.clone());
+        cases[2].1.sum.1 = bad;
+        cases[3] = ("next.root", raw.clone());
+        cases[3].1.next = RawNext::Threshold { at, root: bad };
+        cases[4] = ("next.at", raw.clone());
+        cases[4].1.next = RawNext::Threshold { at: bad, root };
+        for (says, case) in cases {
+            let error = read(&case).expect_err(says);
+            assert!(
+                matches!(error, postcard::Error::SerdeDeCustom),
+                "{says}: {error:?}"
+            );
+        }
+    }
+}
+
+/// A `MultiReservoir<_, 4>` over a few candidates, and its JSON.
+fn filled_multi() -> serde_json::Value {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(12);
+    let mut m = MultiReservoir::<u32, 4>::new();
+    push_all(
+        &mut m,
+        0,
+        &(0..50).map(f64::from).collect::<Vec<_>>(),
+        &mut rng,
+    );
+    serde_json::to_value(&m).unwrap()
+}
+
+/// A multi-draw state the engine could not have made is refused, naming
+/// the field: slot orders that are not a permutation, an empty slot's
+/// order other than 0, some slots filled and some empty, a slot's
+/// negative weight or weight without sample, a different number of slots
+/// than K (fewer or more), no slots for `DynMultiReservoir`, and the
+/// engine's own checks (a scale) under each type's name.
+#[test]
+fn impossible_multi_reservoirs_are_refused() {
+    use serde_json::{Value, json};
+    let value = filled_multi();
+    let cases: Vec<(&str, Box<dyn Fn(&mut Value)>)> = vec![
+        (
+            "order: not a permutation",
+            Box::new(|v| v["slots"][1]["order"] = v["slots"][0]["order"].clone()),
+        ),
+        (
+            "order: not a permutation",
+            Box::new(|v| v["slots"][2]["order"] = json!(4)),
+        ),
+        (
+            "some filled and some empty",
+            Box::new(|v| v["slots"][2]["sample"] = Value::Null),
+        ),
+        (
+            "weight: negative",
+            Box::new(|v| v["slots"][3]["weight"] = json!(-2.0)),
+        ),
+        (
+            "a sample without weight",
+            Box::new(|v| v["slots"][0]["weight"] = json!(0.0)),
+        ),
+        ("sum.scale", Box::new(|v| v["sum"]["scale"] = json!(3.0))),
+    ];
+    for (says, edit) in &cases {
+        for name in ["MultiReservoir", "DynMultiReservoir"] {
+            let message = if name == "MultiReservoir" {
+                refused_edit::<MultiReservoir<u32, 4>>(&value, edit)
+            } else {
+                refused_edit::<DynMultiReservoir<u32>>(&value, edit)
+            };
+            assert!(message.contains(&format!("{name}: ")), "{message}");
+            assert!(message.contains(says), "{says}: {message}");
+        }
+    }
+    let message = refused_edit::<MultiReservoir<u32, 4>>(&value, |v| {
+        v["slots"].as_array_mut().unwrap().pop();
+    });
+    assert!(
+        message.contains("slots: 3 stored, but this type has K = 4"),
+        "{message}"
+    );
+    let message = refused::<MultiReservoir<u32, 5>>(&value.to_string());
+    assert!(
+        message.contains("slots: 4 stored, but this type has K = 5"),
+        "{message}"
+    );
+    let message = refused_edit::<DynMultiReservoir<u32>>(&value, |v| v["slots"] = json!([]));
+    assert!(message.contains("slots: none"), "{message}");
+    // An empty reservoir: new slots' entries are 0, and none has a weight.
+    let empty = serde_json::to_value(MultiReservoir::<u32, 4>::new()).unwrap();
+    let message =
+        refused_edit::<MultiReservoir<u32, 4>>(&empty, |v| v["slots"][1]["order"] = json!(1));
+    assert!(
+        message.contains("an empty slot's entry is not 0"),
+        "{message}"
+    );
+    let message =
+        refused_edit::<MultiReservoir<u32, 4>>(&empty, |v| v["slots"][1]["weight"] = json!(1.0));
+    assert!(message.contains("a weight without sample"), "{message}");
+    // The unedited forms read back.
+    assert!(serde_json::from_value::<DynMultiReservoir<u32>>(value).is_ok());
+    assert!(serde_json::from_value::<MultiReservoir<u32, 4>>(empty).is_ok());
+}
