@@ -9,11 +9,12 @@
 //! fails at p < 1e-6 (`common::ALPHA`), and each `goodness_of_fit` call is
 //! two tests (the pooled chi-square and the exact tail test of rare
 //! cells). One call for `Reservoir`, one per slot for `MultiReservoir<_, 4>`
-//! (4) and `DynMultiReservoir` with 3 draws (3): 8 calls, 16 tests, so the
-//! Bonferroni bound on a false alarm in a run is 1.6e-5. At `TRIALS` =
-//! 20 000 a total-variation distance of 0.04 from the law is detected with
-//! power above 0.99 (`law_power_holds`, computed). The seeds are fixed, so
-//! a run is deterministic.
+//! (4) and `DynMultiReservoir` with 3 draws (3), over two weight vectors
+//! (`ORDINARY` and `HUGE`): 16 calls, 32 tests, so the Bonferroni bound on
+//! a false alarm in a run is 3.2e-5. At `TRIALS` = 20 000 a
+//! total-variation distance of 0.04 from the law is detected with power
+//! above 0.99 (`law_power_holds`, computed). The seeds are fixed, so a run
+//! is deterministic.
 
 mod common;
 
@@ -577,4 +578,142 @@ fn impossible_multi_reservoirs_are_refused() {
     // The unedited forms read back.
     assert!(serde_json::from_value::<DynMultiReservoir<u32>>(value).is_ok());
     assert!(serde_json::from_value::<MultiReservoir<u32, 4>>(empty).is_ok());
+}
+
+/// Trials of each law check.
+const TRIALS: usize = 20_000;
+
+/// Ordinary weights: a ramp with a zero, a NaN (weight 0, never
+/// selected), a heavy one and a tiny one.
+const ORDINARY: [f64; 12] = [
+    1.0,
+    2.0,
+    0.0,
+    3.0,
+    f64::NAN,
+    1.5,
+    0.25,
+    8.0,
+    1e-9,
+    2.0,
+    0.5,
+    4.0,
+];
+
+/// Weights near 1e300, whose sums pass 2^960, so that parts are kept
+/// rescaled (scale 2⁻⁶⁴) and merge with parts that are not (the lone 1.0,
+/// probability about 1e-301, never selected; empty parts).
+const HUGE: [f64; 10] = [
+    1e300,
+    2e300,
+    0.0,
+    3e300,
+    1.0,
+    1.5e300,
+    2.5e299,
+    8e300,
+    6e300,
+    4e300,
+];
+
+/// `d` written and read back, in JSON or postcard by a coin.
+fn through<D: Draws>(d: D, rng: &mut Xoshiro256PlusPlus) -> D {
+    if rng.random_bool(0.5) {
+        round_trip(&d)
+    } else {
+        round_trip_postcard(&d)
+    }
+}
+
+/// Per slot, the selection counts of `TRIALS` trials: each splits
+/// `weights` into 2 to 8 contiguous parts (some may be empty), builds a
+/// reservoir over each (by pushes or `extend`, by a coin), writes and
+/// reads it back, then merges them in a random binary tree (two of the
+/// remaining reservoirs at a time), writing and reading back each merge.
+fn across_serialisation<D: Draws>(weights: &[f64], seed: u64) -> Vec<Vec<u64>> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let n = weights.len();
+    let xs: Vec<u32> = (0..n as u32).collect();
+    let picks: Vec<Vec<u32>> = (0..TRIALS)
+        .map(|_| {
+            let parts = rng.random_range(2..=8);
+            let mut cuts: Vec<usize> = (1..parts).map(|_| rng.random_range(0..=n)).collect();
+            cuts.push(0);
+            cuts.push(n);
+            cuts.sort_unstable();
+            let mut pool: Vec<D> = cuts
+                .windows(2)
+                .map(|ab| {
+                    let (a, b) = (ab[0], ab[1]);
+                    let mut d = D::empty();
+                    if rng.random_bool(0.5) {
+                        d.extend(&xs[a..b], &weights[a..b], &mut rng);
+                    } else {
+                        push_all(&mut d, a as u32, &weights[a..b], &mut rng);
+                    }
+                    through(d, &mut rng)
+                })
+                .collect();
+            while pool.len() > 1 {
+                let j = rng.random_range(1..pool.len());
+                let i = rng.random_range(0..j);
+                let right = pool.remove(j);
+                pool[i].merge(right, &mut rng);
+                let merged = pool.swap_remove(i);
+                pool.push(through(merged, &mut rng));
+            }
+            pool[0].picks()
+        })
+        .collect();
+    let slots = D::empty().probability_bits().len();
+    (0..slots)
+        .map(|k| counts(n, TRIALS, |t| picks[t].get(k).map(|&x| x as usize)))
+        .collect()
+}
+
+/// The law `w_i / Σw` (NaN as 0) in every slot of reservoirs built over
+/// parts of `weights`, serialised, read back and merged in random trees.
+fn law_across_serialisation<D: Draws>(seed: u64) {
+    for (name, weights) in [("ordinary", &ORDINARY[..]), ("huge", &HUGE[..])] {
+        let law = probabilities(
+            &weights
+                .iter()
+                .map(|w| if w.is_nan() { 0.0 } else { *w })
+                .collect::<Vec<_>>(),
+        );
+        for (slot, observed) in across_serialisation::<D>(weights, seed).iter().enumerate() {
+            let p = goodness_of_fit(observed, &law);
+            assert!(p > ALPHA, "{name}, slot {slot}: p = {p:e}, {observed:?}");
+        }
+    }
+}
+
+/// `Reservoir`: the law `w_i / Σw` across serialisation and merge trees.
+#[test]
+fn reservoir_law_across_serialisation() {
+    law_across_serialisation::<Reservoir<u32>>(0x1a);
+}
+
+/// `MultiReservoir<_, 4>`: the law `w_i / Σw` in each slot across
+/// serialisation and merge trees.
+#[test]
+fn multi_reservoir_law_across_serialisation() {
+    law_across_serialisation::<MultiReservoir<u32, 4>>(0x2b);
+}
+
+/// `DynMultiReservoir` with 3 draws: the law `w_i / Σw` in each slot
+/// across serialisation and merge trees.
+#[test]
+fn dyn_multi_reservoir_law_across_serialisation() {
+    law_across_serialisation::<DynMultiReservoir<u32>>(0x3c);
+}
+
+/// The power stated in the file's doc, computed: at α = 1e-6 and
+/// `TRIALS`, a total-variation distance of 0.04 (noncentrality
+/// 4·TRIALS·0.04² = 128) is detected with power above 0.99 at up to 11
+/// degrees of freedom (12 cells, the most these checks have).
+#[test]
+fn law_power_holds() {
+    let lambda = 4.0 * TRIALS as f64 * 0.04f64.powi(2);
+    assert!(chi_square_power(11, ALPHA, lambda) > 0.99);
 }
