@@ -600,20 +600,12 @@ const ORDINARY: [f64; 12] = [
     4.0,
 ];
 
-/// Weights near 1e300, whose sums pass 2^960, so that parts are kept
-/// rescaled (scale 2⁻⁶⁴) and merge with parts that are not (the lone 1.0,
-/// probability about 1e-301, never selected; empty parts).
+/// Weights about 2^960 (9.75e288), where the sum rescales: a part of
+/// one weight below it keeps scale 1, a part whose sum passes it scale
+/// 2⁻⁶⁴, so that parts of comparable weight and different scales merge
+/// (and the lone 1.0, probability about 1e-289, is never selected).
 const HUGE: [f64; 10] = [
-    1e300,
-    2e300,
-    0.0,
-    3e300,
-    1.0,
-    1.5e300,
-    2.5e299,
-    8e300,
-    6e300,
-    4e300,
+    4e288, 9e288, 0.0, 2e289, 1.0, 6e288, 3e288, 1.2e289, 5e288, 8e288,
 ];
 
 /// `d` written and read back, in JSON or postcard by a coin.
