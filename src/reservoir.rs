@@ -99,6 +99,42 @@ use crate::weight::Weight;
 /// assert_eq!(reservoir.contribution_weight(g), 4.0 / (3.0 * g));
 /// ```
 ///
+/// # Serialisation
+///
+/// With the `serde` feature a reservoir is `Serialize` and `Deserialize`
+/// whenever `T` is (`Clone` is not needed): its sample and the sample's
+/// weight, the weight sum as kept (compensated and scaled), what decides
+/// the next candidate and the counts. Read back, it equals the one
+/// written and continues with the same numbers from the same stream, in a
+/// format that keeps `f64` bit for bit (`serde_json` with
+/// `float_roundtrip`; postcard, where a `Reservoir<u32>` takes 55 bytes).
+/// Reading refuses a state the library could not have made (a negative
+/// or non-finite weight or sum, a scale that is not 2^(−64 n), a root
+/// outside (0, 1], more invalid candidates than candidates, a sample
+/// without weight, …) with a message naming the field.
+///
+/// ```
+/// # #[cfg(feature = "serde")] {
+/// # use rand::SeedableRng;
+/// # let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+/// let mut reservoir = ris::Reservoir::new();
+/// reservoir.push(1u32, 1.0, &mut rng);
+/// reservoir.push(2, 3.0, &mut rng);
+/// let text = serde_json::to_string(&reservoir).unwrap();
+/// let mut back: ris::Reservoir<u32> = serde_json::from_str(&text).unwrap();
+/// assert_eq!(back, reservoir);
+/// // Equal streams keep them equal.
+/// let mut same = rng.clone();
+/// reservoir.push(3, 2.0, &mut rng);
+/// back.push(3, 2.0, &mut same);
+/// assert_eq!(back, reservoir);
+/// // More invalid candidates than candidates: refused.
+/// let bad = text.replace("\"invalid\":0", "\"invalid\":9");
+/// let error = serde_json::from_str::<ris::Reservoir<u32>>(&bad).unwrap_err();
+/// assert!(error.to_string().contains("invalid"));
+/// # }
+/// ```
+///
 /// # Errors
 ///
 /// [`try_push`](Self::try_push) returns a [`WeightError`] for a NaN,

@@ -45,6 +45,25 @@ use crate::weight::Weight;
 /// assert_eq!(reservoir.contribution_weight(3.0), 4.0 / (3.0 * 3.0));
 /// ```
 ///
+/// # Serialisation
+///
+/// With the `serde` feature the reservoir is `Serialize` and
+/// `Deserialize` whenever `T` is, in the form of
+/// [`MultiReservoir`](crate::MultiReservoir) (its K is the number of slots
+/// stored) and with its checks; reading refuses a state without slots.
+///
+/// ```
+/// # #[cfg(feature = "serde")] {
+/// # use rand::SeedableRng;
+/// # let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+/// let mut draws = ris::DynMultiReservoir::new(6);
+/// draws.extend(&[1u32, 2, 3], &[1.0, 0.0, 2.0], &mut rng);
+/// let bytes = postcard::to_allocvec(&draws).unwrap();
+/// let back: ris::DynMultiReservoir<u32> = postcard::from_bytes(&bytes).unwrap();
+/// assert_eq!(back, draws);
+/// # }
+/// ```
+///
 /// # Errors
 ///
 /// [`try_push`](Self::try_push) returns a [`WeightError`] for a NaN,

@@ -301,6 +301,37 @@ pub(crate) use shared_methods;
 /// assert_eq!((draws.candidates(), draws.samples().count()), (1000, 8));
 /// ```
 ///
+/// # Serialisation
+///
+/// With the `serde` feature the reservoir is `Serialize` and
+/// `Deserialize` whenever `T` is, as [`Reservoir`](crate::Reservoir) is:
+/// its slots (each sample, its weight as pushed and its entry of the
+/// slot permutation), the weight sum as kept, what decides the next
+/// candidate and the counts; read back, it continues with the same
+/// numbers. Besides `Reservoir`'s checks, reading refuses slot entries
+/// that are not a permutation, some slots filled and others empty, and a
+/// number of slots other than K. The form is that of
+/// [`DynMultiReservoir`](crate::DynMultiReservoir), so one K can be read
+/// as the other.
+///
+/// ```
+/// # #[cfg(feature = "serde")] {
+/// # use rand::SeedableRng;
+/// # let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+/// let mut draws = ris::MultiReservoir::<u32, 4>::new();
+/// for i in 0..100 {
+///     draws.push(i, 1.0, &mut rng);
+/// }
+/// let text = serde_json::to_string(&draws).unwrap();
+/// let back: ris::MultiReservoir<u32, 4> = serde_json::from_str(&text).unwrap();
+/// assert_eq!(back, draws);
+/// let dynamic: ris::DynMultiReservoir<u32> = serde_json::from_str(&text).unwrap();
+/// assert!(dynamic.samples().eq(draws.samples()));
+/// let error = serde_json::from_str::<ris::MultiReservoir<u32, 3>>(&text).unwrap_err();
+/// assert!(error.to_string().contains("K = 3"));
+/// # }
+/// ```
+///
 /// # Errors
 ///
 /// [`try_push`](Self::try_push) returns a [`WeightError`] for a NaN,
