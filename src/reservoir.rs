@@ -158,11 +158,11 @@ use crate::weight::Weight;
     )
 )]
 pub struct Reservoir<T> {
-    sample: Option<T>,
+    pub(crate) sample: Option<T>,
     /// The engine of [`MultiReservoir`](crate::MultiReservoir) with one
     /// slot, which keeps the weight of the sample; the sample is built
     /// here, once the engine has taken it, so that it need not be `Clone`.
-    draws: Draws<[Cell<(), ()>; 1]>,
+    pub(crate) draws: Draws<[Cell<(), ()>; 1]>,
 }
 
 impl<T> Default for Reservoir<T> {
@@ -467,18 +467,6 @@ impl<T> Reservoir<T> {
         } else {
             0.0
         }
-    }
-
-    /// The selected sample and the engine, as stored (`crate::stored`).
-    #[cfg(feature = "serde")]
-    pub(crate) fn stored_parts(&self) -> (Option<&T>, &Draws<[Cell<(), ()>; 1]>) {
-        (self.sample.as_ref(), &self.draws)
-    }
-
-    /// The reservoir from its stored parts, checked by the caller.
-    #[cfg(feature = "serde")]
-    pub(crate) fn from_stored_parts(sample: Option<T>, draws: Draws<[Cell<(), ()>; 1]>) -> Self {
-        Reservoir { sample, draws }
     }
 
     /// The unbiased contribution weight `W = Σw / (M · g(y))`, given the

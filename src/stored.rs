@@ -141,9 +141,9 @@ pub(crate) mod reservoir {
     /// (serde's `into` would clone the reservoir).
     impl<T: Serialize> Serialize for Reservoir<T> {
         fn serialize<Z: Serializer>(&self, serializer: Z) -> Result<Z::Ok, Z::Error> {
-            let (sample, draws) = self.stored_parts();
+            let draws = &self.draws;
             Stored {
-                sample,
+                sample: self.sample.as_ref(),
                 weight: draws.slots[0].weight,
                 sum: Sum::of(&draws.sum),
                 next: draws.stored_next(),
@@ -169,7 +169,10 @@ pub(crate) mod reservoir {
             let sum = s.sum.read().map_err(error)?;
             let draws = Draws::from_stored([slot], filled, sum, s.next, s.candidates, s.invalid)
                 .map_err(error)?;
-            Ok(Reservoir::from_stored_parts(s.sample, draws))
+            Ok(Reservoir {
+                sample: s.sample,
+                draws,
+            })
         }
     }
 }
@@ -263,15 +266,13 @@ pub(crate) mod multi {
 
     impl<T: Clone + Serialize, const K: usize> Serialize for MultiReservoir<T, K> {
         fn serialize<Z: Serializer>(&self, serializer: Z) -> Result<Z::Ok, Z::Error> {
-            let draws = self.engine();
-            view(draws, &draws.slots).serialize(serializer)
+            view(&self.draws, &self.draws.slots).serialize(serializer)
         }
     }
 
     impl<T: Clone + Serialize> Serialize for DynMultiReservoir<T> {
         fn serialize<Z: Serializer>(&self, serializer: Z) -> Result<Z::Ok, Z::Error> {
-            let draws = self.engine();
-            view(draws, &draws.slots).serialize(serializer)
+            view(&self.draws, &self.draws.slots).serialize(serializer)
         }
     }
 
@@ -287,7 +288,7 @@ pub(crate) mod multi {
             })?;
             let sum = s.sum.read().map_err(error)?;
             Draws::from_stored(slots, filled, sum, s.next, s.candidates, s.invalid)
-                .map(MultiReservoir::from_engine)
+                .map(|draws| MultiReservoir { draws })
                 .map_err(error)
         }
     }
@@ -300,7 +301,7 @@ pub(crate) mod multi {
             let (slots, filled) = slots(s.slots).map_err(error)?;
             let sum = s.sum.read().map_err(error)?;
             Draws::from_stored(slots, filled, sum, s.next, s.candidates, s.invalid)
-                .map(DynMultiReservoir::from_engine)
+                .map(|draws| DynMultiReservoir { draws })
                 .map_err(error)
         }
     }

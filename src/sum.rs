@@ -144,15 +144,17 @@ impl WeightSum {
         (self.hi, self.lo, self.scale)
     }
 
-    /// The sum from stored parts, checked as the sum keeps them: `hi` in
-    /// [0, LIMIT], a compensation `lo` no larger than `hi` (the rounding
-    /// errors of sums of at most 2⁶⁴ terms below `hi`, so `hi + lo` is not
-    /// negative), and a scale 2^(−64 n) (the rescaling step, never below
-    /// the normal range; so `exponent` reads it exactly).
+    /// The sum from stored parts, checked as the sum keeps them: `hi`
+    /// finite and not negative; a compensation `lo` no larger than `hi`
+    /// (it collects rounding errors of additions below `hi`, so `hi + lo`
+    /// is not negative); `hi + lo` at most LIMIT, where the sum rescales;
+    /// and a scale 2^(−64 n), a power of the rescaling step in the normal
+    /// range (so that `exponent` reads it exactly).
     #[cfg(feature = "serde")]
     pub(crate) fn from_parts(hi: f64, lo: f64, scale: f64) -> Result<WeightSum, &'static str> {
-        if !(0.0..=LIMIT).contains(&hi) {
-            return Err("sum.hi: negative, not finite or beyond 2^960");
+        // `hi` alone may pass LIMIT by rounding, where `hi + lo` does not.
+        if !(hi >= 0.0 && hi.is_finite()) {
+            return Err("sum.hi: negative or not finite");
         }
         if !(lo.abs() <= hi) {
             return Err("sum.lo: larger than sum.hi, or not finite");

@@ -174,6 +174,9 @@ impl Draws for DynMultiReservoir<u32> {
     }
 }
 
+/// One step of a continued stream.
+type Step<'a, D> = dyn Fn(&mut D, &mut Xoshiro256PlusPlus) + 'a;
+
 /// Pushes `ws` with samples `first, first + 1, …`.
 fn push_all<D: Draws>(d: &mut D, first: u32, ws: &[f64], rng: &mut Xoshiro256PlusPlus) {
     for (i, &w) in ws.iter().enumerate() {
@@ -249,7 +252,7 @@ fn continues_the_same<D: Draws>() {
             let mut rb = Xoshiro256PlusPlus::seed_from_u64(seed);
             let mut other = D::empty();
             push_all(&mut other, 5000, &later[..40], &mut ra.clone());
-            let steps: [&dyn Fn(&mut D, &mut Xoshiro256PlusPlus); 4] = [
+            let steps: [&Step<'_, D>; 4] = [
                 &|d, r| push_all(d, 2000, &later[..150], r),
                 &|d, r| d.extend(&xs, &later, r),
                 &|d, r| d.merge(other.clone(), r),
@@ -317,6 +320,12 @@ fn postcard_is_compact() {
     assert!(multi <= 58 + 1 + 3 * 16 + 4 * 2, "{multi} bytes");
 }
 
+/// One change to a stored form, applied once.
+type Edit = Box<dyn FnOnce(&mut serde_json::Value)>;
+
+/// One change to a stored form, applied to several types.
+type EditAgain = Box<dyn Fn(&mut serde_json::Value)>;
+
 /// The message of reading `value`, with `edit` applied, as a `D`.
 fn refused_edit<D: DeserializeOwned + std::fmt::Debug>(
     value: &serde_json::Value,
@@ -340,7 +349,7 @@ fn filled_reservoir() -> (Reservoir<u32>, serde_json::Value) {
 /// A `Reservoir` state the engine could not have made is refused, with a
 /// message naming the field: a negative weight, a sample without weight
 /// and a weight without sample; a negative `hi`, a compensation larger
-/// than the sum, a sum past 2^960; scales that are not 2^(−64 n) in the
+/// than `hi`, a sum past 2^960; scales that are not 2^(−64 n) in the
 /// normal range; roots outside (0, 1], a negative threshold sum, direct
 /// decisions of one slot after a weight; more invalid candidates than
 /// candidates, a positive sum without valid candidate, without sample,
@@ -350,7 +359,7 @@ fn impossible_reservoirs_are_refused() {
     use serde_json::{Value, json};
     let (_, value) = filled_reservoir();
     let candidates = value["candidates"].as_u64().unwrap();
-    let cases: Vec<(&str, Box<dyn FnOnce(&mut Value)>)> = vec![
+    let cases: Vec<(&str, Edit)> = vec![
         ("weight: negative", Box::new(|v| v["weight"] = json!(-1.0))),
         (
             "a sample without weight",
@@ -362,7 +371,7 @@ fn impossible_reservoirs_are_refused() {
         ),
         ("sum.hi", Box::new(|v| v["sum"]["hi"] = json!(-1.0))),
         (
-            "sum.hi",
+            "sum: beyond 2^960",
             Box::new(|v| v["sum"]["hi"] = json!(2f64.powi(961))),
         ),
         ("sum.lo", Box::new(|v| v["sum"]["lo"] = json!(1e10))),
@@ -516,7 +525,7 @@ fn filled_multi() -> serde_json::Value {
 fn impossible_multi_reservoirs_are_refused() {
     use serde_json::{Value, json};
     let value = filled_multi();
-    let cases: Vec<(&str, Box<dyn Fn(&mut Value)>)> = vec![
+    let cases: Vec<(&str, EditAgain)> = vec![
         (
             "order: not a permutation",
             Box::new(|v| v["slots"][1]["order"] = v["slots"][0]["order"].clone()),
@@ -583,21 +592,20 @@ fn impossible_multi_reservoirs_are_refused() {
 /// Trials of each law check.
 const TRIALS: usize = 20_000;
 
-/// Ordinary weights: a ramp with a zero, a NaN (weight 0, never
-/// selected), a heavy one and a tiny one.
-const ORDINARY: [f64; 12] = [
-    1.0,
-    2.0,
-    0.0,
-    3.0,
-    f64::NAN,
-    1.5,
-    0.25,
-    8.0,
-    1e-9,
-    2.0,
+/// Ordinary weights: uneven, with a zero, a NaN and a negative one
+/// (weight 0, never selected), a heavy one and a tiny one.
+const ORDINARY: [f64; 11] = [
     0.5,
-    4.0,
+    3.0,
+    0.0,
+    1.25,
+    f64::NAN,
+    6.0,
+    2.0,
+    1e-8,
+    -1.0,
+    0.75,
+    2.5,
 ];
 
 /// Weights about 2^960 (9.75e288), where the sum rescales: a part of
@@ -663,14 +671,14 @@ fn across_serialisation<D: Draws>(weights: &[f64], seed: u64) -> Vec<Vec<u64>> {
         .collect()
 }
 
-/// The law `w_i / Σw` (NaN as 0) in every slot of reservoirs built over
+/// The law `w_i / Σw` (invalid weights as 0) in every slot of reservoirs built over
 /// parts of `weights`, serialised, read back and merged in random trees.
 fn law_across_serialisation<D: Draws>(seed: u64) {
     for (name, weights) in [("ordinary", &ORDINARY[..]), ("huge", &HUGE[..])] {
         let law = probabilities(
             &weights
                 .iter()
-                .map(|w| if w.is_nan() { 0.0 } else { *w })
+                .map(|&w| if w.is_finite() && w >= 0.0 { w } else { 0.0 })
                 .collect::<Vec<_>>(),
         );
         for (slot, observed) in across_serialisation::<D>(weights, seed).iter().enumerate() {

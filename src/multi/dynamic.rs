@@ -88,7 +88,8 @@ use crate::weight::Weight;
     )
 )]
 pub struct DynMultiReservoir<T: Clone> {
-    draws: Draws<Vec<Slot<T>>>,
+    /// The engine over K slots (read and written by `crate::stored`).
+    pub(crate) draws: Draws<Vec<Slot<T>>>,
 }
 
 impl<T: Clone> DynMultiReservoir<T> {
@@ -128,18 +129,6 @@ impl<T: Clone> DynMultiReservoir<T> {
             "merged reservoirs need the same number of draws"
         );
         self.draws.merge(other.draws, rng);
-    }
-
-    /// The engine, as stored (`crate::stored`).
-    #[cfg(feature = "serde")]
-    pub(crate) fn engine(&self) -> &Draws<Vec<Slot<T>>> {
-        &self.draws
-    }
-
-    /// The reservoir of a stored engine, checked by the caller.
-    #[cfg(feature = "serde")]
-    pub(crate) fn from_engine(draws: Draws<Vec<Slot<T>>>) -> Self {
-        DynMultiReservoir { draws }
     }
 
     /// Consumes the reservoir and returns its K samples, or `None` when no

@@ -355,7 +355,8 @@ pub(crate) use shared_methods;
     )
 )]
 pub struct MultiReservoir<T: Clone, const K: usize> {
-    draws: Draws<[Slot<T>; K]>,
+    /// The engine over K slots (read and written by `crate::stored`).
+    pub(crate) draws: Draws<[Slot<T>; K]>,
 }
 
 impl<T: Clone, const K: usize> Default for MultiReservoir<T, K> {
@@ -386,18 +387,6 @@ impl<T: Clone, const K: usize> MultiReservoir<T, K> {
     /// K + 1 random numbers when the merged sum is positive.
     pub fn merge<R: Rng + ?Sized>(&mut self, other: MultiReservoir<T, K>, rng: &mut R) {
         self.draws.merge(other.draws, rng);
-    }
-
-    /// The engine, as stored (`crate::stored`).
-    #[cfg(feature = "serde")]
-    pub(crate) fn engine(&self) -> &Draws<[Slot<T>; K]> {
-        &self.draws
-    }
-
-    /// The reservoir of a stored engine, checked by the caller.
-    #[cfg(feature = "serde")]
-    pub(crate) fn from_engine(draws: Draws<[Slot<T>; K]>) -> Self {
-        MultiReservoir { draws }
     }
 
     /// Consumes the reservoir and returns its K samples, or `None` when no
