@@ -717,3 +717,56 @@ fn law_power_holds() {
     let lambda = 4.0 * TRIALS as f64 * 0.04f64.powi(2);
     assert!(chi_square_power(11, ALPHA, lambda) > 0.99);
 }
+
+/// Reads `d` back from JSON and postcard and checks both equal it.
+fn reads_back<D: Draws>(d: &D, at: &str) {
+    assert_eq!(&round_trip(d), d, "json, {at}");
+    assert_eq!(&round_trip_postcard(d), d, "postcard, {at}");
+}
+
+/// Every state reached by pushing `a` (every seventh weight NaN), then
+/// extending by `b`, merging a reservoir over `b`, and pushing weights
+/// near `f64::MAX`, from empty reservoirs made by `empty`.
+fn every_state<D: Draws>(empty: impl Fn() -> D, a: &[f64], b: &[f64], seed: u64) {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let xs: Vec<u32> = (0..b.len() as u32).collect();
+    let mut d = empty();
+    reads_back(&d, "empty");
+    for (i, &w) in a.iter().enumerate() {
+        let w = if i % 7 == 3 { f64::NAN } else { w };
+        d.push(i as u32, w, &mut rng);
+        reads_back(&d, &format!("push {i}"));
+    }
+    d.extend(&xs, b, &mut rng);
+    reads_back(&d, "extend");
+    let mut other = empty();
+    other.extend(&xs, b, &mut rng);
+    reads_back(&other, "other");
+    d.merge(other, &mut rng);
+    reads_back(&d, "merge");
+    for i in 0..3 {
+        d.push(i, f64::MAX, &mut rng);
+        reads_back(&d, &format!("huge {i}"));
+    }
+}
+
+proptest::proptest! {
+    #![proptest_config(common::config(128))]
+
+    /// No false refusal: every state that the engine makes from weights
+    /// of any magnitude (zeros, subnormals, ties, a dominant one, NaN,
+    /// sums past 2^960) is accepted on reading and reads back equal, for
+    /// `Reservoir`, `MultiReservoir<_, 4>` and `DynMultiReservoir` with 3
+    /// and with 70 draws (past the 64 of the coin and two-pass paths).
+    #[test]
+    fn every_state_made_reads_back(
+        a in common::weights(40),
+        b in common::weights(300),
+        seed in proptest::prelude::any::<u64>(),
+    ) {
+        every_state(Reservoir::<u32>::new, &a, &b, seed);
+        every_state(MultiReservoir::<u32, 4>::new, &a, &b, seed);
+        every_state(|| DynMultiReservoir::<u32>::new(3), &a, &b, seed);
+        every_state(|| DynMultiReservoir::<u32>::new(70), &a, &b, seed);
+    }
+}
