@@ -710,12 +710,13 @@ fn dyn_multi_reservoir_law_across_serialisation() {
 
 /// The power stated in the file's doc, computed: at α = 1e-6 and
 /// `TRIALS`, a total-variation distance of 0.04 (noncentrality
-/// 4·TRIALS·0.04² = 128) is detected with power above 0.99 at up to 11
-/// degrees of freedom (12 cells, the most these checks have).
+/// 4·TRIALS·0.04² = 128) is detected with power above 0.99 at 10
+/// degrees of freedom (`ORDINARY`'s 11 cells, the most these checks
+/// have; fewer degrees of freedom have more power).
 #[test]
 fn law_power_holds() {
     let lambda = 4.0 * TRIALS as f64 * 0.04f64.powi(2);
-    assert!(chi_square_power(11, ALPHA, lambda) > 0.99);
+    assert!(chi_square_power(10, ALPHA, lambda) > 0.99);
 }
 
 /// Reads `d` back from JSON and postcard and checks both equal it.
