@@ -79,11 +79,13 @@ pub(crate) mod draws {
     }
 
     impl Sum {
+        /// The stored form of `sum`.
         pub(crate) fn of(sum: &WeightSum) -> Sum {
             let (hi, lo, scale) = sum.parts();
             Sum { hi, lo, scale }
         }
 
+        /// The sum, checked ([`WeightSum::from_parts`]).
         pub(crate) fn read(self) -> Result<WeightSum, &'static str> {
             WeightSum::from_parts(self.hi, self.lo, self.scale)
         }
@@ -126,6 +128,7 @@ pub(crate) mod reservoir {
     use crate::multi::{Cell, Draws};
     use crate::reservoir::Reservoir;
 
+    /// `Reservoir` as stored, over `X = T` to read and `X = &T` to write.
     #[derive(Serialize, Deserialize)]
     #[serde(rename = "Reservoir")]
     pub(crate) struct Stored<X> {
@@ -190,6 +193,8 @@ pub(crate) mod multi {
     use super::draws::{Next, Sum, check_slot};
     use crate::multi::{Cell, Draws, DynMultiReservoir, MultiReservoir, Slot};
 
+    /// One slot as stored: its sample, its weight as pushed and its entry
+    /// of the slot permutation.
     #[derive(Serialize, Deserialize)]
     #[serde(rename = "Slot")]
     pub(crate) struct StoredSlot<X> {
@@ -198,6 +203,8 @@ pub(crate) mod multi {
         order: usize,
     }
 
+    /// `MultiReservoir` and `DynMultiReservoir` as stored, over `X = T`
+    /// to read and `X = &T` to write.
     #[derive(Serialize, Deserialize)]
     #[serde(rename = "MultiReservoir")]
     pub(crate) struct Stored<X> {
