@@ -415,7 +415,10 @@ fn check(input: Input) {
         _ => s_n + own_sample * (k - 1),
     };
     assert_eq!((c.evaluations, calls), (expected, expected), "{weights:?}");
-    assert!(u64::from(c.invalid) <= c.evaluations);
+    // Every invalid value is a target evaluated, but for one: a result
+    // whose W is lost in `F` (selected, yet empty) counts it too.
+    let lost = c.selected.is_some() && c.reservoir.is_empty();
+    assert!(u64::from(c.invalid) <= c.evaluations + u64::from(lost));
     let total: u64 = inputs.iter().map(|f| u64::from(f.confidence())).sum();
     let confidence = total.min(u64::from(input.cap)).min(u64::from(u32::MAX));
     assert_eq!(u64::from(c.reservoir.confidence()), confidence);
