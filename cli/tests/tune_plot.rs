@@ -29,7 +29,7 @@ fn the_plot_names_its_problem_and_cost() {
             "--integrand-cost-ns",
             "250",
             "--budget",
-            "200ms",
+            "3s",
             "--plot",
             "-",
         ])
