@@ -484,8 +484,12 @@ fn incremental(
     assert_eq!(c.reservoir.confidence(), d.reservoir.confidence());
     assert_eq!((c.evaluations, c.invalid), (d.evaluations, d.invalid));
     let close = |a: f64, b: f64| a == b || (a - b).abs() <= TOLERANCE * a.abs().max(b.abs());
+    // ln Σw is a log: a relative error ε of Σw is an absolute ε of its
+    // log, so near ln Σw = 0 the bound is absolute, not relative.
+    let close_log =
+        |a: f64, b: f64| a == b || (a - b).abs() <= TOLERANCE * a.abs().max(b.abs()).max(1.0);
     assert!(
-        close(c.log_weight_sum, d.log_weight_sum),
+        close_log(c.log_weight_sum, d.log_weight_sum),
         "ln Σw {} and {}",
         c.log_weight_sum,
         d.log_weight_sum
