@@ -482,7 +482,14 @@ fn incremental(
         (Err(_), _) | (_, Err(_)) => return,
     };
     assert_eq!(c.reservoir.confidence(), d.reservoir.confidence());
-    assert_eq!((c.evaluations, c.invalid), (d.evaluations, d.invalid));
+    // The two forms draw different random numbers, so their selections
+    // may differ; a W lost in F (selected, yet empty) counts in `invalid`
+    // for the selection that meets it only.
+    let lost = |e: &Combined<u8>| u32::from(e.selected.is_some() && e.reservoir.is_empty());
+    assert_eq!(
+        (c.evaluations, c.invalid - lost(&c)),
+        (d.evaluations, d.invalid - lost(&d))
+    );
     let close = |a: f64, b: f64| a == b || (a - b).abs() <= TOLERANCE * a.abs().max(b.abs());
     // ln Σw is a log: a relative error ε of Σw is an absolute ε of its
     // log, so near ln Σw = 0 the bound is absolute, not relative.
