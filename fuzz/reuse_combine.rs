@@ -487,7 +487,7 @@ fn incremental(
     // for the selection that meets it only.
     let lost = |e: &Combined<u8>| u32::from(e.selected.is_some() && e.reservoir.is_empty());
     assert_eq!(
-        (c.evaluations, c.invalid - lost(&c)),
+        (c.evaluations, c.invalid - lost(c)),
         (d.evaluations, d.invalid - lost(&d))
     );
     let close = |a: f64, b: f64| a == b || (a - b).abs() <= TOLERANCE * a.abs().max(b.abs());
