@@ -178,26 +178,30 @@ pub(crate) const BLOCK: usize = 16;
 
 /// The sum of a block of weights if every one is valid, else NaN or +inf.
 ///
-/// Eight independent partial sums and minima, which the compiler turns
-/// into vector instructions: about one instruction per weight. A NaN or
-/// +inf weight makes the sum NaN or +inf; a negative one makes the minimum
-/// negative (−0.0 is not below 0). The order of the additions differs from
-/// a running sum's, by rounding only.
+/// Eight independent partial sums and sign flags, which the compiler turns
+/// into vector adds and compares: about one instruction per weight. A NaN
+/// or +inf weight makes the sum NaN or +inf; a negative one sets its lane's
+/// flag (−0.0 is not below 0). The flags are or-ed, not searched, so that
+/// the block costs no branch per weight. The order of the additions
+/// differs from a running sum's, by rounding only.
 #[inline]
 pub(crate) fn block_sum<W: Weight>(block: &[W; BLOCK]) -> f64 {
     let mut sums = [0.0; 8];
-    let mut mins = [0.0f64; 8];
+    let mut negative = [false; 8];
     for chunk in block.chunks_exact(8) {
         for j in 0..8 {
             let w = chunk[j].to_f64();
             sums[j] += w;
-            mins[j] = if w < mins[j] { w } else { mins[j] };
+            negative[j] |= w < 0.0;
         }
     }
     let total =
         ((sums[0] + sums[1]) + (sums[2] + sums[3])) + ((sums[4] + sums[5]) + (sums[6] + sums[7]));
-    let least = mins.iter().fold(0.0f64, |m, &x| if x < m { x } else { m });
-    if least < 0.0 { f64::NAN } else { total }
+    if negative.iter().fold(false, |a, &n| a | n) {
+        f64::NAN
+    } else {
+        total
+    }
 }
 
 /// A pass over a slice of weights by blocks of [`BLOCK`], for [`walk`]:
@@ -233,21 +237,32 @@ pub(crate) trait Walk<W: Weight> {
 /// walked weight by weight.
 #[inline(always)]
 pub(crate) fn walk<W: Weight, P: Walk<W>>(pass: &mut P, weights: &[W]) -> ControlFlow<P::Stop> {
-    let blocks = weights.chunks_exact(BLOCK);
-    let tail = blocks.remainder();
-    for (b, block) in blocks.enumerate() {
-        let block: &[W; BLOCK] = block.try_into().expect("chunks_exact gives whole blocks");
-        let total = block_sum(block);
-        // NaN (an invalid weight) and +inf fail `< inf`: weight by weight.
+    let mut blocks = weights.chunks_exact(BLOCK).enumerate();
+    let tail = weights.len() - weights.len() % BLOCK;
+    loop {
+        // The inner loop runs the blocks `whole` takes, the common case: it
+        // changes only what `whole` changes, so the rest of the pass's
+        // state stays out of its registers.
+        let (b, block, total) = loop {
+            let Some((b, block)) = blocks.next() else {
+                return pass.each(tail, &weights[tail..], None);
+            };
+            let block: &[W; BLOCK] = block.try_into().expect("chunks_exact gives whole blocks");
+            let total = block_sum(block);
+            // NaN (an invalid weight) and +inf fail `< inf`: weight by
+            // weight.
+            if !(total < f64::INFINITY) || !pass.whole(total) {
+                break (b, block, total);
+            }
+        };
         // Each call knows whether it has a total, so that `each` is
         // inlined with its branch on `total` resolved.
         if !(total < f64::INFINITY) {
             pass.each(b * BLOCK, block, None)?;
-        } else if !pass.whole(total) {
+        } else {
             pass.each(b * BLOCK, block, Some(total))?;
         }
     }
-    pass.each(weights.len() - tail.len(), tail, None)
 }
 
 #[cfg(test)]

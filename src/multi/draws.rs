@@ -246,6 +246,12 @@ impl<S: Cells> Draws<S> {
         W: Weight,
         R: Rng + ?Sized,
     {
+        // One weight is one push (the streaming pass would offer it the
+        // same way), without the pass's setup.
+        if let [weight] = weights {
+            let mut make = make;
+            return self.offer::<true, _, _, _>(|| make(0), *weight, rng);
+        }
         let k = self.slots.cells().len();
         if k <= 64
             && two_pass(weights.len(), k, self.sum.scaled())
