@@ -15,6 +15,7 @@ use crate::slice::{select_sorted, slice_sum, two_pass};
 #[cfg(feature = "serde")]
 use crate::stored::draws::Next;
 use crate::sum::{BLOCK, LIMIT, Walk, WeightSum, walk};
+use crate::uniform::open_closed;
 use crate::weight::Weight;
 
 /// One draw of the engine: what it holds (`P`), the weight of its sample
@@ -336,6 +337,20 @@ impl<S: Cells> Draws<S> {
         }
         let slots = self.slots.cells();
         let k = slots.len();
+        if k == 1 {
+            // One slot: its one uniform, as the keys below would give it,
+            // without their sort.
+            let u = open_closed(rng);
+            let slot = &mut slots[0];
+            select_sorted(weights, total, (1, |_| u), |_, index| {
+                slot.sample = make(index);
+                slot.weight = weights[index].to_f64();
+            });
+            slot.order = S::Order::of(0);
+            self.sum = part;
+            self.threshold = Threshold::deferred(self.candidates, total, k);
+            return true;
+        }
         // Each slot's uniform (the 53 bits of `open_closed`) above its index
         // (K ≤ 64: six bits), so that keys are distinct and their order is
         // that of the uniforms; sorted by rank, K² branch-free compares.
