@@ -13,10 +13,11 @@ pub(super) const UNIT: f64 = 1.0 / (1u64 << 53) as f64;
 
 /// The K up to which the root of a threshold is the largest of K uniforms
 /// (exact, ⌈K/4⌉ + 1 random words) rather than `exp(ln U / K)` (one word,
-/// and about 13 ns of `ln` and `exp`, rounded). Chosen by measurement: the
-/// lanes cost more than `ln` and `exp` beyond 8, most when K is known only
-/// at run time.
-const MAX_OF_UNIFORMS: usize = 8;
+/// and about 13.5 ns of the pure-Rust `ln` and `exp`, rounded). Chosen by
+/// measurement: at K = 16 the lanes made `multi` by push 0.91–0.93× as
+/// long at M = 128 and 1024 (two alternating runs of `ris compare`), where
+/// 8 had been chosen against the platform's faster `ln` and `exp`.
+const MAX_OF_UNIFORMS: usize = 16;
 
 /// Per-slot coins for a candidate of weight `w` at running sum `x`
 /// (`0 ≤ w ≤ x`, `x > 0`): slot `i` of `n ≤ 64` takes it when its uniform
@@ -232,10 +233,10 @@ mod tests {
         for k in [1, 4, 5, 16, 64, 65, 1000] {
             assert_eq!(root_uniform(k, &mut Words(vec![])), 1.0, "k {k}");
         }
-        for k in [1, 4, 5, 8] {
+        for k in [1, 4, 5, 8, 9, MAX_OF_UNIFORMS] {
             assert_eq!(root_uniform(k, &mut Words(vec![0; 80])), UNIT, "k {k}");
         }
-        for k in [9, 16, 64] {
+        for k in [MAX_OF_UNIFORMS + 1, 64] {
             let v = root_uniform(k, &mut Words(vec![0]));
             assert!((v / 2f64.powf(-53.0 / k as f64) - 1.0).abs() < 1e-15, "{v}");
         }

@@ -241,6 +241,7 @@ impl<S: Cells> Draws<S> {
     /// skipped ([`walk`]). A short slice into draws that hold no weight yet
     /// takes the two-pass path instead. Returns whether some slot took a
     /// candidate.
+    #[inline]
     pub(crate) fn extend_by<F, W, R>(&mut self, weights: &[W], make: F, rng: &mut R) -> bool
     where
         F: FnMut(usize) -> S::Sample,
@@ -248,11 +249,22 @@ impl<S: Cells> Draws<S> {
         R: Rng + ?Sized,
     {
         // One weight is one push (the streaming pass would offer it the
-        // same way), without the pass's setup.
+        // same way), inline as a push is, without the pass's setup.
         if let [weight] = weights {
             let mut make = make;
             return self.offer::<true, _, _, _>(|| make(0), *weight, rng);
         }
+        self.extend_many(weights, make, rng)
+    }
+
+    /// [`extend_by`](Self::extend_by) of two weights or more.
+    #[inline(never)]
+    fn extend_many<F, W, R>(&mut self, weights: &[W], make: F, rng: &mut R) -> bool
+    where
+        F: FnMut(usize) -> S::Sample,
+        W: Weight,
+        R: Rng + ?Sized,
+    {
         let k = self.slots.cells().len();
         if k <= 64
             && two_pass(weights.len(), k, self.sum.scaled())

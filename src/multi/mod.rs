@@ -204,7 +204,7 @@ pub(crate) use shared_methods;
 /// candidate j independently with probability `w_j / S_j`, with no
 /// threshold. A crossing where `r ≥ 1` is likely (`K p ≥ 1` for K ≤ 64, or
 /// `p > 1/2`) draws its slots by coins too, redrawn until one takes the
-/// candidate, which conditions on `r ≥ 1`. And for K ≤ 8, `V` is the
+/// candidate, which conditions on `r ≥ 1`. And for K ≤ 16, `V` is the
 /// largest of K uniforms itself, its bits drawn lazily (for K = 1 one
 /// uniform, the jump rule of [`Reservoir`](crate::Reservoir), which is
 /// this engine with one slot). A merge keeps the
@@ -218,10 +218,10 @@ pub(crate) use shared_methods;
 /// - The running sum is compensated and scaled by powers of two, as in
 ///   [`Reservoir`](crate::Reservoir); the threshold rescales with it,
 ///   exactly.
-/// - A crossing is decided exactly as `x · V > S`. For K ≤ 8, `V` is the
+/// - A crossing is decided exactly as `x · V > S`. For K ≤ 16, `V` is the
 ///   largest of K 53-bit uniforms, so the threshold's law is exact on the
 ///   grid of 2⁻⁵³, and for K = 1 the decisions are those of the jump rule
-///   of [`Reservoir`](crate::Reservoir). For K > 8, `V = exp(ln U / K)` is
+///   of [`Reservoir`](crate::Reservoir). For K > 16, `V = exp(ln U / K)` is
 ///   within a relative `η = (1 + 56/K)·2⁻⁵²` of the exact root of the same
 ///   `U` (`ln` and `exp` within 1 ulp, as `libm`'s are; η is 4.5·2⁻⁵² at
 ///   K = 16 and at most 7.3·2⁻⁵²): the computed crossing differs from the
@@ -259,7 +259,7 @@ pub(crate) use shared_methods;
 ///   random word for `r` (rarely, about `P(r ≥ 2)`, also a `ln1p`, an
 ///   `expm1`, an `exp` and up to `r` ratio steps), `r` random indices, one
 ///   build and `r − 1` clones, and for the next threshold `⌈K/4⌉ + 1`
-///   random words (2 ≤ K ≤ 8; one word for K = 1) or one word, a `ln` and
+///   random words (2 ≤ K ≤ 16; one word for K = 1) or one word, a `ln` and
 ///   an `exp`, and one division for the bound below `S/V` that the pushes
 ///   compare against. Candidate j
 ///   crosses with probability `1 − (1 − p_j)^K ≤ K p_j`: about
