@@ -13,8 +13,19 @@
 //! (`ORDINARY` and `HUGE`): 16 calls, 32 tests, so the Bonferroni bound on
 //! a false alarm in a run is 3.2e-5. At `TRIALS` = 20 000 a
 //! total-variation distance of 0.04 from the law is detected with power
-//! above 0.99 (`law_power_holds`, computed). The seeds are fixed, so a run
-//! is deterministic.
+//! above 0.99 (`law_power_holds`, computed).
+//!
+//! The law of one process, with reservoirs sent as postcard bytes at every
+//! boundary of a merge tree (`PAIR_TRIALS` = 60 000 trials): for
+//! `Reservoir`, one two-sample call per weight vector (2 calls); for
+//! `MultiReservoir<_, 4>`, per neighbouring pair of slots (3) a two-sample
+//! call against one process and a goodness of fit to the product law
+//! (12 calls); for `DynMultiReservoir` with 3 draws, 2 pairs (8 calls).
+//! Each call is two tests: 44 tests. With the 32 above, 76 tests, so the
+//! Bonferroni bound on a false alarm in a run is 7.6e-5. A pair's law at
+//! total-variation distance 0.04 is detected with power above 0.99 by
+//! either test (`pair_law_power_holds`, computed). The seeds are fixed, so
+//! a run is deterministic.
 
 mod common;
 
@@ -626,16 +637,22 @@ fn through<D: Draws>(d: D, rng: &mut Xoshiro256PlusPlus) -> D {
     }
 }
 
-/// Per slot, the selection counts of `TRIALS` trials: each splits
+/// The selected samples (slot order) of `trials` trials: each splits
 /// `weights` into 2 to 8 contiguous parts (some may be empty), builds a
-/// reservoir over each (by pushes or `extend`, by a coin), writes and
-/// reads it back, then merges them in a random binary tree (two of the
-/// remaining reservoirs at a time), writing and reading back each merge.
-fn across_serialisation<D: Draws>(weights: &[f64], seed: u64) -> Vec<Vec<u64>> {
+/// reservoir over each (by pushes or `extend`, by a coin), sends it
+/// through `send` (written and read back), then merges them in a random
+/// binary tree (two of the remaining reservoirs at a time), sending each
+/// merge through `send` too.
+fn merged_picks<D: Draws>(
+    weights: &[f64],
+    seed: u64,
+    trials: usize,
+    send: fn(D, &mut Xoshiro256PlusPlus) -> D,
+) -> Vec<Vec<u32>> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let n = weights.len();
     let xs: Vec<u32> = (0..n as u32).collect();
-    let picks: Vec<Vec<u32>> = (0..TRIALS)
+    (0..trials)
         .map(|_| {
             let parts = rng.random_range(2..=8);
             let mut cuts: Vec<usize> = (1..parts).map(|_| rng.random_range(0..=n)).collect();
@@ -652,7 +669,7 @@ fn across_serialisation<D: Draws>(weights: &[f64], seed: u64) -> Vec<Vec<u64>> {
                     } else {
                         push_all(&mut d, a as u32, &weights[a..b], &mut rng);
                     }
-                    through(d, &mut rng)
+                    send(d, &mut rng)
                 })
                 .collect();
             while pool.len() > 1 {
@@ -661,14 +678,24 @@ fn across_serialisation<D: Draws>(weights: &[f64], seed: u64) -> Vec<Vec<u64>> {
                 let right = pool.remove(j);
                 pool[i].merge(right, &mut rng);
                 let merged = pool.swap_remove(i);
-                pool.push(through(merged, &mut rng));
+                pool.push(send(merged, &mut rng));
             }
             pool[0].picks()
         })
-        .collect();
+        .collect()
+}
+
+/// Per slot, the selection counts of [`merged_picks`] through JSON or
+/// postcard by a coin ([`through`]).
+fn across_serialisation<D: Draws>(weights: &[f64], seed: u64) -> Vec<Vec<u64>> {
+    let picks = merged_picks::<D>(weights, seed, TRIALS, through);
     let slots = D::empty().probability_bits().len();
     (0..slots)
-        .map(|k| counts(n, TRIALS, |t| picks[t].get(k).map(|&x| x as usize)))
+        .map(|k| {
+            counts(weights.len(), TRIALS, |t| {
+                picks[t].get(k).map(|&x| x as usize)
+            })
+        })
         .collect()
 }
 
@@ -676,12 +703,7 @@ fn across_serialisation<D: Draws>(weights: &[f64], seed: u64) -> Vec<Vec<u64>> {
 /// parts of `weights`, serialised, read back and merged in random trees.
 fn law_across_serialisation<D: Draws>(seed: u64) {
     for (name, weights) in [("ordinary", &ORDINARY[..]), ("huge", &HUGE[..])] {
-        let law = probabilities(
-            &weights
-                .iter()
-                .map(|&w| if w.is_finite() && w >= 0.0 { w } else { 0.0 })
-                .collect::<Vec<_>>(),
-        );
+        let law = probabilities(&valid(weights));
         for (slot, observed) in across_serialisation::<D>(weights, seed).iter().enumerate() {
             let p = goodness_of_fit(observed, &law);
             assert!(p > ALPHA, "{name}, slot {slot}: p = {p:e}, {observed:?}");
@@ -718,6 +740,142 @@ fn dyn_multi_reservoir_law_across_serialisation() {
 fn law_power_holds() {
     let lambda = 4.0 * TRIALS as f64 * 0.04f64.powi(2);
     assert!(chi_square_power(10, ALPHA, lambda) > 0.99);
+}
+
+/// `w` with the invalid weights (NaN, negative) as 0: the law the
+/// library's policy gives.
+fn valid(weights: &[f64]) -> Vec<f64> {
+    weights
+        .iter()
+        .map(|&w| if w.is_finite() && w >= 0.0 { w } else { 0.0 })
+        .collect()
+}
+
+/// Trials of each test of the law of one process: more than `TRIALS`,
+/// for the power of the two-sample test on pairs ([`pair_law_power_holds`]).
+const PAIR_TRIALS: usize = 60_000;
+
+/// The selected samples of `PAIR_TRIALS` reservoirs each built in one process
+/// over all of `weights` by one `extend`, never serialised.
+fn one_process_picks<D: Draws>(weights: &[f64], seed: u64) -> Vec<Vec<u32>> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let xs: Vec<u32> = (0..weights.len() as u32).collect();
+    (0..PAIR_TRIALS)
+        .map(|_| {
+            let mut d = D::empty();
+            d.extend(&xs, weights, &mut rng);
+            d.picks()
+        })
+        .collect()
+}
+
+/// The counts of the pair of samples in slots `(a, b)`, cell `x · n + y`
+/// for samples `x` and `y` of `n`.
+fn pair_counts(picks: &[Vec<u32>], n: usize, (a, b): (usize, usize)) -> Vec<u64> {
+    counts(n * n, picks.len(), |t| {
+        let p = &picks[t];
+        Some(*p.get(a)? as usize * n + *p.get(b)? as usize)
+    })
+}
+
+/// The cells of the law of one process: the sample of a single slot for
+/// `Reservoir`, and each pair of neighbouring slots `(k, k + 1)` for the
+/// multi-draw reservoirs, with its law (`w_x w_y / (Σw)²`, the draws being
+/// independent) and the counts of both sets of picks.
+fn joint_cells(
+    picks: &[Vec<u32>],
+    reference: &[Vec<u32>],
+    law: &[f64],
+    slots: usize,
+) -> Vec<(String, Vec<f64>, Vec<u64>, Vec<u64>)> {
+    let n = law.len();
+    if slots == 1 {
+        let single =
+            |picks: &[Vec<u32>]| counts(n, picks.len(), |t| picks[t].first().map(|&x| x as usize));
+        return vec![(
+            "slot 0".into(),
+            law.to_vec(),
+            single(picks),
+            single(reference),
+        )];
+    }
+    let product: Vec<f64> = law
+        .iter()
+        .flat_map(|p| law.iter().map(move |q| p * q))
+        .collect();
+    (0..slots - 1)
+        .map(|k| {
+            (
+                format!("slots ({k}, {})", k + 1),
+                product.clone(),
+                pair_counts(picks, n, (k, k + 1)),
+                pair_counts(reference, n, (k, k + 1)),
+            )
+        })
+        .collect()
+}
+
+/// Sent as postcard bytes (the compact binary form) at every boundary of
+/// a random merge tree, the reservoirs give the law of one process: for
+/// `Reservoir` the two-sample chi-square of the merged picks against
+/// picks of reservoirs built in one process over all the weights; for the
+/// multi-draw reservoirs, the same two-sample test on each pair of
+/// neighbouring slots and the goodness of fit of that pair to the product
+/// law `w_x w_y / (Σw)²`, so that the draws are independent and not only
+/// each of the right law.
+fn joint_law_sent_as_postcard<D: Draws>(seed: u64) {
+    let send: fn(D, &mut Xoshiro256PlusPlus) -> D = |d, _| round_trip_postcard(&d);
+    for (name, weights) in [("ordinary", &ORDINARY[..]), ("huge", &HUGE[..])] {
+        let law = probabilities(&valid(weights));
+        let picks = merged_picks::<D>(weights, seed, PAIR_TRIALS, send);
+        let reference = one_process_picks::<D>(weights, seed ^ 0x5eed);
+        let slots = D::empty().probability_bits().len();
+        for (cells, law, sent, local) in joint_cells(&picks, &reference, &law, slots) {
+            let p = common::two_sample(&sent, &local, &law);
+            assert!(p > ALPHA, "{name}, {cells}, against one process: p = {p:e}");
+            if slots > 1 {
+                let p = goodness_of_fit(&sent, &law);
+                assert!(p > ALPHA, "{name}, {cells}, product law: p = {p:e}");
+            }
+        }
+    }
+}
+
+/// `Reservoir` sent as postcard through merge trees: the law of one
+/// process (two-sample chi-square).
+#[test]
+fn reservoir_sent_as_postcard_has_the_law_of_one_process() {
+    joint_law_sent_as_postcard::<Reservoir<u32>>(0x4d);
+}
+
+/// `MultiReservoir<_, 4>` sent as postcard through merge trees: each pair
+/// of neighbouring slots has the law of one process and the product law.
+#[test]
+fn multi_reservoir_sent_as_postcard_has_the_law_of_one_process() {
+    joint_law_sent_as_postcard::<MultiReservoir<u32, 4>>(0x5e);
+}
+
+/// `DynMultiReservoir` with 3 draws sent as postcard through merge trees:
+/// each pair of neighbouring slots has the law of one process and the
+/// product law.
+#[test]
+fn dyn_multi_reservoir_sent_as_postcard_has_the_law_of_one_process() {
+    joint_law_sent_as_postcard::<DynMultiReservoir<u32>>(0x6f);
+}
+
+/// The power of the tests of the law of one process, computed: at
+/// α = 1e-6 and `PAIR_TRIALS`, a total-variation distance of 0.04 of a
+/// pair's law (noncentrality at least 4·PAIR_TRIALS·0.04² = 384, since
+/// (Σ|d|)² ≤ Σ d²/p) is detected with power above 0.99 by the goodness
+/// of fit at 63 degrees of freedom (`ORDINARY`'s 8 × 8 positive cells,
+/// the most these checks have), and by the two-sample test, whose
+/// noncentrality with two equal samples is half that (192), also above
+/// 0.99.
+#[test]
+fn pair_law_power_holds() {
+    let lambda = 4.0 * PAIR_TRIALS as f64 * 0.04f64.powi(2);
+    assert!(chi_square_power(63, ALPHA, lambda) > 0.99);
+    assert!(chi_square_power(63, ALPHA, lambda / 2.0) > 0.99);
 }
 
 /// Reads `d` back from JSON and postcard and checks both equal it.
