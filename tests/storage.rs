@@ -778,6 +778,10 @@ fn pair_counts(picks: &[Vec<u32>], n: usize, (a, b): (usize, usize)) -> Vec<u64>
     })
 }
 
+/// One set of cells of the law of one process: its name, its law, and the
+/// counts of the sent picks and of the picks of one process.
+type JointCells = (String, Vec<f64>, Vec<u64>, Vec<u64>);
+
 /// The cells of the law of one process: the sample of a single slot for
 /// `Reservoir`, and each pair of neighbouring slots `(k, k + 1)` for the
 /// multi-draw reservoirs, with its law (`w_x w_y / (Σw)²`, the draws being
@@ -787,7 +791,7 @@ fn joint_cells(
     reference: &[Vec<u32>],
     law: &[f64],
     slots: usize,
-) -> Vec<(String, Vec<f64>, Vec<u64>, Vec<u64>)> {
+) -> Vec<JointCells> {
     let n = law.len();
     if slots == 1 {
         let single =
