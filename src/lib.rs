@@ -183,6 +183,8 @@ pub use problem::{Candidate, Problem};
 #[cfg(feature = "estimators")]
 pub use ris::{ImportanceSampling, Resampler, Ris};
 #[cfg(feature = "estimators")]
+pub use weight::resampling_weight;
+#[cfg(feature = "estimators")]
 pub use stratified::StratifiedRis;
 #[cfg(feature = "estimators")]
 pub use summary::{Estimate, Summary};

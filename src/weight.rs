@@ -110,12 +110,25 @@ pub(crate) fn is_valid_weight(w: f64) -> bool {
     (w + 0.0).to_bits() < f64::INFINITY.to_bits()
 }
 
-/// `w = g/p`, or NaN (an invalid weight) when `p` is not a valid density:
-/// a NaN or negative `g` already makes `g/p` invalid, and a weight must
-/// never be made valid by two wrong signs.
+/// The resampling weight `w = g/p` of a candidate, or NaN (an invalid
+/// weight) when `p` is not a valid density (positive and finite): a NaN
+/// or negative `g` already makes `g/p` invalid, and a weight must never
+/// be made valid by two wrong signs. The estimators weigh every candidate
+/// by it; a caller that draws its own candidates (the Python bindings, in
+/// batches) uses it to apply the same policy.
+///
+/// # Example
+///
+/// ```
+/// use ris::resampling_weight;
+///
+/// assert_eq!(resampling_weight(1.0, 0.5), 2.0);
+/// assert!(resampling_weight(-1.0, -1.0).is_nan());
+/// assert!(resampling_weight(1.0, 0.0).is_nan());
+/// ```
 #[cfg(any(feature = "estimators", test))]
 #[inline]
-pub(crate) fn resampling_weight(target: f64, pdf: f64) -> f64 {
+pub fn resampling_weight(target: f64, pdf: f64) -> f64 {
     if is_valid_density(pdf) {
         target / pdf
     } else {
