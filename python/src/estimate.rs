@@ -57,7 +57,9 @@ impl PySummary {
         }
         stats.keys.check().map_err(refuse)?;
         if stats.moments.count() != stats.keys.total() {
-            return Err(refuse("the count of estimates differs from the keys covered"));
+            return Err(refuse(
+                "the count of estimates differs from the keys covered",
+            ));
         }
         if stats.candidates == 0 || stats.draws == 0 {
             return Err(refuse("M or K of 0"));
@@ -175,7 +177,10 @@ impl PySummary {
         PySummary::read(bytes)
     }
 
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyBytes>,))> {
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyBytes>,))> {
         let restore = py.import("ris._ris")?.getattr("_summary_from_bytes")?;
         Ok((restore, (self.to_bytes(py),)))
     }
@@ -255,7 +260,7 @@ fn values(out: &Bound<'_, PyAny>, expected: usize, what: &str) -> PyResult<Vec<f
 ///     ...     lambda x: x * np.sin(x),
 ///     ...     lambda x: x * x * np.sin(x),
 ///     ...     candidates=32, estimates=2000, seed=1)
-///     >>> abs(s.mean - (4 * np.sin(2) - 2 * np.cos(2) - 2)) < 5 * s.std_error
+///     >>> bool(abs(s.mean - (4 * np.sin(2) - 2 * np.cos(2) - 2)) < 5 * s.std_error)
 ///     True
 #[pyfunction]
 #[pyo3(signature = (source, target, integrand, *, candidates, estimates, seed, draws = 1, first = 0, dims = 1, batch = None))]
@@ -303,16 +308,20 @@ pub fn estimate(
         }
         let uniforms = PyArray1::from_slice(py, &u).reshape([n, dims])?;
         let drawn = source.call1((uniforms,))?;
-        let drawn = drawn.downcast::<PyTuple>().map_err(|_| {
-            ShapeError::new_err("source must return a tuple (x, pdf)")
-        })?;
+        let drawn = drawn
+            .downcast::<PyTuple>()
+            .map_err(|_| ShapeError::new_err("source must return a tuple (x, pdf)"))?;
         if drawn.len() != 2 {
             return Err(ShapeError::new_err("source must return a tuple (x, pdf)"));
         }
         let (x, pdf) = (drawn.get_item(0)?, drawn.get_item(1)?);
         let pdf = values(&pdf, n, "source's pdf")?;
         let g = values(&target.call1((&x,))?, n, "target")?;
-        let w: Vec<f64> = g.iter().zip(&pdf).map(|(&g, &p)| resampling_weight(g, p)).collect();
+        let w: Vec<f64> = g
+            .iter()
+            .zip(&pdf)
+            .map(|(&g, &p)| resampling_weight(g, p))
+            .collect();
         // Each estimate's K selections and their W, by one reservoir pass
         // over its M weights on its own stream.
         let mut picks: Vec<i64> = Vec::with_capacity(count * k);
@@ -343,7 +352,8 @@ pub fn estimate(
         start += count as u64;
     }
     let mut keys = Covered::new();
-    keys.insert(first, end).expect("an empty set takes any range");
+    keys.insert(first, end)
+        .expect("an empty set takes any range");
     Ok(PySummary {
         stats: Stats {
             format: FORMAT,

@@ -95,13 +95,11 @@ impl PyReservoir {
             .filter(|&end| end <= i64::MAX as u64)
             .ok_or_else(|| ParamError::new_err("offset + len(weights) must be below 2^63"))?;
         let slice = weights.slice();
-        if strict {
-            if let Some((i, w)) = slice.first_invalid() {
-                return Err(WeightError::new_err(format!(
-                    "weight {w} at index {} is NaN, negative or infinite",
-                    offset + i as u64
-                )));
-            }
+        if let Some((i, w)) = strict.then(|| slice.first_invalid()).flatten() {
+            return Err(WeightError::new_err(format!(
+                "weight {w} at index {} is NaN, negative or infinite",
+                offset + i as u64
+            )));
         }
         let mut covered = self.state.covered.clone();
         covered.insert(offset, end).map_err(|(a, b)| {
@@ -195,9 +193,7 @@ impl PyReservoir {
             .covered
             .union(&other.state.covered)
             .map_err(|(a, b)| {
-                OverlapError::new_err(format!(
-                    "both reservoirs took in indices of [{a}, {b})"
-                ))
+                OverlapError::new_err(format!("both reservoirs took in indices of [{a}, {b})"))
             })?;
         let State { draws, rng, .. } = &mut self.state;
         draws.merge(other.state.draws.clone(), rng);
@@ -296,7 +292,10 @@ impl PyReservoir {
         PyReservoir::read(bytes)
     }
 
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyBytes>,))> {
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyBytes>,))> {
         let restore = py.import("ris._ris")?.getattr("_reservoir_from_bytes")?;
         Ok((restore, (self.to_bytes(py),)))
     }

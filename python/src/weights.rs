@@ -34,14 +34,15 @@ impl<'py> Weights<'py> {
             if a.is_c_contiguous() {
                 return Ok(Weights::F64(a));
             }
-        } else if let Ok(a) = obj.extract::<PyReadonlyArray1<'py, f32>>() {
-            if a.is_c_contiguous() {
-                return Ok(Weights::F32(a));
-            }
+        } else if let Ok(a) = obj.extract::<PyReadonlyArray1<'py, f32>>()
+            && a.is_c_contiguous()
+        {
+            return Ok(Weights::F32(a));
         }
         let py = obj.py();
         let numpy = py.import("numpy")?;
-        let converted = numpy.call_method1("ascontiguousarray", (obj, numpy.getattr("float64")?))?;
+        let converted =
+            numpy.call_method1("ascontiguousarray", (obj, numpy.getattr("float64")?))?;
         let ndim: usize = converted.getattr("ndim")?.extract()?;
         if ndim != 1 {
             return Err(ShapeError::new_err(format!(
