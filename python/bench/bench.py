@@ -1,0 +1,137 @@
+"""The measurements of docs/python.md: ``ris.sample`` against
+``numpy.random.Generator.choice(p=...)`` on one core, and ``ris.dask`` on
+2 worker processes against 1, with the memory peak of each.
+
+Each measurement runs in a fresh process of its own, so that its memory
+peak (the kernel's VmHWM) is its own: the peak is stated above the
+process's resident size once its input exists (the weights, for the
+in-memory methods). Times are the best of ``--repeat`` runs.
+
+Run from the repository root, pinned to one core:
+
+    taskset -c 0 target/python-venv/bin/python python/bench/bench.py
+
+(`--n`, `--k` and `--repeat` change the sizes; the defaults are the
+issue's 10^8 float64 weights and k = 10^4.)
+"""
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+
+
+def status(field: str) -> int:
+    """A field of /proc/self/status in bytes (VmRSS, VmHWM)."""
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith(field + ":"):
+                return int(line.split()[1]) * 1024
+    raise KeyError(field)
+
+
+def weights(n: int):
+    import numpy as np
+
+    return np.random.default_rng(1).random(n)
+
+
+def best(run, repeat: int) -> float:
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        run()
+        times.append(time.perf_counter() - t)
+    return min(times)
+
+
+def one(method: str, n: int, k: int, repeat: int) -> dict:
+    """One measurement, in this process."""
+    import numpy as np
+
+    out = {"method": method, "n": n, "k": k}
+    if method in ("ris", "numpy", "numpy-given-p"):
+        w = weights(n)
+        base = status("VmRSS")
+        if method == "ris":
+            import ris
+
+            ris.sample(w, k, seed=0)  # loads the module and warms the pages
+            out["seconds"] = best(lambda: ris.sample(w, k, seed=0), repeat)
+        elif method == "numpy":
+            g = np.random.default_rng(0)
+            # choice needs probabilities that sum to 1: the division is part of it.
+            out["seconds"] = best(lambda: g.choice(n, size=k, p=w / w.sum()), repeat)
+        else:
+            p = w / w.sum()
+            base = status("VmRSS")
+            g = np.random.default_rng(0)
+            out["seconds"] = best(lambda: g.choice(n, size=k, p=p), repeat)
+        out["extra_peak_bytes"] = status("VmHWM") - base
+    else:
+        # The Dask runs: the weights are made on the workers, block by block
+        # (a seeded generator per block), never whole in one process.
+        import dask.array as da
+        from distributed import Client, LocalCluster
+
+        import ris.dask as rd
+
+        workers = int(method.split("-")[1])
+        block = 1 << 22
+        with LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=":0",
+            memory_limit="600MiB",
+            silence_logs=40,
+        ) as cluster, Client(cluster) as client:
+            x = da.random.default_rng(1).random(n, chunks=block)
+            job = rd.reservoir(x, k, seed=0, block=block)
+            job.compute()
+            out["seconds"] = best(lambda: job.compute(), repeat)
+            made = da.random.default_rng(1).random(n, chunks=block).sum()
+            out["generate_only_seconds"] = best(lambda: made.compute(), repeat)
+            peaks = client.run(lambda: status("VmHWM"))
+            out["worker_peak_bytes"] = max(peaks.values())
+            out["memory_limit_bytes"] = 600 << 20
+    out["ns_per_weight"] = out["seconds"] * 1e9 / n
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=10**8)
+    parser.add_argument("--k", type=int, default=10**4)
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--one", help=argparse.SUPPRESS)
+    a = parser.parse_args()
+    if a.one:
+        print(json.dumps(one(a.one, a.n, a.k, a.repeat)))
+        return
+    rows = []
+    for method in ("ris", "numpy", "numpy-given-p", "dask-1", "dask-2"):
+        cmd = [sys.executable, __file__, "--one", method, "--n", str(a.n), "--k", str(a.k),
+               "--repeat", str(a.repeat)]
+        r = subprocess.run(cmd, capture_output=True, text=True, check=True)
+        rows.append(json.loads(r.stdout.strip().splitlines()[-1]))
+    by = {r["method"]: r for r in rows}
+    print(f"n = {a.n:.0e} float64 weights, k = {a.k}, best of {a.repeat}")
+    print("peak: above the weights in memory (ris, numpy); a worker's whole peak (dask)")
+    print(f"{'method':<16}{'seconds':>10}{'ns/weight':>12}{'peak MiB':>12}")
+    for r in rows:
+        peak = r.get("extra_peak_bytes", r.get("worker_peak_bytes", 0)) / 2**20
+        print(f"{r['method']:<16}{r['seconds']:>10.3f}{r['ns_per_weight']:>12.3f}{peak:>12.1f}")
+    print(f"ris.sample is {by['numpy']['seconds'] / by['ris']['seconds']:.1f}x numpy choice(p=w/sum(w)), "
+          f"{by['numpy-given-p']['seconds'] / by['ris']['seconds']:.1f}x choice with p given")
+    d1, d2 = by["dask-1"], by["dask-2"]
+    print(f"dask: 2 workers {d1['seconds'] / d2['seconds']:.2f}x 1 worker; "
+          f"making the weights alone takes {d1['generate_only_seconds']:.3f} s (1) and "
+          f"{d2['generate_only_seconds']:.3f} s (2); worker peaks {d1['worker_peak_bytes'] / 2**20:.0f} "
+          f"and {d2['worker_peak_bytes'] / 2**20:.0f} MiB under a 600 MiB limit")
+    print(json.dumps(rows))
+
+
+if __name__ == "__main__":
+    main()
