@@ -78,7 +78,7 @@ def one(method: str, n: int, k: int, repeat: int) -> dict:
         import ris.dask as rd
 
         workers = int(method.split("-")[1])
-        block = 1 << 22
+        block = 1 << 24  # 128 MiB of float64 per task, within the 600 MiB limit
         with LocalCluster(
             n_workers=workers,
             threads_per_worker=1,

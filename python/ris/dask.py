@@ -100,31 +100,26 @@ def reservoir(
     n = x.shape[0]
     if math.isnan(n):
         raise ParamError("the weights' length must be known (compute_chunk_sizes())")
-    blocks = (block,) * (n // block) + ((n % block,) if n % block else ())
-    if x.chunks[0] != blocks:
-        x = x.rechunk((blocks,))
-    delayed = x.to_delayed().ravel()
-    parts = [
-        dask.delayed(_block, pure=True)(d, b * block, k, seed, b, strict)
-        for b, d in enumerate(delayed)
-    ]
-    if not parts:
-        parts = [dask.delayed(lambda: [Reservoir(k, seed, 0)])()]
+    if n == 0:
+        # No block: the empty reservoir of key 0.
+        parts = [dask.delayed(_block, pure=True)(np.zeros(0), 0, k, seed, 0, strict)]
+    else:
+        blocks = (block,) * (n // block) + ((n % block,) if n % block else ())
+        if x.chunks[0] != blocks:
+            x = x.rechunk((blocks,))
+        parts = [
+            dask.delayed(_block, pure=True)(d, b * block, k, seed, b, strict)
+            for b, d in enumerate(x.to_delayed().ravel())
+        ]
     return db.from_delayed(parts).reduction(_merge, _merge, split_every=split_every)
 
 
-def sample(
-    weights: Any,
-    k: int,
-    seed: int,
-    *,
-    block: int = BLOCK,
-    split_every: int = 8,
-    strict: bool = False,
-) -> np.ndarray:
+def sample(weights: Any, k: int, seed: int, **options: Any) -> np.ndarray:
     """k indices drawn with replacement from a Dask array or bag of
     weights, index i with probability ``w_i / sum(w)``, computed on the
-    current Dask scheduler (a ``distributed.Client`` if one is active).
+    current Dask scheduler (a ``distributed.Client`` if one is active);
+    ``options`` are those of :func:`reservoir` (``block``,
+    ``split_every``, ``strict``).
 
     The merged reservoir is checked to cover every index exactly once.
 
@@ -133,7 +128,7 @@ def sample(
         WeightError: strict=True and a weight is invalid.
         ParamError: k, block or split_every out of range.
     """
-    r = reservoir(weights, k, seed, block=block, split_every=split_every, strict=strict).compute()
+    r = reservoir(weights, k, seed, **options).compute()
     n = r.candidates
     if r.covered != ([(0, n)] if n else []):
         raise RisError(f"the merged reservoir covers {r.covered}, not [0, {n})")

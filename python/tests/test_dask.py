@@ -25,11 +25,14 @@ from distributed import Client, LocalCluster
 
 import ris
 import ris.dask as rd
+import book
+from book import EXACT, integrand, source, target
 from stats import ALPHA, chi_square_p, chi_square_power, law
 
 # The workers unpickle this module's functions by value (they cannot
 # import a test module).
 cloudpickle.register_pickle_by_value(sys.modules[__name__])
+cloudpickle.register_pickle_by_value(book)
 
 DRAWS = 100_000
 
@@ -137,23 +140,6 @@ def test_a_killed_worker_changes_nothing(two):
     assert pid not in two.run(os.getpid).values()
 
 
-#: ∫₀² x² sin x dx = 4 sin 2 − 2 cos 2 − 2.
-EXACT = 4 * np.sin(2) - 2 * np.cos(2) - 2
-
-
-def source(u):
-    x = 2.0 * np.sqrt(u[:, 0])
-    return x, x / 2.0
-
-
-def target(x):
-    return x * np.sin(x)
-
-
-def integrand(x):
-    return x * x * np.sin(x)
-
-
 def test_estimate_in_keyed_tasks(two):
     """N = 20 000 estimates in tasks of 1 500: unbiased (|z| < 4.89), the
     same summary on 2 workers and in this process, and the same estimates
@@ -168,3 +154,23 @@ def test_estimate_in_keyed_tasks(two):
     one = ris.estimate(source, target, integrand, candidates=8, estimates=20_000, seed=3, draws=2)
     assert s.mean == pytest.approx(one.mean, rel=1e-12)
     assert s.variance == pytest.approx(one.variance, rel=1e-9)
+
+
+def test_errors_are_typed(two):
+    """No positive weight (an empty array, a bag of NaN and zeros) raises
+    EmptyError; a block of 0, split_every of 1 or k of 0 ParamError;
+    weights that are not 1-D ShapeError; another type TypeError."""
+    with pytest.raises(ris.EmptyError):
+        rd.sample(da.zeros(0, chunks=1), 3, seed=1)
+    with pytest.raises(ris.EmptyError):
+        rd.sample(db.from_sequence([0.0, float("nan"), -1.0], npartitions=2), 3, seed=1)
+    x = da.ones(10, chunks=5)
+    for bad in (dict(block=0), dict(split_every=1)):
+        with pytest.raises(ris.ParamError):
+            rd.sample(x, 3, seed=1, **bad)
+    with pytest.raises(ris.ParamError):
+        rd.sample(x, 0, seed=1)
+    with pytest.raises(ris.ShapeError):
+        rd.sample(da.ones((2, 2)), 3, seed=1)
+    with pytest.raises(TypeError):
+        rd.sample(np.ones(3), 3, seed=1)

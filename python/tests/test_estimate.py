@@ -16,27 +16,10 @@ import numpy as np
 import pytest
 
 import ris
+from book import EXACT, integrand, source, target
 
 #: |z| bound of a two-sided test at 1e-6.
 Z = 4.89
-
-#: ∫₀² x² sin x dx = 4 sin 2 − 2 cos 2 − 2.
-EXACT = 4 * np.sin(2) - 2 * np.cos(2) - 2
-
-
-def source(u):
-    """x = 2 sqrt(u) has density p(x) = x/2 on [0, 2]."""
-    x = 2.0 * np.sqrt(u[:, 0])
-    return x, x / 2.0
-
-
-def target(x):
-    return x * np.sin(x)
-
-
-def integrand(x):
-    return x * x * np.sin(x)
-
 
 def run(**kw):
     args = dict(candidates=8, estimates=40_000, seed=1, draws=2)
