@@ -183,13 +183,13 @@ pub use problem::{Candidate, Problem};
 #[cfg(feature = "estimators")]
 pub use ris::{ImportanceSampling, Resampler, Ris};
 #[cfg(feature = "estimators")]
-pub use weight::resampling_weight;
-#[cfg(feature = "estimators")]
 pub use stratified::StratifiedRis;
 #[cfg(feature = "estimators")]
 pub use summary::{Estimate, Summary};
 #[cfg(feature = "estimators")]
 pub use value::Value;
+#[cfg(feature = "estimators")]
+pub use weight::resampling_weight;
 
 /// The README's examples, compiled and run as doctests (they use the
 /// estimators).
