@@ -45,6 +45,18 @@ struct State {
 /// Weights that are NaN, negative or infinite count as 0 and in
 /// `invalid` (the library's policy); `strict=True` refuses them instead.
 ///
+/// Algorithm: the library's `DynMultiReservoir`, WRSWR-SKIP (Meligrana &
+/// Fazzone 2026): one shared threshold for the k slots, so a weight that
+/// no slot takes costs one compare, and blocks of 16 that cannot reach it
+/// are summed and skipped; a merge resamples the slots of both by their
+/// weight sums (each slot keeps its own with probability Σa / (Σa + Σb)).
+///
+/// Performance: one pass over each chunk, the GIL released; memory O(k)
+/// (a sample, a weight and a slot index per slot), nothing per weight.
+/// About k ln(n/k) threshold crossings draw random numbers, and the first
+/// 2k weights are decided slot by slot (2k² coins: 0.23 s at k = 10⁴);
+/// docs/python.md has one run's numbers.
+///
 /// Example:
 ///     >>> import numpy as np, ris
 ///     >>> a = ris.Reservoir(k=4, seed=1, key=0)
