@@ -85,12 +85,16 @@ def reservoir(
     block: int = BLOCK,
     split_every: int = 8,
     strict: bool = False,
-) -> dask.delayed:
-    """The merged :class:`ris.Reservoir` of ``weights``, lazily (a Dask
-    object: ``.compute()`` it).
+) -> db.Item:
+    """The merged :class:`ris.Reservoir` of ``weights``, lazily (a
+    ``dask.bag.Item``: ``.compute()`` it).
 
-    Raises (on compute): the errors of :meth:`ris.Reservoir.extend`;
-    :class:`ris.ParamError` at once for a block or split_every below 1 (2).
+    Raises:
+        ParamError: at once, for k or block below 1 or split_every below 2,
+            or weights of unknown length.
+        ShapeError, TypeError: at once, for weights that are not 1-D or
+            not a Dask array or bag.
+        The errors of :meth:`ris.Reservoir.extend`, on compute.
     """
     if block < 1 or split_every < 2:
         raise ParamError("block must be at least 1 and split_every at least 2")
@@ -166,7 +170,7 @@ def estimate(
     dims: int = 1,
     per_task: int = 4096,
     split_every: int = 8,
-) -> dask.delayed:
+) -> db.Item:
     """N RIS estimates (as :func:`ris.estimate`) in tasks of ``per_task``
     keyed estimates, their summaries merged in Dask's tree reduction;
     lazily (``.compute()`` it). The callables must be picklable (Dask uses
