@@ -188,6 +188,8 @@ pub use stratified::StratifiedRis;
 pub use summary::{Estimate, Summary};
 #[cfg(feature = "estimators")]
 pub use value::Value;
+#[cfg(feature = "estimators")]
+pub use weight::resampling_weight;
 
 /// The README's examples, compiled and run as doctests (they use the
 /// estimators).
