@@ -320,6 +320,13 @@ mod tests {
             assert!(!(block_sum(&b) < f64::INFINITY), "{bad}");
         }
         assert_eq!(block_sum(&[f64::MAX; BLOCK]), f64::INFINITY);
+        // Negative weights in two lanes, and twice in one lane: the flags
+        // are or-ed, so no pair of them cancels.
+        for (i, j) in [(0, 1), (2, 7), (3, 3 + 8), (0, BLOCK - 1)] {
+            let mut b = [1.0; BLOCK];
+            (b[i], b[j]) = (-1.0, -2.0);
+            assert!(!(block_sum(&b) < f64::INFINITY), "{i} {j}");
+        }
     }
 
     #[test]

@@ -21,10 +21,12 @@
 
 mod common;
 
-use common::{ALPHA, Scripted, chi_square_power, goodness_of_fit, ln_gamma, probabilities};
+use common::{
+    ALPHA, Counted, Scripted, chi_square_power, goodness_of_fit, ln_gamma, probabilities,
+};
 use rand::{Rng, RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
-use ris::MultiReservoir;
+use ris::{DynMultiReservoir, MultiReservoir};
 
 /// Trials per law: at α = 1e-6, a total-variation distance of 0.04 between
 /// the true and the tested law (noncentrality at least 4·TRIALS·0.04² =
@@ -818,4 +820,33 @@ fn push_with_builds_once_per_taken_candidate() {
     }
     for_k::<16>(100);
     for_k::<70>(101);
+}
+
+/// Cost, in random words (no clock): many slots decide only their first
+/// 128 candidates directly, at ⌈K/4⌉ words each, and then cross their
+/// threshold, about `K ln(M/128)` slot replacements of a few words each.
+/// A direct phase of 2K candidates would draw 2K·⌈K/4⌉ words, K²/2, before
+/// any threshold: 506 074 words here with it, 43 213 without (seed 60).
+#[test]
+fn many_slots_decide_few_candidates_directly() {
+    let k = 1_000;
+    let weights: Vec<f64> = (0..20_000).map(|i| 1.0 + (i % 7) as f64).collect();
+    for extend in [false, true] {
+        let mut rng = Counted::new(rng(60));
+        let mut r = DynMultiReservoir::new(k);
+        if extend {
+            r.extend_with(&weights, |i| i, &mut rng);
+        } else {
+            for (i, &w) in weights.iter().enumerate() {
+                r.push(i, w, &mut rng);
+            }
+        }
+        assert_eq!(r.samples().count(), k);
+        let direct = 128 * k.div_ceil(4) as u64;
+        assert!(
+            rng.words() < direct + 60_000,
+            "{} words, extend {extend}",
+            rng.words()
+        );
+    }
 }

@@ -54,8 +54,8 @@ struct State {
 /// Performance: one pass over each chunk, the GIL released; memory O(k)
 /// (a sample, a weight and a slot index per slot), nothing per weight.
 /// About k ln(n/k) threshold crossings draw random numbers, and the first
-/// 2k weights are decided slot by slot (2k² coins: 0.23 s at k = 10⁴);
-/// docs/python.md has one run's numbers.
+/// 2·min(k, 64) weights are decided slot by slot (⌈k/4⌉ random words
+/// each); docs/python.md has one run's numbers.
 ///
 /// Example:
 ///     >>> import numpy as np, ris

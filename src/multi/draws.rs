@@ -133,7 +133,7 @@ impl<P: Clone, O: Order> Cells for &mut [Cell<P, O>] {
 /// Every decision is made here, whatever K is: the running sum, the one
 /// threshold and its crossings (for K = 1 the jump rule of
 /// [`Reservoir`](crate::Reservoir), whose root is the uniform itself), the
-/// direct coins of the first 2K candidates (K ≥ 2), the two-pass path of
+/// direct coins of the first 2·min(K, 64) candidates (K ≥ 2), the two-pass path of
 /// short slices, merges and the caller-uniform decisions of one slot.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Draws<S> {

@@ -199,7 +199,7 @@ pub(crate) use shared_methods;
 /// whose interval of running sums holds `u · Σw`, in one pass over the
 /// slice for all K uniforms taken in ascending order (each still bound to
 /// its slot, so no slot sees an order statistic). Three more shortcuts
-/// keep the same law. For K ≥ 2, the first 2K candidates, which slots
+/// keep the same law. For K ≥ 2, the first 2·min(K, 64) candidates, which slots
 /// often take, are decided directly by per-slot coins: each slot takes
 /// candidate j independently with probability `w_j / S_j`, with no
 /// threshold. A crossing where `r ≥ 1` is likely (`K p ≥ 1` for K ≤ 64, or
@@ -263,8 +263,8 @@ pub(crate) use shared_methods;
 ///   an `exp`, and one division for the bound below `S/V` that the pushes
 ///   compare against. Candidate j
 ///   crosses with probability `1 − (1 − p_j)^K ≤ K p_j`: about
-///   `K ln(M/K)` crossings after the first 2K candidates of M similar ones.
-/// - Each of the first 2K candidates (K ≥ 2), and a crossing decided by coins,
+///   `K ln(M/K)` crossings after the first 2·min(K, 64) candidates of M similar ones.
+/// - Each of the first 2·min(K, 64) candidates (K ≥ 2), and a crossing decided by coins,
 ///   costs `⌈K/4⌉` random words (15 bits per slot, compared four at a
 ///   time, plus a word for a slot whose 15 bits tie, probability 2⁻¹⁴) and a clone per taker. (For
 ///   K > 64 a crossing uses coins only when `p > 1/2` or `K p > 64`: O(K),

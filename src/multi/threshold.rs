@@ -13,7 +13,7 @@ use crate::stored::draws::Next;
 use crate::sum::{LIMIT, WeightSum};
 use crate::uniform::open_closed;
 
-/// The first `DIRECT · K` candidates are decided directly, by per-slot
+/// The first `DIRECT · min(K, 64)` candidates are decided directly, by per-slot
 /// coins, without a threshold. Chosen by measurement (callgrind of
 /// `MultiReservoir::push` over M = 8 to 1024: against 1, 2 takes up to a
 /// third fewer instructions and mispredicted branches at K = 4, as many at
@@ -32,12 +32,16 @@ const DEFERRED: f64 = f64::INFINITY;
 const DIRECT_ROOT: f64 = 2.0;
 
 /// Whether the candidate after the `seen`-th of K slots is still decided
-/// directly: the first `DIRECT · K` are, for K ≥ 2. One slot has no direct
-/// phase: its coin would cost a uniform per candidate, where its threshold
-/// (the jump rule) draws one per acceptance.
+/// directly: the first `DIRECT · min(K, 64)` are, for K ≥ 2. One slot has
+/// no direct phase: its coin would cost a uniform per candidate, where its
+/// threshold (the jump rule) draws one per acceptance. Beyond 64 slots the
+/// phase stops at 128 candidates: a direct candidate costs K/4 random
+/// words, so `DIRECT · K` of them cost K²/2 (5·10⁷ words at K = 10⁴),
+/// where the threshold's crossings cost as much only while `K p > 64`
+/// (about the first K/64 candidates) and a few words after that.
 #[inline]
 fn in_direct_phase(seen: u64, k: usize) -> bool {
-    k > 1 && (seen as f64) < DIRECT * k as f64
+    k > 1 && (seen as f64) < DIRECT * k.min(COINS_UP_TO) as f64
 }
 
 /// The K up to which a crossing with `K p ≥ 1` draws its slots by coins
@@ -213,7 +217,7 @@ impl Threshold {
     }
 
     /// What decides the candidate after the `seen`-th, at scaled running
-    /// sum `running`: direct coins for the first `DIRECT · K` candidates, a
+    /// sum `running`: direct coins for the first `DIRECT · min(K, 64)` candidates, a
     /// fresh threshold from `running` after them.
     ///
     /// Coins cost a quotient and K/4 random words even when no slot takes

@@ -494,6 +494,45 @@ impl TryRng for Scripted {
     }
 }
 
+/// A random source that counts the words it hands out of another.
+#[derive(Debug, Clone)]
+pub struct Counted<R> {
+    rng: R,
+    words: u64,
+}
+
+impl<R> Counted<R> {
+    /// Counts the words drawn from `rng`.
+    pub fn new(rng: R) -> Counted<R> {
+        Counted { rng, words: 0 }
+    }
+
+    /// How many 64-bit words have been drawn (a `u32` or a byte chunk of
+    /// up to 8 counts one).
+    pub fn words(&self) -> u64 {
+        self.words
+    }
+}
+
+impl<R: TryRng<Error = Infallible>> TryRng for Counted<R> {
+    type Error = Infallible;
+
+    fn try_next_u32(&mut self) -> Result<u32, Infallible> {
+        self.words += 1;
+        self.rng.try_next_u32()
+    }
+
+    fn try_next_u64(&mut self) -> Result<u64, Infallible> {
+        self.words += 1;
+        self.rng.try_next_u64()
+    }
+
+    fn try_fill_bytes(&mut self, dst: &mut [u8]) -> Result<(), Infallible> {
+        self.words += dst.len().div_ceil(8) as u64;
+        self.rng.try_fill_bytes(dst)
+    }
+}
+
 /// The uniform in (0, 1] that the reservoirs make of one word:
 /// `(⌊word / 2¹¹⌋ + 1) · 2⁻⁵³`.
 pub fn open_closed(word: u64) -> f64 {
