@@ -6,12 +6,14 @@
 //! unbiased weightings over domains whose targets differ in support (and
 //! the constant weighting's bias, predicted exactly); the unbiasedness of
 //! all four across a shift with Jacobian 2, and of the two that stream
-//! across it through the combiner's `Shift`; and a sample type without
-//! `Default` on every path.
+//! across it through the combiner's `Shift`; a sample type without
+//! `Default` on every path; and occluded inputs (visibility reuse): their
+//! confidence kept in the weights, unbiased with visibility in the MIS
+//! weights' targets, and the darkening without it, predicted exactly.
 //!
-//! False alarms: 24 calls of [`goodness_of_fit`] and 8 of [`two_sample`]
-//! (two tests each, p < [`ALPHA`] = 1e-6: 64 tests) and 10 z-bounds at
-//! 4.5σ (two-sided 6.8e-6 each): about 1.3e-4 for the file.
+//! False alarms: 28 calls of [`goodness_of_fit`] and 8 of [`two_sample`]
+//! (two tests each, p < [`ALPHA`] = 1e-6: 72 tests) and 16 z-bounds at
+//! 4.5σ (two-sided 6.8e-6 each): about 1.8e-4 for the file.
 
 mod common;
 
@@ -608,4 +610,148 @@ fn a_sample_type_without_default_goes_through_every_path() {
         (out.reservoir.sample(), out.reservoir.confidence()),
         (None, 2)
     );
+}
+
+/// Where each of the first four domains sees its samples (a shadow test):
+/// domain 0, this one, cannot see 4, so its integrand is 0 there; domain 1
+/// cannot see 2, 3 and 4; domain 2 cannot see 1 and 5; domain 3 cannot see
+/// 6. So a neighbour misses values that this domain sees and needs.
+const VISIBLE: [[bool; 8]; 4] = [
+    [true, true, true, true, false, true, true, true],
+    [true, true, false, false, false, true, true, true],
+    [true, false, true, true, true, false, true, true],
+    [true, true, true, true, true, true, false, true],
+];
+
+/// Domain d's visibility of y, as a factor.
+fn seen(domain: usize, y: &u32) -> f64 {
+    f64::from(u8::from(VISIBLE[domain][*y as usize]))
+}
+
+/// A combination with an occluded input ([`Finished::with_visibility`]):
+/// this domain's input (M = 4), domain 1's occluded (M = 2) and domain 2's
+/// (M = 8). Each weighting selects input i with probability `w_i / Σw` by
+/// the formulas above, where the occluded input brings `w = 0` but its
+/// confidence still counts in every `m_i`, and returns W with the divisor
+/// D of [`each_weighting_selects_by_its_formula`] over all three
+/// confidences (M_Σ = 14; Z(y) counting domain 1 where its target is
+/// positive), of confidence 14. Law by [`goodness_of_fit`] at 20 000
+/// trials: 4 calls. A `with_visibility` that dropped M as well changes
+/// the pairwise and balance laws and every W.
+#[test]
+fn an_occluded_input_keeps_its_confidence_in_the_weights() {
+    let occluded = input(1, 2).with_visibility(false);
+    assert_eq!((occluded.sample(), occluded.confidence()), (None, 2));
+    assert_eq!(input(1, 2).with_visibility(true), input(1, 2));
+    let inputs = [input(0, 4), occluded, input(2, 8)];
+    let at = |y: u32| (0..3).map(|j| target(j, &y)).collect::<Vec<_>>();
+    for (s, weights) in ReuseWeights::ALL.into_iter().enumerate() {
+        let w = resampling_weights(weights, &inputs, 0, at);
+        let sum: f64 = w.iter().sum();
+        let mut reuse = Reuse::new(weights);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(300 + s as u64);
+        let mut counts = vec![0u64; 3];
+        for _ in 0..20_000 {
+            let c = reuse.combine(&inputs, 0, target, &mut rng);
+            let i = c.selected.unwrap();
+            counts[i] += 1;
+            let y = *inputs[i].sample().unwrap();
+            let divisor = match weights {
+                ReuseWeights::Constant => 14.0,
+                ReuseWeights::Z => [4.0, 2.0, 8.0]
+                    .iter()
+                    .zip(at(y))
+                    .filter(|&(_, p)| p > 0.0)
+                    .map(|(m, _)| m)
+                    .sum(),
+                _ => 1.0,
+            };
+            let expected = sum / (divisor * target(0, &y));
+            let got = c.reservoir.contribution_weight();
+            assert!(
+                (got / expected - 1.0).abs() < 1e-12,
+                "{weights:?}: W = {got} vs {expected}"
+            );
+            assert_eq!(c.reservoir.confidence(), 14, "{weights:?}");
+        }
+        let p = goodness_of_fit(&counts, &probabilities(&w));
+        assert!(p > ALPHA, "{weights:?}: {counts:?} against {w:?}, p = {p}");
+    }
+}
+
+/// Visibility reuse, geometry-free: each run makes four fresh RIS
+/// reservoirs (M = 4, 2, 8, 3 as in
+/// [`unbiased_weightings_converge_to_the_integral`]), drops each one's
+/// sample where its own domain does not see it ([`VISIBLE`],
+/// [`Finished::with_visibility`]), and combines them into domain 0, whose
+/// integrand is `f(y) · V_0(y)`.
+///
+/// - With each neighbour's visibility in the MIS weights' targets,
+///   `target(j, y) · V_j(y)`, the z, balance and pairwise weightings are
+///   unbiased: `E[f V_0 · W] = Σ_y f(y) V_0(y)` within 4.5 standard errors
+///   (false alarm 6.8e-6 per bound).
+/// - With the unshadowed targets in the weights, the mean equals the
+///   predicted `Σ_y f(y) V_0(y) (1 − Σ_{i: p̂_i(y) > 0, V_i(y) = 0} m_i(y))`
+///   within 4.5σ (the `m_i` of [`mis`], with the capped confidences), and
+///   lies at least 9σ below the truth, so that the first check rejects the
+///   unshadowed weights with probability above Φ(4.5) ≈ 0.999997.
+///
+/// 60 000 runs per case; 6 z-bounds.
+#[test]
+fn visibility_in_the_weights_keeps_reuse_unbiased() {
+    let f = |y: u32| integrand(y) * seen(0, &y);
+    let truth: f64 = (0..8).map(f).sum();
+    let m = [4.0, 2.0, 8.0, 3.0];
+    let confidences = [4usize, 2, 8, 8];
+    let runs = 60_000;
+    for (s, weights) in [ReuseWeights::Z, ReuseWeights::Balance, ReuseWeights::Pairwise]
+        .into_iter()
+        .enumerate()
+    {
+        let predicted: f64 = (0..8u32)
+            .map(|y| {
+                let p: Vec<f64> = (0..4).map(|j| target(j, &y)).collect();
+                let lost: f64 = (0..4)
+                    .filter(|&i| p[i] > 0.0 && seen(i, &y) == 0.0)
+                    .map(|i| mis(weights, &m, 0, i, &p))
+                    .sum();
+                f(y) * (1.0 - lost)
+            })
+            .sum();
+        let bias = (truth - predicted) / truth;
+        for shadowed in [true, false] {
+            let weighed = |j: usize, y: &u32| match shadowed {
+                true => target(j, y) * seen(j, y),
+                false => target(j, y),
+            };
+            let mut reuse = Reuse::new(weights);
+            let seed = 400 + 2 * s as u64 + u64::from(shadowed);
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+            let (mean, se) = mean_and_error((0..runs).map(|_| {
+                let inputs: Vec<Finished<u32>> = (0..4)
+                    .map(|d| {
+                        let r = fresh(d, confidences[d], &mut rng);
+                        let r = if d == 3 { r.capped(3) } else { r };
+                        let visible = r.sample().is_some_and(|y| VISIBLE[d][*y as usize]);
+                        r.with_visibility(visible)
+                    })
+                    .collect();
+                let c = reuse.combine(&inputs, 0, weighed, &mut rng);
+                c.reservoir
+                    .sample()
+                    .map_or(0.0, |&y| f(y) * c.reservoir.contribution_weight())
+            }));
+            let expected = if shadowed { truth } else { predicted };
+            let z = (mean - expected) / se;
+            assert!(
+                z.abs() <= 4.5,
+                "{weights:?}, visibility in the weights {shadowed}: {mean} ± {se} against {expected}, z = {z}"
+            );
+            let power = (truth - predicted) / se;
+            assert!(
+                power >= 9.0,
+                "{weights:?}: the unshadowed weights' bias ({bias:.3} of the truth) is {power}σ only"
+            );
+        }
+    }
 }

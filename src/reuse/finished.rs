@@ -408,6 +408,50 @@ impl<T, F: Weight> Finished<T, F> {
         let g = self.target.to_f64() / jacobian;
         Self::checked(moved, w, g, self.confidence)
     }
+
+    /// The reservoir after the shadow test of its sample, as RTXDI's
+    /// `RTXDI_StoreVisibilityInDIReservoir` with `discardIfInvisible`:
+    /// itself when `visible`, else occluded, an empty reservoir (W = 0)
+    /// that keeps its confidence M and holds its sample as the stand-in.
+    /// An empty reservoir stays empty.
+    ///
+    /// Law: the reservoir's W becomes `V(y) · W`, with `E[V(y) W | y] =
+    /// V(y) / p_Y(y)`, an unbiased contribution weight over the visible
+    /// part `{x: p̂(x) V(x) > 0}` of its domain only. Its own estimate
+    /// `f(y) · W` keeps its mean, since this domain's integrand holds the
+    /// factor V already. In a combination ([`Combiner`](super::Combiner),
+    /// [`Reuse`](super::Reuse)) its M still counts in every MIS weight,
+    /// as the weights need: the reservoir now stands for the target
+    /// `p̂_i · V_i`, so the combination is unbiased when the MIS weights
+    /// use that target, the neighbour's `there(y)` (or `target(j, y)`)
+    /// times its visibility of y, one shadow ray from that domain per call
+    /// (pairwise MIS: one per neighbour when the canonical input has a
+    /// sample; 1/Z: one per input at the selected sample; balance: one per
+    /// sample and other domain). This domain's own visibility needs no
+    /// ray: where `V(x) = 0` its integrand is 0. With the unshadowed `p̂_i`
+    /// in the weights instead (RTXDI's cheaper default), an input never
+    /// brings an x that its domain cannot see, while its weight `m_i(x)`
+    /// still counts, and the estimate's expectation is
+    /// `∫ f(x) (1 − Σ_{i: p̂_i(x) > 0, V_i(x) = 0} m_i(x)) dx`: darker, by
+    /// the MIS share of the domains that do not see x (in a renderer, near
+    /// the edges of shadows, where neighbours' visibility differs).
+    /// `tests/reuse_law.rs` checks both laws.
+    ///
+    /// ```
+    /// use ris::reuse::Finished;
+    ///
+    /// let f = Finished::new(3u32, 0.5, 2.0, 8);
+    /// assert_eq!(f.with_visibility(true), f);
+    /// let occluded = f.with_visibility(false);
+    /// assert_eq!((occluded.sample(), occluded.confidence()), (None, 8));
+    /// assert_eq!(occluded.contribution_weight(), 0.0);
+    /// ```
+    pub fn with_visibility(self, visible: bool) -> Self {
+        match visible {
+            true => self,
+            false => Finished::empty(self.sample, self.confidence),
+        }
+    }
 }
 
 /// A candidate count as a confidence, saturated at `u32::MAX`.
