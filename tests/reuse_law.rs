@@ -704,9 +704,13 @@ fn visibility_in_the_weights_keeps_reuse_unbiased() {
     let m = [4.0, 2.0, 8.0, 3.0];
     let confidences = [4usize, 2, 8, 8];
     let runs = 60_000;
-    for (s, weights) in [ReuseWeights::Z, ReuseWeights::Balance, ReuseWeights::Pairwise]
-        .into_iter()
-        .enumerate()
+    for (s, weights) in [
+        ReuseWeights::Z,
+        ReuseWeights::Balance,
+        ReuseWeights::Pairwise,
+    ]
+    .into_iter()
+    .enumerate()
     {
         let predicted: f64 = (0..8u32)
             .map(|y| {

@@ -105,7 +105,7 @@ fn every_subcommand_and_method_prints_one_json_object() {
             case.extend(["--m", "4"]);
         }
         if ["reuse", "spatiotemporal", "all"].contains(&method) {
-            case.extend(["--reuse-weights", "balance"]);
+            case.extend(["--reuse-weights", "balance", "--visibility", "biased"]);
         }
         if method == "ris-k" {
             // Any K, not only powers of two.
@@ -135,6 +135,12 @@ fn every_subcommand_and_method_prints_one_json_object() {
                 serde_json::Value::Null
             };
             assert_eq!(report["reuse_weights"], weights, "{report}");
+            let visibility = if reuses {
+                "biased".into()
+            } else {
+                serde_json::Value::Null
+            };
+            assert_eq!(report["visibility"], visibility, "{report}");
             let evaluations = report["target_evaluations"].as_u64().unwrap();
             assert_eq!(evaluations == 0, args[2] == "is", "{report}");
         }
@@ -149,6 +155,7 @@ fn every_subcommand_and_method_prints_one_json_object() {
                 st.iter().all(|r| r["reuse_weights"] == "balance"),
                 "{report}"
             );
+            assert!(st.iter().all(|r| r["visibility"] == "biased"), "{report}");
         }
     }
 }
@@ -1043,7 +1050,7 @@ fn flags_that_do_not_apply_are_errors() {
         assert_usage_error(&ris(&args), &args, mentions);
         assert!(!dir.join("refused.png").exists(), "{args:?}");
     };
-    let flags: [(&str, &str, &[&str]); 8] = [
+    let flags: [(&str, &str, &[&str]); 9] = [
         (
             "--m",
             "4",
@@ -1056,6 +1063,7 @@ fn flags_that_do_not_apply_are_errors() {
         ("--radius", "3", &["reuse", "spatiotemporal"]),
         ("--reuse-weights", "z", &["reuse", "spatiotemporal"]),
         ("--cap", "4", &["reuse", "spatiotemporal"]),
+        ("--visibility", "unbiased", &["reuse", "spatiotemporal"]),
     ];
     let methods = ["is", "ris", "ris-k", "mis", "reuse", "spatiotemporal"];
     for (flag, value, users) in flags {

@@ -6,7 +6,7 @@ use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use ris::mis::MisWeights;
 use ris::reuse::ReuseWeights;
-use ris_cli::lighting::{Method, Reuse, Scene, Seen, luminance};
+use ris_cli::lighting::{Method, Reuse, Scene, Seen, Visibility, luminance};
 
 /// The side of the test images: 10 × 10 sees the ground, four of the five
 /// occluders (13 pixels) and, with spherical lights, three lights.
@@ -32,6 +32,7 @@ fn methods() -> [(&'static str, Method); 6] {
                 cap: 20,
                 weights: ReuseWeights::Z,
                 temporal: false,
+                visibility: Visibility::Off,
             }),
         ),
         (
@@ -309,6 +310,7 @@ fn ris_lowers_the_error_at_equal_shadow_rays() {
                 cap: 20,
                 weights: ReuseWeights::Z,
                 temporal: false,
+                visibility: Visibility::Off,
             }),
             64,
             64,
@@ -359,6 +361,7 @@ fn biased_reuse_darkens_spherical_lights() {
                 ReuseWeights::Z
             },
             temporal: false,
+            visibility: Visibility::Off,
         });
         let ratios: Vec<f64> = (0..40)
             .map(|seed| total(&scene.render(method, size, size, 4, seed)) / reference_total)

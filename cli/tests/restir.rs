@@ -5,7 +5,7 @@
 
 use ris::batch::Moments;
 use ris::reuse::ReuseWeights;
-use ris_cli::lighting::{Frames, Image, Kept, Method, Reuse, Scene, luminance};
+use ris_cli::lighting::{Frames, Image, Kept, Method, Reuse, Scene, Visibility, luminance};
 
 const SIZE: usize = 8;
 
@@ -25,6 +25,18 @@ fn reuse(candidates: usize, weights: ReuseWeights, temporal: bool) -> Method {
         cap: 20,
         weights,
         temporal,
+        visibility: Visibility::Off,
+    })
+}
+
+/// `method` with visibility reuse `visibility`.
+fn with_visibility(method: Method, visibility: Visibility) -> Method {
+    let Method::Reuse(settings) = method else {
+        unreachable!("only reuse has visibility reuse")
+    };
+    Method::Reuse(Reuse {
+        visibility,
+        ..settings
     })
 }
 
@@ -38,6 +50,83 @@ fn spatiotemporal_with(candidates: usize, weights: ReuseWeights) -> Method {
 
 fn render(scene: &Scene, method: Method, spp: usize, frames: Frames, seed: u64) -> Image {
     scene.render_frames(method, (SIZE, SIZE), spp, frames, seed, &|_, _| {})
+}
+
+/// Each pixel's luminance over `renders` independent renders (seeds
+/// 0…renders − 1) of `spp` chains at `SIZE × SIZE`.
+fn per_pixel(scene: &Scene, method: Method, frames: Frames, renders: u64) -> Vec<Moments> {
+    let mut pixels = vec![Moments::new(); SIZE * SIZE];
+    for seed in 0..renders {
+        let image = render(scene, method, 8, frames, seed);
+        for (m, px) in pixels.iter_mut().zip(&image.pixels) {
+            m.add(luminance(*px));
+        }
+    }
+    pixels
+}
+
+/// A pixel's mean and the standard error of that mean.
+fn mean_and_error(m: &Moments) -> (f64, f64) {
+    let variance = m.sample_variance().expect("at least two renders");
+    (m.mean(), (variance / m.count() as f64).sqrt())
+}
+
+/// Each pixel's z-score `(mean − truth) / σ` against `exact`, lowest
+/// first, with the pixel.
+fn z_scores(pixels: &[Moments], exact: &Image) -> Vec<(f64, usize)> {
+    let mut z: Vec<(f64, usize)> = (pixels.iter().zip(&exact.pixels).enumerate())
+        .map(|(p, (m, truth))| {
+            let (mean, sigma) = mean_and_error(m);
+            ((mean - luminance(*truth)) / sigma, p)
+        })
+        .collect();
+    z.sort_by(|a, b| a.0.total_cmp(&b.0));
+    z
+}
+
+/// Asserts that every pixel's mean lies within 4.5 standard errors of
+/// `exact` (plus 1e-12 of the truth, for pixels of zero variance), and
+/// that the median pixel's relative standard error times 5.78 (the bias
+/// that a 4.5σ bound detects with probability 0.9) is below `detectable`.
+fn assert_converges(pixels: &[Moments], exact: &Image, detectable: f64, case: &str) {
+    // The power: the relative standard error of the median pixel's mean,
+    // times z + z₀.₉ = 4.5 + 1.28.
+    let mut relative: Vec<f64> = (pixels.iter().zip(&exact.pixels))
+        .map(|(m, truth)| mean_and_error(m).1 / luminance(*truth))
+        .collect();
+    relative.sort_by(f64::total_cmp);
+    let detected = 5.78 * relative[relative.len() / 2];
+    assert!(
+        detected < detectable,
+        "{case}: detects a bias of {detected:.3} only"
+    );
+    for (p, (m, truth)) in pixels.iter().zip(&exact.pixels).enumerate() {
+        let (mean, sigma) = mean_and_error(m);
+        let truth = luminance(*truth);
+        assert!(
+            (mean - truth).abs() <= 4.5 * sigma + 1e-12 * truth,
+            "{case}, pixel {p}: {mean} ± {sigma} against {truth}"
+        );
+    }
+}
+
+/// The total luminance of `renders` renders (seeds 0…renders − 1, 4
+/// chains, `size × size`) relative to `reference`'s: their mean and its
+/// standard error.
+fn luminance_ratio(
+    scene: &Scene,
+    method: Method,
+    (size, frames): (usize, Frames),
+    renders: u64,
+    reference: &Image,
+) -> (f64, f64) {
+    let total = |image: &Image| image.pixels.iter().map(|p| luminance(*p)).sum::<f64>();
+    let mut ratios = Moments::new();
+    for seed in 0..renders {
+        let image = scene.render_frames(method, (size, size), 4, frames, seed, &|_, _| {});
+        ratios.add(total(&image) / total(reference));
+    }
+    mean_and_error(&ratios)
 }
 
 /// The smaller of the constant weighting's measured biases in
@@ -94,43 +183,9 @@ fn unbiased_weightings_converge_per_pixel() {
                 methods.push(("spatial", spatial_with(16, weights)));
             }
             for (name, method) in methods {
-                let mut sum = vec![0.0; SIZE * SIZE];
-                let mut squares = vec![0.0; SIZE * SIZE];
-                for seed in 0..renders {
-                    let image = render(&scene, method, 8, frames, seed);
-                    for (p, px) in image.pixels.iter().enumerate() {
-                        let l = luminance(*px);
-                        sum[p] += l;
-                        squares[p] += l * l;
-                    }
-                }
-                // The power: the relative standard error of the median
-                // pixel's mean, times z + z₀.₉ = 4.5 + 1.28.
-                let mut relative: Vec<f64> = (0..SIZE * SIZE)
-                    .map(|p| {
-                        let n = renders as f64;
-                        let mean = sum[p] / n;
-                        let variance = (squares[p] - n * mean * mean) / (n - 1.0);
-                        (variance / n).sqrt() / luminance(exact.pixels[p])
-                    })
-                    .collect();
-                relative.sort_by(f64::total_cmp);
-                let detected = 5.78 * relative[relative.len() / 2];
-                assert!(
-                    detected < CONSTANT_BIAS,
-                    "{name}, {weights:?}, motion {motion}: detects a bias of {detected:.3} only"
-                );
-                for p in 0..SIZE * SIZE {
-                    let n = renders as f64;
-                    let mean = sum[p] / n;
-                    let variance = (squares[p] - n * mean * mean) / (n - 1.0);
-                    let sigma = (variance / n).sqrt();
-                    let truth = luminance(exact.pixels[p]);
-                    assert!(
-                        (mean - truth).abs() <= 4.5 * sigma + 1e-12 * truth,
-                        "{name}, {weights:?}, motion {motion}, pixel {p}: {mean} ± {sigma} against {truth}"
-                    );
-                }
+                let pixels = per_pixel(&scene, method, frames, renders);
+                let case = format!("{name}, {weights:?}, motion {motion}");
+                assert_converges(&pixels, &exact, CONSTANT_BIAS, &case);
             }
         }
     }
@@ -159,8 +214,7 @@ fn constant_weights_darken_spherical_lights() {
         count: 3,
         motion: true,
     };
-    let total = |image: &Image| image.pixels.iter().map(|p| luminance(*p)).sum::<f64>();
-    let reference = total(&scene.at_frame(2).reference(size, size));
+    let reference = scene.at_frame(2).reference(size, size);
     for weights in [ReuseWeights::Constant, ReuseWeights::Pairwise] {
         for base in [spatial(weights), spatiotemporal(weights)] {
             let Method::Reuse(settings) = base else {
@@ -171,17 +225,7 @@ fn constant_weights_darken_spherical_lights() {
                 radius: 10.0,
                 ..settings
             });
-            let ratios: Vec<f64> = (0..40)
-                .map(|seed| {
-                    let image =
-                        scene.render_frames(method, (size, size), 4, frames, seed, &|_, _| {});
-                    total(&image) / reference
-                })
-                .collect();
-            let n = ratios.len() as f64;
-            let mean = ratios.iter().sum::<f64>() / n;
-            let variance = ratios.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (n - 1.0);
-            let error = (variance / n).sqrt();
+            let (mean, error) = luminance_ratio(&scene, method, (size, frames), 40, &reference);
             if weights.is_unbiased() {
                 assert!(
                     (mean - 1.0).abs() <= 4.5 * error,
@@ -365,4 +409,148 @@ fn frames_do_not_depend_on_the_thread_count() {
         assert_eq!(on(1), on(2), "{method:?}");
     }
     assert_eq!(scene.at_frame(0).lights(), scene.lights());
+}
+
+/// Visibility reuse with each neighbour's visibility in the MIS weights
+/// (`Visibility::Unbiased`) is unbiased per pixel: z, balance and pairwise,
+/// spatial and spatiotemporal over 3 frames of moving spherical lights,
+/// with the settings of `unbiased_weightings_converge_per_pixel` (16
+/// lights of radius 0.25 that shadow each other and are shadowed by the
+/// occluders, 8 chains of M = 16, 1000 renders of 8×8): every pixel within
+/// 4.5 standard errors of the last frame's reference, 64 pixels × 6
+/// configurations at 6.8e-6, 2.6e-3 for the test. Measured, the largest
+/// |z| over those pixels was 2.2 for pairwise.
+///
+/// Power, as there (the median pixel's detectable bias below 14.7%), and
+/// against the biased form itself: `Visibility::Biased` (pairwise),
+/// rendered the same way, must have a pixel more than 10σ below the
+/// reference. Measured: −32σ (spatial, 12.5% dark) and −88σ
+/// (spatiotemporal, 27% dark), both at pixel 44, beside a shadow's edge.
+#[test]
+fn visibility_reuse_converges_per_pixel() {
+    let scene = Scene::new(16, 3).with_light_radius(0.25);
+    let frames = Frames {
+        count: 3,
+        motion: true,
+    };
+    let exact = scene
+        .at_frame(2)
+        .reference_with_strata(SIZE, SIZE, 64, &|_, _| {});
+    for weights in [
+        ReuseWeights::Z,
+        ReuseWeights::Balance,
+        ReuseWeights::Pairwise,
+    ] {
+        for (name, method) in [
+            ("spatial", spatial_with(16, weights)),
+            ("spatiotemporal", spatiotemporal_with(16, weights)),
+        ] {
+            let method = with_visibility(method, Visibility::Unbiased);
+            let pixels = per_pixel(&scene, method, frames, 1000);
+            let case = format!("{name}, {weights:?}, unbiased visibility reuse");
+            assert_converges(&pixels, &exact, CONSTANT_BIAS, &case);
+            if weights == ReuseWeights::Pairwise {
+                let biased = with_visibility(method, Visibility::Biased);
+                let pixels = per_pixel(&scene, biased, frames, 1000);
+                let (z, p) = z_scores(&pixels, &exact)[0];
+                assert!(
+                    z < -10.0,
+                    "{name}: biased visibility reuse's darkest pixel ({p}) is {z}σ only"
+                );
+            }
+        }
+    }
+}
+
+/// The bias of visibility reuse without visibility in the MIS weights
+/// (`Visibility::Biased`): the image's total luminance relative to the
+/// reference, over 120 renders (seeds 0…119, 4 chains, 32×32, 16 lights
+/// of radius 0.25, M = 8, pairwise, 5 neighbours within 10 pixels, 3
+/// frames of moving lights). Asserted: more than 4.5 standard errors
+/// below 1 (one-sided, 3.4e-6 each), for spatial and spatiotemporal
+/// reuse; and the unbiased form (`Visibility::Unbiased`) within 4.5σ of 1
+/// (two-sided, 6.8e-6 each). Measured: biased 0.981 ± 0.002 (spatial) and
+/// 0.950 ± 0.003 (spatiotemporal), that is 1.9% and 5.0% dark, 9.6σ and
+/// 17.6σ below 1; unbiased 1.003 ± 0.002 and 1.005 ± 0.003. Power: the
+/// unbiased check fails with probability 0.9 for a bias of (4.5 + 1.28)σ,
+/// about 1.1% (spatial) and 1.7% (spatiotemporal), below the biased
+/// form's.
+#[test]
+fn biased_visibility_reuse_darkens_the_image() {
+    let scene = Scene::new(16, 3).with_light_radius(0.25);
+    let size = 32;
+    let frames = Frames {
+        count: 3,
+        motion: true,
+    };
+    let reference = scene.at_frame(2).reference(size, size);
+    for base in [
+        spatial(ReuseWeights::Pairwise),
+        spatiotemporal(ReuseWeights::Pairwise),
+    ] {
+        let Method::Reuse(settings) = base else {
+            unreachable!()
+        };
+        for visibility in [Visibility::Biased, Visibility::Unbiased] {
+            let method = Method::Reuse(Reuse {
+                neighbours: 5,
+                radius: 10.0,
+                visibility,
+                ..settings
+            });
+            let (mean, error) = luminance_ratio(&scene, method, (size, frames), 120, &reference);
+            match visibility {
+                Visibility::Biased => {
+                    assert!(mean < 1.0 - 4.5 * error, "{method:?}: {mean} ± {error}")
+                }
+                _ => assert!(
+                    (mean - 1.0).abs() <= 4.5 * error,
+                    "{method:?}: {mean} ± {error}"
+                ),
+            }
+        }
+    }
+}
+
+/// The shadow rays of visibility reuse are exactly those documented on
+/// `Visibility`, where every pixel sees the ground and every light (point
+/// lights, no occluders), so that every target is positive, every sample
+/// visible and every neighbour brings one: per pixel and chain in the
+/// last frame, biased 2 (the test after pass 1 and the final shading);
+/// unbiased 2 more per neighbour's target evaluation in the weights,
+/// spatially k for z and pairwise, k² for balance and 0 for constant, and
+/// temporally 1 (0 for constant). The target evaluations are those
+/// without visibility reuse.
+#[test]
+fn visibility_reuse_counts_its_rays_exactly() {
+    let scene = Scene::new(30, 2).without_occluders();
+    let (spp, k) = (3u64, 3u64);
+    let pixels = (SIZE * SIZE) as u64;
+    for weights in ReuseWeights::ALL {
+        let (spatial_rays, temporal_rays) = match weights {
+            ReuseWeights::Constant => (0, 0),
+            ReuseWeights::Balance => (k * k, 1),
+            _ => (k, 1),
+        };
+        for frames in [1u64, 4] {
+            let f = Frames {
+                count: frames as usize,
+                motion: true,
+            };
+            for (base, temporal) in [(spatial(weights), 0), (spatiotemporal(weights), 1)] {
+                let off = render(&scene, base, spp as usize, f, 1);
+                let temporal = temporal * u64::from(frames > 1) * temporal_rays;
+                for (visibility, per_chain) in [
+                    (Visibility::Biased, 2),
+                    (Visibility::Unbiased, 2 + spatial_rays + temporal),
+                ] {
+                    let method = with_visibility(base, visibility);
+                    let image = render(&scene, method, spp as usize, f, 1);
+                    let case = format!("{method:?}, {frames} frames");
+                    assert_eq!(image.shadow_rays, pixels * spp * per_chain, "{case}");
+                    assert_eq!(image.target_evaluations, off.target_evaluations, "{case}");
+                }
+            }
+        }
+    }
 }

@@ -8,7 +8,8 @@
 //!   RIS, RIS with K draws, spatial reuse, light + BSDF candidates under
 //!   MIS), and [`Scene::render`] (with a [`Progress`] report, or without);
 //! - [`Frames`] and [`Scene::at_frame`]: several frames, with lights that
-//!   move, for temporal reuse ([`Reuse`]);
+//!   move, for temporal reuse ([`Reuse`]), and visibility reuse
+//!   ([`Visibility`]);
 //! - [`ShadingPoint`]: one pixel's lighting as a [`Problem`](ris::Problem)
 //!   and as [`Sources`](ris::mis::Sources), for the tuner and the estimators.
 
@@ -20,6 +21,7 @@ mod point;
 mod render;
 mod reuse;
 mod scene;
+mod visibility;
 
 pub use camera::{Camera, Seen, Surface};
 pub use image::Image;
@@ -28,6 +30,7 @@ pub use point::ShadingPoint;
 pub use render::Method;
 pub use reuse::{Frames, Kept, Reuse};
 pub use scene::{Scene, Sphere};
+pub use visibility::Visibility;
 
 /// How a render reports its progress: `progress(rows, total)` each time
 /// `rows` more rows of pixels are done, of `total` in the whole render (a

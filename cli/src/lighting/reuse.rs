@@ -2,11 +2,12 @@
 //! library's [`ris::reuse`].
 
 use std::borrow::Cow;
+use std::cell::Cell;
 
 use rand::{Rng, RngExt};
 use ris::reuse::{Combined, Combiner, Finished, ReuseWeights, Shift};
 
-use super::{Image, LightPoint, Progress, Scene, Seen, Surface, Vec3, add, scale};
+use super::{Image, LightPoint, Progress, Scene, Seen, Surface, Vec3, Visibility, add, scale};
 
 /// The frames of a render: how many, and whether the lights move between
 /// them ([`Scene::at_frame`]).
@@ -43,7 +44,7 @@ impl Frames {
 ///
 /// ```
 /// use ris::reuse::ReuseWeights;
-/// use ris_cli::lighting::{Frames, Method, Reuse, Scene};
+/// use ris_cli::lighting::{Frames, Method, Reuse, Scene, Visibility};
 ///
 /// let scene = Scene::new(16, 1);
 /// let reuse = Reuse {
@@ -53,6 +54,7 @@ impl Frames {
 ///     cap: 20,
 ///     weights: ReuseWeights::Pairwise,
 ///     temporal: true,
+///     visibility: Visibility::Off,
 /// };
 /// let frames = Frames { count: 3, motion: true };
 /// let image = scene.render_frames(Method::Reuse(reuse), (8, 8), 1, frames, 2, &|_, _| {});
@@ -73,6 +75,9 @@ pub struct Reuse {
     /// Whether each pixel first combines its fresh reservoir with its own
     /// from the previous frame.
     pub temporal: bool,
+    /// Whether stored samples are shadow-tested and occluded ones dropped
+    /// (RTXDI's visibility reuse), and how the MIS weights see it.
+    pub visibility: Visibility,
 }
 
 /// The confidences of one frame's reservoirs per pixel, in row-major
@@ -126,7 +131,7 @@ impl Scene {
     ///
     /// ```
     /// use ris::reuse::ReuseWeights;
-    /// use ris_cli::lighting::{Frames, Reuse, Scene};
+    /// use ris_cli::lighting::{Frames, Reuse, Scene, Visibility};
     ///
     /// let reuse = Reuse {
     ///     candidates: 8,
@@ -135,6 +140,7 @@ impl Scene {
     ///     cap: 20,
     ///     weights: ReuseWeights::Pairwise,
     ///     temporal: true,
+    ///     visibility: Visibility::Off,
     /// };
     /// let frames = Frames { count: 2, motion: false };
     /// let kept = Scene::new(16, 1).reuse_confidences(reuse, (8, 8), frames, 2);
@@ -237,7 +243,7 @@ impl Scene {
                 observe(&temporal.0, &stored);
                 history = stored;
                 if frame + 1 == frames.count {
-                    rays += r;
+                    rays += temporal.2 + r;
                     for (total, c) in sum.iter_mut().zip(colours) {
                         *total = add(*total, c);
                     }
@@ -263,7 +269,8 @@ impl Scene {
 
     /// Pass 1 of a frame: every pixel's fresh reservoir, combined with its
     /// previous one when `previous` holds the previous frame's scene and
-    /// surfaces; the reservoirs and the target evaluations.
+    /// surfaces, then shadow-tested under visibility reuse; the
+    /// reservoirs, the target evaluations and the shadow rays.
     fn fresh_and_temporal(
         &self,
         (points, history, previous): (&[Option<Surface>], &[Stored], Option<Previous<'_>>),
@@ -272,11 +279,11 @@ impl Scene {
         seed: u64,
         progress: Progress<'_>,
         total_rows: u64,
-    ) -> (Vec<Stored>, u64) {
+    ) -> (Vec<Stored>, u64, u64) {
         let rows: Vec<Row<Stored>> = ris::batch::per_stream(seed, height, |py, mut rng| {
             let mut reuse = ris::reuse::Reuse::new(params.weights).with_cap(cap);
             let mut buffer = Vec::with_capacity(2);
-            let mut evaluations = 0;
+            let (mut evaluations, mut rays) = (0, Cell::new(0));
             let row = (0..width)
                 .map(|px| {
                     let p = py * width + px;
@@ -284,36 +291,44 @@ impl Scene {
                     let fresh = self.fresh(x, params.candidates, &mut rng);
                     evaluations += params.candidates as u64;
                     // The previous sample moves with its light; its domain
-                    // is this pixel's surface in the previous frame.
-                    let (Some((before, seen_before)), Some(old)) = (previous, history[p]) else {
-                        return Some(fresh);
+                    // is this pixel's surface in the previous frame. A
+                    // pixel with history showed a surface then.
+                    let old = match (previous, history[p]) {
+                        (Some((before, seen_before)), Some(old)) => {
+                            seen_before[p].map(|surface| Neighbour {
+                                reservoir: old.capped(cap),
+                                scene: before,
+                                surface,
+                            })
+                        }
+                        _ => None,
                     };
-                    // A pixel with history showed a surface then.
-                    let Some(x_before) = seen_before[p] else {
-                        return Some(fresh);
+                    let combined = match old {
+                        Some(old) => {
+                            let buffers = (&mut reuse, &mut buffer);
+                            let settings = (params, cap, &rays);
+                            let c = self.combine(x, fresh, &[old], settings, buffers, &mut rng);
+                            evaluations += c.evaluations;
+                            c.reservoir
+                        }
+                        None => fresh,
                     };
-                    let old = Neighbour {
-                        reservoir: old.capped(cap),
-                        scene: before,
-                        surface: x_before,
-                    };
-                    let buffers = (&mut reuse, &mut buffer);
-                    let c = self.combine(x, fresh, &[old], (params, cap), buffers, &mut rng);
-                    evaluations += c.evaluations;
-                    Some(c.reservoir)
+                    Some(self.tested(x, combined, params.visibility, rays.get_mut()))
                 })
                 .collect();
             progress(1, total_rows);
-            (row, 0, evaluations)
+            (row, rays.get(), evaluations)
         });
-        let evaluations = rows.iter().map(|r| r.2).sum();
-        (rows.into_iter().flat_map(|r| r.0).collect(), evaluations)
+        let (rays, evaluations) = rows.iter().fold((0, 0), |(a, b), r| (a + r.1, b + r.2));
+        let stored = rows.into_iter().flat_map(|r| r.0).collect();
+        (stored, evaluations, rays)
     }
 
     /// Pass 2 of a frame: every pixel combines its reservoir with those of
     /// `neighbours` random pixels within `radius` that show a surface, and
-    /// shades the result with one shadow ray. Returns the reservoirs, the
-    /// colours, the shadow rays and the target evaluations.
+    /// shades the result with one shadow ray, which under visibility reuse
+    /// also decides whether its sample is kept. Returns the reservoirs,
+    /// the colours, the shadow rays and the target evaluations.
     fn spatial(
         &self,
         (points, reservoirs): (&[Option<Surface>], &[Stored]),
@@ -325,7 +340,7 @@ impl Scene {
     ) -> (Vec<Stored>, Vec<Vec3>, u64, u64) {
         let rows: Vec<Row<(Stored, Vec3)>> = ris::batch::per_stream(seed, height, |py, mut rng| {
             let mut reuse = ris::reuse::Reuse::new(params.weights).with_cap(cap);
-            let (mut rays, mut evaluations) = (0, 0);
+            let (mut rays, mut evaluations) = (Cell::new(0), 0);
             let mut neighbours = Vec::with_capacity(params.neighbours);
             let mut buffer = Vec::with_capacity(params.neighbours + 1);
             let row = (0..width)
@@ -346,19 +361,25 @@ impl Scene {
                         }
                     }
                     let buffers = (&mut reuse, &mut buffer);
-                    let c = self.combine(x, own, &neighbours, (params, cap), buffers, &mut rng);
+                    let settings = (params, cap, &rays);
+                    let c = self.combine(x, own, &neighbours, settings, buffers, &mut rng);
                     evaluations += c.evaluations;
-                    let colour = match c.reservoir.sample() {
-                        Some(y) if self.visible(x, y, &mut rays) => {
-                            scale(self.unshadowed(x, y), c.reservoir.contribution_weight())
+                    let w = c.reservoir.contribution_weight();
+                    let stored = self.tested(x, c.reservoir, params.visibility, rays.get_mut());
+                    let colour = match (c.reservoir.sample(), params.visibility.drops()) {
+                        // The test's ray was the shading's: a kept sample
+                        // is a visible one.
+                        (Some(y), true) if !stored.is_empty() => scale(self.unshadowed(x, y), w),
+                        (Some(y), false) if self.visible(x, y, rays.get_mut()) => {
+                            scale(self.unshadowed(x, y), w)
                         }
                         _ => [0.0; 3],
                     };
-                    (Some(c.reservoir), colour)
+                    (Some(stored), colour)
                 })
                 .collect();
             progress(1, total_rows);
-            (row, rays, evaluations)
+            (row, rays.get(), evaluations)
         });
         let (rays, evaluations) = rows.iter().fold((0, 0), |(a, b), r| (a + r.1, b + r.2));
         let (stored, colours) = rows.into_iter().flat_map(|r| r.0).unzip();
@@ -379,13 +400,15 @@ impl Scene {
     /// Combines `own`, this pixel's reservoir at `x`, with `neighbours`
     /// under the settings' weights: one neighbour at a time by a
     /// [`Combiner`] for the weightings that stream (constant, pairwise),
-    /// else by the slice form over the neighbours moved here.
+    /// else by the slice form over the neighbours moved here. The
+    /// neighbours' targets are those of the settings' visibility, their
+    /// shadow rays added to `rays`.
     fn combine<R: Rng + ?Sized>(
         &self,
         x: Surface,
         own: Finished<LightPoint>,
         neighbours: &[Neighbour<'_>],
-        (params, cap): (Reuse, u32),
+        (params, cap, rays): (Reuse, u32, &Cell<u64>),
         (reuse, inputs): (&mut ris::reuse::Reuse, &mut Vec<Finished<LightPoint>>),
         rng: &mut R,
     ) -> Combined<LightPoint> {
@@ -396,7 +419,7 @@ impl Scene {
         if let Some(combiner) = Combiner::new(params.weights, own, rest.sum()) {
             let mut combiner = combiner.with_cap(cap);
             for n in neighbours {
-                let there = |y: &LightPoint| n.scene.target(n.surface, y);
+                let there = |y: &LightPoint| n.target(y, params.visibility, rays);
                 combiner.add(n.reservoir, &n.motion(self), here, there, rng);
             }
             return combiner.finish(rng);
@@ -414,7 +437,7 @@ impl Scene {
             None => here(y),
             Some(n) => {
                 let n = &neighbours[n];
-                n.scene.target(n.surface, &n.scene.follow(self, y))
+                n.target(&n.scene.follow(self, y), params.visibility, rays)
             }
         };
         reuse.combine(inputs, 0, target, rng)
@@ -440,6 +463,12 @@ struct Neighbour<'a> {
 }
 
 impl<'a> Neighbour<'a> {
+    /// The neighbour's target at `y`, a light point of its own scene, as
+    /// the MIS weights see it under `visibility`.
+    fn target(&self, y: &LightPoint, visibility: Visibility, rays: &Cell<u64>) -> f64 {
+        (self.scene).weighed_target(self.surface, y, visibility, rays)
+    }
+
     /// The shift from this neighbour's scene to `to`: every light point
     /// moves with its light.
     fn motion(&self, to: &'a Scene) -> Motion<'a> {

@@ -11,7 +11,7 @@ use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
 use indicatif::ProgressBar;
-use ris_cli::lighting::{Image, Method, Scene};
+use ris_cli::lighting::{Image, Method, Scene, Visibility};
 use serde::Serialize;
 
 use super::error_image::{self, encode_error};
@@ -31,6 +31,9 @@ struct Row {
     method: &'static str,
     /// The MIS weights of reuse; `null` for a method without reuse.
     reuse_weights: Option<&'static str>,
+    /// The visibility reuse (`off`, `biased`, `unbiased`); `null` for a
+    /// method without reuse.
+    visibility: Option<&'static str>,
     /// "time" or "rays": which budget the row is matched to.
     equal: &'static str,
     spp: usize,
@@ -240,6 +243,7 @@ pub fn run_all(
                 |&(name, equal, spp, seconds, shadow_rays, evaluations, mse)| Row {
                     method: label(name),
                     reuse_weights: args.reuse_weights_of(name),
+                    visibility: args.visibility_of(name),
                     target_evaluations_per_frame: evaluations,
                     equal,
                     spp,
@@ -268,9 +272,13 @@ fn print_table(
 ) -> io::Result<()> {
     let (kind, reference) = describe(scene, args);
     let motion = if args.motion { ", lights moving" } else { "" };
+    let visibility = match args.visibility.visibility() {
+        Visibility::Off => String::new(),
+        v => format!(", visibility reuse {}", v.name()),
+    };
     writeln!(
         out,
-        "{} {kind}, {}x{}, +{} ns per shadow ray; frame {} of {}{motion}; reuse weights {}, cap {} M; reference: {reference}; light sampling at {} spp sets the budgets per frame",
+        "{} {kind}, {}x{}, +{} ns per shadow ray; frame {} of {}{motion}; reuse weights {}, cap {} M{visibility}; reference: {reference}; light sampling at {} spp sets the budgets per frame",
         args.lights,
         args.size.0,
         args.size.1,

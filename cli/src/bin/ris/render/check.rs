@@ -14,7 +14,7 @@
 
 use ris_cli::lighting::Scene;
 
-use super::{Args, MethodName, WeightsName};
+use super::{Args, MethodName, VisibilityName, WeightsName};
 use crate::args::{MAX_MEMORY, MAX_WORK, product, within};
 use crate::error::CliError;
 
@@ -54,7 +54,7 @@ const REUSE_PIXEL_BYTES: u128 = 256;
 
 /// The flags that only some methods use, by clap id, and those methods
 /// (`all` and `--convergence` use every one).
-const ONLY_FOR: [(&str, &[MethodName]); 8] = {
+const ONLY_FOR: [(&str, &[MethodName]); 9] = {
     use MethodName::*;
     const REUSE: &[MethodName] = &[Reuse, Spatiotemporal, All];
     [
@@ -65,6 +65,7 @@ const ONLY_FOR: [(&str, &[MethodName]); 8] = {
         ("neighbours", REUSE),
         ("radius", REUSE),
         ("reuse_weights", REUSE),
+        ("visibility", REUSE),
         ("cap", REUSE),
     ]
 };
@@ -131,15 +132,24 @@ fn per_estimate(args: &Args, name: MethodName, area_lights: u128) -> (u128, u128
         WeightsName::Z | WeightsName::Balance => inputs * inputs,
     };
     let spatial = combine(args.neighbours as u128 + 1);
+    // Shadow rays per reuse chain and frame: the final shading's; with
+    // visibility reuse one more; with visibility in the MIS weights at
+    // most one per target evaluation of the combinations.
+    let reuse_rays = |temporal: bool| match args.visibility {
+        VisibilityName::Off => 1,
+        VisibilityName::Biased => 2,
+        VisibilityName::Unbiased => 2 + spatial + if temporal { combine(2) } else { 0 },
+    };
     let (units, rays) = match name {
         MethodName::Is => (1, 1),
         MethodName::Ris => (m, 1),
         MethodName::RisK => (m, k),
         MethodName::Mis => (m + args.bsdf_m as u128 * (1 + area_lights), 1),
-        MethodName::Reuse | MethodName::All => (reuse_m + spatial, 1),
+        MethodName::Reuse | MethodName::All => (reuse_m + spatial, reuse_rays(false)),
         MethodName::Spatiotemporal => {
             let frames = args.frames as u128;
-            (product(&[frames, reuse_m + combine(2) + spatial]), frames)
+            let rays = product(&[frames, reuse_rays(true)]);
+            (product(&[frames, reuse_m + combine(2) + spatial]), rays)
         }
     };
     (units + rays * (1 + area_lights), rays)

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use indicatif::ProgressBar;
 use ris::reuse::ReuseWeights;
-use ris_cli::lighting::{Frames, Image, Method, Reuse, Scene};
+use ris_cli::lighting::{Frames, Image, Method, Reuse, Scene, Visibility};
 use serde::Serialize;
 
 use crate::error::CliError;
@@ -86,6 +86,13 @@ pub struct Args {
     /// pairwise (O(k)).
     #[arg(long, value_enum, default_value = "pairwise")]
     reuse_weights: WeightsName,
+    /// Visibility reuse (RTXDI's): off; biased (every stored sample
+    /// shadow-tested and an occluded one dropped, one more ray per pixel,
+    /// darker at shadow edges); or unbiased (as biased, with the
+    /// neighbours' visibility in the MIS weights, one ray per neighbour's
+    /// target evaluation).
+    #[arg(long, value_enum, default_value = "off")]
+    visibility: VisibilityName,
     /// The M-cap of reuse, in units of --m: a previous frame's reservoir,
     /// and every combination, stands for at most this many times M
     /// candidates (at most 4294967295).
@@ -158,6 +165,27 @@ enum WeightsName {
     Balance,
     /// Pairwise MIS with the pixel as canonical: unbiased, O(k).
     Pairwise,
+}
+
+/// `--visibility`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum VisibilityName {
+    /// No visibility reuse.
+    Off,
+    /// Stored samples shadow-tested, occluded ones dropped; biased.
+    Biased,
+    /// As biased, with visibility in the MIS weights: unbiased.
+    Unbiased,
+}
+
+impl VisibilityName {
+    fn visibility(self) -> Visibility {
+        match self {
+            VisibilityName::Off => Visibility::Off,
+            VisibilityName::Biased => Visibility::Biased,
+            VisibilityName::Unbiased => Visibility::Unbiased,
+        }
+    }
 }
 
 impl WeightsName {
@@ -249,6 +277,9 @@ struct Single {
     motion: bool,
     /// The MIS weights of reuse; `null` for a method without reuse.
     reuse_weights: Option<&'static str>,
+    /// The visibility reuse (`off`, `biased`, `unbiased`); `null` for a
+    /// method without reuse.
+    visibility: Option<&'static str>,
     /// Seconds per frame.
     seconds: f64,
     /// The last frame's shadow rays.
@@ -285,6 +316,7 @@ impl Args {
                     cap: self.cap,
                     weights,
                     temporal: name == MethodName::Spatiotemporal,
+                    visibility: self.visibility.visibility(),
                 })
             }
         }
@@ -295,6 +327,11 @@ impl Args {
             count: self.frames,
             motion: self.motion,
         }
+    }
+
+    /// The visibility reuse's name for a method that reuses, else `None`.
+    fn visibility_of(&self, name: MethodName) -> Option<&'static str> {
+        (self.reuse_weights_of(name).is_some()).then(|| self.visibility.visibility().name())
     }
 
     /// The MIS weights' name for a method that reuses, else `None`.
@@ -425,6 +462,7 @@ fn run_one(scene: &Scene, args: &Args, out: &Target, bar: &ProgressBar) -> Resul
         frames: args.frames,
         motion: args.motion,
         reuse_weights: args.reuse_weights_of(args.method),
+        visibility: args.visibility_of(args.method),
         seconds,
         shadow_rays: image.shadow_rays,
         target_evaluations: image.target_evaluations,
