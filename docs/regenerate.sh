@@ -6,7 +6,7 @@
 #
 # Usage, from the repository root: bash docs/regenerate.sh [name ...]
 # where a name is one of: figure tune tune-1000ns lit lit-3000ns spheres
-# convergence
+# convergence visibility z-tails
 # (all of them when none is given). Timings depend on the machine and on
 # what else runs on it: run it on a quiet one.
 set -euo pipefail
@@ -54,4 +54,45 @@ wanted spheres && run spheres render --lights 16 --light-radius 0.25 --method al
 # docs/lighting.md: MSE against seconds for every method.
 wanted convergence && run convergence render --convergence --frames 8 --motion --reuse-m 8 \
     --shadow-ray-ns 300 --out docs/render/lit.png --reference target/lit-reference.png
+# docs/lighting.md: visibility reuse at equal chains (not equal time),
+# 8 seeds per setting: each render's MSE and shadow rays.
+if wanted visibility; then
+    echo "== visibility: ris render --visibility off|biased|unbiased, seeds 1-8" >&2
+    for scene in "--lights 1000" "--lights 16 --light-radius 0.25"; do
+        for method in reuse spatiotemporal; do
+            for visibility in off biased unbiased; do
+                for seed in 1 2 3 4 5 6 7 8; do
+                    # shellcheck disable=SC2086
+                    echo "$scene $method $visibility $seed $("$ris" render $scene --method "$method" \
+                        --frames 8 --motion --reuse-m 8 --size 128x128 --spp 4 \
+                        --visibility "$visibility" --seed "$seed" --json --out target/visibility.png)"
+                done
+            done
+        done
+    done >docs/runs/visibility.txt.tmp
+    mv docs/runs/visibility.txt.tmp docs/runs/visibility.txt
+fi
+# docs/lighting.md: the 1/Z weighting's heavy tails (issue 25's case), the
+# MSE of 16x16 renders at 32, 128 and 512 spp for seeds 1-8, and the
+# per-pixel variance of cli/tests/z_tails.rs.
+if wanted z-tails; then
+    echo "== z-tails: ris render --reuse-weights z|pairwise, seeds 1-8; cli/tests/z_tails.rs" >&2
+    {
+        for weights in z pairwise; do
+            for seed in 1 2 3 4 5 6 7 8; do
+                line="$weights seed $seed:"
+                for spp in 32 128 512; do
+                    line="$line $spp spp $("$ris" render --method spatiotemporal --lights 16 \
+                        --light-radius 0.25 --frames 4 --motion --size 16x16 --spp "$spp" \
+                        --reuse-weights "$weights" --seed "$seed" --json --out target/z.png |
+                        grep -o '"mse":[^,}]*')"
+                done
+                echo "$line"
+            done
+        done
+        cargo test --release --locked -p ris-cli --test z_tails -- --nocapture 2>&1 |
+            grep -E '^(z|pairwise|1/Z)|^  (pixel|MSE)|^test '
+    } >docs/runs/z-tails.txt.tmp
+    mv docs/runs/z-tails.txt.tmp docs/runs/z-tails.txt
+fi
 echo "done: docs/runs/ holds the tables" >&2

@@ -9,7 +9,9 @@
 //! across it through the combiner's `Shift`; a sample type without
 //! `Default` on every path; and occluded inputs (visibility reuse): their
 //! confidence kept in the weights, unbiased with visibility in the MIS
-//! weights' targets, and the darkening without it, predicted exactly.
+//! weights' targets, and the darkening without it, predicted exactly;
+//! and why 1/Z has heavy tails (its estimate grows as 1/ε where a
+//! neighbour's own target is ε), where balance and pairwise stay bounded.
 //!
 //! False alarms: 28 calls of [`goodness_of_fit`] and 8 of [`two_sample`]
 //! (two tests each, p < [`ALPHA`] = 1e-6: 72 tests) and 16 z-bounds at
@@ -756,6 +758,48 @@ fn visibility_in_the_weights_keeps_reuse_unbiased() {
                 power >= 9.0,
                 "{weights:?}: the unshadowed weights' bias ({bias:.3} of the truth) is {power}σ only"
             );
+        }
+    }
+}
+
+/// Why 1/Z (and the constant weighting) has heavy tails where the
+/// balance and pairwise weightings have none: a neighbour's sample at
+/// which its own target is ε (so its W is about 1/ε) while this domain's
+/// is 1. The canonical input (y = 0, W = 1, p̂ = 1, M = 1) and the
+/// neighbour (y = 1, W = 1/ε, its p̂ = ε, M = 1), with both domains'
+/// targets 1 at the other's sample. 1/Z resamples by `M_i p̂(y_i) W_i`,
+/// so `Σw = 1 + 1/ε` and, whichever sample is selected,
+/// `p̂(y) · W = Σw / Z = (1 + 1/ε) / 2`: the estimate grows as 1/ε, and
+/// so does the constant weighting's (`Σw / M_Σ`, the same here). Balance
+/// and pairwise weigh the neighbour's sample by `m_n ∝ p̂_n(y) = ε`,
+/// which cancels its W: `p̂(y) · W = Σw ≤ 3/2` (balance:
+/// `ε/(1 + ε) · 1/ε + 1/2`; pairwise: `½ · ε/(ε + 1) · 1/ε + ¾`). Every
+/// selection is checked, over ε from 10⁻² to 10⁻¹²; deterministic.
+#[test]
+fn one_over_z_is_not_defensive() {
+    let here = [1.0, 1.0];
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(500);
+    for epsilon in [1e-2f64, 1e-4, 1e-8, 1e-12] {
+        let inputs = [
+            Finished::new(0u32, 1.0, 1.0, 1),
+            Finished::new(1u32, 1.0 / epsilon, epsilon, 1),
+        ];
+        let target = |_: usize, y: &u32| here[*y as usize];
+        for weights in ReuseWeights::ALL {
+            let mut reuse = Reuse::new(weights);
+            for _ in 0..20 {
+                let c = reuse.combine(&inputs, 0, target, &mut rng);
+                let estimate = c.reservoir.target() * c.reservoir.contribution_weight();
+                let expected = match weights {
+                    ReuseWeights::Z | ReuseWeights::Constant => (1.0 + 1.0 / epsilon) / 2.0,
+                    ReuseWeights::Balance => 1.0 / (1.0 + epsilon) + 0.5,
+                    _ => 0.5 / (epsilon + 1.0) + 0.75,
+                };
+                assert!(
+                    (estimate / expected - 1.0).abs() < 1e-12,
+                    "{weights:?}, ε = {epsilon}: p̂(y) W = {estimate}, not {expected}"
+                );
+            }
         }
     }
 }

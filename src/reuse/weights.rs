@@ -62,6 +62,23 @@ pub enum ReuseWeights {
     /// `Z = Σ_{j: p̂_j(y) > 0} M_j`, the confidence of the inputs whose
     /// domain could have produced the selected y. Unbiased; needs every
     /// input's target at the selected sample only.
+    ///
+    /// Heavy tails: with `W_i ≈ Σw_i / (M_i p̂_i(y_i))`, the resampling
+    /// weight carries the ratio `p̂(y_i) / p̂_i(y_i)` of this domain's
+    /// target to the neighbour's own, and nothing bounds it. Where a
+    /// neighbour's target can be small at a sample that this domain's
+    /// target weighs fully (a point of a spherical light that the
+    /// neighbour sees at a grazing angle, a light that moved since the
+    /// previous frame), the estimate's variance can be infinite: its mean
+    /// is right, but an image's MSE is carried by rare chains in a few
+    /// pixels, and at one seed it need not fall as the samples per pixel
+    /// grow. The constant weighting shares the factor; balance and
+    /// pairwise weigh the sample by an `m_i ∝ p̂_i`, which cancels it
+    /// (`tests/reuse_law.rs`, `one_over_z_is_not_defensive`). In the
+    /// demo's case of issue 25 (`cli/tests/z_tails.rs`), one chain's
+    /// per-pixel variance is 34 times pairwise's, 5 of 256 pixels carry
+    /// 68% of it, and the largest chain at the worst pixel is 424 times
+    /// that pixel's value. Prefer pairwise or balance.
     Z,
     /// The generalised balance heuristic with confidence weights,
     /// `m_i(x) = M_i p̂_i(x) / Σ_j M_j p̂_j(x)` (Lin et al. 2022, eq. 17):
