@@ -1050,7 +1050,7 @@ fn flags_that_do_not_apply_are_errors() {
         assert_usage_error(&ris(&args), &args, mentions);
         assert!(!dir.join("refused.png").exists(), "{args:?}");
     };
-    let flags: [(&str, &str, &[&str]); 9] = [
+    let flags: [(&str, &str, &[&str]); 10] = [
         (
             "--m",
             "4",
@@ -1064,6 +1064,7 @@ fn flags_that_do_not_apply_are_errors() {
         ("--reuse-weights", "z", &["reuse", "spatiotemporal"]),
         ("--cap", "4", &["reuse", "spatiotemporal"]),
         ("--visibility", "unbiased", &["reuse", "spatiotemporal"]),
+        ("--boiling-filter", "0.2", &["reuse", "spatiotemporal"]),
     ];
     let methods = ["is", "ris", "ris-k", "mis", "reuse", "spatiotemporal"];
     for (flag, value, users) in flags {
@@ -1109,6 +1110,13 @@ fn flags_that_do_not_apply_are_errors() {
         &["--convergence", "--bsdf-m", "3"],
         &["--bsdf-m", "--convergence", "point lights"],
     );
+    // A boiling filter's strength lies in (0, 1].
+    for bad in ["0", "1.5", "-0.2", "nan", "x"] {
+        refuse(
+            &["--method", "spatiotemporal", "--boiling-filter", bad],
+            &["--boiling-filter", bad],
+        );
+    }
 }
 
 /// An output whose extension is not its format's is a usage error naming

@@ -33,6 +33,7 @@ fn methods() -> [(&'static str, Method); 6] {
                 weights: ReuseWeights::Z,
                 temporal: false,
                 visibility: Visibility::Off,
+                boiling: None,
             }),
         ),
         (
@@ -311,6 +312,7 @@ fn ris_lowers_the_error_at_equal_shadow_rays() {
                 weights: ReuseWeights::Z,
                 temporal: false,
                 visibility: Visibility::Off,
+                boiling: None,
             }),
             64,
             64,
@@ -362,6 +364,7 @@ fn biased_reuse_darkens_spherical_lights() {
             },
             temporal: false,
             visibility: Visibility::Off,
+            boiling: None,
         });
         let ratios: Vec<f64> = (0..40)
             .map(|seed| total(&scene.render(method, size, size, 4, seed)) / reference_total)

@@ -26,6 +26,7 @@ fn reuse(candidates: usize, weights: ReuseWeights, temporal: bool) -> Method {
         weights,
         temporal,
         visibility: Visibility::Off,
+        boiling: None,
     })
 }
 
@@ -551,6 +552,43 @@ fn visibility_reuse_counts_its_rays_exactly() {
                     assert_eq!(image.target_evaluations, off.target_evaluations, "{case}");
                 }
             }
+        }
+    }
+}
+
+/// RTXDI's boiling filter (`Reuse::boiling`) only removes light: it drops
+/// the samples of largest W in each 16×16 tile after pass 1. The image's
+/// total luminance relative to the reference, over 120 renders (the
+/// settings of `biased_visibility_reuse_darkens_the_image`, spatiotemporal):
+/// at strength 1 (a reservoir above its tile's mean W loses its sample)
+/// more than 4.5 standard errors below 1 (one-sided, 3.4e-6), measured
+/// 0.799 ± 0.002, 20% dark; at RTXDI's default 0.2 (above 41 times the
+/// mean) not above 1 + 4.5σ (one-sided, 3.4e-6), measured 1.002 ± 0.003:
+/// on this scene its bias is below what 120 renders resolve.
+#[test]
+fn the_boiling_filter_darkens() {
+    let scene = Scene::new(16, 3).with_light_radius(0.25);
+    let size = 32;
+    let frames = Frames {
+        count: 3,
+        motion: true,
+    };
+    let reference = scene.at_frame(2).reference(size, size);
+    let Method::Reuse(settings) = spatiotemporal(ReuseWeights::Pairwise) else {
+        unreachable!()
+    };
+    for strength in [1.0, 0.2] {
+        let method = Method::Reuse(Reuse {
+            neighbours: 5,
+            radius: 10.0,
+            boiling: Some(strength),
+            ..settings
+        });
+        let (mean, error) = luminance_ratio(&scene, method, (size, frames), 120, &reference);
+        if strength == 1.0 {
+            assert!(mean < 1.0 - 4.5 * error, "{method:?}: {mean} ± {error}");
+        } else {
+            assert!(mean <= 1.0 + 4.5 * error, "{method:?}: {mean} ± {error}");
         }
     }
 }

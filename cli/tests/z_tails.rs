@@ -26,6 +26,7 @@ fn method(weights: ReuseWeights) -> Method {
         weights,
         temporal: true,
         visibility: Visibility::Off,
+        boiling: None,
     })
 }
 

@@ -13,6 +13,7 @@
 //! - [`ShadingPoint`]: one pixel's lighting as a [`Problem`](ris::Problem)
 //!   and as [`Sources`](ris::mis::Sources), for the tuner and the estimators.
 
+mod boiling;
 mod camera;
 mod image;
 mod light;
@@ -23,6 +24,7 @@ mod reuse;
 mod scene;
 mod visibility;
 
+pub use boiling::{BOILING_TILE, boiling_multiplier};
 pub use camera::{Camera, Seen, Surface};
 pub use image::Image;
 pub use light::{Light, LightPoint};

@@ -55,6 +55,7 @@ impl Frames {
 ///     weights: ReuseWeights::Pairwise,
 ///     temporal: true,
 ///     visibility: Visibility::Off,
+///     boiling: None,
 /// };
 /// let frames = Frames { count: 3, motion: true };
 /// let image = scene.render_frames(Method::Reuse(reuse), (8, 8), 1, frames, 2, &|_, _| {});
@@ -78,6 +79,14 @@ pub struct Reuse {
     /// Whether stored samples are shadow-tested and occluded ones dropped
     /// (RTXDI's visibility reuse), and how the MIS weights see it.
     pub visibility: Visibility,
+    /// RTXDI's boiling filter of this strength in (0, 1] (RTXDI's default
+    /// is 0.2), `None` for none: after pass 1, in each tile of
+    /// [`BOILING_TILE`](super::BOILING_TILE)² pixels, a reservoir whose W
+    /// exceeds [`boiling_multiplier`](super::boiling_multiplier)`(strength)`
+    /// times the tile's mean nonzero W loses its sample (its confidence
+    /// kept, where RTXDI empties it whole). Biased: the image loses those
+    /// samples' light.
+    pub boiling: Option<f64>,
 }
 
 /// The confidences of one frame's reservoirs per pixel, in row-major
@@ -141,6 +150,7 @@ impl Scene {
     ///     weights: ReuseWeights::Pairwise,
     ///     temporal: true,
     ///     visibility: Visibility::Off,
+    ///     boiling: None,
     /// };
     /// let frames = Frames { count: 2, motion: false };
     /// let kept = Scene::new(16, 1).reuse_confidences(reuse, (8, 8), frames, 2);
@@ -223,7 +233,7 @@ impl Scene {
                     .then(|| (&*scenes[frame - 1], points[frame - 1].as_slice()));
                 let pass = (chain * frames.count + frame) as u64;
                 let pass_seed = seed.wrapping_add(pass.wrapping_mul(0x9e37_79b9_7f4a_7c15));
-                let temporal = scene.fresh_and_temporal(
+                let mut temporal = scene.fresh_and_temporal(
                     (&points[frame], &history, previous),
                     (width, height),
                     (params, cap),
@@ -231,6 +241,9 @@ impl Scene {
                     progress,
                     total_rows,
                 );
+                if let Some(strength) = params.boiling {
+                    super::boiling::boiling_filter(&mut temporal.0, (width, height), strength);
+                }
                 let (stored, colours, r, e) = scene.spatial(
                     (&points[frame], &temporal.0),
                     (width, height),

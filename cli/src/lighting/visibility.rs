@@ -67,6 +67,7 @@ use super::{LightPoint, Scene, Surface};
 ///     weights: ReuseWeights::Pairwise,
 ///     temporal: false,
 ///     visibility,
+///     boiling: None,
 /// };
 /// let rays = |visibility| {
 ///     let method = Method::Reuse(reuse(visibility));

@@ -34,6 +34,8 @@ struct Row {
     /// The visibility reuse (`off`, `biased`, `unbiased`); `null` for a
     /// method without reuse.
     visibility: Option<&'static str>,
+    /// The boiling filter's strength; `null` without one.
+    boiling_filter: Option<f64>,
     /// "time" or "rays": which budget the row is matched to.
     equal: &'static str,
     spp: usize,
@@ -244,6 +246,7 @@ pub fn run_all(
                     method: label(name),
                     reuse_weights: args.reuse_weights_of(name),
                     visibility: args.visibility_of(name),
+                    boiling_filter: args.boiling_filter_of(name),
                     target_evaluations_per_frame: evaluations,
                     equal,
                     spp,
@@ -272,10 +275,13 @@ fn print_table(
 ) -> io::Result<()> {
     let (kind, reference) = describe(scene, args);
     let motion = if args.motion { ", lights moving" } else { "" };
-    let visibility = match args.visibility.visibility() {
+    let mut visibility = match args.visibility.visibility() {
         Visibility::Off => String::new(),
         v => format!(", visibility reuse {}", v.name()),
     };
+    if let Some(strength) = args.boiling_filter {
+        visibility += &format!(", boiling filter {strength}");
+    }
     writeln!(
         out,
         "{} {kind}, {}x{}, +{} ns per shadow ray; frame {} of {}{motion}; reuse weights {}, cap {} M{visibility}; reference: {reference}; light sampling at {} spp sets the budgets per frame",

@@ -54,7 +54,7 @@ const REUSE_PIXEL_BYTES: u128 = 256;
 
 /// The flags that only some methods use, by clap id, and those methods
 /// (`all` and `--convergence` use every one).
-const ONLY_FOR: [(&str, &[MethodName]); 9] = {
+const ONLY_FOR: [(&str, &[MethodName]); 10] = {
     use MethodName::*;
     const REUSE: &[MethodName] = &[Reuse, Spatiotemporal, All];
     [
@@ -66,6 +66,7 @@ const ONLY_FOR: [(&str, &[MethodName]); 9] = {
         ("radius", REUSE),
         ("reuse_weights", REUSE),
         ("visibility", REUSE),
+        ("boiling_filter", REUSE),
         ("cap", REUSE),
     ]
 };

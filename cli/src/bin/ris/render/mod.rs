@@ -93,6 +93,12 @@ pub struct Args {
     /// target evaluation).
     #[arg(long, value_enum, default_value = "off")]
     visibility: VisibilityName,
+    /// RTXDI's boiling filter of this strength, in (0, 1] (RTXDI's
+    /// default is 0.2): after the fresh (and temporal) pass, a reservoir
+    /// whose W exceeds (10/strength − 9) times its 16×16 tile's mean
+    /// nonzero W loses its sample. Biased. Off when not given.
+    #[arg(long, value_parser = strength, allow_negative_numbers = true)]
+    boiling_filter: Option<f64>,
     /// The M-cap of reuse, in units of --m: a previous frame's reservoir,
     /// and every combination, stands for at most this many times M
     /// candidates (at most 4294967295).
@@ -199,6 +205,17 @@ impl WeightsName {
     }
 }
 
+fn strength(text: &str) -> Result<f64, String> {
+    let s: f64 = text
+        .parse()
+        .map_err(|_| format!("{text:?} is not a number"))?;
+    if s > 0.0 && s <= 1.0 {
+        Ok(s)
+    } else {
+        Err(format!("{text} is not in (0, 1]"))
+    }
+}
+
 fn cap(text: &str) -> Result<u32, String> {
     // At most u32::MAX, so that the cast is exact.
     super::args::at_most::<{ u32::MAX as u64 }>(text).map(|c| c as u32)
@@ -280,6 +297,8 @@ struct Single {
     /// The visibility reuse (`off`, `biased`, `unbiased`); `null` for a
     /// method without reuse.
     visibility: Option<&'static str>,
+    /// The boiling filter's strength; `null` without one.
+    boiling_filter: Option<f64>,
     /// Seconds per frame.
     seconds: f64,
     /// The last frame's shadow rays.
@@ -317,6 +336,7 @@ impl Args {
                     weights,
                     temporal: name == MethodName::Spatiotemporal,
                     visibility: self.visibility.visibility(),
+                    boiling: self.boiling_filter,
                 })
             }
         }
@@ -327,6 +347,12 @@ impl Args {
             count: self.frames,
             motion: self.motion,
         }
+    }
+
+    /// The boiling filter's strength for a method that reuses, else
+    /// `None`.
+    fn boiling_filter_of(&self, name: MethodName) -> Option<f64> {
+        self.reuse_weights_of(name).and(self.boiling_filter)
     }
 
     /// The visibility reuse's name for a method that reuses, else `None`.
@@ -463,6 +489,7 @@ fn run_one(scene: &Scene, args: &Args, out: &Target, bar: &ProgressBar) -> Resul
         motion: args.motion,
         reuse_weights: args.reuse_weights_of(args.method),
         visibility: args.visibility_of(args.method),
+        boiling_filter: args.boiling_filter_of(args.method),
         seconds,
         shadow_rays: image.shadow_rays,
         target_evaluations: image.target_evaluations,
