@@ -130,6 +130,54 @@ fn luminance_ratio(
     mean_and_error(&ratios)
 }
 
+/// The scene of the darkening tests: 16 spherical lights of radius 0.25
+/// moving over 3 frames, 32×32 pixels, and its last frame's reference.
+struct Darkening {
+    scene: Scene,
+    frames: Frames,
+    reference: Image,
+}
+
+impl Darkening {
+    const SIZE: usize = 32;
+
+    fn new() -> Darkening {
+        let scene = Scene::new(16, 3).with_light_radius(0.25);
+        let reference = scene.at_frame(2).reference(Self::SIZE, Self::SIZE);
+        let frames = Frames {
+            count: 3,
+            motion: true,
+        };
+        Darkening {
+            scene,
+            frames,
+            reference,
+        }
+    }
+
+    /// `base` with 5 neighbours within 10 pixels, then `change`d, and
+    /// [`luminance_ratio`] over `renders` renders: the method and its
+    /// ratio's mean and standard error.
+    fn ratio(
+        &self,
+        base: Method,
+        change: impl Fn(Reuse) -> Reuse,
+        renders: u64,
+    ) -> (Method, f64, f64) {
+        let Method::Reuse(settings) = base else {
+            unreachable!("only reuse is tested here")
+        };
+        let method = Method::Reuse(change(Reuse {
+            neighbours: 5,
+            radius: 10.0,
+            ..settings
+        }));
+        let at = (Self::SIZE, self.frames);
+        let (mean, error) = luminance_ratio(&self.scene, method, at, renders, &self.reference);
+        (method, mean, error)
+    }
+}
+
 /// The smaller of the constant weighting's measured biases in
 /// `constant_weights_darken_spherical_lights`: 1 − 0.853 (spatial).
 const CONSTANT_BIAS: f64 = 0.147;
@@ -209,24 +257,10 @@ fn unbiased_weightings_converge_per_pixel() {
 /// and 8.5σ above its measured value.
 #[test]
 fn constant_weights_darken_spherical_lights() {
-    let scene = Scene::new(16, 3).with_light_radius(0.25);
-    let size = 32;
-    let frames = Frames {
-        count: 3,
-        motion: true,
-    };
-    let reference = scene.at_frame(2).reference(size, size);
+    let darkening = Darkening::new();
     for weights in [ReuseWeights::Constant, ReuseWeights::Pairwise] {
         for base in [spatial(weights), spatiotemporal(weights)] {
-            let Method::Reuse(settings) = base else {
-                unreachable!()
-            };
-            let method = Method::Reuse(Reuse {
-                neighbours: 5,
-                radius: 10.0,
-                ..settings
-            });
-            let (mean, error) = luminance_ratio(&scene, method, (size, frames), 40, &reference);
+            let (method, mean, error) = darkening.ratio(base, |r| r, 40);
             if weights.is_unbiased() {
                 assert!(
                     (mean - 1.0).abs() <= 4.5 * error,
@@ -478,28 +512,14 @@ fn visibility_reuse_converges_per_pixel() {
 /// form's.
 #[test]
 fn biased_visibility_reuse_darkens_the_image() {
-    let scene = Scene::new(16, 3).with_light_radius(0.25);
-    let size = 32;
-    let frames = Frames {
-        count: 3,
-        motion: true,
-    };
-    let reference = scene.at_frame(2).reference(size, size);
+    let darkening = Darkening::new();
     for base in [
         spatial(ReuseWeights::Pairwise),
         spatiotemporal(ReuseWeights::Pairwise),
     ] {
-        let Method::Reuse(settings) = base else {
-            unreachable!()
-        };
         for visibility in [Visibility::Biased, Visibility::Unbiased] {
-            let method = Method::Reuse(Reuse {
-                neighbours: 5,
-                radius: 10.0,
-                visibility,
-                ..settings
-            });
-            let (mean, error) = luminance_ratio(&scene, method, (size, frames), 120, &reference);
+            let visible = |r| Reuse { visibility, ..r };
+            let (method, mean, error) = darkening.ratio(base, visible, 120);
             match visibility {
                 Visibility::Biased => {
                     assert!(mean < 1.0 - 4.5 * error, "{method:?}: {mean} ± {error}")
@@ -567,24 +587,14 @@ fn visibility_reuse_counts_its_rays_exactly() {
 /// on this scene its bias is below what 120 renders resolve.
 #[test]
 fn the_boiling_filter_darkens() {
-    let scene = Scene::new(16, 3).with_light_radius(0.25);
-    let size = 32;
-    let frames = Frames {
-        count: 3,
-        motion: true,
-    };
-    let reference = scene.at_frame(2).reference(size, size);
-    let Method::Reuse(settings) = spatiotemporal(ReuseWeights::Pairwise) else {
-        unreachable!()
-    };
+    let darkening = Darkening::new();
+    let base = spatiotemporal(ReuseWeights::Pairwise);
     for strength in [1.0, 0.2] {
-        let method = Method::Reuse(Reuse {
-            neighbours: 5,
-            radius: 10.0,
+        let filtered = |r| Reuse {
             boiling: Some(strength),
-            ..settings
-        });
-        let (mean, error) = luminance_ratio(&scene, method, (size, frames), 120, &reference);
+            ..r
+        };
+        let (method, mean, error) = darkening.ratio(base, filtered, 120);
         if strength == 1.0 {
             assert!(mean < 1.0 - 4.5 * error, "{method:?}: {mean} ± {error}");
         } else {
