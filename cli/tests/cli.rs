@@ -107,6 +107,9 @@ fn every_subcommand_and_method_prints_one_json_object() {
         if ["reuse", "spatiotemporal", "all"].contains(&method) {
             case.extend(["--reuse-weights", "balance", "--visibility", "biased"]);
         }
+        if ["spatiotemporal", "all"].contains(&method) {
+            case.push("--permutation-sampling");
+        }
         if method == "ris-k" {
             // Any K, not only powers of two.
             case.extend(["--draws", "3"]);
@@ -1110,6 +1113,14 @@ fn flags_that_do_not_apply_are_errors() {
         &["--convergence", "--bsdf-m", "3"],
         &["--bsdf-m", "--convergence", "point lights"],
     );
+    // Permutation sampling permutes temporal reuse only.
+    for method in ["is", "reuse"] {
+        let named = format!("--method {method}");
+        refuse(
+            &["--method", method, "--permutation-sampling"],
+            &["--permutation-sampling", &named, "does not apply"],
+        );
+    }
     // A boiling filter's strength lies in (0, 1].
     for bad in ["0", "1.5", "-0.2", "nan", "x"] {
         refuse(

@@ -34,6 +34,7 @@ fn methods() -> [(&'static str, Method); 6] {
                 temporal: false,
                 visibility: Visibility::Off,
                 boiling: None,
+                permutation: false,
             }),
         ),
         (
@@ -313,6 +314,7 @@ fn ris_lowers_the_error_at_equal_shadow_rays() {
                 temporal: false,
                 visibility: Visibility::Off,
                 boiling: None,
+                permutation: false,
             }),
             64,
             64,
@@ -365,6 +367,7 @@ fn biased_reuse_darkens_spherical_lights() {
             temporal: false,
             visibility: Visibility::Off,
             boiling: None,
+            permutation: false,
         });
         let ratios: Vec<f64> = (0..40)
             .map(|seed| total(&scene.render(method, size, size, 4, seed)) / reference_total)

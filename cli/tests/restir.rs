@@ -27,6 +27,7 @@ fn reuse(candidates: usize, weights: ReuseWeights, temporal: bool) -> Method {
         temporal,
         visibility: Visibility::Off,
         boiling: None,
+        permutation: false,
     })
 }
 
@@ -600,5 +601,40 @@ fn the_boiling_filter_darkens() {
         } else {
             assert!(mean <= 1.0 + 4.5 * error, "{method:?}: {mean} ± {error}");
         }
+    }
+}
+
+/// RTXDI's permutation sampling (`Reuse::permutation`) keeps the unbiased
+/// weightings unbiased per pixel: pairwise and balance, spatiotemporal over 3
+/// frames of moving spherical lights, with the settings of
+/// `unbiased_weightings_converge_per_pixel` (8 chains of M = 16, 1000
+/// renders of 8×8): every pixel within 4.5 standard errors of the
+/// reference (64 pixels × 2 configurations at 6.8e-6: 8.7e-4), and the
+/// median pixel's detectable bias (5.78σ) below the constant weighting's
+/// 14.7%. The previous reservoir comes from a pixel up to 3 away, so its
+/// domain is that pixel's previous surface. (With 1/Z the median pixel's
+/// detectable bias came out 15.7% at these renders, its heavy tails,
+/// so balance stands in for it.)
+#[test]
+fn permutation_sampling_stays_unbiased_per_pixel() {
+    let scene = Scene::new(16, 3).with_light_radius(0.25);
+    let frames = Frames {
+        count: 3,
+        motion: true,
+    };
+    let exact = scene
+        .at_frame(2)
+        .reference_with_strata(SIZE, SIZE, 64, &|_, _| {});
+    for weights in [ReuseWeights::Pairwise, ReuseWeights::Balance] {
+        let Method::Reuse(settings) = spatiotemporal_with(16, weights) else {
+            unreachable!()
+        };
+        let method = Method::Reuse(Reuse {
+            permutation: true,
+            ..settings
+        });
+        let pixels = per_pixel(&scene, method, frames, 1000);
+        let case = format!("{weights:?}, permutation sampling");
+        assert_converges(&pixels, &exact, CONSTANT_BIAS, &case);
     }
 }

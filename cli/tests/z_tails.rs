@@ -27,6 +27,7 @@ fn method(weights: ReuseWeights) -> Method {
         temporal: true,
         visibility: Visibility::Off,
         boiling: None,
+        permutation: false,
     })
 }
 

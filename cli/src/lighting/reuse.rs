@@ -56,6 +56,7 @@ impl Frames {
 ///     temporal: true,
 ///     visibility: Visibility::Off,
 ///     boiling: None,
+///     permutation: false,
 /// };
 /// let frames = Frames { count: 3, motion: true };
 /// let image = scene.render_frames(Method::Reuse(reuse), (8, 8), 1, frames, 2, &|_, _| {});
@@ -87,6 +88,11 @@ pub struct Reuse {
     /// kept, where RTXDI empties it whole). Biased: the image loses those
     /// samples' light.
     pub boiling: Option<f64>,
+    /// RTXDI's permutation sampling for temporal reuse: each pixel takes
+    /// the previous reservoir of a pixel nearby, permuted per frame
+    /// ([`permuted`](super::permuted)), with that pixel's previous surface
+    /// as its domain.
+    pub permutation: bool,
 }
 
 /// The confidences of one frame's reservoirs per pixel, in row-major
@@ -151,6 +157,7 @@ impl Scene {
     ///     temporal: true,
     ///     visibility: Visibility::Off,
     ///     boiling: None,
+    ///     permutation: false,
     /// };
     /// let frames = Frames { count: 2, motion: false };
     /// let kept = Scene::new(16, 1).reuse_confidences(reuse, (8, 8), frames, 2);
@@ -293,6 +300,8 @@ impl Scene {
         progress: Progress<'_>,
         total_rows: u64,
     ) -> (Vec<Stored>, u64, u64) {
+        // Permutation sampling's offset: 4 bits of the frame's seed.
+        let offset = (seed >> 60) as u32;
         let rows: Vec<Row<Stored>> = ris::batch::per_stream(seed, height, |py, mut rng| {
             let mut reuse = ris::reuse::Reuse::new(params.weights).with_cap(cap);
             let mut buffer = Vec::with_capacity(2);
@@ -304,11 +313,16 @@ impl Scene {
                     let fresh = self.fresh(x, params.candidates, &mut rng);
                     evaluations += params.candidates as u64;
                     // The previous sample moves with its light; its domain
-                    // is this pixel's surface in the previous frame. A
-                    // pixel with history showed a surface then.
-                    let old = match (previous, history[p]) {
+                    // is its pixel's surface in the previous frame (this
+                    // pixel's, or the permuted one's). A pixel with
+                    // history showed a surface then.
+                    let q = match params.permutation {
+                        true => super::permuted((px, py), (width, height), offset),
+                        false => p,
+                    };
+                    let old = match (previous, history[q]) {
                         (Some((before, seen_before)), Some(old)) => {
-                            seen_before[p].map(|surface| Neighbour {
+                            seen_before[q].map(|surface| Neighbour {
                                 reservoir: old.capped(cap),
                                 scene: before,
                                 surface,

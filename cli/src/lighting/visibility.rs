@@ -68,6 +68,7 @@ use super::{LightPoint, Scene, Surface};
 ///     temporal: false,
 ///     visibility,
 ///     boiling: None,
+///     permutation: false,
 /// };
 /// let rays = |visibility| {
 ///     let method = Method::Reuse(reuse(visibility));

@@ -54,7 +54,7 @@ const REUSE_PIXEL_BYTES: u128 = 256;
 
 /// The flags that only some methods use, by clap id, and those methods
 /// (`all` and `--convergence` use every one).
-const ONLY_FOR: [(&str, &[MethodName]); 10] = {
+const ONLY_FOR: [(&str, &[MethodName]); 11] = {
     use MethodName::*;
     const REUSE: &[MethodName] = &[Reuse, Spatiotemporal, All];
     [
@@ -67,6 +67,7 @@ const ONLY_FOR: [(&str, &[MethodName]); 10] = {
         ("reuse_weights", REUSE),
         ("visibility", REUSE),
         ("boiling_filter", REUSE),
+        ("permutation_sampling", &[Spatiotemporal, All]),
         ("cap", REUSE),
     ]
 };

@@ -99,6 +99,11 @@ pub struct Args {
     /// nonzero W loses its sample. Biased. Off when not given.
     #[arg(long, value_parser = strength, allow_negative_numbers = true)]
     boiling_filter: Option<f64>,
+    /// RTXDI's permutation sampling for temporal reuse: each pixel takes
+    /// the previous frame's reservoir of a pixel within 3, permuted per
+    /// frame.
+    #[arg(long)]
+    permutation_sampling: bool,
     /// The M-cap of reuse, in units of --m: a previous frame's reservoir,
     /// and every combination, stands for at most this many times M
     /// candidates (at most 4294967295).
@@ -337,6 +342,7 @@ impl Args {
                     temporal: name == MethodName::Spatiotemporal,
                     visibility: self.visibility.visibility(),
                     boiling: self.boiling_filter,
+                    permutation: self.permutation_sampling,
                 })
             }
         }
