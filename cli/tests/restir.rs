@@ -1,7 +1,10 @@
 //! Spatial and spatiotemporal reuse in the scene, on `ris::reuse`: every
 //! unbiased weighting converges per pixel to the exact image, with and
 //! without moving lights; the constant weighting is darker; the target
-//! evaluations are exactly those documented.
+//! evaluations are exactly those documented. Visibility reuse converges
+//! per pixel with visibility in the MIS weights and darkens without it,
+//! with its rays counted exactly; the boiling filter darkens; permutation
+//! sampling stays unbiased.
 
 use ris::batch::Moments;
 use ris::reuse::ReuseWeights;
@@ -129,6 +132,21 @@ fn luminance_ratio(
         ratios.add(total(&image) / total(reference));
     }
     mean_and_error(&ratios)
+}
+
+/// The scene of the per-pixel tests with moving lights: 16 spherical
+/// lights of radius 0.25 over 3 frames, and the last frame's reference at
+/// `SIZE × SIZE`, stratified over 64 × 64 cells per partly occluded light.
+fn moving_spheres() -> (Scene, Frames, Image) {
+    let scene = Scene::new(16, 3).with_light_radius(0.25);
+    let frames = Frames {
+        count: 3,
+        motion: true,
+    };
+    let exact = scene
+        .at_frame(2)
+        .reference_with_strata(SIZE, SIZE, 64, &|_, _| {});
+    (scene, frames, exact)
 }
 
 /// The scene of the darkening tests: 16 spherical lights of radius 0.25
@@ -464,14 +482,7 @@ fn frames_do_not_depend_on_the_thread_count() {
 /// (spatiotemporal, 27% dark), both at pixel 44, beside a shadow's edge.
 #[test]
 fn visibility_reuse_converges_per_pixel() {
-    let scene = Scene::new(16, 3).with_light_radius(0.25);
-    let frames = Frames {
-        count: 3,
-        motion: true,
-    };
-    let exact = scene
-        .at_frame(2)
-        .reference_with_strata(SIZE, SIZE, 64, &|_, _| {});
+    let (scene, frames, exact) = moving_spheres();
     for weights in [
         ReuseWeights::Z,
         ReuseWeights::Balance,
@@ -617,14 +628,7 @@ fn the_boiling_filter_darkens() {
 /// so balance stands in for it.)
 #[test]
 fn permutation_sampling_stays_unbiased_per_pixel() {
-    let scene = Scene::new(16, 3).with_light_radius(0.25);
-    let frames = Frames {
-        count: 3,
-        motion: true,
-    };
-    let exact = scene
-        .at_frame(2)
-        .reference_with_strata(SIZE, SIZE, 64, &|_, _| {});
+    let (scene, frames, exact) = moving_spheres();
     for weights in [ReuseWeights::Pairwise, ReuseWeights::Balance] {
         let Method::Reuse(settings) = spatiotemporal_with(16, weights) else {
             unreachable!()
