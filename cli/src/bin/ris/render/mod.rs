@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use indicatif::ProgressBar;
 use ris::reuse::ReuseWeights;
-use ris_cli::lighting::{Frames, Image, Method, Reuse, Scene};
+use ris_cli::lighting::{Frames, Image, Method, Reuse, Scene, Visibility};
 use serde::Serialize;
 
 use crate::error::CliError;
@@ -86,6 +86,24 @@ pub struct Args {
     /// pairwise (O(k)).
     #[arg(long, value_enum, default_value = "pairwise")]
     reuse_weights: WeightsName,
+    /// Visibility reuse (RTXDI's): off; biased (every stored sample
+    /// shadow-tested and an occluded one dropped, one more ray per pixel,
+    /// darker at shadow edges); or unbiased (as biased, with the
+    /// neighbours' visibility in the MIS weights, one ray per neighbour's
+    /// target evaluation).
+    #[arg(long, value_enum, default_value = "off")]
+    visibility: VisibilityName,
+    /// RTXDI's boiling filter of this strength, in (0, 1] (RTXDI's
+    /// default is 0.2): after the fresh (and temporal) pass, a reservoir
+    /// whose W exceeds (10/strength − 9) times its 16×16 tile's mean
+    /// nonzero W loses its sample. Biased. Off when not given.
+    #[arg(long, value_parser = strength, allow_negative_numbers = true)]
+    boiling_filter: Option<f64>,
+    /// RTXDI's permutation sampling for temporal reuse: each pixel takes
+    /// the previous frame's reservoir of a pixel within 3, permuted per
+    /// frame.
+    #[arg(long)]
+    permutation_sampling: bool,
     /// The M-cap of reuse, in units of --m: a previous frame's reservoir,
     /// and every combination, stands for at most this many times M
     /// candidates (at most 4294967295).
@@ -160,6 +178,27 @@ enum WeightsName {
     Pairwise,
 }
 
+/// `--visibility`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum VisibilityName {
+    /// No visibility reuse.
+    Off,
+    /// Stored samples shadow-tested, occluded ones dropped; biased.
+    Biased,
+    /// As biased, with visibility in the MIS weights: unbiased.
+    Unbiased,
+}
+
+impl VisibilityName {
+    fn visibility(self) -> Visibility {
+        match self {
+            VisibilityName::Off => Visibility::Off,
+            VisibilityName::Biased => Visibility::Biased,
+            VisibilityName::Unbiased => Visibility::Unbiased,
+        }
+    }
+}
+
 impl WeightsName {
     fn weights(self) -> ReuseWeights {
         match self {
@@ -168,6 +207,17 @@ impl WeightsName {
             WeightsName::Balance => ReuseWeights::Balance,
             WeightsName::Pairwise => ReuseWeights::Pairwise,
         }
+    }
+}
+
+fn strength(text: &str) -> Result<f64, String> {
+    let s: f64 = text
+        .parse()
+        .map_err(|_| format!("{text:?} is not a number"))?;
+    if s > 0.0 && s <= 1.0 {
+        Ok(s)
+    } else {
+        Err(format!("{text} is not in (0, 1]"))
     }
 }
 
@@ -249,6 +299,11 @@ struct Single {
     motion: bool,
     /// The MIS weights of reuse; `null` for a method without reuse.
     reuse_weights: Option<&'static str>,
+    /// The visibility reuse (`off`, `biased`, `unbiased`); `null` for a
+    /// method without reuse.
+    visibility: Option<&'static str>,
+    /// The boiling filter's strength; `null` without one.
+    boiling_filter: Option<f64>,
     /// Seconds per frame.
     seconds: f64,
     /// The last frame's shadow rays.
@@ -285,6 +340,9 @@ impl Args {
                     cap: self.cap,
                     weights,
                     temporal: name == MethodName::Spatiotemporal,
+                    visibility: self.visibility.visibility(),
+                    boiling: self.boiling_filter,
+                    permutation: self.permutation_sampling,
                 })
             }
         }
@@ -295,6 +353,17 @@ impl Args {
             count: self.frames,
             motion: self.motion,
         }
+    }
+
+    /// The boiling filter's strength for a method that reuses, else
+    /// `None`.
+    fn boiling_filter_of(&self, name: MethodName) -> Option<f64> {
+        self.reuse_weights_of(name).and(self.boiling_filter)
+    }
+
+    /// The visibility reuse's name for a method that reuses, else `None`.
+    fn visibility_of(&self, name: MethodName) -> Option<&'static str> {
+        (self.reuse_weights_of(name).is_some()).then(|| self.visibility.visibility().name())
     }
 
     /// The MIS weights' name for a method that reuses, else `None`.
@@ -425,6 +494,8 @@ fn run_one(scene: &Scene, args: &Args, out: &Target, bar: &ProgressBar) -> Resul
         frames: args.frames,
         motion: args.motion,
         reuse_weights: args.reuse_weights_of(args.method),
+        visibility: args.visibility_of(args.method),
+        boiling_filter: args.boiling_filter_of(args.method),
         seconds,
         shadow_rays: image.shadow_rays,
         target_evaluations: image.target_evaluations,
