@@ -358,43 +358,40 @@ impl<S: Cells> Draws<S> {
                 slot.sample = make(index);
                 slot.weight = weights[index].to_f64();
             });
-            slot.order = S::Order::of(0);
-            self.sum = part;
-            self.threshold = Threshold::deferred(self.candidates, total, k);
-            return true;
+        } else {
+            // Each slot's uniform (the 53 bits of `open_closed`) above its index
+            // (K ≤ 64: six bits), so that keys are distinct and their order is
+            // that of the uniforms; sorted by rank, K² branch-free compares.
+            let mut keys = [0u64; 64];
+            for (i, key) in keys[..k].iter_mut().enumerate() {
+                *key = (rng.next_u64() >> 11) << 6 | i as u64;
+            }
+            let keys = &keys[..k];
+            let mut sorted = [0u64; 64];
+            for &key in keys {
+                let rank = keys
+                    .iter()
+                    .map(|&other| usize::from(other < key))
+                    .sum::<usize>();
+                sorted[rank] = key;
+            }
+            // The uniform of rank t, as `open_closed` makes it from its bits.
+            let u = |t: usize| ((sorted[t] >> 6) + 1) as f64 * UNIT;
+            let mut built: Option<(usize, S::Sample)> = None;
+            select_sorted(weights, total, (k, u), |t, index| {
+                let sample = match &built {
+                    Some((i, sample)) if *i == index => sample.clone(),
+                    _ => {
+                        let sample = make(index);
+                        built = Some((index, sample.clone()));
+                        sample
+                    }
+                };
+                let slot = &mut slots[(sorted[t] & 63) as usize];
+                slot.sample = sample;
+                slot.weight = weights[index].to_f64();
+            });
         }
-        // Each slot's uniform (the 53 bits of `open_closed`) above its index
-        // (K ≤ 64: six bits), so that keys are distinct and their order is
-        // that of the uniforms; sorted by rank, K² branch-free compares.
-        let mut keys = [0u64; 64];
-        for (i, key) in keys[..k].iter_mut().enumerate() {
-            *key = (rng.next_u64() >> 11) << 6 | i as u64;
-        }
-        let keys = &keys[..k];
-        let mut sorted = [0u64; 64];
-        for &key in keys {
-            let rank = keys
-                .iter()
-                .map(|&other| usize::from(other < key))
-                .sum::<usize>();
-            sorted[rank] = key;
-        }
-        // The uniform of rank t, as `open_closed` makes it from its bits.
-        let u = |t: usize| ((sorted[t] >> 6) + 1) as f64 * UNIT;
-        let mut built: Option<(usize, S::Sample)> = None;
-        select_sorted(weights, total, (k, u), |t, index| {
-            let sample = match &built {
-                Some((i, sample)) if *i == index => sample.clone(),
-                _ => {
-                    let sample = make(index);
-                    built = Some((index, sample.clone()));
-                    sample
-                }
-            };
-            let slot = &mut slots[(sorted[t] & 63) as usize];
-            slot.sample = sample;
-            slot.weight = weights[index].to_f64();
-        });
         for (i, slot) in slots.iter_mut().enumerate() {
             slot.order = S::Order::of(i);
         }
