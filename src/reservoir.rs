@@ -352,6 +352,7 @@ impl<T> Reservoir<T> {
 
     /// Like [`extend`](Self::extend), but builds only the selected sample,
     /// by calling `make(i)` with its index in `weights`.
+    #[inline]
     pub fn extend_with<F, W, R>(&mut self, weights: &[W], mut make: F, rng: &mut R) -> bool
     where
         F: FnMut(usize) -> T,

@@ -12,7 +12,7 @@ use core::ops::ControlFlow;
 
 use crate::error::is_valid_weight;
 use crate::float::product_exceeds;
-use crate::sum::{LIMIT, Walk, WeightSum, walk};
+use crate::sum::{BLOCK, LIMIT, Walk, WeightSum, walk};
 use crate::weight::Weight;
 
 /// One reservoir's slices up to this length go through the two-pass path:
@@ -47,6 +47,97 @@ pub(crate) fn two_pass(len: usize, draws: usize, scaled: f64) -> bool {
         SCAN_PER_DRAW.saturating_mul(draws)
     };
     (SCAN_MIN..=limit).contains(&len) && scaled == 0.0
+}
+
+/// Slices shorter than this take the prefix path ([`Prefix`]): shorter
+/// than one block, so that [`slice_sum`] would add them one by one too and
+/// the compensated sum is the same.
+pub(crate) const SHORT: usize = BLOCK - 1;
+
+/// The plain running sums of a short slice of valid weights, from which
+/// each uniform's index is counted without a branch.
+///
+/// # Algorithm
+///
+/// One pass stores the running sums `s_i = fl(s_{i−1} + w_i)` and keeps
+/// the compensated sum beside them (the `hi` of Neumaier's sum is `s_i`),
+/// so that the sum a reservoir keeps is that of [`slice_sum`]. A uniform
+/// `u` then selects the first `i` with `u · s_{n−1} ≤ s_i`, decided
+/// exactly: its index is the count of running sums below `fl(u · s_{n−1})`
+/// (compares without branches, vectorised), moved past the sums equal to
+/// it only when the exact product exceeds them. Index i then has
+/// probability `(s_i − s_{i−1}) / s_{n−1}`, a zero weight none. For
+/// non-negative weights every plain running sum is within `(n − 1)·ε` of
+/// the exact one, relative to the total (Higham 2002, §4.2), so each
+/// probability is within `2(n − 1)·ε` of `w_i / Σw`, with n < 16: below
+/// 3.4·10⁻¹⁵.
+///
+/// # Performance
+///
+/// One add per weight on the dependent chain (the compensation runs beside
+/// it), then per uniform one product and 15 compares without a branch:
+/// no mispredicted loop exit, where a scan for `u · Σ` has one.
+pub(crate) struct Prefix {
+    /// `s_0 … s_{n−1}`; the rest is never read.
+    sums: [f64; SHORT],
+    /// n.
+    len: usize,
+    /// The compensated sum, as [`slice_sum`] gives it.
+    sum: WeightSum,
+}
+
+impl Prefix {
+    /// No running sums yet; [`fill`](Self::fill) writes them in place.
+    pub(crate) const EMPTY: Prefix = Prefix {
+        sums: [0.0; SHORT],
+        len: 0,
+        sum: WeightSum::ZERO,
+    };
+
+    /// Writes the running sums of `weights` (fewer than [`BLOCK`]) into
+    /// an [`EMPTY`](Self::EMPTY) prefix; `false` if one is invalid or
+    /// their sum passes [`LIMIT`]: those take [`slice_sum`], which counts
+    /// the invalid ones and rescales.
+    #[inline(always)]
+    pub(crate) fn fill<W: Weight>(&mut self, weights: &[W]) -> bool {
+        debug_assert!(weights.len() <= SHORT && self.sum == WeightSum::ZERO);
+        // The largest bit pattern of `w + 0`: every weight is valid when it
+        // lies below +inf's (`is_valid_weight`, one compare at the end).
+        let mut worst = 0;
+        self.len = weights.len();
+        for (s, w) in self.sums.iter_mut().zip(weights) {
+            let w = w.to_f64();
+            worst = worst.max((w + 0.0).to_bits());
+            self.sum = self.sum.plus(w);
+            *s = self.sum.plain();
+        }
+        worst < f64::INFINITY.to_bits() && self.sum.scaled() <= LIMIT
+    }
+
+    /// The compensated sum of the slice.
+    #[inline]
+    pub(crate) fn sum(&self) -> WeightSum {
+        self.sum
+    }
+
+    /// The index that `u ∈ (0, 1]` selects: the first `i` with
+    /// `u · s_{n−1} ≤ s_i`, exactly. The sum must be positive.
+    #[inline(always)]
+    pub(crate) fn select(&self, u: f64) -> usize {
+        let total = self.sum.plain();
+        let target = u * total;
+        // fl(u·Σ) ≠ s orders u·Σ and s (rounding is monotone), so the sums
+        // below the target are those below u·Σ, but for one equal to it.
+        let mut index = 0;
+        for &s in &self.sums[..self.len] {
+            index += usize::from(s < target);
+        }
+        // u·Σ ≤ Σ = s_{n−1} exactly, so this stops at n − 1 at the latest.
+        while self.sums[index] == target && product_exceeds(total, u, target) {
+            index += 1;
+        }
+        index
+    }
 }
 
 /// The compensated sum of a slice of weights (invalid ones as 0) and the
@@ -244,7 +335,94 @@ impl<W: Weight, U: Fn(usize) -> f64, C: FnMut(usize, usize)> Walk<W> for Select<
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sum::BLOCK;
+
+    /// The prefix of `weights`, which must be valid.
+    fn prefix(weights: &[f64]) -> Prefix {
+        let mut prefix = Prefix::EMPTY;
+        assert!(prefix.fill(weights), "{weights:?}");
+        prefix
+    }
+
+    /// The index that [`select_sorted`] gives one uniform.
+    fn walked(weights: &[f64], u: f64) -> usize {
+        let (sum, _) = slice_sum(weights).expect("a small sum");
+        let mut index = None;
+        select_sorted(weights, sum.scaled(), (1, |_| u), |_, i| index = Some(i));
+        index.expect("every uniform gets an index")
+    }
+
+    /// Where no sum rounds (small integers), the prefix's count and the
+    /// walk's scan give every uniform the same index, at every boundary
+    /// and just on either side of it: the first running sum at or above
+    /// `u · Σ`, never a zero weight.
+    #[test]
+    fn the_prefix_selects_as_the_walk_does() {
+        for weights in [
+            &[1.0, 2.0][..],
+            &[0.0, 3.0, 0.0, 0.0, 1.0, 4.0],
+            &[
+                5.0, 0.0, 0.0, 7.0, 1.0, 1.0, 2.0, 0.0, 9.0, 3.0, 3.0, 1.0, 0.0, 6.0, 1.0,
+            ],
+        ] {
+            let prefix = prefix(weights);
+            let total: f64 = weights.iter().sum();
+            assert_eq!(prefix.sum().scaled(), total);
+            let mut running = 0.0;
+            for (i, &w) in weights.iter().enumerate() {
+                running += w;
+                let u = running / total;
+                for u in [u.next_down(), u, u.next_up()] {
+                    if u > 0.0 && u <= 1.0 {
+                        let index = prefix.select(u);
+                        assert_eq!(index, walked(weights, u), "{weights:?} at u = {u}");
+                        assert!(weights[index] > 0.0, "{weights:?} at u = {u}");
+                    }
+                }
+                if w > 0.0 {
+                    // The largest uniform with u·Σ ≤ s_i ends in weight i.
+                    let mut u = running / total;
+                    while product_exceeds(total, u, running) {
+                        u = u.next_down();
+                    }
+                    assert_eq!(prefix.select(u), i, "{weights:?}");
+                }
+            }
+            assert_eq!(
+                prefix.select(1.0),
+                weights.iter().rposition(|&w| w > 0.0).unwrap()
+            );
+        }
+    }
+
+    /// `fl(u · Σ)` equal to a running sum decides nothing: the exact
+    /// product does. With Σ = 3, `u · 3` rounds to 1 = s_0 for the uniform
+    /// below 1/3 and for the one above, and only the first lies at or
+    /// below s_0.
+    #[test]
+    fn a_rounded_tie_is_decided_by_the_exact_product() {
+        let prefix = prefix(&[1.0, 2.0]);
+        let below: f64 = 1.0 / 3.0;
+        assert!(below * 3.0 == 1.0 && product_exceeds(3.0, below.next_up(), 1.0));
+        assert!(below.next_up() * 3.0 == 1.0 && !product_exceeds(3.0, below, 1.0));
+        assert_eq!(prefix.select(below), 0);
+        assert_eq!(prefix.select(below.next_up()), 1);
+        // Past a zero weight's empty interval, equal to the tie too.
+        let prefix = self::prefix(&[1.0, 0.0, 2.0]);
+        assert_eq!(prefix.select(below.next_up()), 2);
+    }
+
+    /// A slice with an invalid weight, or whose sum passes [`LIMIT`], is
+    /// left to [`slice_sum`]; −0 is a valid weight.
+    #[test]
+    fn the_prefix_takes_valid_weights_whose_sum_fits() {
+        for bad in [f64::NAN, -1.0, f64::INFINITY, -f64::MIN_POSITIVE] {
+            assert!(!{ Prefix::EMPTY }.fill(&[1.0, bad, 2.0]), "{bad}");
+        }
+        assert!(!{ Prefix::EMPTY }.fill(&[LIMIT, LIMIT]));
+        assert!({ Prefix::EMPTY }.fill(&[LIMIT, 0.0]));
+        let prefix = prefix(&[-0.0, 2.0]);
+        assert_eq!((prefix.sum().scaled(), prefix.select(1e-300)), (2.0, 1));
+    }
 
     /// The rounding slack of a block: its running sums `start + partial`
     /// stop short of its end (the block sum adds in another order), and a

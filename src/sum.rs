@@ -69,6 +69,13 @@ impl WeightSum {
         }
     }
 
+    /// `hi` alone: for a sum built by [`plus`](Self::plus) from
+    /// [`ZERO`](Self::ZERO), the plain running sum `fl(fl(w₀ + w₁) + …)`.
+    #[inline]
+    pub(crate) fn plain(&self) -> f64 {
+        self.hi
+    }
+
     /// The scaled sum `hi + lo`.
     #[inline]
     pub(crate) fn scaled(&self) -> f64 {

@@ -11,7 +11,7 @@ use super::coins::{UNIT, coin, coin_mask};
 use super::threshold::{Crossing, Threshold, direct, within_limit};
 use crate::error::is_valid_weight;
 use crate::float::{product_exceeds, scaled_quotient};
-use crate::slice::{select_sorted, slice_sum, two_pass};
+use crate::slice::{Prefix, SHORT, select_sorted, slice_sum, two_pass};
 #[cfg(feature = "serde")]
 use crate::stored::draws::Next;
 use crate::sum::{BLOCK, LIMIT, Walk, WeightSum, walk};
@@ -254,6 +254,18 @@ impl<S: Cells> Draws<S> {
             let mut make = make;
             return self.offer::<true, _, _, _>(|| make(0), *weight, rng);
         }
+        // A slice shorter than a block into draws that hold no weight yet,
+        // inline too: its two passes cost about what a call does.
+        let k = self.slots.cells().len();
+        let mut prefix = Prefix::EMPTY;
+        if k <= 64
+            && weights.len() <= SHORT
+            && two_pass(weights.len(), k, self.sum.scaled())
+            && prefix.fill(weights)
+        {
+            self.candidates += weights.len() as u64;
+            return self.extend_by_prefix(weights, &prefix, make, rng);
+        }
         self.extend_many(weights, make, rng)
     }
 
@@ -392,11 +404,60 @@ impl<S: Cells> Draws<S> {
                 slot.weight = weights[index].to_f64();
             });
         }
+        self.chosen_by_scan(part)
+    }
+
+    /// The two-pass path of [`extend_by`](Self::extend_by) for a slice
+    /// shorter than a block, of valid weights, into draws that hold no
+    /// weight yet: as [`extend_by_scan`](Self::extend_by_scan), each slot
+    /// with its own uniform in slot order (the same uniforms), but each
+    /// index counted from the running sums of [`Prefix`] without a branch.
+    /// A sample is built once per index chosen.
+    #[inline(always)]
+    fn extend_by_prefix<F, W, R>(
+        &mut self,
+        weights: &[W],
+        prefix: &Prefix,
+        mut make: F,
+        rng: &mut R,
+    ) -> bool
+    where
+        F: FnMut(usize) -> S::Sample,
+        W: Weight,
+        R: Rng + ?Sized,
+    {
+        let part = prefix.sum();
+        if part.scaled() == 0.0 {
+            return false;
+        }
+        let slots = self.slots.cells();
+        if let [slot] = slots {
+            let index = prefix.select(open_closed(rng));
+            slot.sample = make(index);
+            slot.weight = weights[index].to_f64();
+        } else {
+            let mut built: [Option<S::Sample>; SHORT] = core::array::from_fn(|_| None);
+            for slot in slots.iter_mut() {
+                let index = prefix.select(open_closed(rng));
+                slot.sample = built[index].get_or_insert_with(|| make(index)).clone();
+                slot.weight = weights[index].to_f64();
+            }
+        }
+        self.chosen_by_scan(part)
+    }
+
+    /// The end of a two-pass path, every slot given its sample: the slot
+    /// permutation restarts, the sum is the slice's, and what decides the
+    /// next candidate is drawn afresh at Σ.
+    #[inline]
+    fn chosen_by_scan(&mut self, part: WeightSum) -> bool {
+        let slots = self.slots.cells();
+        let k = slots.len();
         for (i, slot) in slots.iter_mut().enumerate() {
             slot.order = S::Order::of(i);
         }
         self.sum = part;
-        self.threshold = Threshold::deferred(self.candidates, total, k);
+        self.threshold = Threshold::deferred(self.candidates, part.scaled(), k);
         true
     }
 
