@@ -128,12 +128,16 @@ impl Prefix {
         let target = u * total;
         // fl(u·Σ) ≠ s orders u·Σ and s (rounding is monotone), so the sums
         // below the target are those below u·Σ, but for one equal to it.
+        // Scalar compares: their loads of the sums just stored are
+        // forwarded from the stores one by one (a vector load across two
+        // stores waits for both to retire; it measured slower for K ≥ 2
+        // too).
         let mut index = 0;
-        for &s in &self.sums[..self.len] {
+        for &s in self.sums.iter().take(self.len) {
             index += usize::from(s < target);
         }
         // u·Σ ≤ Σ = s_{n−1} exactly, so this stops at n − 1 at the latest.
-        while self.sums[index] == target && product_exceeds(total, u, target) {
+        while self.sums.get(index) == Some(&target) && product_exceeds(total, u, target) {
             index += 1;
         }
         index

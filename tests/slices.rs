@@ -46,9 +46,13 @@ fn block_sum(block: &[f64]) -> f64 {
 /// anything else weight by weight), `u` from the first word, and the
 /// first positive weight whose running sum reaches `u·Σ` exactly; inside
 /// a whole block, `start + partial`, with the rest to the block's last
-/// positive weight.
+/// positive weight. A slice shorter than a block whose weights are all
+/// valid selects by its plain running sums `fl(s + w)` and their plain
+/// total instead (the compensated sum is still the one kept).
 fn reference(weights: &[f64], word: u64) -> (Option<usize>, f64) {
     let valid = |w: f64| (0.0..f64::INFINITY).contains(&w);
+    let plain = weights.len() < BLOCK && weights.iter().all(|&w| valid(w));
+    let running = |(hi, lo): (f64, f64)| if plain { hi } else { hi + lo };
     // Every running sum, with the index of the weight it ends at.
     let mut sum = (0.0, 0.0);
     let mut ends: Vec<(usize, f64, Option<f64>)> = Vec::new();
@@ -71,7 +75,7 @@ fn reference(weights: &[f64], word: u64) -> (Option<usize>, f64) {
     for (j, &w) in weights[whole..].iter().enumerate() {
         if valid(w) {
             sum = plus(sum, w);
-            ends.push((whole + j, sum.0 + sum.1, None));
+            ends.push((whole + j, running(sum), None));
         }
     }
     let total = sum.0 + sum.1;
@@ -79,7 +83,8 @@ fn reference(weights: &[f64], word: u64) -> (Option<usize>, f64) {
         return (None, total);
     }
     let u = open_closed(word);
-    let reaches = |q: f64| !common::exact_product_exceeds(total, u, q);
+    let by = running(sum);
+    let reaches = |q: f64| !common::exact_product_exceeds(by, u, q);
     for (first, end, block) in ends {
         match block {
             None if weights[first] > 0.0 && reaches(end) => return (Some(first), total),
@@ -230,10 +235,18 @@ proptest! {
 #[test]
 fn multi_extend_couples_at_the_boundaries() {
     let step = 1u64 << 11;
+    // Ten weights that one by one are lost against 1, so that the plain
+    // running sums (1, …, 1, 2) and the compensated ones (up to 2 + 6e-16)
+    // part: u = 1/2 selects weight 0 by the former, a tiny one by the
+    // latter.
+    let mut lost = vec![1.0];
+    lost.extend([6e-17; 10]);
+    lost.push(1.0);
     for weights in [
         vec![1.0, 2.0, 1.0, 4.0],
         vec![0.5; 24],
         vec![3.0, 0.0, 1.0, 4.0, 8.0, 0.0, 16.0, 32.0],
+        lost,
     ] {
         let total: f64 = weights.iter().sum();
         let mut words = vec![0, u64::MAX, u64::MAX - step];

@@ -436,11 +436,28 @@ impl<S: Cells> Draws<S> {
             slot.sample = make(index);
             slot.weight = weights[index].to_f64();
         } else {
+            // The indices first, and which were chosen as bits; then one
+            // sample per index chosen, in ascending order, so that no
+            // branch depends on whether a slot's index was built before.
+            let mut chosen = [0u8; 64];
+            let mut bits = 0u32;
+            for (slot, index) in slots.iter_mut().zip(&mut chosen) {
+                let i = prefix.select(open_closed(rng));
+                slot.weight = weights[i].to_f64();
+                // i < SHORT < 2⁸.
+                *index = i as u8;
+                bits |= 1 << i;
+            }
             let mut built: [Option<S::Sample>; SHORT] = core::array::from_fn(|_| None);
-            for slot in slots.iter_mut() {
-                let index = prefix.select(open_closed(rng));
-                slot.sample = built[index].get_or_insert_with(|| make(index)).clone();
-                slot.weight = weights[index].to_f64();
+            while bits != 0 {
+                let i = bits.trailing_zeros() as usize;
+                built[i] = Some(make(i));
+                bits &= bits - 1;
+            }
+            for (slot, &i) in slots.iter_mut().zip(&chosen) {
+                if let Some(sample) = &built[usize::from(i)] {
+                    slot.sample = sample.clone();
+                }
             }
         }
         self.chosen_by_scan(part)
