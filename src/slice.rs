@@ -144,6 +144,153 @@ impl Prefix {
     }
 }
 
+/// Entries of [`RunningSums`]: one per whole block of the longest
+/// one-slot two-pass slice, and one per weight of its tail.
+const ENDS: usize = SCAN_LIMIT / BLOCK + BLOCK - 1;
+
+/// The running sums that [`slice_sum`] passes through, kept for one
+/// uniform: the sum after each whole block, and after each weight of the
+/// tail, when every weight is valid.
+///
+/// # Algorithm
+///
+/// The index of `u` is that of [`select_sorted`] with the one uniform,
+/// found by counts instead of a scan: the count of kept sums below
+/// `fl(u · Σ)` (each sum raised to the largest before it, so that the
+/// count is the first sum reaching it even where Neumaier's rounded
+/// `hi + lo` could step down) names the block or tail weight that holds
+/// `u · Σ`, moved past sums equal to it only when the exact product
+/// exceeds them; inside a block, the count of `start + partial` below it,
+/// with what rounding leaves short of the block's end to its last positive
+/// weight. The same sums, the same exact compares: the same index.
+///
+/// # Performance
+///
+/// Pass one as [`slice_sum`], plus one store per block. Pass two reads
+/// the kept sums and one block, without a branch on where `u · Σ` lies:
+/// a scan has a mispredicted exit at the block and another inside it.
+pub(crate) struct RunningSums {
+    ends: [f64; ENDS],
+    /// Entries used: `blocks`, then the tail's.
+    len: usize,
+    blocks: usize,
+    sum: WeightSum,
+}
+
+impl RunningSums {
+    /// No sums yet; [`fill`](Self::fill) writes them in place.
+    pub(crate) const EMPTY: RunningSums = RunningSums {
+        ends: [0.0; ENDS],
+        len: 0,
+        blocks: 0,
+        sum: WeightSum::ZERO,
+    };
+
+    /// Writes the running sums of `weights` (at most [`SCAN_LIMIT`]) into
+    /// an [`EMPTY`](Self::EMPTY) value; `false` if a weight is invalid or
+    /// the sum passes [`LIMIT`]: those go to [`slice_sum`].
+    #[inline(always)]
+    pub(crate) fn fill<W: Weight>(&mut self, weights: &[W]) -> bool {
+        debug_assert!(weights.len() <= SCAN_LIMIT && self.len == 0);
+        walk(self, weights).is_continue()
+    }
+
+    /// The compensated sum, as [`slice_sum`] gives it.
+    #[inline(always)]
+    pub(crate) fn sum(&self) -> WeightSum {
+        self.sum
+    }
+
+    /// The index that `u ∈ (0, 1]` selects, as [`select_sorted`] would
+    /// give it. The sum must be positive.
+    #[inline(always)]
+    pub(crate) fn select<W: Weight>(&self, weights: &[W], u: f64) -> usize {
+        let total = self.sum.scaled();
+        let target = total * u;
+        let ends = self.ends.iter().take(self.len);
+        // The first kept sum reaching u·Σ: the count of those below it,
+        // each raised to the largest before it.
+        let (mut high, mut at) = (0.0, 0);
+        for &end in ends {
+            high = if end > high { end } else { high };
+            at += usize::from(high < target);
+        }
+        // The raised sum there is the kept one (it first reaches the
+        // target); past a tie, raised again. It reaches Σ ≥ u·Σ by the last.
+        let mut high = self.ends.get(at).copied();
+        while high == Some(target) && product_exceeds(total, u, target) {
+            at += 1;
+            high = self.ends.get(at).map(|&end| end.max(target));
+        }
+        if at >= self.blocks {
+            // A tail weight, which reached u·Σ: positive.
+            return self.blocks * BLOCK + (at - self.blocks);
+        }
+        // Inside block `at`, whose running sums are `start + partial`.
+        let first = at * BLOCK;
+        let start = if at == 0 { 0.0 } else { self.ends[at - 1] };
+        let mut sums = [0.0; BLOCK];
+        let (mut partial, mut below, mut last) = (0.0, 0, 0);
+        for (j, (w, q)) in weights[first..first + BLOCK]
+            .iter()
+            .zip(&mut sums)
+            .enumerate()
+        {
+            let w = w.to_f64();
+            // Adding ±0 leaves the partial sum as the walk's, which adds
+            // the positive weights only.
+            partial += w;
+            *q = start + partial;
+            below += usize::from(*q < target);
+            last = if w > 0.0 { j } else { last };
+        }
+        while sums.get(below) == Some(&target) && product_exceeds(total, u, target) {
+            below += 1;
+        }
+        first + if below < BLOCK { below } else { last }
+    }
+}
+
+impl<W: Weight> Walk<W> for RunningSums {
+    /// A weight is invalid, or the sum passed [`LIMIT`].
+    type Stop = ();
+
+    #[inline(always)]
+    fn whole(&mut self, total: f64) -> bool {
+        let next = self.sum.plus(total);
+        let fits = next.scaled() <= LIMIT;
+        if fits {
+            self.sum = next;
+            self.ends[self.len] = next.scaled();
+            self.len += 1;
+            self.blocks += 1;
+        }
+        fits
+    }
+
+    #[inline(always)]
+    fn each(&mut self, _: usize, weights: &[W], total: Option<f64>) -> ControlFlow<()> {
+        // A refused or invalid block (the tail is shorter than a block).
+        if total.is_some() || weights.len() == BLOCK {
+            return ControlFlow::Break(());
+        }
+        for w in weights {
+            let w = w.to_f64();
+            if !is_valid_weight(w) {
+                return ControlFlow::Break(());
+            }
+            self.sum = self.sum.plus(w);
+            self.ends[self.len] = self.sum.scaled();
+            self.len += 1;
+        }
+        if self.sum.scaled() <= LIMIT {
+            ControlFlow::Continue(())
+        } else {
+            ControlFlow::Break(())
+        }
+    }
+}
+
 /// The compensated sum of a slice of weights (invalid ones as 0) and the
 /// number of invalid ones: whole blocks of [`BLOCK`](crate::sum::BLOCK) at
 /// once where valid, the rest weight by weight ([`walk`]). It is the one
@@ -413,6 +560,84 @@ mod tests {
         // Past a zero weight's empty interval, equal to the tie too.
         let prefix = self::prefix(&[1.0, 0.0, 2.0]);
         assert_eq!(prefix.select(below.next_up()), 2);
+    }
+
+    /// The index of `u` by [`RunningSums`].
+    fn counted(weights: &[f64], u: f64) -> usize {
+        let mut sums = RunningSums::EMPTY;
+        assert!(sums.fill(weights), "{weights:?}");
+        sums.select(weights, u)
+    }
+
+    /// Over blocks and tails (2 to 512 weights of small integers, a third
+    /// of them 0, so that every sum is exact), the counts of
+    /// [`RunningSums`] give every uniform the walk's index: at each running
+    /// sum's share of Σ and one step on either side, and at 1.
+    #[test]
+    fn running_sums_select_as_the_walk_does() {
+        let mut state = 7u64;
+        for len in [2, 15, 16, 17, 31, 32, 33, 48, 100, 257, 512] {
+            let weights: Vec<f64> = (0..len)
+                .map(|_| {
+                    state = state
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    ((state >> 33) % 12).saturating_sub(4) as f64
+                })
+                .collect();
+            let total: f64 = weights.iter().sum();
+            let mut running = 0.0;
+            for &w in &weights {
+                running += w;
+                let u = running / total;
+                for u in [u.next_down(), u, u.next_up(), 1.0] {
+                    if u > 0.0 && u <= 1.0 {
+                        let index = counted(&weights, u);
+                        assert_eq!(index, walked(&weights, u), "{len} weights at u = {u}");
+                        assert!(weights[index] > 0.0);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Inside a block the slack that rounding leaves short of its end goes
+    /// to its last positive weight, by the counts too.
+    #[test]
+    fn running_sums_give_the_slack_to_the_last_positive_weight() {
+        let mut weights = vec![0.0; BLOCK];
+        weights.push(1.0);
+        weights.extend([1e-16; BLOCK - 1]);
+        let total = slice_sum(&weights).expect("a small sum").0.scaled();
+        assert_eq!(counted(&weights, 1.0 / total), BLOCK);
+        assert_eq!(counted(&weights, 1.0), 2 * BLOCK - 1);
+        // The block's last weight 0: the slack goes to the one before.
+        weights[2 * BLOCK - 1] = 0.0;
+        weights.push(0.0);
+        let total = slice_sum(&weights).expect("a small sum").0.scaled();
+        assert!(total > 1.0, "{total}");
+        assert_eq!(counted(&weights, 1.0), 2 * BLOCK - 2);
+        assert_eq!(walked(&weights, 1.0), 2 * BLOCK - 2);
+        // A rounded tie at a block's end: Σ = 3 over three blocks of 1.
+        let weights = [[1.0 / 16.0; BLOCK]; 3].concat();
+        let below: f64 = 1.0 / 3.0;
+        assert_eq!(counted(&weights, below), BLOCK - 1);
+        assert_eq!(counted(&weights, below.next_up()), BLOCK);
+        assert_eq!(walked(&weights, below.next_up()), BLOCK);
+    }
+
+    /// Invalid weights, in a block or the tail, and sums past [`LIMIT`]
+    /// are left to [`slice_sum`].
+    #[test]
+    fn running_sums_take_valid_weights_whose_sum_fits() {
+        for at in [3, BLOCK + 2] {
+            let mut weights = vec![1.0; BLOCK + 4];
+            weights[at] = f64::NAN;
+            assert!(!{ RunningSums::EMPTY }.fill(&weights), "{at}");
+        }
+        assert!(!{ RunningSums::EMPTY }.fill(&[LIMIT; BLOCK + 1]));
+        assert!(!{ RunningSums::EMPTY }.fill(&[f64::MAX; BLOCK]));
+        assert!({ RunningSums::EMPTY }.fill(&[1.0; 2 * BLOCK + 3]));
     }
 
     /// A slice with an invalid weight, or whose sum passes [`LIMIT`], is

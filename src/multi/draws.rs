@@ -11,7 +11,7 @@ use super::coins::{UNIT, coin, coin_mask};
 use super::threshold::{Crossing, Threshold, direct, within_limit};
 use crate::error::is_valid_weight;
 use crate::float::{product_exceeds, scaled_quotient};
-use crate::slice::{Prefix, SHORT, select_sorted, slice_sum, two_pass};
+use crate::slice::{Prefix, RunningSums, SHORT, select_sorted, slice_sum, two_pass};
 #[cfg(feature = "serde")]
 use crate::stored::draws::Next;
 use crate::sum::{BLOCK, LIMIT, Walk, WeightSum, walk};
@@ -271,17 +271,28 @@ impl<S: Cells> Draws<S> {
 
     /// [`extend_by`](Self::extend_by) of two weights or more.
     #[inline(never)]
-    fn extend_many<F, W, R>(&mut self, weights: &[W], make: F, rng: &mut R) -> bool
+    fn extend_many<F, W, R>(&mut self, weights: &[W], mut make: F, rng: &mut R) -> bool
     where
         F: FnMut(usize) -> S::Sample,
         W: Weight,
         R: Rng + ?Sized,
     {
         let k = self.slots.cells().len();
-        if k <= 64
-            && two_pass(weights.len(), k, self.sum.scaled())
-            && let Some((part, invalid)) = slice_sum(weights)
-        {
+        let two_pass = k <= 64 && two_pass(weights.len(), k, self.sum.scaled());
+        let mut sums = RunningSums::EMPTY;
+        if two_pass && k == 1 && sums.fill(weights) {
+            self.candidates += weights.len() as u64;
+            let part = sums.sum();
+            if part.scaled() == 0.0 {
+                return false;
+            }
+            let index = sums.select(weights, open_closed(rng));
+            let slot = &mut self.slots.cells()[0];
+            slot.sample = make(index);
+            slot.weight = weights[index].to_f64();
+            return self.chosen_by_scan(part);
+        }
+        if two_pass && let Some((part, invalid)) = slice_sum(weights) {
             self.candidates += weights.len() as u64;
             self.invalid += invalid;
             return self.extend_by_scan(weights, part, make, rng);
