@@ -107,21 +107,16 @@ fn tie_exceeds(a: f64, b: f64, c: f64) -> bool {
     let (mb, eb) = frexp(b);
     let (mc, ec) = frexp(c);
     // a·b > c ⟺ ma·mb > mc·2^d, with ma·mb in [1/4, 1) and mc in [1/2, 1).
+    // fl(a·b) = c puts a·b within half a unit of c: a relative 2⁻⁵³ for a
+    // normal c, and at worst a·b in (c/2, 3c/2] for the smallest subnormal
+    // c = 2⁻¹⁰⁷⁴ (a·b = c/2 rounds to 0, to even). So mc·2^d lies in
+    // (ma·mb/2, 2·ma·mb], d in −2..=1, and then c/2 ≤ p ≤ 2c: p − c is
+    // exact (Sterbenz), and so is the compare of p − c with −e.
     let d = ec - ea - eb;
-    if d > 1 {
-        false
-    } else if d < -2 {
-        true
-    } else {
-        let c = ldexp(mc, d);
-        let (p, e) = two_product(ma, mb);
-        // fl(a·b) = c puts a·b within half a unit of c: a relative 2⁻⁵³
-        // for a normal c, and at worst a·b in (c/2, 3c/2] for the smallest
-        // subnormal c = 2⁻¹⁰⁷⁴ (a·b = c/2 rounds to 0, to even). So
-        // c/2 ≤ p ≤ 2c, p − c is exact (Sterbenz), and so is the compare
-        // of p − c with −e.
-        p - c > -e
-    }
+    debug_assert!((-2..=1).contains(&d), "fl(a·b) = c bounds d: {d}");
+    let c = ldexp(mc, d);
+    let (p, e) = two_product(ma, mb);
+    p - c > -e
 }
 
 /// `(p, e)` with `p = fl(a·b)` and `a·b = p + e` exactly, for `a, b` in
