@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use binary::{listing, ris};
+use ris_cli::lighting::{Frames, Method, Scene, luminance};
 
 /// The colour map the binary draws with (it depends on nothing else), to
 /// read the error images back.
@@ -94,9 +95,10 @@ fn colour_to_t(pixel: &[f64], table: &[[u8; 3]]) -> f64 {
 /// scale at 4 spp: the mean gap measured 0.001 of the map for every method,
 /// and must be under 0.01, with 99% of pixels within 0.05. A method drawn
 /// on its own scale (its own 99th percentile) gave a mean gap of 0.058 for
-/// `ris`, and fails. Light sampling's errors set the
-/// scale at their 99th percentile: 1% of its pixels, and at least one,
-/// saturate at yellow.
+/// `ris`, and fails. Light sampling's errors at --spp (its equal-ray
+/// render, which a seed fixes) set the scale at their 99th percentile,
+/// recomputed here from the library's render of the same seed: the
+/// nearest rank, with 4 of 480 pixels above it.
 #[test]
 fn every_error_image_is_on_the_stated_scale() {
     let dir = scratch("scale");
@@ -194,11 +196,22 @@ fn every_error_image_is_on_the_stated_scale() {
         let near = gaps.iter().filter(|&&g| g < 0.05).count() as f64 / gaps.len() as f64;
         assert!(mean_gap < 0.01, "{method}: mean gap {mean_gap}");
         assert!(near > 0.99, "{method}: {near} of pixels within 0.05");
-        if method == "is" {
-            // Nearest rank of 480: the 476th smallest and the 4 above it.
-            assert!((1..=10).contains(&saturated), "is: {saturated} saturated");
-        }
+        // Every method's image is darker than its scale somewhere.
+        assert!(saturated < gaps.len(), "{method}: all saturated");
     }
+    // The scale is the nearest-rank 99th percentile of light sampling's
+    // errors at --spp, its equal-ray render (seed 1 + 11): of 480 pixels
+    // the 476th smallest, so that 4 lie above it.
+    let scene = Scene::new(30, 1);
+    let exact = scene.reference(24, 20);
+    let frames = Frames::ONE;
+    let is = scene.render_frames(Method::LightSampling, (24, 20), 4, frames, 12, &|_, _| {});
+    let mut errors: Vec<f64> = (is.pixels.iter().zip(&exact.pixels))
+        .map(|(a, b)| (luminance(*a) - luminance(*b)).abs())
+        .collect();
+    errors.sort_by(f64::total_cmp);
+    assert_eq!(scale, errors[475], "{scale} against {errors:?}");
+    assert!(errors[476] > scale, "{errors:?}");
 }
 
 /// The text table states the scale in a header line, the same number the

@@ -1,6 +1,15 @@
 //! `ris render --method all`: every method at equal time and at equal
 //! shadow-ray count, against the exact reference.
 //!
+//! The time budget is that of reuse as renderers run it: one chain of
+//! spatiotemporal reuse per pixel and frame (fresh candidates, the
+//! temporal combination with the capped history, the spatial one, one
+//! shadow ray), its seconds per frame measured on its own equal-time row.
+//! Both reuses' equal-time rows run one chain per pixel; every other
+//! method times one spp and renders as many as fit that budget. Light
+//! sampling at `--spp` sets the shadow-ray budget of the equal-ray rows,
+//! where the reuses run that many independent chains per pixel.
+//!
 //! Beside `--out` go the tone-mapped reference (`out-reference.png`), each
 //! method's equal-time image (`out-<method>.png`) and its false-colour
 //! error image (`out-<method>-error.png`, see [`error_image`]: absolute
@@ -25,6 +34,25 @@ use crate::output::{self, Channel, Target};
 /// and the timing of one spp, scaled, misses by a few percent.
 const OVER_BUDGET: f64 = 0.25;
 
+/// The spp of a method whose one spp took `one` seconds per frame, at
+/// the budget of `budget` seconds per frame: the nearest whole number, at
+/// least 1.
+fn spp_within(budget: f64, one: f64) -> usize {
+    ((budget / one.max(1e-9)).round() as usize).max(1)
+}
+
+/// A row as measured, before the report names it.
+struct Measured {
+    name: MethodName,
+    equal: &'static str,
+    spp: usize,
+    one_spp: Option<f64>,
+    seconds: f64,
+    shadow_rays: u64,
+    evaluations: f64,
+    mse: f64,
+}
+
 /// One row of `--method all`: a method at one budget.
 #[derive(Debug, Serialize)]
 struct Row {
@@ -38,11 +66,17 @@ struct Row {
     boiling_filter: Option<f64>,
     /// "time" or "rays": which budget the row is matched to.
     equal: &'static str,
+    /// Estimates per pixel; for the reuses, independent chains per pixel
+    /// (1 at equal time).
     spp: usize,
+    /// For an equal-time row of a method that is not reuse, the faster of
+    /// two timings of one spp, in seconds per frame: its spp is
+    /// `budget_seconds / one_spp_seconds`, rounded, at least 1.
+    one_spp_seconds: Option<f64>,
     /// Seconds per frame.
     seconds: f64,
-    /// For an equal-time row, whether `seconds` exceeds light sampling's
-    /// by more than [`OVER_BUDGET`].
+    /// For an equal-time row, whether `seconds` exceeds the budget by more
+    /// than [`OVER_BUDGET`].
     over_budget: bool,
     /// The last frame's shadow rays.
     shadow_rays: u64,
@@ -64,11 +98,20 @@ struct Report {
     motion: bool,
     /// The top of the error images' colour scale, shared by every method:
     /// `|lum(pixel) − lum(reference)|` at yellow, the 99th percentile of
-    /// light sampling's equal-time errors (see [`error_image`]).
+    /// light sampling's errors at `--spp`, its equal-ray row (see
+    /// [`error_image`]).
     error_scale: f64,
-    /// The equal-time budget: light sampling's seconds per frame at
-    /// `--spp`.
+    /// The method whose one chain per pixel and frame sets the equal-time
+    /// budget: spatiotemporal reuse, as renderers run it.
+    budget_method: &'static str,
+    /// Its chains per pixel and frame: 1.
+    budget_chains: usize,
+    /// The equal-time budget: that chain's seconds per frame (its own
+    /// equal-time row).
     budget_seconds: f64,
+    /// Light sampling's spp, `--spp`, which sets the shadow-ray budget of
+    /// the equal-ray rows.
+    rays_budget_spp: usize,
     rows: Vec<Row>,
 }
 
@@ -130,37 +173,26 @@ pub fn run_all(
     let reference = reference(scene, args, reference_to.as_ref(), bar)?;
     let exposure = exposure_of(&reference);
     image_at("reference").write(&encode_8bit(&reference, exposure)?)?;
-    // Light sampling at --spp sets both budgets.
-    let (is_image, is_seconds) = timed(
+    // The time budget: one chain of spatiotemporal reuse per pixel and
+    // frame, as renderers run it, its seconds per frame measured.
+    let budget_method = args.method(MethodName::Spatiotemporal);
+    let budget = timed(
         scene,
-        Method::LightSampling,
+        budget_method,
         args,
-        (args.spp, args.seed),
-        (bar, "is, the budgets"),
+        (1, args.seed.wrapping_add(7)),
+        (bar, "spatiotemporal, one chain: the time budget"),
     );
-    let rays_budget = is_image.shadow_rays;
-    let error_scale = error_image::scale_of(&error_image::luminance_errors(&is_image, &reference));
-    let mut rows = Vec::new();
-    let mut push =
-        |name: MethodName, equal: &'static str, spp: usize, image: &Image, seconds: f64| {
-            let mse = image.mse(&reference);
-            let frames = frames_rendered(args.method(name), args) as f64;
-            rows.push((
-                name,
-                equal,
-                spp,
-                seconds,
-                image.shadow_rays,
-                image.target_evaluations as f64 / frames,
-                mse,
-            ));
-        };
-    for name in names {
+    let budget_seconds = budget.1;
+    // Equal time: both reuses run one chain; every other method times one
+    // spp and takes as many as fit the budget.
+    let mut equal_time = Vec::new();
+    let mut budget = Some(budget);
+    for &name in &names {
         let method = args.method(name);
         let label = label(name);
-        // Equal time: time one spp, then take as many as fit the budget.
-        let spp = if name == MethodName::Is {
-            args.spp
+        let (spp, one_spp) = if matches!(name, MethodName::Reuse | MethodName::Spatiotemporal) {
+            (1, None)
         } else {
             // The faster of two timings of one spp: the first may be slowed
             // by cold caches.
@@ -177,28 +209,68 @@ pub fn run_all(
                     .1
                 })
                 .fold(f64::INFINITY, f64::min);
-            ((is_seconds / one.max(1e-9)).round() as usize).max(1)
+            (spp_within(budget_seconds, one), Some(one))
         };
-        let (image, seconds) = if name == MethodName::Is {
-            (is_image.clone(), is_seconds)
-        } else {
-            let message = format!("{label}, equal time");
-            timed(
-                scene,
-                method,
-                args,
-                (spp, args.seed.wrapping_add(7)),
-                (bar, &message),
-            )
+        // The budget's own render is spatiotemporal reuse's equal-time row.
+        let (image, seconds) = match budget.take_if(|_| name == MethodName::Spatiotemporal) {
+            Some(budget) => budget,
+            None => {
+                let message = format!("{label}, equal time");
+                timed(
+                    scene,
+                    method,
+                    args,
+                    (spp, args.seed.wrapping_add(7)),
+                    (bar, &message),
+                )
+            }
         };
+        equal_time.push((name, spp, one_spp, image, seconds));
+    }
+    // Light sampling at --spp, the equal-ray row, sets the shadow-ray
+    // budget and the error images' scale: a seed fixes both, whatever the
+    // timings.
+    let is_rays = timed(
+        scene,
+        Method::LightSampling,
+        args,
+        (args.spp, args.seed.wrapping_add(11)),
+        (bar, "is, the rays budget"),
+    );
+    let error_scale = error_image::scale_of(&error_image::luminance_errors(&is_rays.0, &reference));
+    let mut is_rays = Some(is_rays);
+    let mut rows = Vec::new();
+    let mut push = |name: MethodName,
+                    (equal, spp, one_spp): (&'static str, usize, Option<f64>),
+                    image: &Image,
+                    seconds: f64| {
+        let mse = image.mse(&reference);
+        let frames = frames_rendered(args.method(name), args) as f64;
+        rows.push(Measured {
+            name,
+            equal,
+            spp,
+            one_spp,
+            seconds,
+            shadow_rays: image.shadow_rays,
+            evaluations: image.target_evaluations as f64 / frames,
+            mse,
+        });
+    };
+    // Light sampling at --spp sets the shadow-ray budget.
+    let mut rays_budget = None;
+    for (name, spp, one_spp, image, seconds) in equal_time {
+        let method = args.method(name);
+        let label = label(name);
         image_at(label).write(&encode_8bit(&image, exposure)?)?;
         image_at(&format!("{label}-error")).write(&encode_error(
             &image,
             &reference,
             error_scale,
         )?)?;
-        push(name, "time", spp, &image, seconds);
-        // Equal shadow rays: spp · K per pixel against light sampling's spp.
+        push(name, ("time", spp, one_spp), &image, seconds);
+        // Equal shadow rays: spp · K per pixel against light sampling's
+        // --spp; the reuses run spp independent chains.
         let per = match method {
             Method::RisK { draws, .. } => draws,
             _ => 1,
@@ -206,24 +278,28 @@ pub fn run_all(
         if args.spp.is_multiple_of(per) {
             let spp = args.spp / per;
             let message = format!("{label}, equal rays");
-            let (image, seconds) = timed(
-                scene,
-                method,
-                args,
-                (spp, args.seed.wrapping_add(11)),
-                (bar, &message),
-            );
+            let (image, seconds) = match is_rays.take_if(|_| name == MethodName::Is) {
+                Some(rendered) => rendered,
+                None => timed(
+                    scene,
+                    method,
+                    args,
+                    (spp, args.seed.wrapping_add(11)),
+                    (bar, &message),
+                ),
+            };
+            let budget = *rays_budget.get_or_insert(image.shadow_rays);
             // At most: an estimate whose candidates all lie below an
             // occluder point's horizon selects nothing and traces nothing.
-            debug_assert!(image.shadow_rays <= rays_budget);
-            push(name, "rays", spp, &image, seconds);
+            debug_assert!(image.shadow_rays <= budget);
+            push(name, ("rays", spp, None), &image, seconds);
         }
     }
     bar.finish_and_clear();
     let is_mse = |equal: &str| {
         rows.iter()
-            .find(|r| r.0 == MethodName::Is && r.1 == equal)
-            .map(|r| r.6)
+            .find(|r| r.name == MethodName::Is && r.equal == equal)
+            .map(|r| r.mse)
             .unwrap_or(f64::NAN)
     };
     let mean_square: f64 = reference
@@ -233,7 +309,10 @@ pub fn run_all(
         .sum::<f64>()
         / (3 * reference.pixels.len()) as f64;
     let report = Report {
-        budget_seconds: is_seconds,
+        budget_method: label(MethodName::Spatiotemporal),
+        budget_chains: 1,
+        budget_seconds,
+        rays_budget_spp: args.spp,
         lights: args.lights,
         light_radius: args.light_radius,
         frames: args.frames,
@@ -241,23 +320,22 @@ pub fn run_all(
         error_scale,
         rows: rows
             .iter()
-            .map(
-                |&(name, equal, spp, seconds, shadow_rays, evaluations, mse)| Row {
-                    method: label(name),
-                    reuse_weights: args.reuse_weights_of(name),
-                    visibility: args.visibility_of(name),
-                    boiling_filter: args.boiling_filter_of(name),
-                    target_evaluations_per_frame: evaluations,
-                    equal,
-                    spp,
-                    seconds,
-                    over_budget: equal == "time" && seconds > is_seconds * (1.0 + OVER_BUDGET),
-                    shadow_rays,
-                    mse,
-                    relative_mse: mse / mean_square,
-                    mse_vs_is: mse / is_mse(equal),
-                },
-            )
+            .map(|r| Row {
+                method: label(r.name),
+                reuse_weights: args.reuse_weights_of(r.name),
+                visibility: args.visibility_of(r.name),
+                boiling_filter: args.boiling_filter_of(r.name),
+                target_evaluations_per_frame: r.evaluations,
+                equal: r.equal,
+                spp: r.spp,
+                one_spp_seconds: r.one_spp,
+                seconds: r.seconds,
+                over_budget: r.equal == "time" && r.seconds > budget_seconds * (1.0 + OVER_BUDGET),
+                shadow_rays: r.shadow_rays,
+                mse: r.mse,
+                relative_mse: r.mse / mean_square,
+                mse_vs_is: r.mse / is_mse(r.equal),
+            })
             .collect(),
     };
     if args.json {
@@ -284,7 +362,7 @@ fn print_table(
     }
     writeln!(
         out,
-        "{} {kind}, {}x{}, +{} ns per shadow ray; frame {} of {}{motion}; reuse weights {}, cap {} M{visibility}; reference: {reference}; light sampling at {} spp sets the budgets per frame",
+        "{} {kind}, {}x{}, +{} ns per shadow ray; frame {} of {}{motion}; reuse weights {}, cap {} M{visibility}; reference: {reference}; time budget: one chain of spatiotemporal reuse per pixel and frame, {:.3} s/frame (the reuses' equal-time rows run one chain); rays budget: light sampling at {} spp",
         args.lights,
         args.size.0,
         args.size.1,
@@ -293,11 +371,12 @@ fn print_table(
         args.frames,
         args.reuse_weights.weights().name(),
         args.cap,
+        report.budget_seconds,
         args.spp
     )?;
     writeln!(
         out,
-        "error images ({}): |lum(pixel) - lum(reference)| on viridis, linear from 0 to {:.4e} (the 99th percentile of is at equal time; larger errors saturate); the bar under each runs from 0 at the left to that at the right, ticks at quarters",
+        "error images ({}): |lum(pixel) - lum(reference)| on viridis, linear from 0 to {:.4e} (the 99th percentile of is at equal rays; larger errors saturate); the bar under each runs from 0 at the left to that at the right, ticks at quarters",
         beside(&args.out, "<method>-error").display(),
         report.error_scale
     )?;
@@ -324,7 +403,7 @@ fn print_table(
     if report.rows.iter().any(|r| r.over_budget) {
         writeln!(
             out,
-            "* over the equal-time budget of {:.3} s/frame by more than {:.0}%: its spp is the fewest it can render (1) or its timing of 1 spp was slowed; its MSE had more time than light sampling's",
+            "* over the equal-time budget of {:.3} s/frame by more than {:.0}%: its spp is the fewest it can render (1) or its timing of 1 spp was slowed; its MSE had more time than the budget's chain",
             report.budget_seconds,
             OVER_BUDGET * 100.0
         )?;

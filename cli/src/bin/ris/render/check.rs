@@ -7,9 +7,9 @@
 //! evaluation is one unit and a shadow ray one more per spherical light
 //! (they are intersected one by one); the reuse weights of k inputs cost
 //! k (constant), 2k (pairwise) or k² (1/Z, balance) evaluations. `all`
-//! renders each method at --spp (equal rays) and at about light
-//! sampling's time (counted as light sampling's work), after two timings
-//! of 1 spp; `--convergence` renders each at 1, 2, 4, … spp, at most
+//! renders each method at --spp (equal rays) and at about the time of one
+//! spatiotemporal chain (counted as light sampling's work, as many
+//! estimates as the chain has units), after two timings of 1 spp; `--convergence` renders each at 1, 2, 4, … spp, at most
 //! 2·spp in all; the reference evaluates every light at every pixel.
 
 use ris_cli::lighting::Scene;
@@ -170,6 +170,11 @@ pub fn need(args: &Args, scene: &Scene) -> Result<(), CliError> {
         one => vec![one],
     };
     let is = per_estimate(args, MethodName::Is, area_lights);
+    // `all`'s time budget is one chain of spatiotemporal reuse per pixel
+    // and frame; every light-sampling estimate costs at least one unit,
+    // so the chain's units over all its frames bound the estimates of
+    // light sampling's work that fit it.
+    let chain = per_estimate(args, MethodName::Spatiotemporal, area_lights).0;
     let (mut units, mut rays) = (0u128, 0u128);
     for &name in &names {
         let (u, r) = per_estimate(args, name, area_lights);
@@ -178,7 +183,7 @@ pub fn need(args: &Args, scene: &Scene) -> Result<(), CliError> {
         let (estimates, equal_time) = if args.convergence {
             (2 * spp, 0)
         } else if names.len() > 1 {
-            (spp + 2, spp)
+            (spp + 2, chain)
         } else {
             (spp, 0)
         };

@@ -5,10 +5,11 @@
 //! radiance, the scalar that RIS targets), drawn linearly on viridis from
 //! `e = 0` (dark violet) to `e = scale` (yellow), larger errors saturating
 //! at yellow. One scale serves every method of a run, so that colours
-//! compare across images: the 99th percentile of light sampling's
-//! equal-time errors. Light sampling, the baseline, then shows its noise
-//! over the whole map with 1% of its pixels saturated; a better method is
-//! darker, a worse one saturates more. A percentile rather than the
+//! compare across images: the 99th percentile of light sampling's errors
+//! at `--spp` (its equal-ray row, so that a seed fixes the scale whatever
+//! the timings). Light sampling at that spp then shows its noise over the
+//! whole map with 1% of its pixels saturated; a better method is darker,
+//! a worse one saturates more. A percentile rather than the
 //! maximum keeps a few fireflies from squeezing every other error into the
 //! dark end.
 //!

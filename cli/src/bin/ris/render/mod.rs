@@ -38,7 +38,8 @@ enum MethodName {
     /// RIS over light and BSDF candidates, balance heuristic (spherical
     /// lights: --light-radius).
     Mis,
-    /// Every method, at equal time and at equal shadow-ray count.
+    /// Every method, at equal time (one spatiotemporal chain per pixel
+    /// and frame) and at equal shadow-ray count.
     All,
 }
 
@@ -65,8 +66,10 @@ pub struct Args {
     /// K, draws per candidate set for `ris-k`, each with its shadow ray.
     #[arg(long, default_value = "4", value_parser = super::args::at_most::<{ check::MAX_DRAWS }>, allow_negative_numbers = true)]
     draws: usize,
-    /// Estimates per pixel (for `all`: light sampling's, which sets the
-    /// time and shadow-ray budgets; at most 1048576).
+    /// Estimates per pixel; chains per pixel for the reuses (for `all`:
+    /// light sampling's at equal rays, which sets the shadow-ray budget,
+    /// the time budget being one spatiotemporal chain per pixel and frame;
+    /// at most 1048576).
     #[arg(long, default_value = "64", value_parser = super::args::at_most::<{ check::MAX_SPP }>, allow_negative_numbers = true)]
     spp: usize,
     /// M of the fresh reservoirs of `reuse` and `spatiotemporal` (--m when
