@@ -35,6 +35,7 @@ fn methods() -> [(&'static str, Method); 6] {
                 visibility: Visibility::Off,
                 boiling: None,
                 permutation: false,
+                presample: None,
             }),
         ),
         (
@@ -315,6 +316,7 @@ fn ris_lowers_the_error_at_equal_shadow_rays() {
                 visibility: Visibility::Off,
                 boiling: None,
                 permutation: false,
+                presample: None,
             }),
             64,
             64,
@@ -368,6 +370,7 @@ fn biased_reuse_darkens_spherical_lights() {
             visibility: Visibility::Off,
             boiling: None,
             permutation: false,
+            presample: None,
         });
         let ratios: Vec<f64> = (0..40)
             .map(|seed| total(&scene.render(method, size, size, 4, seed)) / reference_total)

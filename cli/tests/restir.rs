@@ -4,7 +4,7 @@
 //! evaluations are exactly those documented. Visibility reuse converges
 //! per pixel with visibility in the MIS weights and darkens without it,
 //! with its rays counted exactly; the boiling filter darkens; permutation
-//! sampling stays unbiased.
+//! sampling and light presampling stay unbiased.
 
 use ris::batch::Moments;
 use ris::reuse::ReuseWeights;
@@ -31,6 +31,7 @@ fn reuse(candidates: usize, weights: ReuseWeights, temporal: bool) -> Method {
         visibility: Visibility::Off,
         boiling: None,
         permutation: false,
+        presample: None,
     })
 }
 
@@ -635,10 +636,56 @@ fn permutation_sampling_stays_unbiased_per_pixel() {
         };
         let method = Method::Reuse(Reuse {
             permutation: true,
+            presample: None,
             ..settings
         });
         let pixels = per_pixel(&scene, method, frames, 1000);
         let case = format!("{weights:?}, permutation sampling");
+        assert_converges(&pixels, &exact, CONSTANT_BIAS, &case);
+    }
+}
+
+/// RTXDI's light presampling (`Reuse::presample`) keeps the unbiased
+/// weightings unbiased per pixel, though it correlates the candidates:
+/// each frame draws S = 4 tiles of T = 8 of the 16 spherical lights in
+/// proportion to power, the 8×8 image is one screen tile, so that every
+/// pixel draws its M = 16 candidates from the same 8 entries, each
+/// weighed by its whole-list density. Each candidate's marginal is still
+/// light sampling's, which is all that RIS's mean needs (see
+/// `Presample`). Pairwise and balance, spatiotemporal over 3 frames of
+/// moving lights, and pairwise spatial, with the settings of
+/// `unbiased_weightings_converge_per_pixel` (8 chains, 1000 renders):
+/// every pixel within 4.5 standard errors of the reference (64 pixels × 3
+/// configurations at 6.8e-6: 1.3e-3), and the median pixel's detectable
+/// bias (5.78σ, power 0.9) below the constant weighting's 14.7%, asserted
+/// from each configuration's own σ: measured 4.5% (spatiotemporal,
+/// pairwise), 5.7% (balance) and 5.7% (spatial). Entries weighed by a
+/// uniform density 1/L in place of their power's put pixel 0 at
+/// 0.101 ± 0.0006 against 0.034, and fail.
+#[test]
+fn presampling_stays_unbiased_per_pixel() {
+    let (scene, frames, exact) = moving_spheres();
+    let presample = Some(ris_cli::lighting::Presample::new(4, 8).unwrap());
+    for (name, method) in [
+        (
+            "spatiotemporal",
+            spatiotemporal_with(16, ReuseWeights::Pairwise),
+        ),
+        (
+            "spatiotemporal",
+            spatiotemporal_with(16, ReuseWeights::Balance),
+        ),
+        ("spatial", spatial_with(16, ReuseWeights::Pairwise)),
+    ] {
+        let Method::Reuse(settings) = method else {
+            unreachable!()
+        };
+        let method = Method::Reuse(Reuse {
+            presample,
+            ..settings
+        });
+        let pixels = per_pixel(&scene, method, frames, 1000);
+        let case = format!("{name}, {:?}, presampling", settings.weights);
         assert_converges(&pixels, &exact, CONSTANT_BIAS, &case);
     }
 }

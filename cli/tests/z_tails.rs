@@ -28,6 +28,7 @@ fn method(weights: ReuseWeights) -> Method {
         visibility: Visibility::Off,
         boiling: None,
         permutation: false,
+        presample: None,
     })
 }
 

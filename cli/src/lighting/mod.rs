@@ -15,11 +15,15 @@
 
 mod boiling;
 mod camera;
+mod combine;
 mod image;
 mod light;
 mod motion;
+mod passes;
 mod permutation;
 mod point;
+mod presample;
+mod profile;
 mod render;
 mod reuse;
 mod scene;
@@ -31,6 +35,10 @@ pub use image::Image;
 pub use light::{Light, LightPoint};
 pub use permutation::permuted;
 pub use point::ShadingPoint;
+pub use presample::{
+    MAX_PRESAMPLE_TILE_SIZE, MAX_PRESAMPLE_TILES, MAX_PRESAMPLED, PRESAMPLE_GROUP, Presample,
+};
+pub use profile::{Cost, Profile};
 pub use render::Method;
 pub use reuse::{Frames, Kept, Reuse};
 pub use scene::{Scene, Sphere};

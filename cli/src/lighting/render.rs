@@ -4,6 +4,7 @@ use std::borrow::Cow;
 
 use rand::Rng;
 
+use super::Profile;
 use super::image::Counts;
 use super::point::Tallied;
 use super::reuse::{Frames, Reuse};
@@ -79,7 +80,7 @@ type Sample = (LightPoint, f64);
 
 /// `g / p`, 0 where `g` is: a candidate the target ignores adds nothing,
 /// whatever its density. (`g > 0` implies `p > 0` for the scene's sources.)
-fn weight(target: f64, pdf: f64) -> f64 {
+pub(super) fn weight(target: f64, pdf: f64) -> f64 {
     if target > 0.0 { target / pdf } else { 0.0 }
 }
 
@@ -217,6 +218,65 @@ impl Scene {
         self.render_frames(method, size, spp, Frames::ONE, seed, progress)
     }
 
+    /// [`render_frames`](Self::render_frames) of `Method::Reuse(reuse)`,
+    /// the same image, with the cost profile of its chains per pixel and
+    /// frame ([`Profile`]). Its calibration pass adds about the time of
+    /// the target evaluations, outside the profile.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use ris::reuse::ReuseWeights;
+    /// use ris_cli::lighting::{Frames, Reuse, Scene, Visibility};
+    ///
+    /// let reuse = Reuse {
+    ///     candidates: 8,
+    ///     neighbours: 3,
+    ///     radius: 4.0,
+    ///     cap: 20,
+    ///     weights: ReuseWeights::Pairwise,
+    ///     temporal: true,
+    ///     visibility: Visibility::Off,
+    ///     boiling: None,
+    ///     permutation: false,
+    ///     presample: None,
+    /// };
+    /// let frames = Frames { count: 2, motion: true };
+    /// let (image, profile) = Scene::new(100, 1).profile_frames(reuse, (8, 8), 1, frames, 2);
+    /// // Point lights above the ground: every pixel draws M candidates
+    /// // and traces one ray.
+    /// assert_eq!(profile.candidates.count, 8.0);
+    /// assert_eq!(image.shadow_rays, 64);
+    /// ```
+    ///
+    /// # Panics
+    ///
+    /// As [`render`](Self::render).
+    pub fn profile_frames(
+        &self,
+        reuse: Reuse,
+        size: (usize, usize),
+        spp: usize,
+        frames: Frames,
+        seed: u64,
+    ) -> (Image, Profile) {
+        let (first, frames) = self.reuse_frames(reuse, frames);
+        first.profile_reuse(reuse, size, spp, frames, seed)
+    }
+
+    /// The scene a reuse render starts from and the frames it renders:
+    /// spatial reuse carries nothing between frames, so the last frame's
+    /// scene alone makes the same image.
+    fn reuse_frames(&self, reuse: Reuse, frames: Frames) -> (Cow<'_, Scene>, Frames) {
+        match reuse.temporal {
+            true => (Cow::Borrowed(self), frames),
+            false if frames.motion && frames.count > 1 => {
+                (Cow::Owned(self.at_frame(frames.count - 1)), Frames::ONE)
+            }
+            false => (Cow::Borrowed(self), Frames::ONE),
+        }
+    }
+
     /// The last of `frames` frames (the lights moved to it, with motion).
     /// Only spatiotemporal [`Method::Reuse`] carries anything from one frame to
     /// the next, so it renders them all, `spp` chains of reservoirs per
@@ -246,12 +306,7 @@ impl Scene {
         };
         match method {
             Method::Reuse(reuse) => {
-                // Spatial reuse carries nothing between frames: the last
-                // frame's scene alone makes the same image.
-                let (first, frames) = match reuse.temporal {
-                    true => (Cow::Borrowed(self), frames),
-                    false => (last(), Frames::ONE),
-                };
+                let (first, frames) = self.reuse_frames(reuse, frames);
                 first.render_reuse(reuse, (width, height), spp, frames, seed, progress)
             }
             _ => {

@@ -2,12 +2,15 @@
 //! library's [`ris::reuse`].
 
 use std::borrow::Cow;
-use std::cell::Cell;
 
-use rand::{Rng, RngExt};
-use ris::reuse::{Combined, Combiner, Finished, ReuseWeights, Shift};
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use ris::reuse::ReuseWeights;
 
-use super::{Image, LightPoint, Progress, Scene, Seen, Surface, Vec3, Visibility, add, scale};
+use super::passes::{Pass, Stored};
+use super::presample::{Presample, Presampled};
+use super::profile::{Profile, Timings, timed};
+use super::{Image, Progress, Scene, Seen, Surface, Vec3, Visibility, add, scale};
 
 /// The frames of a render: how many, and whether the lights move between
 /// them ([`Scene::at_frame`]).
@@ -57,6 +60,7 @@ impl Frames {
 ///     visibility: Visibility::Off,
 ///     boiling: None,
 ///     permutation: false,
+///     presample: None,
 /// };
 /// let frames = Frames { count: 3, motion: true };
 /// let image = scene.render_frames(Method::Reuse(reuse), (8, 8), 1, frames, 2, &|_, _| {});
@@ -93,6 +97,10 @@ pub struct Reuse {
     /// ([`permuted`](super::permuted)), with that pixel's previous surface
     /// as its domain.
     pub permutation: bool,
+    /// RTXDI's light presampling ([`Presample`]): each frame's fresh
+    /// candidates drawn from tiles of lights presampled in proportion to
+    /// power, `None` to draw each from the whole light list.
+    pub presample: Option<Presample>,
 }
 
 /// The confidences of one frame's reservoirs per pixel, in row-major
@@ -106,16 +114,6 @@ pub struct Kept {
     /// next frame.
     pub stored: Vec<Option<u32>>,
 }
-
-/// A pixel's finished reservoir; `None` where the pixel shows no surface.
-type Stored = Option<Finished<LightPoint>>;
-
-/// The previous frame: its scene and what each pixel saw.
-type Previous<'a> = (&'a Scene, &'a [Option<Surface>]);
-
-/// What one pass over a row returns: its reservoirs (or colours), its
-/// shadow rays and its target evaluations.
-type Row<T> = (Vec<T>, u64, u64);
 
 impl Scene {
     /// `spp` independent chains of reuse per pixel over `frames`, the last
@@ -135,7 +133,32 @@ impl Scene {
         seed: u64,
         progress: Progress<'_>,
     ) -> Image {
-        self.reuse_chains(params, size, (spp, frames, seed), progress, &mut |_, _| {})
+        let chains = (spp, frames, seed);
+        self.reuse_chains(params, size, chains, progress, &mut |_, _| {}, None)
+    }
+
+    /// [`render_reuse`](Self::render_reuse) of `spp` chains, with the cost
+    /// profile of a chain per pixel and frame (see [`Profile`]): the same
+    /// image.
+    pub(super) fn profile_reuse(
+        &self,
+        params: Reuse,
+        size: (usize, usize),
+        spp: usize,
+        frames: Frames,
+        seed: u64,
+    ) -> (Image, Profile) {
+        let mut timings = Timings::default();
+        let chains = (spp, frames, seed);
+        let image = self.reuse_chains(
+            params,
+            size,
+            chains,
+            &|_, _| {},
+            &mut |_, _| {},
+            Some(&mut timings),
+        );
+        (image, timings.profile(size.0 * size.1))
     }
 
     /// The confidences that a reuse render of one chain per pixel
@@ -158,6 +181,7 @@ impl Scene {
     ///     visibility: Visibility::Off,
     ///     boiling: None,
     ///     permutation: false,
+    ///     presample: None,
     /// };
     /// let frames = Frames { count: 2, motion: false };
     /// let kept = Scene::new(16, 1).reuse_confidences(reuse, (8, 8), frames, 2);
@@ -188,12 +212,16 @@ impl Scene {
                     stored: confidences(stored),
                 })
             },
+            None,
         );
         kept
     }
 
     /// [`Scene::render_reuse`], telling `observe(temporal, stored)` each
-    /// frame's reservoirs of each chain after pass 1 and after pass 2.
+    /// frame's reservoirs of each chain after pass 1 (fresh, temporal,
+    /// visibility test, boiling filter) and after the shading, and adding
+    /// each pass's time and counts to `timings`, with a calibration pass
+    /// per frame, when it is given.
     fn reuse_chains(
         &self,
         params: Reuse,
@@ -201,6 +229,7 @@ impl Scene {
         (spp, frames, seed): (usize, Frames, u64),
         progress: Progress<'_>,
         observe: &mut dyn FnMut(&[Stored], &[Stored]),
+        mut timings: Option<&mut Timings>,
     ) -> Image {
         let frames = Frames {
             count: frames.count.max(1),
@@ -230,45 +259,94 @@ impl Scene {
         let cap = params
             .cap
             .saturating_mul(u32::try_from(params.candidates).unwrap_or(u32::MAX));
-        let total_rows = (height * 2 * frames.count * spp) as u64;
+        // Rows per frame: fresh, spatial and shading, temporal after the
+        // first frame, and the visibility test.
+        let per_frame = |frame: usize| {
+            3 + usize::from(params.temporal && frame > 0) + usize::from(params.visibility.drops())
+        };
+        let total_rows = (height * spp * (0..frames.count).map(per_frame).sum::<usize>()) as u64;
         let mut sum = vec![[0.0; 3]; width * height];
         let (mut rays, mut evaluations) = (0, 0);
+        let mut t = Timings::default();
         for chain in 0..spp {
             let mut history: Vec<Stored> = vec![None; width * height];
             for (frame, scene) in scenes.iter().enumerate() {
-                let previous = (frame > 0 && params.temporal)
-                    .then(|| (&*scenes[frame - 1], points[frame - 1].as_slice()));
-                let pass = (chain * frames.count + frame) as u64;
-                let pass_seed = seed.wrapping_add(pass.wrapping_mul(0x9e37_79b9_7f4a_7c15));
-                let mut temporal = scene.fresh_and_temporal(
-                    (&points[frame], &history, previous),
-                    (width, height),
-                    (params, cap),
-                    pass_seed,
+                let pass = Pass {
+                    points: &points[frame],
+                    size: (width, height),
+                    params,
+                    cap,
                     progress,
                     total_rows,
-                );
-                if let Some(strength) = params.boiling {
-                    super::boiling::boiling_filter(&mut temporal.0, (width, height), strength);
+                };
+                let n = (chain * frames.count + frame) as u64;
+                let seed = seed.wrapping_add(n.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+                // Each pass draws from streams of its own.
+                let [presample_seed, fresh_seed, temporal_seed, spatial_seed] =
+                    [0x7072_6573, 0x6672_6573, 0x7465_6d70, 0x5eed].map(|k: u64| seed ^ k);
+                let (mut reservoirs, fresh) = timed(&mut t.fresh, || {
+                    let presampled = params.presample.map(|p| {
+                        let mut rng = Xoshiro256PlusPlus::seed_from_u64(presample_seed);
+                        Presampled::new(scene, p, (width, height), &mut rng)
+                    });
+                    t.presampled += presampled.as_ref().map_or(0, Presampled::draws);
+                    scene.fresh_pass(&pass, presampled.as_ref(), fresh_seed)
+                });
+                t.candidates += fresh.evaluations;
+                t.fresh_evaluations += fresh.evaluations;
+                if params.presample.is_none() {
+                    t.whole_list += fresh.evaluations;
                 }
-                let (stored, colours, r, e) = scene.spatial(
-                    (&points[frame], &temporal.0),
-                    (width, height),
-                    (params, cap),
-                    pass_seed ^ 0x5eed,
-                    progress,
-                    total_rows,
-                );
-                evaluations += temporal.1 + e;
-                observe(&temporal.0, &stored);
+                let mut tally = fresh;
+                if frame > 0 && params.temporal {
+                    let previous = (&*scenes[frame - 1], points[frame - 1].as_slice());
+                    let inputs = (reservoirs.as_slice(), history.as_slice(), previous);
+                    let (combined, temporal) = timed(&mut t.combine, || {
+                        scene.temporal_pass(&pass, inputs, temporal_seed)
+                    });
+                    reservoirs = combined;
+                    t.note_combination(temporal);
+                    tally = tally.add(temporal);
+                }
+                if params.visibility.drops() {
+                    let (tested, test) =
+                        timed(&mut t.shade, || scene.test_pass(&pass, &reservoirs));
+                    reservoirs = tested;
+                    t.shade_rays += test.rays;
+                    tally = tally.add(test);
+                }
+                if let Some(strength) = params.boiling {
+                    timed(&mut t.combine, || {
+                        super::boiling::boiling_filter(&mut reservoirs, (width, height), strength)
+                    });
+                }
+                let (combined, spatial) = timed(&mut t.combine, || {
+                    scene.spatial_pass(&pass, &reservoirs, spatial_seed)
+                });
+                t.note_combination(spatial);
+                let (shaded, shade) = timed(&mut t.shade, || scene.shade_pass(&pass, &combined));
+                t.shade_rays += shade.rays;
+                let tally = tally.add(spatial).add(shade);
+                let (stored, colours): (Vec<Stored>, Vec<Vec3>) = shaded.into_iter().unzip();
+                evaluations += tally.evaluations;
+                observe(&reservoirs, &stored);
+                if timings.is_some() {
+                    let (time, count) = scene.calibrate(&pass, &stored, tally.evaluations);
+                    t.calibration += time;
+                    t.calibrated += count;
+                }
+                t.frames += 1;
                 history = stored;
                 if frame + 1 == frames.count {
-                    rays += temporal.2 + r;
+                    rays += tally.rays;
                     for (total, c) in sum.iter_mut().zip(colours) {
                         *total = add(*total, c);
                     }
                 }
             }
+        }
+        if let Some(timings) = timings.as_deref_mut() {
+            *timings = t;
         }
         // A pixel that sees a light shows its emission in the last frame.
         let last = scenes.last().expect("at least one frame");
@@ -286,261 +364,4 @@ impl Scene {
             target_evaluations: evaluations,
         }
     }
-
-    /// Pass 1 of a frame: every pixel's fresh reservoir, combined with its
-    /// previous one when `previous` holds the previous frame's scene and
-    /// surfaces, then shadow-tested under visibility reuse; the
-    /// reservoirs, the target evaluations and the shadow rays.
-    fn fresh_and_temporal(
-        &self,
-        (points, history, previous): (&[Option<Surface>], &[Stored], Option<Previous<'_>>),
-        (width, height): (usize, usize),
-        (params, cap): (Reuse, u32),
-        seed: u64,
-        progress: Progress<'_>,
-        total_rows: u64,
-    ) -> (Vec<Stored>, u64, u64) {
-        // Permutation sampling's offset: 4 bits of the frame's seed.
-        let offset = (seed >> 60) as u32;
-        let rows: Vec<Row<Stored>> = ris::batch::per_stream(seed, height, |py, mut rng| {
-            let mut reuse = ris::reuse::Reuse::new(params.weights).with_cap(cap);
-            let mut buffer = Vec::with_capacity(2);
-            let (mut evaluations, mut rays) = (0, Cell::new(0));
-            let row = (0..width)
-                .map(|px| {
-                    let p = py * width + px;
-                    let x = points[p]?;
-                    let fresh = self.fresh(x, params.candidates, &mut rng);
-                    evaluations += params.candidates as u64;
-                    // The previous sample moves with its light; its domain
-                    // is its pixel's surface in the previous frame (this
-                    // pixel's, or the permuted one's). A pixel with
-                    // history showed a surface then.
-                    let q = match params.permutation {
-                        true => super::permuted((px, py), (width, height), offset),
-                        false => p,
-                    };
-                    let old = match (previous, history[q]) {
-                        (Some((before, seen_before)), Some(old)) => {
-                            seen_before[q].map(|surface| Neighbour {
-                                reservoir: old.capped(cap),
-                                scene: before,
-                                surface,
-                            })
-                        }
-                        _ => None,
-                    };
-                    let combined = match old {
-                        Some(old) => {
-                            let buffers = (&mut reuse, &mut buffer);
-                            let settings = (params, cap, &rays);
-                            let c = self.combine(x, fresh, &[old], settings, buffers, &mut rng);
-                            evaluations += c.evaluations;
-                            c.reservoir
-                        }
-                        None => fresh,
-                    };
-                    Some(self.tested(x, combined, params.visibility, rays.get_mut()))
-                })
-                .collect();
-            progress(1, total_rows);
-            (row, rays.get(), evaluations)
-        });
-        let (rays, evaluations) = rows.iter().fold((0, 0), |(a, b), r| (a + r.1, b + r.2));
-        let stored = rows.into_iter().flat_map(|r| r.0).collect();
-        (stored, evaluations, rays)
-    }
-
-    /// Pass 2 of a frame: every pixel combines its reservoir with those of
-    /// `neighbours` random pixels within `radius` that show a surface, and
-    /// shades the result with one shadow ray, which under visibility reuse
-    /// also decides whether its sample is kept. Returns the reservoirs,
-    /// the colours, the shadow rays and the target evaluations.
-    fn spatial(
-        &self,
-        (points, reservoirs): (&[Option<Surface>], &[Stored]),
-        (width, height): (usize, usize),
-        (params, cap): (Reuse, u32),
-        seed: u64,
-        progress: Progress<'_>,
-        total_rows: u64,
-    ) -> (Vec<Stored>, Vec<Vec3>, u64, u64) {
-        let rows: Vec<Row<(Stored, Vec3)>> = ris::batch::per_stream(seed, height, |py, mut rng| {
-            let mut reuse = ris::reuse::Reuse::new(params.weights).with_cap(cap);
-            let (mut rays, mut evaluations) = (Cell::new(0), 0);
-            let mut neighbours = Vec::with_capacity(params.neighbours);
-            let mut buffer = Vec::with_capacity(params.neighbours + 1);
-            let row = (0..width)
-                .map(|px| {
-                    let p = py * width + px;
-                    let (Some(x), Some(own)) = (points[p], reservoirs[p]) else {
-                        return (None, [0.0; 3]);
-                    };
-                    neighbours.clear();
-                    for _ in 0..params.neighbours {
-                        let q = neighbour((px, py), (width, height), params.radius, &mut rng);
-                        if let (Some(surface), Some(reservoir)) = (points[q], reservoirs[q]) {
-                            neighbours.push(Neighbour {
-                                reservoir,
-                                scene: self,
-                                surface,
-                            });
-                        }
-                    }
-                    let buffers = (&mut reuse, &mut buffer);
-                    let settings = (params, cap, &rays);
-                    let c = self.combine(x, own, &neighbours, settings, buffers, &mut rng);
-                    evaluations += c.evaluations;
-                    let w = c.reservoir.contribution_weight();
-                    let stored = self.tested(x, c.reservoir, params.visibility, rays.get_mut());
-                    let colour = match (c.reservoir.sample(), params.visibility.drops()) {
-                        // The test's ray was the shading's: a kept sample
-                        // is a visible one.
-                        (Some(y), true) if !stored.is_empty() => scale(self.unshadowed(x, y), w),
-                        (Some(y), false) if self.visible(x, y, rays.get_mut()) => {
-                            scale(self.unshadowed(x, y), w)
-                        }
-                        _ => [0.0; 3],
-                    };
-                    (Some(stored), colour)
-                })
-                .collect();
-            progress(1, total_rows);
-            (row, rays.get(), evaluations)
-        });
-        let (rays, evaluations) = rows.iter().fold((0, 0), |(a, b), r| (a + r.1, b + r.2));
-        let (stored, colours) = rows.into_iter().flat_map(|r| r.0).unzip();
-        (stored, colours, rays, evaluations)
-    }
-
-    /// A fresh reservoir at `x` over `m` light-sampled candidates,
-    /// finished with the target at its sample: `m` target evaluations. An
-    /// empty one holds [`no_light`] as its stand-in.
-    fn fresh<R: Rng + ?Sized>(&self, x: Surface, m: usize, rng: &mut R) -> Finished<LightPoint> {
-        let r = self.candidates(x, m, rng);
-        // The candidates carry their target; the finished reservoir keeps
-        // the selected one's, and the sample alone.
-        let g = r.sample().map_or(0.0, |s| s.1);
-        Finished::from_reservoir(r, g, (no_light(x), 0.0)).map(|(y, _)| y)
-    }
-
-    /// Combines `own`, this pixel's reservoir at `x`, with `neighbours`
-    /// under the settings' weights: one neighbour at a time by a
-    /// [`Combiner`] for the weightings that stream (constant, pairwise),
-    /// else by the slice form over the neighbours moved here. The
-    /// neighbours' targets are those of the settings' visibility, their
-    /// shadow rays added to `rays`.
-    fn combine<R: Rng + ?Sized>(
-        &self,
-        x: Surface,
-        own: Finished<LightPoint>,
-        neighbours: &[Neighbour<'_>],
-        (params, cap, rays): (Reuse, u32, &Cell<u64>),
-        (reuse, inputs): (&mut ris::reuse::Reuse, &mut Vec<Finished<LightPoint>>),
-        rng: &mut R,
-    ) -> Combined<LightPoint> {
-        let here = |y: &LightPoint| self.target(x, y);
-        let rest = neighbours
-            .iter()
-            .map(|n| u64::from(n.reservoir.confidence()));
-        if let Some(combiner) = Combiner::new(params.weights, own, rest.sum()) {
-            let mut combiner = combiner.with_cap(cap);
-            for n in neighbours {
-                let there = |y: &LightPoint| n.target(y, params.visibility, rays);
-                combiner.add(n.reservoir, &n.motion(self), here, there, rng);
-            }
-            return combiner.finish(rng);
-        }
-        inputs.clear();
-        inputs.push(own);
-        inputs.extend(
-            neighbours
-                .iter()
-                .map(|n| n.reservoir.shifted(&n.motion(self))),
-        );
-        // Input j > 0's domain is neighbour j − 1's, its target read at the
-        // light point moved back (Jacobian 1).
-        let target = |j: usize, y: &LightPoint| match j.checked_sub(1) {
-            None => here(y),
-            Some(n) => {
-                let n = &neighbours[n];
-                n.target(&n.scene.follow(self, y), params.visibility, rays)
-            }
-        };
-        reuse.combine(inputs, 0, target, rng)
-    }
-}
-
-/// The stand-in of an empty finished reservoir at `x`: no light (an index
-/// past every light, as RTXDI's invalid light index), never shaded.
-fn no_light(x: Surface) -> LightPoint {
-    LightPoint {
-        light: usize::MAX,
-        point: x.point,
-    }
-}
-
-/// A neighbour of a reuse: its finished reservoir and its domain, a
-/// surface of a scene (this frame's, or the previous one's).
-#[derive(Debug, Clone, Copy)]
-struct Neighbour<'a> {
-    reservoir: Finished<LightPoint>,
-    scene: &'a Scene,
-    surface: Surface,
-}
-
-impl<'a> Neighbour<'a> {
-    /// The neighbour's target at `y`, a light point of its own scene, as
-    /// the MIS weights see it under `visibility`.
-    fn target(&self, y: &LightPoint, visibility: Visibility, rays: &Cell<u64>) -> f64 {
-        (self.scene).weighed_target(self.surface, y, visibility, rays)
-    }
-
-    /// The shift from this neighbour's scene to `to`: every light point
-    /// moves with its light.
-    fn motion(&self, to: &'a Scene) -> Motion<'a> {
-        Motion {
-            from: self.scene,
-            to,
-        }
-    }
-}
-
-/// The shift of a light point from one frame's scene to another's: it
-/// moves rigidly with its light ([`Scene::follow`]), so `|J| = 1` both
-/// ways.
-struct Motion<'a> {
-    from: &'a Scene,
-    to: &'a Scene,
-}
-
-impl Shift<LightPoint> for Motion<'_> {
-    fn shift(&self, y: &LightPoint) -> Option<(LightPoint, f64)> {
-        Some((self.to.follow(self.from, y), 1.0))
-    }
-
-    fn inverse(&self, x: &LightPoint) -> Option<(LightPoint, f64)> {
-        Some((self.from.follow(self.to, x), 1.0))
-    }
-}
-
-/// A pixel uniform in the disc of `radius` about (px, py), rounded and
-/// clamped to the image: two uniforms.
-fn neighbour<R: rand::Rng + ?Sized>(
-    (px, py): (usize, usize),
-    (width, height): (usize, usize),
-    radius: f64,
-    rng: &mut R,
-) -> usize {
-    let (r, a) = (
-        radius * rng.random::<f64>().sqrt(),
-        rng.random::<f64>() * std::f64::consts::TAU,
-    );
-    let qx = (px as f64 + r * a.cos())
-        .round()
-        .clamp(0.0, (width - 1) as f64) as usize;
-    let qy = (py as f64 + r * a.sin())
-        .round()
-        .clamp(0.0, (height - 1) as f64) as usize;
-    qy * width + qx
 }

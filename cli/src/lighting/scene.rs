@@ -249,19 +249,7 @@ impl Scene {
     #[inline]
     pub fn sample_light<R: Rng + ?Sized>(&self, x: Surface, rng: &mut R) -> LightPoint {
         let i = self.source.sample(rng);
-        let light = &self.lights[i];
-        if light.radius == 0.0 {
-            return LightPoint {
-                light: i,
-                point: light.position,
-            };
-        }
-        let cone = self.cone(x, i);
-        let u = [rng.random::<f64>(), rng.random::<f64>()];
-        LightPoint {
-            light: i,
-            point: light.sample_cone(&cone, u),
-        }
+        point_of(x, i, &self.lights[i], rng)
     }
 
     /// BSDF sampling: a cosine-distributed direction about the surface's
@@ -297,17 +285,8 @@ impl Scene {
     /// point light; `P(i) · cos θ_y / (Ω d²)` per unit area for a sphere,
     /// 0 where `x` does not see `y`.
     pub fn light_pdf(&self, x: Surface, y: &LightPoint) -> f64 {
-        let light = &self.lights[y.light];
         let p = self.source.probability(y.light);
-        if light.radius == 0.0 {
-            return p;
-        }
-        let cos_y = light.cos_at(y.point, x.point);
-        if !(cos_y > 0.0) {
-            return 0.0;
-        }
-        let to = sub(y.point, x.point);
-        p * cos_y / (self.cone(x, y.light).solid_angle() * dot(to, to))
+        light_pdf_of(x, &self.lights[y.light], p, y.point)
     }
 
     /// The density of BSDF sampling at `y`, seen from `x`, per unit area:
@@ -338,7 +317,13 @@ impl Scene {
     /// The unshadowed contribution of `y` at `x`, RGB, per unit of the
     /// light's measure (see the type's docs).
     pub fn unshadowed(&self, x: Surface, y: &LightPoint) -> Vec3 {
-        let light = &self.lights[y.light];
+        self.unshadowed_by(x, &self.lights[y.light], y.point)
+    }
+
+    /// [`unshadowed`](Self::unshadowed) from a copy of the light, at its
+    /// point `y`: what a presampled candidate reads, without the scene's
+    /// light list.
+    pub(super) fn unshadowed_by(&self, x: Surface, light: &Light, y: Vec3) -> Vec3 {
         if light.radius == 0.0 {
             let d = sub(light.position, x.point);
             let d2 = dot(d, d);
@@ -348,7 +333,7 @@ impl Scene {
             }
             return scale(light.intensity, self.albedo / PI * cos / d2);
         }
-        let (cos_x, cos_y, d2) = self.cosines(x, light, y.point);
+        let (cos_x, cos_y, d2) = self.cosines(x, light, y);
         if !(cos_x > 0.0 && cos_y > 0.0) {
             return [0.0; 3];
         }
@@ -490,6 +475,48 @@ impl Scene {
                 .enumerate()
                 .any(|(j, l)| j != i && overlaps(l.position, l.radius))
     }
+}
+
+/// Light `i`'s point for light sampling at `x`: the light's position for
+/// a point light; for a sphere, a point uniform in the solid angle it
+/// subtends from `x` (two uniforms).
+pub(super) fn point_of<R: Rng + ?Sized>(
+    x: Surface,
+    i: usize,
+    light: &Light,
+    rng: &mut R,
+) -> LightPoint {
+    if light.radius == 0.0 {
+        return LightPoint {
+            light: i,
+            point: light.position,
+        };
+    }
+    let cone = light
+        .cone(x.point)
+        .expect("surfaces lie outside every light (Scene::seen)");
+    let u = [rng.random::<f64>(), rng.random::<f64>()];
+    LightPoint {
+        light: i,
+        point: light.sample_cone(&cone, u),
+    }
+}
+
+/// Light sampling's density at the point `y` of `light`, picked with
+/// probability `p`, seen from `x` (see [`Scene::light_pdf`]).
+pub(super) fn light_pdf_of(x: Surface, light: &Light, p: f64, y: Vec3) -> f64 {
+    if light.radius == 0.0 {
+        return p;
+    }
+    let cos_y = light.cos_at(y, x.point);
+    if !(cos_y > 0.0) {
+        return 0.0;
+    }
+    let to = sub(y, x.point);
+    let cone = light
+        .cone(x.point)
+        .expect("surfaces lie outside every light (Scene::seen)");
+    p * cos_y / (cone.solid_angle() * dot(to, to))
 }
 
 #[cfg(test)]

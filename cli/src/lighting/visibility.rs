@@ -69,6 +69,7 @@ use super::{LightPoint, Scene, Surface};
 ///     visibility,
 ///     boiling: None,
 ///     permutation: false,
+///     presample: None,
 /// };
 /// let rays = |visibility| {
 ///     let method = Method::Reuse(reuse(visibility));

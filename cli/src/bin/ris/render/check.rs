@@ -54,7 +54,7 @@ const REUSE_PIXEL_BYTES: u128 = 256;
 
 /// The flags that only some methods use, by clap id, and those methods
 /// (`all` and `--convergence` use every one).
-const ONLY_FOR: [(&str, &[MethodName]); 11] = {
+const ONLY_FOR: [(&str, &[MethodName]); 13] = {
     use MethodName::*;
     const REUSE: &[MethodName] = &[Reuse, Spatiotemporal, All];
     [
@@ -69,6 +69,8 @@ const ONLY_FOR: [(&str, &[MethodName]); 11] = {
         ("boiling_filter", REUSE),
         ("permutation_sampling", &[Spatiotemporal, All]),
         ("cap", REUSE),
+        ("presample", REUSE),
+        ("profile", &[Reuse, Spatiotemporal]),
     ]
 };
 

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use indicatif::ProgressBar;
 use ris::reuse::ReuseWeights;
-use ris_cli::lighting::{Frames, Image, Method, Reuse, Scene, Visibility};
+use ris_cli::lighting::{Frames, Image, Method, Presample, Profile, Reuse, Scene, Visibility};
 use serde::Serialize;
 
 use crate::error::CliError;
@@ -19,6 +19,7 @@ mod all;
 mod check;
 mod convergence;
 mod error_image;
+mod profile;
 mod scene_file;
 
 /// The methods `ris render` knows.
@@ -107,6 +108,20 @@ pub struct Args {
     /// frame.
     #[arg(long)]
     permutation_sampling: bool,
+    /// RTXDI's light presampling for the reuses' fresh candidates, as S,T:
+    /// each frame S tiles of T lights drawn in proportion to power, each
+    /// 8×8 block of pixels drawing its candidates from one tile (S 1 to
+    /// 1024, T 1 to 16384, S·T at most 1048576). Unbiased. Off when not
+    /// given.
+    #[arg(long, value_parser = presample)]
+    presample: Option<Presample>,
+    /// Print the cost profile of a chain per pixel and frame (for --method
+    /// reuse and spatiotemporal): candidates, target evaluations,
+    /// combination bookkeeping and shadow rays, in counts and ns, and in
+    /// --json. A calibration pass adds about the target evaluations' time,
+    /// outside the profile and the reported seconds.
+    #[arg(long)]
+    profile: bool,
     /// The M-cap of reuse, in units of --m: a previous frame's reservoir,
     /// and every combination, stands for at most this many times M
     /// candidates (at most 4294967295).
@@ -224,6 +239,18 @@ fn strength(text: &str) -> Result<f64, String> {
     }
 }
 
+fn presample(text: &str) -> Result<Presample, String> {
+    let Some((s, t)) = text.split_once(',') else {
+        return Err("must be S,T: S tiles of T lights, such as 128,1024".into());
+    };
+    let parse = |n: &str, what: &str| {
+        n.trim()
+            .parse::<usize>()
+            .map_err(|_| format!("{what} {n:?} is not a whole number"))
+    };
+    Presample::new(parse(s, "S")?, parse(t, "T")?)
+}
+
 fn cap(text: &str) -> Result<u32, String> {
     // At most u32::MAX, so that the cast is exact.
     super::args::at_most::<{ u32::MAX as u64 }>(text).map(|c| c as u32)
@@ -316,6 +343,11 @@ struct Single {
     /// The mean squared error of the last frame against the exact
     /// reference.
     mse: f64,
+    /// Light presampling's S and T; `null` without it.
+    presample: Option<[usize; 2]>,
+    /// With --profile, the cost of a chain per pixel and frame; its
+    /// seconds are then the profile's total, without its calibration.
+    profile: Option<Profile>,
     /// Where the PNG went: its path, or `-` for standard output.
     out: String,
 }
@@ -346,6 +378,7 @@ impl Args {
                     visibility: self.visibility.visibility(),
                     boiling: self.boiling_filter,
                     permutation: self.permutation_sampling,
+                    presample: self.presample,
                 })
             }
         }
@@ -478,13 +511,14 @@ fn run_one(scene: &Scene, args: &Args, out: &Target, bar: &ProgressBar) -> Resul
     let reference_to = all::reference_target(args)?;
     let reference = all::reference(scene, args, reference_to.as_ref(), bar)?;
     let name = label(args.method);
-    let (image, seconds) = timed(
-        scene,
-        args.method(args.method),
-        args,
-        (args.spp, args.seed),
-        (bar, name),
-    );
+    let (image, seconds, cost) = if args.profile {
+        let (image, seconds, cost) = profile::profiled(scene, args, bar);
+        (image, seconds, Some(cost))
+    } else {
+        let method = args.method(args.method);
+        let (image, seconds) = timed(scene, method, args, (args.spp, args.seed), (bar, name));
+        (image, seconds, None)
+    };
     bar.finish_and_clear();
     out.write(&encode_8bit(&image, exposure_of(&image))?)?;
     let report = Single {
@@ -503,6 +537,8 @@ fn run_one(scene: &Scene, args: &Args, out: &Target, bar: &ProgressBar) -> Resul
         shadow_rays: image.shadow_rays,
         target_evaluations: image.target_evaluations,
         mse: image.mse(&reference),
+        presample: args.presample.map(|p| [p.tiles(), p.size()]),
+        profile: cost,
         out: out.to_string(),
     };
     if args.json {
@@ -521,6 +557,10 @@ fn run_one(scene: &Scene, args: &Args, out: &Target, bar: &ProgressBar) -> Resul
             report.target_evaluations,
             report.mse,
             out.place()
-        )
+        )?;
+        match &report.profile {
+            Some(cost) => profile::print(cost, text),
+            None => Ok(()),
+        }
     })
 }
