@@ -114,3 +114,80 @@ fn presampled_candidates_do_not_grow_with_the_lights() {
     assert_eq!(counts[0][4], 1.0);
     assert_eq!(counts[0][5], 0.0);
 }
+
+mod binary;
+
+/// `ris render --presample S,T` is validated, each bad value refused with
+/// exit status 2 and one line naming the flag (a missing comma, S = 0, T
+/// past 16384, S · T past 2²⁰, a word), and `--help` states its limits;
+/// `--profile` applies only to the reuses and refuses `--reference`. A
+/// profiled run prints its profile in the JSON, with its presampling and
+/// no MSE, and as a table.
+#[test]
+fn presample_and_profile_flags() {
+    let dir = binary::scratch("profile", "flags");
+    let out = dir.join("out.png");
+    let out = out.to_str().unwrap();
+    for bad in ["8", "0,8", "8,16385", "1024,2048", "a,b"] {
+        let run = binary::ris(&[
+            "render",
+            "--method",
+            "reuse",
+            "--presample",
+            bad,
+            "--out",
+            out,
+        ]);
+        assert_eq!(run.status.code(), Some(2), "{bad}");
+        let stderr = String::from_utf8(run.stderr).unwrap();
+        assert!(stderr.contains("--presample"), "{bad}: {stderr}");
+    }
+    for (args, flag) in [
+        (&["--method", "ris", "--profile"][..], "--profile"),
+        (&["--method", "is", "--presample", "4,4"][..], "--presample"),
+        (
+            &["--method", "reuse", "--profile", "--reference", "r.png"][..],
+            "--reference",
+        ),
+    ] {
+        let run = binary::ris(&[&["render", "--out", out][..], args].concat());
+        assert_eq!(run.status.code(), Some(2), "{args:?}");
+        let stderr = String::from_utf8(run.stderr).unwrap();
+        assert!(stderr.contains(flag), "{args:?}: {stderr}");
+    }
+    let help = binary::ris(&["render", "--help"]);
+    let help = String::from_utf8(help.stdout).unwrap();
+    assert!(
+        help.contains("S 1 to") && help.contains("1024, T 1 to 16384"),
+        "{help}"
+    );
+    let args = [
+        "render",
+        "--method",
+        "spatiotemporal",
+        "--size",
+        "16x16",
+        "--lights",
+        "300",
+        "--frames",
+        "2",
+        "--presample",
+        "4,32",
+        "--profile",
+        "--out",
+        out,
+    ];
+    let report = binary::json(&[&args[..], &["--json"]].concat());
+    assert_eq!(report["presample"], serde_json::json!([4, 32]));
+    assert!(report["mse"].is_null(), "{report}");
+    let profile = &report["profile"];
+    assert_eq!(profile["candidates"]["count"], 32.0, "{report}");
+    assert_eq!(profile["whole_list_candidates"], 0.0);
+    assert_eq!(profile["presampled"], 128.0 / 256.0);
+    let table = binary::ris(&args);
+    assert!(table.status.success());
+    let text = String::from_utf8(table.stdout).unwrap();
+    for part in ["candidates", "target evaluations", "bookkeeping", "rays"] {
+        assert!(text.lines().any(|l| l.starts_with(part)), "{part}: {text}");
+    }
+}

@@ -24,7 +24,7 @@ pub struct Cost {
 ///
 /// # Algorithm
 ///
-/// Each frame of a chain runs as whole-image passes ([`passes`]): fresh
+/// Each frame of a chain runs as whole-image passes: fresh
 /// candidates (after the frame's presampling, if any), the temporal
 /// combination, the visibility test, the boiling filter, the spatial
 /// combination and the shading. Each pass is timed around its loop over
@@ -51,8 +51,6 @@ pub struct Cost {
 ///
 /// The four sum to the chain's time. A part obtained by subtraction may
 /// come out slightly negative when it is below the timings' noise.
-///
-/// [`passes`]: super::passes
 ///
 /// # Performance
 ///

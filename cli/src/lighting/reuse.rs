@@ -229,7 +229,7 @@ impl Scene {
         (spp, frames, seed): (usize, Frames, u64),
         progress: Progress<'_>,
         observe: &mut dyn FnMut(&[Stored], &[Stored]),
-        mut timings: Option<&mut Timings>,
+        timings: Option<&mut Timings>,
     ) -> Image {
         let frames = Frames {
             count: frames.count.max(1),
@@ -345,7 +345,7 @@ impl Scene {
                 }
             }
         }
-        if let Some(timings) = timings.as_deref_mut() {
+        if let Some(timings) = timings {
             *timings = t;
         }
         // A pixel that sees a light shows its emission in the last frame.

@@ -112,6 +112,8 @@ struct Report {
     /// Light sampling's spp, `--spp`, which sets the shadow-ray budget of
     /// the equal-ray rows.
     rays_budget_spp: usize,
+    /// The reuses' light presampling, S and T; `null` without it.
+    presample: Option<[usize; 2]>,
     rows: Vec<Row>,
 }
 
@@ -313,6 +315,7 @@ pub fn run_all(
         budget_chains: 1,
         budget_seconds,
         rays_budget_spp: args.spp,
+        presample: args.presample.map(|p| [p.tiles(), p.size()]),
         lights: args.lights,
         light_radius: args.light_radius,
         frames: args.frames,
@@ -359,6 +362,9 @@ fn print_table(
     };
     if let Some(strength) = args.boiling_filter {
         visibility += &format!(", boiling filter {strength}");
+    }
+    if let Some(p) = args.presample {
+        visibility += &format!(", presampling {} tiles of {} lights", p.tiles(), p.size());
     }
     writeln!(
         out,

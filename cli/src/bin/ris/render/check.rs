@@ -102,6 +102,11 @@ pub fn applies(args: &Args, given: &[String]) -> Result<(), CliError> {
             "--method mis needs spherical lights (--light-radius above 0): its BSDF candidates cannot hit point lights",
         ));
     }
+    if args.profile && given.iter().any(|g| g == "reference") {
+        return Err(CliError::usage(
+            "--reference does not apply with --profile: a profile renders no reference",
+        ));
+    }
     for (id, users) in ONLY_FOR {
         if !given.iter().any(|g| g == id) {
             continue;
@@ -193,7 +198,8 @@ pub fn need(args: &Args, scene: &Scene) -> Result<(), CliError> {
         rays = rays.saturating_add(product(&[estimates, r]) + product(&[equal_time, is.1]));
     }
     let loaded = args.reference.as_deref().is_some_and(|p| p.is_file());
-    if !loaded {
+    // --profile renders no reference.
+    if !loaded && !args.profile {
         units = units.saturating_add(product(&[lights, 2 + area_lights]));
         rays = rays.saturating_add(lights);
     }
@@ -249,7 +255,7 @@ mod tests {
 
     /// Every documented run: `ris render`'s default, the runs of
     /// docs/regenerate.sh and those the pages quote.
-    const DOCUMENTED: [&str; 8] = [
+    const DOCUMENTED: [&str; 10] = [
         "",
         "--method all",
         "--convergence",
@@ -258,6 +264,8 @@ mod tests {
         "--lights 16 --light-radius 0.25 --method all --frames 8 --motion --reuse-m 8 --shadow-ray-ns 300 --out docs/render/spheres.png --reference target/spheres-reference.png",
         "--convergence --frames 8 --motion --reuse-m 8 --shadow-ray-ns 300 --out docs/render/lit.png --reference target/lit-reference.png",
         "--convergence --frames 8 --motion --reuse-m 8",
+        "--method spatiotemporal --lights 1000 --presample 128,1024 --frames 8 --motion --reuse-m 8 --shadow-ray-ns 300 --spp 1 --profile --json --out target/profile-1e3.png",
+        "--method spatiotemporal --lights 100000 --presample 128,1024 --frames 8 --motion --reuse-m 8 --shadow-ray-ns 300 --spp 1 --profile --json --out target/profile-1e5.png",
     ];
 
     /// The command line `line` of `ris render`, and the flags it gives.

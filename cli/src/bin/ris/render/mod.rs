@@ -119,7 +119,8 @@ pub struct Args {
     /// reuse and spatiotemporal): candidates, target evaluations,
     /// combination bookkeeping and shadow rays, in counts and ns, and in
     /// --json. A calibration pass adds about the target evaluations' time,
-    /// outside the profile and the reported seconds.
+    /// outside the profile and the reported seconds. No reference is
+    /// rendered, and no MSE reported.
     #[arg(long)]
     profile: bool,
     /// The M-cap of reuse, in units of --m: a previous frame's reservoir,
@@ -341,8 +342,8 @@ struct Single {
     /// Target evaluations over every frame rendered.
     target_evaluations: u64,
     /// The mean squared error of the last frame against the exact
-    /// reference.
-    mse: f64,
+    /// reference; `null` with --profile, which renders no reference.
+    mse: Option<f64>,
     /// Light presampling's S and T; `null` without it.
     presample: Option<[usize; 2]>,
     /// With --profile, the cost of a chain per pixel and frame; its
@@ -509,7 +510,12 @@ pub fn run(args: &Args, given: &[String]) -> Result<(), CliError> {
 fn run_one(scene: &Scene, args: &Args, out: &Target, bar: &ProgressBar) -> Result<(), CliError> {
     out.check()?;
     let reference_to = all::reference_target(args)?;
-    let reference = all::reference(scene, args, reference_to.as_ref(), bar)?;
+    // A profile measures cost, not error: no reference, whose every light
+    // at every pixel would dwarf the chain at 10⁵ lights.
+    let reference = match args.profile {
+        true => None,
+        false => Some(all::reference(scene, args, reference_to.as_ref(), bar)?),
+    };
     let name = label(args.method);
     let (image, seconds, cost) = if args.profile {
         let (image, seconds, cost) = profile::profiled(scene, args, bar);
@@ -536,7 +542,7 @@ fn run_one(scene: &Scene, args: &Args, out: &Target, bar: &ProgressBar) -> Resul
         seconds,
         shadow_rays: image.shadow_rays,
         target_evaluations: image.target_evaluations,
-        mse: image.mse(&reference),
+        mse: reference.as_ref().map(|r| image.mse(r)),
         presample: args.presample.map(|p| [p.tiles(), p.size()]),
         profile: cost,
         out: out.to_string(),
@@ -547,7 +553,7 @@ fn run_one(scene: &Scene, args: &Args, out: &Target, bar: &ProgressBar) -> Resul
     Channel::beside(&[out]).print(|text| {
         writeln!(
             text,
-            "{}: {} spp, frame {} of {}, {:.3} s per frame, {} shadow rays, {} target evaluations, MSE {:.4e}, written to {}",
+            "{}: {} spp, frame {} of {}, {:.3} s per frame, {} shadow rays, {} target evaluations, MSE {}, written to {}",
             report.method,
             report.spp,
             report.frames,
@@ -555,7 +561,7 @@ fn run_one(scene: &Scene, args: &Args, out: &Target, bar: &ProgressBar) -> Resul
             report.seconds,
             report.shadow_rays,
             report.target_evaluations,
-            report.mse,
+            report.mse.map_or("not measured (--profile)".into(), |m| format!("{m:.4e}")),
             out.place()
         )?;
         match &report.profile {
