@@ -112,110 +112,23 @@ impl Shift<LightPoint> for Motion<'_> {
     }
 }
 
-/// The entries of [`neighbour_offsets`]: RTXDI's neighbour offset buffer
-/// holds 8192.
-const OFFSETS: usize = 8192;
-
-/// RTXDI's neighbour offsets (`RTXDI_FillNeighborOffsetBuffer`): 8192
-/// points of the unit disc in the order of the R2 low-discrepancy
-/// sequence, `(u, v) += (1/φ₂, 1/φ₂²)` modulo 1 with φ₂ the plastic
-/// number, each kept where `(u − ½)² + (v − ½)² ≤ ¼` and scaled by 2, so
-/// that consecutive entries spread over the disc. Made once.
-fn neighbour_offsets() -> &'static [[f64; 2]] {
-    static TABLE: std::sync::OnceLock<Vec<[f64; 2]>> = std::sync::OnceLock::new();
-    TABLE.get_or_init(|| {
-        let phi = 1.0 / 1.324_717_957_244_746;
-        let (mut u, mut v) = (0.5f64, 0.5f64);
-        let mut table = Vec::with_capacity(OFFSETS);
-        while table.len() < OFFSETS {
-            u = (u + phi).fract();
-            v = (v + phi * phi).fract();
-            let (x, y) = (u - 0.5, v - 0.5);
-            if x * x + y * y <= 0.25 {
-                table.push([2.0 * x, 2.0 * y]);
-            }
-        }
-        table
-    })
-}
-
-/// A pixel's neighbourhood, as RTXDI samples it: one uniform start in the
-/// offset table ([`neighbour_offsets`]), then consecutive entries, each
-/// scaled by the radius, rounded and clamped to the image. The draw is
-/// independent of the reservoirs, as the MIS weights need; it replaces
-/// two uniforms, a square root and a sine and cosine per neighbour by one
-/// uniform per pixel.
-pub(super) struct Neighbourhood {
-    pixel: (usize, usize),
-    size: (usize, usize),
+/// A pixel uniform in the disc of `radius` about (px, py), rounded and
+/// clamped to the image: two uniforms.
+pub(super) fn neighbour<R: rand::Rng + ?Sized>(
+    (px, py): (usize, usize),
+    (width, height): (usize, usize),
     radius: f64,
-    next: usize,
-}
-
-impl Neighbourhood {
-    /// The neighbourhood of `pixel` in an image of `size`, within
-    /// `radius`: one uniform.
-    pub(super) fn new<R: Rng + ?Sized>(
-        pixel: (usize, usize),
-        size: (usize, usize),
-        radius: f64,
-        rng: &mut R,
-    ) -> Neighbourhood {
-        Neighbourhood {
-            pixel,
-            size,
-            radius,
-            next: rng.random_range(0..OFFSETS),
-        }
-    }
-}
-
-impl Iterator for Neighbourhood {
-    type Item = usize;
-
-    /// The next neighbour, row-major.
-    fn next(&mut self) -> Option<usize> {
-        let [dx, dy] = neighbour_offsets()[self.next % OFFSETS];
-        self.next += 1;
-        let ((px, py), (width, height)) = (self.pixel, self.size);
-        let qx = (px as f64 + self.radius * dx)
-            .round()
-            .clamp(0.0, (width - 1) as f64) as usize;
-        let qy = (py as f64 + self.radius * dy)
-            .round()
-            .clamp(0.0, (height - 1) as f64) as usize;
-        Some(qy * width + qx)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The offsets lie in the unit disc and fill it evenly: each quadrant
-    /// holds 2048 ± 64 of the 8192 and the inner disc of radius 1/√2, half
-    /// the area, 4096 ± 64; the first 1024 of them, 256 ± 16 and 512 ± 16,
-    /// consecutive entries being low-discrepancy.
-    #[test]
-    fn offsets_fill_the_disc() {
-        let table = neighbour_offsets();
-        assert_eq!(table.len(), OFFSETS);
-        assert!(table.iter().all(|[x, y]| x * x + y * y <= 1.0));
-        for (n, slack) in [(OFFSETS, 64), (1024, 16)] {
-            let part = &table[..n];
-            let quarter = n / 4;
-            let count = |f: &dyn Fn(&[f64; 2]) -> bool| part.iter().filter(|p| f(p)).count();
-            let quadrants = [
-                count(&|p| p[0] >= 0.0 && p[1] >= 0.0),
-                count(&|p| p[0] < 0.0 && p[1] >= 0.0),
-                count(&|p| p[0] < 0.0 && p[1] < 0.0),
-                count(&|p| p[0] >= 0.0 && p[1] < 0.0),
-            ];
-            let inner = count(&|p| p[0] * p[0] + p[1] * p[1] < 0.5);
-            for c in quadrants {
-                assert!(c.abs_diff(quarter) <= slack, "{n}: {c} of {quarter}");
-            }
-            assert!(inner.abs_diff(n / 2) <= slack, "{n}: {inner} of {}", n / 2);
-        }
-    }
+    rng: &mut R,
+) -> usize {
+    let (r, a) = (
+        radius * rng.random::<f64>().sqrt(),
+        rng.random::<f64>() * std::f64::consts::TAU,
+    );
+    let qx = (px as f64 + r * a.cos())
+        .round()
+        .clamp(0.0, (width - 1) as f64) as usize;
+    let qy = (py as f64 + r * a.sin())
+        .round()
+        .clamp(0.0, (height - 1) as f64) as usize;
+    qy * width + qx
 }

@@ -9,7 +9,7 @@ use std::cell::Cell;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use ris::reuse::Finished;
 
-use super::combine::{Neighbour, Neighbourhood, no_light};
+use super::combine::{Neighbour, neighbour, no_light};
 use super::presample::Presampled;
 use super::reuse::Reuse;
 use super::{LightPoint, Progress, Scene, Surface, Vec3, scale};
@@ -187,8 +187,8 @@ impl Scene {
                     let p = py * width + px;
                     let (x, own) = (pass.points[p]?, reservoirs[p]?);
                     neighbours.clear();
-                    let around = Neighbourhood::new((px, py), (width, height), params.radius, rng);
-                    for q in around.take(params.neighbours) {
+                    for _ in 0..params.neighbours {
+                        let q = neighbour((px, py), (width, height), params.radius, rng);
                         if let (Some(surface), Some(reservoir)) = (pass.points[q], reservoirs[q]) {
                             neighbours.push(Neighbour {
                                 reservoir,
