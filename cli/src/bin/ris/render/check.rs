@@ -7,9 +7,9 @@
 //! evaluation is one unit and a shadow ray one more per spherical light
 //! (they are intersected one by one); the reuse weights of k inputs cost
 //! k (constant), 2k (pairwise) or k² (1/Z, balance) evaluations. `all`
-//! renders each method at --spp (equal rays) and at about light
-//! sampling's time (counted as light sampling's work), after two timings
-//! of 1 spp; `--convergence` renders each at 1, 2, 4, … spp, at most
+//! renders each method at --spp (equal rays) and at about the time of one
+//! spatiotemporal chain (counted as light sampling's work, as many
+//! estimates as the chain has units), after two timings of 1 spp; `--convergence` renders each at 1, 2, 4, … spp, at most
 //! 2·spp in all; the reference evaluates every light at every pixel.
 
 use ris_cli::lighting::Scene;
@@ -54,7 +54,7 @@ const REUSE_PIXEL_BYTES: u128 = 256;
 
 /// The flags that only some methods use, by clap id, and those methods
 /// (`all` and `--convergence` use every one).
-const ONLY_FOR: [(&str, &[MethodName]); 11] = {
+const ONLY_FOR: [(&str, &[MethodName]); 13] = {
     use MethodName::*;
     const REUSE: &[MethodName] = &[Reuse, Spatiotemporal, All];
     [
@@ -69,6 +69,8 @@ const ONLY_FOR: [(&str, &[MethodName]); 11] = {
         ("boiling_filter", REUSE),
         ("permutation_sampling", &[Spatiotemporal, All]),
         ("cap", REUSE),
+        ("presample", REUSE),
+        ("profile", &[Reuse, Spatiotemporal]),
     ]
 };
 
@@ -98,6 +100,11 @@ pub fn applies(args: &Args, given: &[String]) -> Result<(), CliError> {
     if method == MethodName::Mis && !area {
         return Err(CliError::usage(
             "--method mis needs spherical lights (--light-radius above 0): its BSDF candidates cannot hit point lights",
+        ));
+    }
+    if args.profile && given.iter().any(|g| g == "reference") {
+        return Err(CliError::usage(
+            "--reference does not apply with --profile: a profile renders no reference",
         ));
     }
     for (id, users) in ONLY_FOR {
@@ -170,6 +177,11 @@ pub fn need(args: &Args, scene: &Scene) -> Result<(), CliError> {
         one => vec![one],
     };
     let is = per_estimate(args, MethodName::Is, area_lights);
+    // `all`'s time budget is one chain of spatiotemporal reuse per pixel
+    // and frame; every light-sampling estimate costs at least one unit,
+    // so the chain's units over all its frames bound the estimates of
+    // light sampling's work that fit it.
+    let chain = per_estimate(args, MethodName::Spatiotemporal, area_lights).0;
     let (mut units, mut rays) = (0u128, 0u128);
     for &name in &names {
         let (u, r) = per_estimate(args, name, area_lights);
@@ -178,7 +190,7 @@ pub fn need(args: &Args, scene: &Scene) -> Result<(), CliError> {
         let (estimates, equal_time) = if args.convergence {
             (2 * spp, 0)
         } else if names.len() > 1 {
-            (spp + 2, spp)
+            (spp + 2, chain)
         } else {
             (spp, 0)
         };
@@ -186,7 +198,8 @@ pub fn need(args: &Args, scene: &Scene) -> Result<(), CliError> {
         rays = rays.saturating_add(product(&[estimates, r]) + product(&[equal_time, is.1]));
     }
     let loaded = args.reference.as_deref().is_some_and(|p| p.is_file());
-    if !loaded {
+    // --profile renders no reference.
+    if !loaded && !args.profile {
         units = units.saturating_add(product(&[lights, 2 + area_lights]));
         rays = rays.saturating_add(lights);
     }
@@ -242,7 +255,7 @@ mod tests {
 
     /// Every documented run: `ris render`'s default, the runs of
     /// docs/regenerate.sh and those the pages quote.
-    const DOCUMENTED: [&str; 8] = [
+    const DOCUMENTED: [&str; 10] = [
         "",
         "--method all",
         "--convergence",
@@ -251,6 +264,8 @@ mod tests {
         "--lights 16 --light-radius 0.25 --method all --frames 8 --motion --reuse-m 8 --shadow-ray-ns 300 --out docs/render/spheres.png --reference target/spheres-reference.png",
         "--convergence --frames 8 --motion --reuse-m 8 --shadow-ray-ns 300 --out docs/render/lit.png --reference target/lit-reference.png",
         "--convergence --frames 8 --motion --reuse-m 8",
+        "--method spatiotemporal --lights 1000 --presample 128,1024 --frames 8 --motion --reuse-m 8 --shadow-ray-ns 300 --spp 1 --profile --json --out target/profile-1e3.png",
+        "--method spatiotemporal --lights 100000 --presample 128,1024 --frames 8 --motion --reuse-m 8 --shadow-ray-ns 300 --spp 1 --profile --json --out target/profile-1e5.png",
     ];
 
     /// The command line `line` of `ris render`, and the flags it gives.
