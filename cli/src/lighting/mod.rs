@@ -14,9 +14,11 @@
 //!   and as [`Sources`](ris::mis::Sources), for the tuner and the estimators.
 
 mod boiling;
+mod bvh;
 mod camera;
 mod image;
 mod light;
+mod mesh;
 mod motion;
 mod permutation;
 mod point;
@@ -29,6 +31,7 @@ pub use boiling::{BOILING_TILE, boiling_multiplier};
 pub use camera::{Camera, Seen, Surface};
 pub use image::Image;
 pub use light::{Light, LightPoint};
+pub use mesh::{Meshes, Triangle};
 pub use permutation::permuted;
 pub use point::ShadingPoint;
 pub use render::Method;
