@@ -35,7 +35,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use ris_cli::lighting::{Scene, Vec3};
-use ris_cli::scene_file::{SceneFile, write_scene};
+use ris_cli::scene_file::{SceneFile, scene_files, write_scene};
 
 /// P: independent passes of each side.
 const PASSES: usize = 32;
@@ -44,8 +44,11 @@ const PASSES: usize = 32;
 const SIZE: (usize, usize) = (32, 32);
 /// Pixels per side of a block.
 const BLOCK: usize = 4;
-/// Strata per side of a partially occluded spherical light, per pass.
+/// Strata per side of a partially occluded spherical light, per pass
+/// (and, squared, the samples per pixel of the triangle lights).
 const STRATA: usize = 4;
+/// Mitsuba's samples per pixel and pass of the emissive-mesh scene.
+const MESH_SPP: usize = 64;
 
 /// `P(|T| ≥ t)` for Student's t with `df` degrees of freedom:
 /// `I_x(df/2, 1/2)` at `x = df / (df + t²)`, the regularised incomplete
@@ -289,5 +292,27 @@ fn assert_exported_agrees(name: &str, scene: &Scene, spp: usize) {
     let path = folder.join("scene.xml");
     std::fs::write(&path, write_scene(scene, SIZE, spp, name).unwrap()).unwrap();
     assert_agrees(name, &path, scene, SIZE, spp);
+    std::fs::remove_dir_all(&folder).unwrap();
+}
+
+/// The built-in scene of emissive meshes, 10 080 emitting triangles in
+/// eight bulbs over the ground and a torus of 2 304 occluding triangles,
+/// exported with its OBJ files: Mitsuba's render and the demo's
+/// reference agree in every block and channel. Mitsuba picks one of the
+/// eight bulbs uniformly and a triangle in proportion to area, with BSDF
+/// samples under MIS.
+#[test]
+#[ignore = "needs Mitsuba 3: RIS_MITSUBA_PYTHON=<python> ... -- --ignored (docs/scenes.md)"]
+fn mitsuba_agrees_on_emissive_meshes() {
+    let scene = Scene::with_mesh_lights(10_000, 1);
+    assert!(scene.light_count() >= 10_000);
+    let folder = folder("meshes");
+    let path = folder.join("meshes.xml");
+    let files = scene_files(&scene, SIZE, MESH_SPP, "meshes", "meshes").unwrap();
+    for (name, text) in &files.obj {
+        std::fs::write(folder.join(name), text).unwrap();
+    }
+    std::fs::write(&path, files.xml).unwrap();
+    assert_agrees("meshes", &path, &scene, SIZE, MESH_SPP);
     std::fs::remove_dir_all(&folder).unwrap();
 }

@@ -224,6 +224,7 @@ fn every_element_of_the_subset_is_read() {
     let Geometry::Mesh {
         filename,
         triangles,
+        ..
     } = &shapes[4].geometry
     else {
         panic!("{:?}", shapes[4])

@@ -58,6 +58,7 @@ impl Aabb {
     }
 
     /// Whether `other` lies inside it.
+    #[cfg(test)]
     pub fn contains(&self, other: &Aabb) -> bool {
         (0..3).all(|a| self.min[a] <= other.min[a] && other.max[a] <= self.max[a])
     }

@@ -99,17 +99,22 @@ impl Camera {
 /// origin would be an approximation that rounding can still defeat.
 /// (Without it the sphere's entering root would be ≤ 0 for such a ray,
 /// below the `1e-9` a hit needs, but for rounding at grazing angles; the
-/// tests cannot tell the two apart, the skip states the intent.)
+/// tests cannot tell the two apart, the skip states the intent.) On a
+/// mesh it records its triangle, which its shadow rays skip likewise: a
+/// ray leaving a plane does not meet it again.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Surface {
     /// The point.
     pub point: Vec3,
     /// The unit outward normal: +z on the ground, `(x − c)/r` on an
-    /// occluder of centre c and radius r.
+    /// occluder of centre c and radius r, the face normal on a triangle.
     pub normal: Vec3,
     /// The occluder the point lies on (its index in
-    /// [`Scene::occluders`]), `None` on the ground.
+    /// [`Scene::occluders`]), `None` on the ground and on meshes.
     pub occluder: Option<usize>,
+    /// The mesh triangle the point lies on (its index in
+    /// [`Meshes::triangles`](super::Meshes::triangles)), `None` elsewhere.
+    pub triangle: Option<usize>,
 }
 
 impl Surface {
@@ -119,6 +124,7 @@ impl Surface {
             point,
             normal: [0.0, 0.0, 1.0],
             occluder: None,
+            triangle: None,
         }
     }
 }
@@ -128,11 +134,14 @@ impl Surface {
 pub enum Seen {
     /// The ground or an occluder, shaded by the estimators.
     Surface(Surface),
-    /// Spherical light `i`, seen as its radiance `L_i = I_i / (π r²)`; no
-    /// shadow ray is traced there. (Point lights have no area, so that no
-    /// ray sees them.)
+    /// Spherical light `i`, seen as its radiance `L_i = I_i / (π r²)`,
+    /// or the front of triangle light `i`, seen as its radiance
+    /// ([`Scene::emitted`]); no shadow ray is traced there. (Point lights
+    /// have no area, so that no ray sees them.)
     Light(usize),
-    /// Nothing: black.
+    /// Nothing, or the back of a mesh triangle: black. (A triangle
+    /// reflects and emits on its front only, as Mitsuba's `diffuse` BSDF
+    /// and `area` emitter do.)
     Nothing,
 }
 
@@ -147,9 +156,9 @@ impl Seen {
 }
 
 impl Scene {
-    /// The nearest of the ground, the occluders and the spherical lights
-    /// on the primary ray through the centre of pixel (px, py) of a
-    /// `width × height` image.
+    /// The nearest of the ground, the occluders, the spherical lights and
+    /// the mesh triangles on the primary ray through the centre of pixel
+    /// (px, py) of a `width × height` image.
     ///
     /// An occluder's point that lies inside a light (where the two
     /// spheres overlap, so that the light hides it from the camera, but
@@ -187,6 +196,12 @@ impl Scene {
                 }
             }
         }
+        if let Some((i, t)) = self
+            .meshes()
+            .and_then(|m| m.nearest(eye, dir, f64::INFINITY, |_| true))
+        {
+            closer(t, Hit::Triangle(i));
+        }
         let Some((t, hit)) = nearest else {
             return Seen::Nothing;
         };
@@ -198,7 +213,24 @@ impl Scene {
                 point,
                 normal: normalize(sub(point, self.occluders()[i].centre)),
                 occluder: Some(i),
+                triangle: None,
             },
+            Hit::Triangle(i) => {
+                let meshes = self.meshes().expect("a triangle was hit");
+                let normal = meshes.triangles()[i].normal;
+                if !(dot(normal, dir) < 0.0) {
+                    return Seen::Nothing;
+                }
+                if i < meshes.lights() {
+                    return Seen::Light(i);
+                }
+                Surface {
+                    point,
+                    normal,
+                    occluder: None,
+                    triangle: Some(i),
+                }
+            }
         };
         let inside = |centre: Vec3, radius: f64| {
             let to = sub(point, centre);
@@ -235,6 +267,7 @@ enum Hit {
     Ground,
     Occluder(usize),
     Light(usize),
+    Triangle(usize),
 }
 
 #[cfg(test)]

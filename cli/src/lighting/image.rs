@@ -160,7 +160,7 @@ impl Scene {
                 .map(
                     |px| match self.seen_at(film(px, py, &mut rng), width, height) {
                         Seen::Surface(x) => shade(x, &mut counts, &mut buffers, &mut rng),
-                        Seen::Light(i) => self.lights()[i].radiance(),
+                        Seen::Light(i) => self.emitted(i),
                         Seen::Nothing => [0.0; 3],
                     },
                 )

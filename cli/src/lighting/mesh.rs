@@ -1,6 +1,8 @@
 //! Triangle meshes: the triangles of a scene, occluders and lights, with
 //! ray intersection through a BVH.
 
+use std::ops::Range;
+
 use super::bvh::{Aabb, Bvh};
 use super::{Vec3, add, cross, dot, scale, sub};
 
@@ -116,7 +118,8 @@ impl Triangle {
 
 /// The triangles of a scene, the emitting ones first: triangle `i` is
 /// triangle light `i` for `i < lights()`, with its radiance; the others
-/// are diffuse occluders of the scene's albedo.
+/// are diffuse occluders of the scene's albedo. They keep the meshes
+/// they came in ([`shapes`](Self::shapes)), for writing them out.
 ///
 /// # Algorithm
 ///
@@ -129,19 +132,41 @@ impl Triangle {
 ///
 /// 88 bytes per triangle and its BVH share (about 64 more); a ray visits
 /// O(log n) nodes. No random numbers.
+///
+/// # Example
+///
+/// ```
+/// use ris_cli::lighting::{Meshes, Triangle};
+///
+/// let t = Triangle::new([[0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [0.0, 1.0, 1.0]]).unwrap();
+/// let meshes = Meshes::new(vec![(vec![t], [2.0; 3])], Vec::new());
+/// assert_eq!(meshes.lights(), 1);
+/// // Straight down onto the light, from z = 3.
+/// let hit = meshes.nearest([0.2, 0.2, 3.0], [0.0, 0.0, -1.0], f64::INFINITY, |_| true);
+/// assert_eq!(hit, Some((0, 2.0)));
+/// ```
 #[derive(Debug, Clone)]
 pub struct Meshes {
     triangles: Vec<Triangle>,
     radiance: Vec<Vec3>,
+    shapes: Vec<(Range<usize>, Option<Vec3>)>,
     bvh: Bvh,
 }
 
 impl Meshes {
-    /// The meshes of `lights` (each triangle with its radiance, emitting
-    /// on its front) and `occluders`.
-    pub fn new(lights: Vec<(Triangle, Vec3)>, occluders: Vec<Triangle>) -> Meshes {
-        let (mut triangles, radiance): (Vec<_>, Vec<_>) = lights.into_iter().unzip();
-        triangles.extend(occluders);
+    /// The meshes `lights` (each its triangles and their radiance,
+    /// emitted on their fronts) and `occluders`.
+    pub fn new(lights: Vec<(Vec<Triangle>, Vec3)>, occluders: Vec<Vec<Triangle>>) -> Meshes {
+        let (mut triangles, mut radiance, mut shapes) = (Vec::new(), Vec::new(), Vec::new());
+        for (mesh, l) in lights {
+            shapes.push((triangles.len()..triangles.len() + mesh.len(), Some(l)));
+            radiance.extend(std::iter::repeat_n(l, mesh.len()));
+            triangles.extend(mesh);
+        }
+        for mesh in occluders {
+            shapes.push((triangles.len()..triangles.len() + mesh.len(), None));
+            triangles.extend(mesh);
+        }
         let bounds: Vec<Aabb> = triangles
             .iter()
             .map(|t| {
@@ -154,7 +179,14 @@ impl Meshes {
             bvh: Bvh::build(&bounds),
             triangles,
             radiance,
+            shapes,
         }
+    }
+
+    /// The meshes, in order: the range of each one's triangles in
+    /// [`triangles`](Self::triangles) and its radiance, if it emits.
+    pub fn shapes(&self) -> &[(Range<usize>, Option<Vec3>)] {
+        &self.shapes
     }
 
     /// Every triangle, the lights first.
@@ -256,8 +288,8 @@ mod tests {
     fn the_bvh_finds_what_brute_force_finds() {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
         let triangles = random_triangles(3000, 0.8, &mut rng);
-        let lights = triangles[..100].iter().map(|t| (*t, [1.0; 3])).collect();
-        let meshes = Meshes::new(lights, triangles[100..].to_vec());
+        let lights = vec![(triangles[..100].to_vec(), [1.0; 3])];
+        let meshes = Meshes::new(lights, vec![triangles[100..].to_vec()]);
         let all = meshes.triangles();
         let mut hits = 0;
         for k in 0..20_000 {
@@ -306,7 +338,7 @@ mod tests {
         let fan: Vec<Triangle> = (0..6)
             .map(|k| Triangle::new([centre, corners[k], corners[(k + 1) % 6]]).unwrap())
             .collect();
-        let meshes = Meshes::new(Vec::new(), fan);
+        let meshes = Meshes::new(Vec::new(), vec![fan]);
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
         for k in 0..6 {
             // Points on the spokes and at the centre, seen from anywhere above.
@@ -359,7 +391,7 @@ mod tests {
     #[test]
     fn rays_visit_few_nodes() {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
-        let meshes = Meshes::new(Vec::new(), random_triangles(16_384, 0.2, &mut rng));
+        let meshes = Meshes::new(Vec::new(), vec![random_triangles(16_384, 0.2, &mut rng)]);
         let total: usize = (0..2000)
             .map(|_| {
                 let (o, d) = random_ray(&mut rng);

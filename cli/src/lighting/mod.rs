@@ -16,9 +16,11 @@
 mod boiling;
 mod bvh;
 mod camera;
+mod emissive;
 mod image;
 mod light;
 mod mesh;
+mod mesh_scene;
 mod motion;
 mod permutation;
 mod point;

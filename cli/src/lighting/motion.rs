@@ -12,7 +12,8 @@ impl Scene {
     /// seeded path: a horizontal circle through its place at frame 0, of
     /// radius 0.2 to 0.6 and a period of 16 to 48 frames (so that it moves
     /// 0.03 to 0.24 per frame), at its own height. Colours and powers stay,
-    /// so light sampling's table does too. Frame 0 is the scene itself.
+    /// so light sampling's table does too. Mesh triangles, the emitting
+    /// ones among them, stay in place. Frame 0 is the scene itself.
     pub fn at_frame(&self, frame: usize) -> Scene {
         let mut scene = self.clone();
         for light in &mut scene.lights {
@@ -24,7 +25,11 @@ impl Scene {
     /// A point of a light in `previous` moved with its light into this
     /// scene: the shift of temporal reuse, a translation, whose Jacobian
     /// is 1 for points and for areas of a sphere alike.
+    /// Triangle lights do not move: their points stay.
     pub fn follow(&self, previous: &Scene, y: &LightPoint) -> LightPoint {
+        if self.triangle_light_count() > 0 {
+            return *y;
+        }
         let step = sub(
             self.lights[y.light].position,
             previous.lights[y.light].position,

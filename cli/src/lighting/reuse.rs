@@ -274,7 +274,7 @@ impl Scene {
         let last = scenes.last().expect("at least one frame");
         let pixels = (sum.into_iter().zip(&seen[frames.count - 1]))
             .map(|(c, s)| match s {
-                Seen::Light(i) => last.lights()[*i].radiance(),
+                Seen::Light(i) => last.emitted(*i),
                 _ => scale(c, 1.0 / spp as f64),
             })
             .collect();

@@ -2,12 +2,15 @@
 //! query.
 
 use std::f64::consts::PI;
+use std::sync::Arc;
 
 use rand::{Rng, RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
+use super::emissive::triangle_powers;
 use super::light::{Cone, cosine_direction, first_hit, frame};
-use super::{Camera, Light, LightPoint, Surface, Vec3, add, dot, luminance, scale, sub};
+use super::mesh::T_MIN;
+use super::{Camera, Light, LightPoint, Meshes, Surface, Vec3, add, dot, luminance, scale, sub};
 use ris::WeightError;
 use ris::cdf::AliasTable;
 
@@ -68,6 +71,8 @@ pub struct Scene {
     pub(super) lights: Vec<Light>,
     pub(super) source: AliasTable,
     spheres: Vec<Sphere>,
+    /// Triangle meshes, occluders and lights, shared between the frames.
+    meshes: Option<Arc<Meshes>>,
     albedo: f64,
     camera: Camera,
     /// Busy-loop iterations per shadow ray: stands in for the cost of
@@ -128,6 +133,7 @@ impl Scene {
             lights,
             source,
             spheres,
+            meshes: None,
             albedo: 0.8,
             camera: Camera::default(),
             shadow_spins: 0,
@@ -136,8 +142,9 @@ impl Scene {
 
     /// A scene of given parts (a scene file's, [`crate::scene_file`]): the
     /// ground, `spheres` as occluders, `lights` (all points or all
-    /// spheres, each above the ground and with its `power` set), one
-    /// `albedo` for every surface, seen by `camera`. The caller checks
+    /// spheres, each above the ground and with its `power` set), `meshes`
+    /// (whose emitting triangles are the lights when `lights` is empty),
+    /// one `albedo` for every surface, seen by `camera`. The caller checks
     /// the parts; the lights' powers must be positive and finite, for
     /// light sampling's table.
     ///
@@ -147,15 +154,20 @@ impl Scene {
     pub(crate) fn from_parts(
         lights: Vec<Light>,
         spheres: Vec<Sphere>,
+        meshes: Option<Meshes>,
         albedo: f64,
         camera: Camera,
     ) -> Result<Scene, WeightError> {
-        let powers: Vec<f64> = lights.iter().map(|l| l.power).collect();
+        let powers: Vec<f64> = match &meshes {
+            Some(m) if lights.is_empty() => triangle_powers(m),
+            _ => lights.iter().map(|l| l.power).collect(),
+        };
         let source = AliasTable::new(&powers)?;
         Ok(Scene {
             lights,
             source,
             spheres,
+            meshes: meshes.map(Arc::new),
             albedo,
             camera,
             shadow_spins: 0,
@@ -211,14 +223,41 @@ impl Scene {
         self
     }
 
-    /// The lights.
+    /// The point and spherical lights; none when the lights are mesh
+    /// triangles ([`triangle_light_count`](Self::triangle_light_count)).
     pub fn lights(&self) -> &[Light] {
         &self.lights
     }
 
-    /// Whether the lights are spheres rather than points.
+    /// The number of lights: points, spheres or emitting triangles.
+    pub fn light_count(&self) -> usize {
+        self.lights.len() + self.triangle_light_count()
+    }
+
+    /// The number of emitting mesh triangles, each a light.
+    pub fn triangle_light_count(&self) -> usize {
+        self.meshes().map_or(0, Meshes::lights)
+    }
+
+    /// Whether the lights have area (spheres or triangles) rather than
+    /// being points.
     pub fn has_area_lights(&self) -> bool {
-        self.lights[0].radius > 0.0
+        self.triangle_light_count() > 0 || self.lights.first().is_some_and(|l| l.radius > 0.0)
+    }
+
+    /// The triangle meshes, occluders and lights, if the scene has any.
+    pub fn meshes(&self) -> Option<&Meshes> {
+        self.meshes.as_deref()
+    }
+
+    /// The radiance the camera sees of light `light` where it sees it
+    /// ([`Seen::Light`](super::Seen::Light)): a sphere's `I / (π r²)`, or
+    /// a triangle's on its front.
+    pub fn emitted(&self, light: usize) -> Vec3 {
+        match self.triangle_lights() {
+            Some(m) => m.radiance(light),
+            None => self.lights[light].radiance(),
+        }
     }
 
     /// The occluders.
@@ -248,6 +287,9 @@ impl Scene {
     /// Draws one alias-table sample, plus two uniforms for a sphere.
     #[inline]
     pub fn sample_light<R: Rng + ?Sized>(&self, x: Surface, rng: &mut R) -> LightPoint {
+        if let Some(meshes) = self.triangle_lights() {
+            return self.sample_triangle_light(meshes, rng);
+        }
         let i = self.source.sample(rng);
         let light = &self.lights[i];
         if light.radius == 0.0 {
@@ -281,6 +323,9 @@ impl Scene {
             add(scale(e1, local[0]), scale(e2, local[1])),
             scale(x.normal, local[2]),
         );
+        if let Some(meshes) = self.triangle_lights() {
+            return Self::triangle_along(meshes, x, direction);
+        }
         let (light, t) = self
             .lights
             .iter()
@@ -297,6 +342,9 @@ impl Scene {
     /// point light; `P(i) · cos θ_y / (Ω d²)` per unit area for a sphere,
     /// 0 where `x` does not see `y`.
     pub fn light_pdf(&self, x: Surface, y: &LightPoint) -> f64 {
+        if let Some(meshes) = self.triangle_lights() {
+            return self.triangle_light_pdf(meshes, y.light);
+        }
         let light = &self.lights[y.light];
         let p = self.source.probability(y.light);
         if light.radius == 0.0 {
@@ -316,6 +364,9 @@ impl Scene {
     /// its ray: where another light hides it, the integrand is 0 (the
     /// lights occlude each other), which is all that the MIS weights need.
     pub fn bsdf_pdf(&self, x: Surface, y: &LightPoint) -> f64 {
+        if let Some(meshes) = self.triangle_lights() {
+            return Self::triangle_bsdf_pdf(meshes, x, y);
+        }
         let light = &self.lights[y.light];
         if light.radius == 0.0 {
             return 0.0;
@@ -338,6 +389,9 @@ impl Scene {
     /// The unshadowed contribution of `y` at `x`, RGB, per unit of the
     /// light's measure (see the type's docs).
     pub fn unshadowed(&self, x: Surface, y: &LightPoint) -> Vec3 {
+        if let Some(meshes) = self.triangle_lights() {
+            return self.triangle_unshadowed(meshes, x, y);
+        }
         let light = &self.lights[y.light];
         if light.radius == 0.0 {
             let d = sub(light.position, x.point);
@@ -389,6 +443,16 @@ impl Scene {
         {
             return false;
         }
+        if let Some(meshes) = self.meshes() {
+            // x's own triangle and y's (for a triangle light) cannot
+            // block; hits within 1e-9 of y's distance are y's neighbours
+            // through an edge y lies on (see `T_MIN`).
+            let own = x.triangle.unwrap_or(usize::MAX);
+            let light = self.triangle_lights().map_or(usize::MAX, |_| y.light);
+            if meshes.blocks(x.point, dir, length * (1.0 - T_MIN), [own, light]) {
+                return false;
+            }
+        }
         // Points cannot occlude; spheres occlude each other, but y's own
         // sphere does not, x seeing y (cos θ_y > 0) being what makes y a
         // point of its visible cap.
@@ -415,6 +479,9 @@ impl Scene {
         rays: &mut u64,
         rng: &mut R,
     ) -> Vec3 {
+        if let Some(meshes) = self.triangle_lights() {
+            return self.triangle_direct_light(meshes, x, strata * strata, rays, rng);
+        }
         let mut total = [0.0; 3];
         for (i, light) in self.lights.iter().enumerate() {
             if light.radius == 0.0 {
@@ -466,6 +533,10 @@ impl Scene {
     /// and [`direct_light`](Self::direct_light) asks only for lights
     /// wholly above it.
     fn may_block(&self, x: Surface, i: usize, cone: &Cone) -> bool {
+        // Meshes are not bounded here: any of them may.
+        if self.meshes.is_some() {
+            return true;
+        }
         let light_angle = cone.sin_max.asin();
         let overlaps = |centre: Vec3, radius: f64| {
             let to = sub(centre, x.point);

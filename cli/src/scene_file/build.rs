@@ -6,7 +6,9 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 use super::{ErrorKind, FovAxis, Geometry, SceneFile, SceneFileError, Sensor, Shape, Transform};
-use crate::lighting::{Camera, Light, Scene, Sphere, Vec3, add, dot, luminance, scale, sub};
+use crate::lighting::{
+    Camera, Light, Meshes, Scene, Sphere, Triangle, Vec3, add, dot, luminance, scale, sub,
+};
 
 /// How far a frame's vectors may be from unit length and orthogonal.
 const FRAME_TOLERANCE: f64 = 1e-9;
@@ -26,22 +28,26 @@ pub struct Loaded {
 impl SceneFile {
     /// The demo's scene of this file: the one rectangle that is the ground
     /// (in z = 0, facing +z, covering all the camera sees), the spheres
-    /// without emitters as occluders, and the point emitters or the
-    /// emitting spheres as lights (a sphere of radiance L and radius r has
-    /// the intensity `I = π r² L`), with the sensor's camera, film size
-    /// and sample count.
+    /// and meshes without emitters as occluders, and the point emitters,
+    /// the emitting spheres or the triangles of the emitting meshes as
+    /// lights (a sphere of radiance L and radius r has the intensity `I =
+    /// π r² L`; a triangle emits L on its front), with the sensor's
+    /// camera, film size and sample count. Triangles without area are
+    /// left out: they are never hit and emit nothing.
     ///
     /// # Errors
     ///
     /// [`ErrorKind::NotRendered`] for what the demo's geometry cannot
-    /// express yet: triangle meshes and their emitting triangles, a
-    /// rectangle that is not the ground or an emitting one, no ground, a
-    /// reflectance other than one grey shared by every surface, an
-    /// emitting sphere that also reflects (give it a black diffuse BSDF),
-    /// point and spherical lights together, a light or the camera on or
+    /// express yet: a mesh without `face_normals` (Mitsuba would shade it
+    /// with vertex normals), a rectangle that is not the ground or an
+    /// emitting one, no ground, a reflectance other than one grey shared
+    /// by every surface, an emitting sphere or mesh that also reflects
+    /// (give it a black diffuse BSDF), lights of different kinds
+    /// (points, spheres, meshes) together, a light or the camera on or
     /// below the ground, a camera that sees past the ground's horizon;
     /// [`ErrorKind::Invalid`] for a sensor transform with a scale, a
-    /// mirrored one, or no emitter with power.
+    /// mirrored one, a mesh none of whose triangles has an area, or no
+    /// emitter with power.
     pub fn to_scene(&self) -> Result<Loaded, SceneFileError> {
         let path = self.path.as_path();
         let camera = camera(&self.sensor, path)?;
@@ -64,14 +70,69 @@ impl SceneFile {
         })?;
         let mut ground = None;
         let (mut occluders, mut lights) = (Vec::new(), Vec::new());
+        let (mut mesh_lights, mut mesh_occluders) = (Vec::new(), Vec::new());
         for shape in &self.shapes {
             match (&shape.geometry, shape.radiance) {
-                (Geometry::Mesh { triangles, .. }, _) => {
-                    let why = format!(
-                        "a triangle mesh ({} triangles): the demo's geometry is a ground plane and spheres",
-                        triangles.len()
-                    );
-                    return Err(not_rendered(path, shape.line, "<shape type=\"obj\">", &why));
+                (
+                    Geometry::Mesh {
+                        triangles,
+                        face_normals,
+                        ..
+                    },
+                    radiance,
+                ) => {
+                    const ELEMENT: &str = "<shape type=\"obj\">";
+                    if !face_normals {
+                        return Err(not_rendered(
+                            path,
+                            shape.line,
+                            ELEMENT,
+                            "a mesh without <boolean name=\"face_normals\" value=\"true\"/>: Mitsuba then shades with interpolated vertex normals, the demo with face normals",
+                        ));
+                    }
+                    // A triangle without area is never hit and emits
+                    // nothing, in Mitsuba too: it is left out.
+                    let faces: Vec<Triangle> =
+                        triangles.iter().filter_map(|&v| Triangle::new(v)).collect();
+                    if faces.is_empty() {
+                        return Err(invalid(
+                            path,
+                            shape.line,
+                            ELEMENT,
+                            "no triangle of the mesh has an area",
+                        ));
+                    }
+                    match radiance {
+                        None => {
+                            occluders.push((shape, None));
+                            mesh_occluders.push(faces);
+                        }
+                        Some(radiance) => {
+                            if shape.reflectance != [0.0; 3] {
+                                return Err(not_rendered(
+                                    path,
+                                    shape.line,
+                                    ELEMENT,
+                                    "an emitting mesh that also reflects: the demo's lights only emit (give it <bsdf type=\"diffuse\"> with reflectance 0)",
+                                ));
+                            }
+                            if triangles.iter().flatten().any(|v| !(v[2] > 0.0)) {
+                                return Err(not_rendered(
+                                    path,
+                                    shape.line,
+                                    ELEMENT,
+                                    "an emitting mesh must lie wholly above the ground, z > 0",
+                                ));
+                            }
+                            mesh_lights.push((faces, radiance));
+                            // One entry per mesh, for the checks below.
+                            lights.push((
+                                shape.line,
+                                ELEMENT,
+                                light([0.0; 3], scale(radiance, PI), f64::NAN),
+                            ));
+                        }
+                    }
                 }
                 (Geometry::Rectangle { .. }, Some(_)) => {
                     return Err(not_rendered(
@@ -93,7 +154,7 @@ impl SceneFile {
                     ground = Some(shape);
                 }
                 (&Geometry::Sphere { centre, radius }, None) => {
-                    occluders.push((shape, Sphere { centre, radius }))
+                    occluders.push((shape, Some(Sphere { centre, radius })))
                 }
                 (&Geometry::Sphere { centre, radius }, Some(radiance)) => {
                     const ELEMENT: &str = "<shape type=\"sphere\">";
@@ -146,30 +207,32 @@ impl SceneFile {
             ));
         };
         let albedo = albedo(ground, path)?;
-        for (shape, _) in &occluders {
+        for (shape, sphere) in &occluders {
             if shape.reflectance != ground.reflectance {
                 let why = format!(
                     "the demo shades every surface with one grey albedo, the ground's {albedo}"
                 );
-                return Err(not_rendered(
-                    path,
-                    shape.line,
-                    "<shape type=\"sphere\">",
-                    &why,
-                ));
+                let element = match sphere {
+                    Some(_) => "<shape type=\"sphere\">",
+                    None => "<shape type=\"obj\">",
+                };
+                return Err(not_rendered(path, shape.line, element, &why));
             }
         }
-        if let (Some(point), Some(sphere)) = (
-            lights.iter().find(|l| l.2.radius == 0.0),
-            lights.iter().find(|l| l.2.radius > 0.0),
-        ) {
-            let line = point.0.max(sphere.0);
-            let element = if line == point.0 { point.1 } else { sphere.1 };
+        // Kinds of light: point (radius 0), sphere (> 0), mesh (NaN).
+        let kind = |l: &Light| match l.radius {
+            r if r == 0.0 => 0,
+            r if r > 0.0 => 1,
+            _ => 2,
+        };
+        if let Some(first) = lights.first()
+            && let Some(other) = lights.iter().find(|l| kind(&l.2) != kind(&first.2))
+        {
             return Err(not_rendered(
                 path,
-                line,
-                element,
-                "point and spherical lights together: the demo's lights are all points or all spheres",
+                other.0,
+                other.1,
+                "lights of different kinds together: the demo's lights are all points, all spheres or all emitting meshes",
             ));
         }
         if let Some((line, element, _)) = lights.iter().find(|l| !(l.2.power > 0.0)) {
@@ -183,9 +246,14 @@ impl SceneFile {
         if lights.is_empty() {
             return Err(invalid(path, self.sensor.line, "<scene>", "no emitter"));
         }
-        let lights = lights.into_iter().map(|l| l.2).collect();
-        let spheres = occluders.into_iter().map(|o| o.1).collect();
-        let scene = Scene::from_parts(lights, spheres, albedo, camera).map_err(|err| {
+        let lights = match mesh_lights.is_empty() {
+            true => lights.into_iter().map(|l| l.2).collect(),
+            false => Vec::new(),
+        };
+        let spheres = occluders.into_iter().filter_map(|o| o.1).collect();
+        let meshes = (!mesh_lights.is_empty() || !mesh_occluders.is_empty())
+            .then(|| Meshes::new(mesh_lights, mesh_occluders));
+        let scene = Scene::from_parts(lights, spheres, meshes, albedo, camera).map_err(|err| {
             invalid(
                 path,
                 self.sensor.line,

@@ -41,7 +41,7 @@ use std::path::{Path, PathBuf};
 pub use build::Loaded;
 pub use error::{ErrorKind, SceneFileError};
 pub use transform::Transform;
-pub use write::write_scene;
+pub use write::{SceneFiles, scene_files, write_scene};
 
 use crate::lighting::Vec3;
 
@@ -186,6 +186,10 @@ pub enum Geometry {
         /// Its triangles, each three vertices, counter-clockwise about the
         /// front.
         triangles: Vec<[Vec3; 3]>,
+        /// Whether it is shaded with its face normals (`face_normals`,
+        /// false by default): otherwise Mitsuba interpolates vertex
+        /// normals, the file's or its own.
+        face_normals: bool,
     },
 }
 

@@ -133,7 +133,7 @@ pub(super) fn shape(mut object: Object, path: &Path) -> Result<Shape, SceneFileE
         "obj" => {
             let filename = object.text(path, "filename")?;
             let filename = object.required(path, "a <string name=\"filename\">", filename)?;
-            object.boolean(path, "face_normals")?;
+            let face_normals = object.boolean(path, "face_normals")?.unwrap_or(false);
             let to_world = object.transform(path, "to_world")?.unwrap_or_default();
             let folder = path.parent().unwrap_or(Path::new(""));
             let file = folder.join(&filename);
@@ -150,6 +150,7 @@ pub(super) fn shape(mut object: Object, path: &Path) -> Result<Shape, SceneFileE
             Geometry::Mesh {
                 filename: PathBuf::from(filename),
                 triangles,
+                face_normals,
             }
         }
         _ => {

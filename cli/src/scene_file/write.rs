@@ -52,10 +52,64 @@ const GROUND_MARGIN: f64 = 1.25;
 /// then stands for the infinite ground (the message says so).
 pub fn write_scene(
     scene: &Scene,
-    (width, height): (usize, usize),
+    size: (usize, usize),
     spp: usize,
     note: &str,
 ) -> Result<String, String> {
+    if scene.meshes().is_some() {
+        return Err(
+            "the scene has triangle meshes, which go in OBJ files beside the scene file (scene_files)"
+                .into(),
+        );
+    }
+    scene_files(scene, size, spp, note, "").map(|files| files.xml)
+}
+
+/// A scene written as files: the scene file's text, and each mesh's OBJ
+/// file, by name (relative to the scene file's folder).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneFiles {
+    /// The scene file.
+    pub xml: String,
+    /// The OBJ files it names, as (file name, text).
+    pub obj: Vec<(String, String)>,
+}
+
+/// The scene `scene` as [`write_scene`] writes it, and its triangle
+/// meshes too: mesh k as the OBJ file `{stem}-mesh{k}.obj`, one vertex
+/// line per corner of each triangle (in the shortest form that reads back
+/// to the same `f64`, so that the triangles read back exactly), named by
+/// a `<shape type="obj">` with `face_normals` (the demo shades with face
+/// normals) and either the scene's diffuse BSDF, or a black one and an
+/// area emitter of the mesh's radiance.
+///
+/// # Performance
+///
+/// About 200 bytes per light or triangle. No random numbers.
+///
+/// # Example
+///
+/// ```
+/// use ris_cli::lighting::Scene;
+/// use ris_cli::scene_file::scene_files;
+///
+/// let scene = Scene::with_mesh_lights(100, 1);
+/// let files = scene_files(&scene, (32, 24), 4, "bulbs", "bulbs").unwrap();
+/// assert_eq!(files.obj.len(), 9);
+/// assert_eq!(files.obj[8].0, "bulbs-mesh8.obj");
+/// assert!(files.xml.contains(r#"<string name="filename" value="bulbs-mesh0.obj"/>"#));
+/// ```
+///
+/// # Errors
+///
+/// As [`write_scene`].
+pub fn scene_files(
+    scene: &Scene,
+    (width, height): (usize, usize),
+    spp: usize,
+    note: &str,
+    stem: &str,
+) -> Result<SceneFiles, String> {
     let camera = scene.camera();
     let corners = ground_corners(camera, (width, height)).ok_or(
         "the camera sees past the ground's horizon: no rectangle stands for the infinite ground",
@@ -153,8 +207,49 @@ pub fn write_scene(
             )
         };
     }
+    let mut obj = Vec::new();
+    for (k, (range, radiance)) in scene
+        .meshes()
+        .map_or(&[][..], |m| m.shapes())
+        .iter()
+        .enumerate()
+    {
+        let meshes = scene.meshes().expect("a mesh was listed");
+        let name = format!("{stem}-mesh{k}.obj");
+        let mut text = format!("# {note}\n");
+        for t in &meshes.triangles()[range.clone()] {
+            for v in t.vertices() {
+                let _ = writeln!(text, "v {} {} {}", v[0], v[1], v[2]);
+            }
+        }
+        for f in 0..range.len() {
+            let _ = writeln!(text, "f {} {} {}", 3 * f + 1, 3 * f + 2, 3 * f + 3);
+        }
+        let material = match radiance {
+            None => r#"        <ref id="surface"/>"#.to_string(),
+            Some(l) => format!(
+                r#"        <bsdf type="diffuse">
+            <rgb name="reflectance" value="0"/>
+        </bsdf>
+        <emitter type="area">
+            <rgb name="radiance" value="{}"/>
+        </emitter>"#,
+                triple(*l)
+            ),
+        };
+        let _ = write!(
+            out,
+            r#"    <shape type="obj">
+        <string name="filename" value="{name}"/>
+        <boolean name="face_normals" value="true"/>
+{material}
+    </shape>
+"#
+        );
+        obj.push((name, text));
+    }
     out.push_str("</scene>\n");
-    Ok(out)
+    Ok(SceneFiles { xml: out, obj })
 }
 
 /// `x, y, z`, each in the shortest form that reads back to itself.

@@ -334,6 +334,12 @@ fn print_table(
 
 /// The lights' kind and how the reference is made, for a table's header.
 pub(super) fn describe(scene: &Scene, args: &Args) -> (String, &'static str) {
+    if scene.triangle_light_count() > 0 {
+        return (
+            "emitting mesh triangles".to_string(),
+            "stratified over each pixel's guide, 256 samples",
+        );
+    }
     if scene.has_area_lights() {
         (
             format!("spherical lights of radius {}", args.light_radius),

@@ -94,7 +94,7 @@ fn method_flag(args: &Args) -> String {
 /// and `mis` with point lights, which its BSDF candidates cannot hit.
 pub fn applies(args: &Args, given: &[String]) -> Result<(), CliError> {
     let method = effective(args);
-    let area = args.light_radius > 0.0;
+    let area = args.light_radius > 0.0 || args.mesh_lights.is_some();
     if method == MethodName::Mis && !area {
         return Err(CliError::usage(
             "--method mis needs spherical lights (--light-radius above 0): its BSDF candidates cannot hit point lights",

@@ -156,6 +156,13 @@ pub struct Args {
     /// --lights and --light-radius do not apply.
     #[arg(long)]
     scene: Option<PathBuf>,
+    /// Render the built-in scene of emissive meshes in place of the point
+    /// lights: eight tessellated bulbs of at least this many triangles in
+    /// all (at most 1048576), every triangle a light, over the ground and
+    /// a tessellated torus (docs/scenes.md); --lights and --light-radius
+    /// do not apply. The bulbs do not move with --motion.
+    #[arg(long, conflicts_with = "scene", value_parser = super::args::at_most::<{ check::MAX_LIGHTS }>, allow_negative_numbers = true)]
+    mesh_lights: Option<usize>,
     /// Write the scene this run would render, as a Mitsuba 3 scene file
     /// (a name ending in `.xml`, or `-`), and render nothing: the lights
     /// of the frame the image shows (the last of --frames with --motion,

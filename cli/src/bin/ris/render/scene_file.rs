@@ -3,9 +3,10 @@
 //! a run renders written out.
 
 use std::io::Write;
+use std::path::Path;
 
 use ris_cli::lighting::Scene;
-use ris_cli::scene_file::{SceneFile, write_scene};
+use ris_cli::scene_file::{SceneFile, scene_files};
 use serde::Serialize;
 
 use super::Args;
@@ -23,16 +24,28 @@ const BUILT_IN_ONLY: [&str; 2] = ["lights", "light_radius"];
 /// `light_radius` its largest light's radius), so that the checks and
 /// reports that read them speak of it.
 pub fn scene_of(args: &Args, given: &[String]) -> Result<(Args, Scene), CliError> {
+    let refuse = |with: &str, why: &str| match BUILT_IN_ONLY
+        .iter()
+        .find(|f| given.iter().any(|g| g == *f))
+    {
+        Some(flag) => Err(CliError::usage(format!(
+            "--{} does not apply with {with}: {why}",
+            flag.replace('_', "-")
+        ))),
+        None => Ok(()),
+    };
+    if let Some(triangles) = args.mesh_lights {
+        refuse("--mesh-lights", "the bulbs' triangles are the lights")?;
+        let scene = Scene::with_mesh_lights(triangles, args.seed);
+        let mut args = args.clone();
+        args.lights = scene.light_count();
+        return Ok((args, scene));
+    }
     let Some(path) = &args.scene else {
         let scene = Scene::new(args.lights, args.seed).with_light_radius(args.light_radius);
         return Ok((args.clone(), scene));
     };
-    if let Some(flag) = BUILT_IN_ONLY.iter().find(|f| given.iter().any(|g| g == *f)) {
-        return Err(CliError::usage(format!(
-            "--{} does not apply with --scene: the scene file gives the lights",
-            flag.replace('_', "-")
-        )));
-    }
+    refuse("--scene", "the scene file gives the lights")?;
     if args.reference.is_some() {
         return Err(CliError::usage(
             "--reference does not apply with --scene: a stored reference names the built-in scene it was made for",
@@ -48,8 +61,8 @@ pub fn scene_of(args: &Args, given: &[String]) -> Result<(Args, Scene), CliError
     if !given.iter().any(|g| g == "spp") {
         args.spp = loaded.spp;
     }
+    args.lights = loaded.scene.light_count();
     let lights = loaded.scene.lights();
-    args.lights = lights.len();
     args.light_radius = lights.iter().map(|l| l.radius).fold(0.0, f64::max);
     Ok((args, loaded.scene))
 }
@@ -78,9 +91,13 @@ pub fn frame_shown(args: &Args) -> usize {
 /// at all, and reports it.
 pub fn export(scene: &Scene, args: &Args, target: &Target) -> Result<(), CliError> {
     let frame = frame_shown(args);
-    let source = match &args.scene {
-        Some(path) => format!("the scene of {}", path.display()),
-        None => format!(
+    let source = match (&args.scene, args.mesh_lights) {
+        (Some(path), _) => format!("the scene of {}", path.display()),
+        (None, Some(triangles)) => format!(
+            "the built-in scene of emissive meshes, {} triangles asked for, {} made, seed {}",
+            triangles, args.lights, args.seed
+        ),
+        (None, None) => format!(
             "the built-in scene of {} lights, light radius {}, seed {}",
             args.lights, args.light_radius, args.seed
         ),
@@ -96,13 +113,34 @@ pub fn export(scene: &Scene, args: &Args, target: &Target) -> Result<(), CliErro
         args.size.1,
         args.spp
     );
-    let text = write_scene(&scene.at_frame(frame), args.size, args.spp, &note)
+    let stem = match target.path() {
+        Some(path) => path
+            .file_stem()
+            .map_or("scene".into(), |s| s.to_string_lossy()),
+        None => "scene".into(),
+    };
+    let files = scene_files(&scene.at_frame(frame), args.size, args.spp, &note, &stem)
         .map_err(|why| CliError::usage(format!("--export-scene: {why}")))?;
-    target.write(text.as_bytes())?;
+    // The meshes first, beside the scene file: a scene file written names
+    // only OBJ files written whole.
+    if !files.obj.is_empty() {
+        let Some(path) = target.path() else {
+            return Err(CliError::usage(
+                "--export-scene: a scene with meshes needs a file, not -, for its OBJ files go beside it",
+            ));
+        };
+        let folder = path.parent().unwrap_or(Path::new(""));
+        for (name, text) in &files.obj {
+            let obj = Target::new("--export-scene", &folder.join(name)).with_format("obj");
+            obj.check()?;
+            obj.write(text.as_bytes())?;
+        }
+    }
+    target.write(files.xml.as_bytes())?;
     let report = Exported {
         export_scene: target.to_string(),
         frame,
-        lights: scene.lights().len(),
+        lights: scene.light_count(),
         width: args.size.0,
         height: args.size.1,
         spp: args.spp,
