@@ -1,10 +1,12 @@
 //! Agreement with Mitsuba 3: the demo's exact light and Mitsuba's own
 //! render of the same exported scene file, in linear radiance.
 //!
-//! Two scenes are written by `write_scene` and compared with the demo's
-//! scene itself, so that a fault of the writer fails the test; a third,
-//! `tests/mitsuba/handwritten.xml`, is read by `SceneFile`, and its
-//! demo's scene is what the reader makes of it. Each file is rendered by
+//! Three scenes are written by `write_scene` (or `scene_files`, with the
+//! OBJ files of the emissive-mesh scene) and compared with the demo's
+//! scene itself, so that a fault of the writer fails the test; two more,
+//! `tests/mitsuba/handwritten.xml` and `tests/mitsuba/panel.xml` (open
+//! meshes, one-sided), are read by `SceneFile`, and their demo's scene
+//! is what the reader makes of them. Each file is rendered by
 //! Mitsuba (`scalar_rgb`,
 //! the `direct` integrator, a box filter) in P = 32 independent passes of
 //! S spp each, by `tests/mitsuba/render.py`. The demo's reference takes
@@ -19,9 +21,10 @@
 //! samples and 16 demo points, close to normal, so that `t = D̄ /
 //! (s_D / √P)` follows Student's t with P − 1 = 31 degrees of freedom.
 //! Each |t| is held to the two-sided quantile at ALPHA = 1e-6. Tests in
-//! this file: 2 exported scenes × 64 blocks × 3 channels, and a
-//! hand-written file's 60 blocks × 3 channels, 564 t-tests, so that a
-//! false alarm anywhere has probability at most 5.64e-4 (Bonferroni).
+//! this file: 3 exported scenes × 64 blocks × 3 channels, a hand-written
+//! file's 60 blocks × 3 channels and the panel's 64 × 3, 948 t-tests, so
+//! that a false alarm anywhere has probability at most 9.48e-4
+//! (Bonferroni).
 //!
 //! The agreement tests need Mitsuba (`pip install -r
 //! cli/tests/mitsuba/requirements.txt`) and are ignored by default; run
@@ -295,12 +298,32 @@ fn assert_exported_agrees(name: &str, scene: &Scene, spp: usize) {
     std::fs::remove_dir_all(&folder).unwrap();
 }
 
+/// Open meshes, `tests/mitsuba/panel.xml`: an emitting square that faces
+/// the camera and a wall that turns its front away from it. Mitsuba's
+/// area emitter and diffuse BSDF are one-sided, so the ground behind the
+/// panel is dark and the camera sees the wall's back black; the demo's
+/// scene of the file, as the reader reads it, and Mitsuba's render agree
+/// in every block and channel. (In the closed bulbs of the mesh scene a
+/// back face is never seen, by the camera or by a lit point: the demo
+/// emitting from both sides passed the emissive-mesh test, and failed
+/// this one with |t| = 211; shading the wall's back as a diffuse surface
+/// failed it with |t| = 27.9.) Its worst |t| at 64 spp was 2.78.
+#[test]
+#[ignore = "needs Mitsuba 3: RIS_MITSUBA_PYTHON=<python> ... -- --ignored (docs/scenes.md)"]
+fn mitsuba_agrees_on_one_sided_meshes() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/mitsuba/panel.xml");
+    let read = SceneFile::read(&path).unwrap().to_scene().unwrap();
+    assert_agrees("panel", &path, &read.scene, read.size, read.spp);
+}
+
 /// The built-in scene of emissive meshes, 10 080 emitting triangles in
 /// eight bulbs over the ground and a torus of 2 304 occluding triangles,
 /// exported with its OBJ files: Mitsuba's render and the demo's
 /// reference agree in every block and channel. Mitsuba picks one of the
 /// eight bulbs uniformly and a triangle in proportion to area, with BSDF
-/// samples under MIS.
+/// samples under MIS; at 64 spp a pass the worst |t| was 2.74. The
+/// demo's side takes 16 guided samples per pixel and pass. Shown to
+/// fail: the writer doubling the first bulb's radiance gave |t| = 24.5.
 #[test]
 #[ignore = "needs Mitsuba 3: RIS_MITSUBA_PYTHON=<python> ... -- --ignored (docs/scenes.md)"]
 fn mitsuba_agrees_on_emissive_meshes() {
