@@ -284,3 +284,32 @@ fn lambert(x: Surface, v: [[f64; 3]; 3]) -> f64 {
     }
     0.5 * sum.abs()
 }
+
+/// The reference of the 10 080-triangle scene is converged: at 32 × 32,
+/// half the mean squared difference between the reference and a second,
+/// independently seeded one (the reference's own variance, averaged over
+/// pixels and channels) is below 1 % of light sampling's MSE at 64 spp
+/// (measured: 0.0011). Both MSEs are means over 3 072 pixel channels, of
+/// relative standard error a few percent, far from the bound.
+#[test]
+fn the_mesh_reference_is_converged() {
+    let scene = Scene::with_mesh_lights(10_000, 1);
+    let (w, h) = (32, 32);
+    let reference = scene.reference(w, h);
+    let mut other = reference.clone();
+    for p in 0..w * h {
+        if let Some(x) = scene.seen(p % w, p / w, w, h).surface() {
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(p as u64);
+            other.pixels[p] = scene.direct_light(x, 16, &mut 0, &mut rng);
+        }
+    }
+    let own = reference.mse(&other) / 2.0;
+    let is = scene
+        .render(Method::LightSampling, w, h, 64, 5)
+        .mse(&reference);
+    eprintln!(
+        "reference variance {own:.4e}, light sampling at 64 spp {is:.4e}, ratio {:.5}",
+        own / is
+    );
+    assert!(own > 0.0 && own < 0.01 * is, "{own} vs {is}");
+}

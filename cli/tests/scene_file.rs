@@ -10,7 +10,9 @@ use std::path::{Path, PathBuf};
 
 use binary::{json, ris, scratch};
 use ris_cli::lighting::{Camera, Scene};
-use ris_cli::scene_file::{ErrorKind, Geometry, SceneFile, SceneFileError, write_scene};
+use ris_cli::scene_file::{
+    ErrorKind, Geometry, SceneFile, SceneFileError, scene_files, write_scene,
+};
 
 /// A sensor of 40 × 20 pixels at 8 spp, looking down at the origin from
 /// (0, −7, 5), with the fov along y and a ground of half-side 100.
@@ -414,15 +416,28 @@ fn unusable_values_are_errors() {
 }
 
 /// What the demo's geometry cannot render yet is a NotRendered error
-/// naming the element: never dropped.
+/// naming the element: never dropped. Among them: a mesh without face
+/// normals (with or without an emitter), an emitting mesh that reflects
+/// or reaches the ground, a mesh of another grey than the ground's, and
+/// an emitting mesh beside a point light.
 #[test]
 fn what_the_demo_cannot_render_is_an_error() {
     let dir = scratch("scene-file", "not-rendered");
     fs::write(dir.join("tri.obj"), "v 0 0 1\nv 1 0 1\nv 0 1 1\nf 1 2 3\n").unwrap();
     let light = r#"<emitter type="point"><point name="position" value="0,0,2"/><rgb name="intensity" value="1"/></emitter>"#;
     let sphere_light = r#"<shape type="sphere"><point name="center" value="0,0,2"/><float name="radius" value="0.1"/><bsdf type="diffuse"><rgb name="reflectance" value="0"/></bsdf><emitter type="area"><rgb name="radiance" value="1"/></emitter></shape>"#;
+    fs::write(dir.join("low.obj"), "v 0 0 1\nv 1 0 1\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let faceted = r#"<boolean name="face_normals" value="true"/>"#;
+    let black = r#"<bsdf type="diffuse"><rgb name="reflectance" value="0"/></bsdf>"#;
+    let glow = r#"<emitter type="area"><rgb name="radiance" value="1"/></emitter>"#;
+    let grey = r#"<bsdf type="diffuse"><rgb name="reflectance" value="0.7"/></bsdf>"#;
     for (body, element) in [
-        (format!(r#"<shape type="obj"><string name="filename" value="tri.obj"/></shape>{light}"#), "obj"),
+        (format!(r#"<shape type="obj"><string name="filename" value="tri.obj"/>{grey}</shape>{light}"#), "obj"),
+        (format!(r#"<shape type="obj"><string name="filename" value="tri.obj"/>{black}{glow}</shape>"#), "obj"),
+        (format!(r#"<shape type="obj"><string name="filename" value="tri.obj"/>{faceted}{glow}</shape>"#), "obj"),
+        (format!(r#"<shape type="obj"><string name="filename" value="low.obj"/>{faceted}{black}{glow}</shape>"#), "obj"),
+        (format!(r#"<shape type="obj"><string name="filename" value="tri.obj"/>{faceted}<bsdf type="diffuse"><rgb name="reflectance" value="0.3"/></bsdf></shape>{light}"#), "obj"),
+        (format!(r#"<shape type="obj"><string name="filename" value="tri.obj"/>{faceted}{black}{glow}</shape>{light}"#), "point"),
         (format!(r#"<shape type="rectangle"><transform name="to_world"><translate z="1"/></transform></shape>{light}"#), "rectangle"),
         (r#"<shape type="rectangle"><transform name="to_world"><translate z="1"/></transform><bsdf type="diffuse"><rgb name="reflectance" value="0"/></bsdf><emitter type="area"><rgb name="radiance" value="1"/></emitter></shape>"#.to_string(), "rectangle"),
         (format!("{light}{sphere_light}"), "point"),
@@ -650,4 +665,118 @@ fn the_scene_can_go_to_standard_output() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("written to standard output"));
     let out = ris(&["render", "--lights", "3", "--export-scene", "-", "--json"]);
     assert_eq!(out.status.code(), Some(2));
+}
+
+/// A mesh none of whose triangles has an area is an Invalid error; a
+/// mesh with face normals renders: the occluder's triangles shade and
+/// shadow, the emitter's are its lights.
+#[test]
+fn meshes_with_face_normals_render() {
+    let dir = scratch("scene-file", "meshes");
+    fs::write(dir.join("flat.obj"), "v 0 0 1\nv 1 0 1\nv 2 0 1\nf 1 2 3\n").unwrap();
+    fs::write(
+        dir.join("light.obj"),
+        "v 0 0 2\nv 0 1 2\nv 1 0 2\nf 1 2 3\n",
+    )
+    .unwrap();
+    fs::write(
+        dir.join("block.obj"),
+        "v 0 0 1\nv 1 0 1\nv 0 1 1\nf 1 2 3\n",
+    )
+    .unwrap();
+    let faceted = r#"<boolean name="face_normals" value="true"/>"#;
+    let emitter = r#"<bsdf type="diffuse"><rgb name="reflectance" value="0"/></bsdf><emitter type="area"><rgb name="radiance" value="1, 2, 3"/></emitter>"#;
+    let flat = format!(
+        r#"<shape type="obj"><string name="filename" value="flat.obj"/>{faceted}{emitter}</shape>"#
+    );
+    let err = SceneFile::parse(&scene(&flat), &dir.join("scene.xml"))
+        .unwrap()
+        .to_scene()
+        .unwrap_err();
+    assert!(matches!(err.kind, ErrorKind::Invalid { .. }), "{err:?}");
+    let body = format!(
+        r#"<shape type="obj"><string name="filename" value="light.obj"/>{faceted}{emitter}</shape>
+    <shape type="obj"><string name="filename" value="block.obj"/>{faceted}<bsdf type="diffuse"><rgb name="reflectance" value="0.7"/></bsdf></shape>"#
+    );
+    let read = SceneFile::parse(&scene(&body), &dir.join("scene.xml"))
+        .unwrap()
+        .to_scene()
+        .unwrap();
+    let meshes = read.scene.meshes().unwrap();
+    assert_eq!((read.scene.light_count(), meshes.triangles().len()), (1, 2));
+    assert_eq!(meshes.radiance(0), [1.0, 2.0, 3.0]);
+    // The light faces down (its vertices turn clockwise seen from above).
+    assert_eq!(meshes.triangles()[0].normal, [0.0, 0.0, -1.0]);
+    let image = read.scene.reference(8, 8);
+    assert!(
+        image
+            .pixels
+            .iter()
+            .flatten()
+            .all(|c| c.is_finite() && *c >= 0.0)
+    );
+    assert!(image.pixels.iter().any(|p| p[2] > 0.0));
+    fs::remove_dir_all(dir).unwrap();
+}
+
+/// The emissive-mesh scene, written with its OBJ files and read back, is
+/// the same scene: every triangle exactly (its vertices are written in
+/// their shortest round-trip form), the same radiances, and the same
+/// reference image to 1e-9; `write_scene` alone refuses it, for it
+/// cannot hold the OBJ files.
+#[test]
+fn the_mesh_scene_reads_back_the_same() {
+    let scene = Scene::with_mesh_lights(300, 4);
+    assert!(write_scene(&scene, (20, 16), 2, "").is_err());
+    let dir = scratch("scene-file", "mesh-round-trip");
+    let files = scene_files(&scene, (20, 16), 2, "round trip", "bulbs").unwrap();
+    for (name, text) in &files.obj {
+        fs::write(dir.join(name), text).unwrap();
+    }
+    let path = dir.join("bulbs.xml");
+    fs::write(&path, &files.xml).unwrap();
+    let read = SceneFile::read(&path).unwrap().to_scene().unwrap();
+    let (a, b) = (read.scene.meshes().unwrap(), scene.meshes().unwrap());
+    assert_eq!(a.triangles(), b.triangles());
+    assert_eq!(a.shapes(), b.shapes());
+    assert_eq!(read.scene.light_count(), scene.light_count());
+    let (x, y) = (read.scene.reference(20, 16), scene.reference(20, 16));
+    for (p, q) in x.pixels.iter().zip(&y.pixels) {
+        assert!(close(*p, *q, 1e-9), "{p:?} vs {q:?}");
+    }
+    fs::remove_dir_all(dir).unwrap();
+}
+
+/// `ris render --mesh-lights N --export-scene` writes the scene file and
+/// its OBJ files beside it, which `--scene` renders to the same PNG as
+/// the built-in mesh scene; standard output cannot take the OBJ files,
+/// and `--lights` does not apply.
+#[test]
+fn the_command_exports_the_mesh_scene() {
+    let dir = scratch("scene-file", "mesh-command");
+    let xml = dir.join("bulbs.xml");
+    let flags = ["--mesh-lights", "200", "--size", "12x10", "--spp", "2"];
+    let mut args = vec!["render", "--export-scene", path_str(&xml), "--json"];
+    args.extend(flags);
+    let report = json(&args);
+    assert!(report["lights"].as_u64().unwrap() >= 200, "{report}");
+    for k in 0..9 {
+        assert!(dir.join(format!("bulbs-mesh{k}.obj")).is_file(), "{k}");
+    }
+    let (a, b) = (dir.join("a.png"), dir.join("b.png"));
+    let mut built_in = vec!["render", "--out", path_str(&a)];
+    built_in.extend(flags);
+    assert!(ris(&built_in).status.success());
+    let from_file = ["render", "--scene", path_str(&xml), "--out", path_str(&b)];
+    assert!(ris(&from_file).status.success());
+    assert_eq!(fs::read(&a).unwrap(), fs::read(&b).unwrap());
+    let mut to_stdout = vec!["render", "--export-scene", "-"];
+    to_stdout.extend(flags);
+    let out = ris(&to_stdout);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("OBJ files"));
+    let with_lights = ris(&["render", "--mesh-lights", "200", "--lights", "5"]);
+    assert_eq!(with_lights.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&with_lights.stderr).contains("--lights does not apply"));
+    fs::remove_dir_all(dir).unwrap();
 }
