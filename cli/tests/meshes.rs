@@ -2,11 +2,11 @@
 //! pixel to the reference with triangle lights, and the reference of a
 //! one-triangle light is its integral.
 //!
-//! Bonferroni count of this file's statistical checks: 3 methods × 98
+//! Bonferroni count of this file's statistical checks: 4 methods × 98
 //! surface pixels (4.5σ, 8.9e-6 each as Student's t with 399 degrees of
-//! freedom, 2.6e-3 together) and 2 × 4 points of the one-triangle light
+//! freedom, 3.5e-3 together) and 2 × 4 points of the one-triangle light
 //! (4.5σ, 1.0e-5 each with 255 degrees of freedom, 8.3e-5 together): a
-//! false alarm anywhere has probability at most 2.7e-3.
+//! false alarm anywhere has probability at most 3.6e-3.
 
 use std::f64::consts::PI;
 use std::fs;
@@ -15,7 +15,10 @@ use std::path::PathBuf;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use ris::mis::MisWeights;
-use ris_cli::lighting::{LightPoint, Method, Scene, Seen, Surface, luminance};
+use ris::reuse::ReuseWeights;
+use ris_cli::lighting::{
+    Frames, LightPoint, Method, Reuse, Scene, Seen, Surface, Visibility, luminance,
+};
 use ris_cli::scene_file::SceneFile;
 
 /// The side of the per-pixel test images.
@@ -49,22 +52,29 @@ fn reference_at(scene: &Scene, x: Surface, p: usize) -> (f64, f64) {
     mean_and_error(&runs)
 }
 
-/// Light sampling, RIS (M = 8) and RIS over light and BSDF candidates
-/// under the balance heuristic converge per pixel to the reference on the
-/// scene of emissive meshes (8 bulbs of 400 triangles in all, the torus
-/// occluding): each one's mean over 400 independent renders of 16 spp of
-/// a 10 × 10 image is within 4.5 standard errors of the reference at
+/// Light sampling, RIS (M = 8), RIS over light and BSDF candidates under
+/// the balance heuristic, and spatiotemporal reuse (pairwise weights)
+/// over three frames of moving bulbs converge per pixel to the last
+/// frame's reference on the scene of emissive meshes (8 bulbs of 400
+/// triangles in all, the torus occluding): each one's mean over 400
+/// independent renders of 16 spp (chains, for reuse) of a 10 × 10 image
+/// of the last frame is within 4.5 standard errors of the reference at
 /// every pixel that sees a surface, and the pixels that see a bulb show
 /// its radiance in every render. The error combines the renders' standard
 /// error and the reference's, the latter from 16 independent estimates of
 /// 16 384 guided samples each and below a fifth of the former at every
-/// pixel (checked; at most 0.034 measured), so that the renders' part
+/// pixel (checked; at most 0.071 measured), so that the renders' part
 /// carries the statistic: a 4.5σ bound has a false-alarm rate of 8.9e-6
 /// per pixel (Student's t with 399 degrees of freedom). Measured worst
-/// |z|: 2.55, 2.92 and 2.30.
+/// |z|: 2.50, 2.86, 2.32 and 2.52.
 #[test]
 fn estimators_converge_to_the_reference_with_triangle_lights() {
-    let scene = Scene::with_mesh_lights(400, 2);
+    let first = Scene::with_mesh_lights(400, 2);
+    let frames = Frames {
+        count: 3,
+        motion: true,
+    };
+    let scene = first.at_frame(2);
     let seen: Vec<Seen> = (0..SIZE * SIZE)
         .map(|p| scene.seen(p % SIZE, p / SIZE, SIZE, SIZE))
         .collect();
@@ -88,12 +98,26 @@ fn estimators_converge_to_the_reference_with_triangle_lights() {
                 weights: MisWeights::Balance,
             },
         ),
+        (
+            "spatiotemporal",
+            Method::Reuse(Reuse {
+                candidates: 8,
+                neighbours: 3,
+                radius: 2.0,
+                cap: 20,
+                weights: ReuseWeights::Pairwise,
+                temporal: true,
+                visibility: Visibility::Off,
+                boiling: None,
+                permutation: false,
+            }),
+        ),
     ];
     let renders = 400;
     for (name, method) in methods {
         let mut values = vec![Vec::with_capacity(renders); SIZE * SIZE];
         for seed in 0..renders as u64 {
-            let image = scene.render(method, SIZE, SIZE, 16, seed);
+            let image = first.render_frames(method, (SIZE, SIZE), 16, frames, seed, &|_, _| {});
             for (p, px) in image.pixels.iter().enumerate() {
                 if let Seen::Light(i) = seen[p] {
                     assert_eq!(*px, scene.emitted(i), "{name}, pixel {p}");

@@ -23,6 +23,32 @@ const EDGE_SLACK: f64 = 1e-12;
 pub(crate) const T_MIN: f64 = 1e-9;
 
 /// A triangle, with what intersection and sampling need.
+///
+/// # Algorithm
+///
+/// Intersection by Möller and Trumbore (1997): `origin + t·dir = v0 +
+/// u·e1 + v·e2` solved by Cramer's rule with `p = dir × e2`, `det = e1 ·
+/// p`, `u = (s · p)/det`, `v = (dir · (s × e1))/det`, `t = (e2 · (s ×
+/// e1))/det`, `s = origin − v0`; a hit needs `u, v ≥ −1e-12`, `u + v ≤ 1
+/// + 1e-12` (see `EDGE_SLACK`: no leaks through shared edges) and
+/// `t > 1e-9`. Uniform points by the square-root parametrisation of the
+/// barycentric coordinates ([`sample`](Self::sample)).
+///
+/// # Performance
+///
+/// 104 bytes. A hit test is two cross products and four dot products;
+/// a point takes two uniforms, given.
+///
+/// # Example
+///
+/// ```
+/// use ris_cli::lighting::Triangle;
+///
+/// let t = Triangle::new([[0.0, 0.0, 1.0], [2.0, 0.0, 1.0], [0.0, 1.0, 1.0]]).unwrap();
+/// assert_eq!((t.area, t.normal), (1.0, [0.0, 0.0, 1.0]));
+/// assert_eq!(t.hit([0.5, 0.25, 3.0], [0.0, 0.0, -1.0]), Some(2.0));
+/// assert_eq!(t.sample([0.0, 0.5]), [0.0, 0.0, 1.0]);
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Triangle {
     /// Its first vertex.
@@ -130,7 +156,8 @@ impl Triangle {
 ///
 /// # Performance
 ///
-/// 88 bytes per triangle and its BVH share (about 64 more); a ray visits
+/// 104 bytes per triangle (24 more for a light's radiance) and its share
+/// of the BVH, at most two nodes of 56 bytes and an index of 4; a ray visits
 /// O(log n) nodes. No random numbers.
 ///
 /// # Example
@@ -187,6 +214,31 @@ impl Meshes {
     /// [`triangles`](Self::triangles) and its radiance, if it emits.
     pub fn shapes(&self) -> &[(Range<usize>, Option<Vec3>)] {
         &self.shapes
+    }
+
+    /// The same meshes with each emitting mesh k moved by `offset(k)`
+    /// (the occluders stay), and a new BVH.
+    pub fn with_lights_moved(&self, offset: impl Fn(usize) -> Vec3) -> Meshes {
+        let mut lights = Vec::new();
+        let mut occluders = Vec::new();
+        for (k, (range, radiance)) in self.shapes.iter().enumerate() {
+            let triangles = &self.triangles[range.clone()];
+            match radiance {
+                Some(l) => {
+                    let step = offset(k);
+                    let moved = triangles
+                        .iter()
+                        .map(|t| Triangle {
+                            origin: add(t.origin, step),
+                            ..*t
+                        })
+                        .collect();
+                    lights.push((moved, *l));
+                }
+                None => occluders.push(triangles.to_vec()),
+            }
+        }
+        Meshes::new(lights, occluders)
     }
 
     /// Every triangle, the lights first.

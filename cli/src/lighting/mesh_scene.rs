@@ -26,7 +26,9 @@ impl Scene {
     /// resting on the ground as the occluder; the ground and the camera
     /// of [`Scene::new`], and its albedo. No spheres. Every triangle of a
     /// bulb is a light ([`Scene::light_count`]), drawn by light sampling
-    /// in proportion to its power `π A L`.
+    /// in proportion to its power `π A L`. The bulbs move between frames
+    /// as the lights of [`Scene::new`] do ([`Scene::at_frame`]), each
+    /// whole; the torus stays.
     ///
     /// # Example
     ///

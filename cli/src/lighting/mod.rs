@@ -4,6 +4,8 @@
 //! - [`Scene`]: a ground plane, sphere occluders and L lights, points or
 //!   small emitting spheres, and what the camera sees of them
 //!   ([`Seen`]): a [`Surface`] to shade, a light, or nothing;
+//! - [`Meshes`] of [`Triangle`]s: occluders, and emitting triangles as
+//!   lights ([`Scene::with_mesh_lights`]), met through a BVH;
 //! - [`Method`]: how a pixel estimates its direct light (light sampling,
 //!   RIS, RIS with K draws, spatial reuse, light + BSDF candidates under
 //!   MIS), and [`Scene::render`] (with a [`Progress`] report, or without);

@@ -12,28 +12,40 @@ impl Scene {
     /// seeded path: a horizontal circle through its place at frame 0, of
     /// radius 0.2 to 0.6 and a period of 16 to 48 frames (so that it moves
     /// 0.03 to 0.24 per frame), at its own height. Colours and powers stay,
-    /// so light sampling's table does too. Mesh triangles, the emitting
-    /// ones among them, stay in place. Frame 0 is the scene itself.
+    /// so light sampling's table does too. An emitting mesh moves whole,
+    /// as a light at its first vertex would (its triangles' areas, and so
+    /// the table, stay); the occluding meshes stay. Frame 0 is the scene
+    /// itself.
     pub fn at_frame(&self, frame: usize) -> Scene {
         let mut scene = self.clone();
         for light in &mut scene.lights {
             light.position = add(light.position, displacement(light.position, frame));
+        }
+        if let Some(meshes) = self.triangle_lights() {
+            // Each emitting mesh moves as a light at its first vertex does.
+            let moved = meshes.with_lights_moved(|k| {
+                let first = meshes.triangles()[meshes.shapes()[k].0.start].origin;
+                displacement(first, frame)
+            });
+            scene = scene.with_meshes(moved);
         }
         scene
     }
 
     /// A point of a light in `previous` moved with its light into this
     /// scene: the shift of temporal reuse, a translation, whose Jacobian
-    /// is 1 for points and for areas of a sphere alike.
-    /// Triangle lights do not move: their points stay.
+    /// is 1 for points and for areas of a sphere or a triangle alike.
     pub fn follow(&self, previous: &Scene, y: &LightPoint) -> LightPoint {
-        if self.triangle_light_count() > 0 {
-            return *y;
-        }
-        let step = sub(
-            self.lights[y.light].position,
-            previous.lights[y.light].position,
-        );
+        let step = match (self.triangle_lights(), previous.triangle_lights()) {
+            (Some(now), Some(then)) => sub(
+                now.triangles()[y.light].origin,
+                then.triangles()[y.light].origin,
+            ),
+            _ => sub(
+                self.lights[y.light].position,
+                previous.lights[y.light].position,
+            ),
+        };
         LightPoint {
             light: y.light,
             point: add(y.point, step),
@@ -87,5 +99,37 @@ mod tests {
         assert_eq!(moved.light, 4);
         let off = sub(moved.point, two.lights()[4].position);
         assert!((off[2] - 0.1).abs() < 1e-12 && off[0].abs() < 1e-12);
+    }
+
+    #[test]
+    fn emitting_meshes_move_whole_and_occluders_stay() {
+        let scene = Scene::with_mesh_lights(100, 3);
+        let (one, two) = (scene.at_frame(1), scene.at_frame(2));
+        let (m1, m2) = (one.meshes().unwrap(), two.meshes().unwrap());
+        for (range, radiance) in m1.shapes() {
+            let step = sub(
+                m2.triangles()[range.start].origin,
+                m1.triangles()[range.start].origin,
+            );
+            let length = dot(step, step).sqrt();
+            match radiance {
+                Some(_) => assert!((0.02..0.25).contains(&length) && step[2] == 0.0),
+                None => assert_eq!(length, 0.0),
+            }
+            for i in range.clone() {
+                let (a, b) = (m1.triangles()[i], m2.triangles()[i]);
+                assert_eq!((a.edges, a.normal, a.area), (b.edges, b.normal, b.area));
+                let moved = sub(b.origin, a.origin);
+                assert!(dot(sub(moved, step), sub(moved, step)) < 1e-24);
+            }
+        }
+        // A point of a triangle light follows its triangle.
+        let y = LightPoint {
+            light: 5,
+            point: m1.triangles()[5].centroid(),
+        };
+        let moved = two.follow(&one, &y);
+        let off = sub(moved.point, m2.triangles()[5].centroid());
+        assert!(dot(off, off) < 1e-24 && moved.light == 5);
     }
 }

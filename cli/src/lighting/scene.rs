@@ -40,6 +40,13 @@ pub struct Sphere {
 /// - sphere: `f = (ρ/π) · L_i · cos θ_x cos θ_y / d² · V(x, y)`, θ_y at the
 ///   sphere's surface, `L_i = I_i / (π r²)`.
 ///
+/// - triangle light (an emitting mesh's triangle, [`Scene::with_mesh_lights`]
+///   or a scene file's): `f = (ρ/π) · L_i · cos θ_x cos θ_y / d² · V(x, y)`
+///   per unit area, θ_y about its front normal, 0 behind it.
+///
+/// Triangle meshes ([`Meshes`]) occlude as the spheres do, and are shaded
+/// with their face normals on their fronts.
+///
 /// The RIS target g is the luminance of the unshadowed part, cheap to
 /// evaluate; the visibility V is a shadow ray against the occluders (and
 /// the other lights, when they are spheres), traced only for selected
@@ -51,7 +58,9 @@ pub struct Sphere {
 ///
 /// - **light sampling** picks a light in proportion to its power with an
 ///   [`AliasTable`], then, for a sphere, a point uniform in the solid angle
-///   Ω it subtends: `p_L(y) = P(i) · cos θ_y / (Ω d²)`;
+///   Ω it subtends: `p_L(y) = P(i) · cos θ_y / (Ω d²)`; for a triangle, a
+///   point uniform in its area: `p_L(y) = P(i) / A_i` (its power being
+///   `π A_i L_i` in luminance);
 /// - **BSDF sampling** draws a cosine-distributed direction and takes the
 ///   first light it meets: `p_B(y) = (cos θ_x / π) · cos θ_y / d²`. It
 ///   never meets a point light.
@@ -243,6 +252,16 @@ impl Scene {
     /// being points.
     pub fn has_area_lights(&self) -> bool {
         self.triangle_light_count() > 0 || self.lights.first().is_some_and(|l| l.radius > 0.0)
+    }
+
+    /// The same scene with `meshes` in place of its own: the same lights
+    /// and table, for meshes whose triangle lights have the same areas
+    /// and radiances (moved ones, [`at_frame`](Self::at_frame)).
+    pub(super) fn with_meshes(self, meshes: Meshes) -> Scene {
+        Scene {
+            meshes: Some(Arc::new(meshes)),
+            ..self
+        }
     }
 
     /// The triangle meshes, occluders and lights, if the scene has any.

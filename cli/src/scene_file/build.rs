@@ -1,6 +1,6 @@
-//! A scene file as the demo's scene: the ground, sphere occluders, point
-//! or spherical lights and the camera, or an error naming what the demo's
-//! geometry does not render yet.
+//! A scene file as the demo's scene: the ground, sphere and mesh
+//! occluders, point, spherical or triangle lights and the camera, or an
+//! error naming what the demo's geometry does not render yet.
 
 use std::f64::consts::PI;
 use std::path::Path;
@@ -139,7 +139,7 @@ impl SceneFile {
                         path,
                         shape.line,
                         "<shape type=\"rectangle\">",
-                        "an emitting rectangle: the demo's lights are points and spheres",
+                        "an emitting rectangle: the demo's lights are points, spheres and emitting meshes",
                     ));
                 }
                 (Geometry::Rectangle { to_world }, None) => {

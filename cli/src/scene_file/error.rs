@@ -84,7 +84,8 @@ pub enum ErrorKind {
         message: String,
     },
     /// Read, but outside what the demo's geometry renders (a ground
-    /// plane, spheres, point or spherical lights).
+    /// plane, spheres and meshes with face normals; point lights,
+    /// spherical lights or emitting triangles).
     NotRendered {
         /// The element.
         element: String,

@@ -49,7 +49,9 @@ const GROUND_MARGIN: f64 = 1.25;
 /// # Errors
 ///
 /// When the camera sees past the ground's horizon: no finite rectangle
-/// then stands for the infinite ground (the message says so).
+/// then stands for the infinite ground (the message says so); and, for
+/// `write_scene`, when the scene has meshes, which need their OBJ files
+/// ([`scene_files`]).
 pub fn write_scene(
     scene: &Scene,
     size: (usize, usize),
@@ -66,7 +68,9 @@ pub fn write_scene(
 }
 
 /// A scene written as files: the scene file's text, and each mesh's OBJ
-/// file, by name (relative to the scene file's folder).
+/// file, by name (relative to the scene file's folder), made by
+/// [`scene_files`] (whose example shows it). The caller writes the OBJ
+/// files first, so that a scene file written names only whole ones.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneFiles {
     /// The scene file.

@@ -160,7 +160,7 @@ pub struct Args {
     /// lights: eight tessellated bulbs of at least this many triangles in
     /// all (at most 1048576), every triangle a light, over the ground and
     /// a tessellated torus (docs/scenes.md); --lights and --light-radius
-    /// do not apply. The bulbs do not move with --motion.
+    /// do not apply. With --motion the bulbs move, each whole.
     #[arg(long, conflicts_with = "scene", value_parser = super::args::at_most::<{ check::MAX_LIGHTS }>, allow_negative_numbers = true)]
     mesh_lights: Option<usize>,
     /// Write the scene this run would render, as a Mitsuba 3 scene file
