@@ -6,7 +6,7 @@
 #
 # Usage, from the repository root: bash docs/regenerate.sh [name ...]
 # where a name is one of: figure tune tune-1000ns lit lit-3000ns spheres
-# convergence visibility z-tails
+# meshes convergence visibility z-tails
 # (all of them when none is given). Timings depend on the machine and on
 # what else runs on it: run it on a quiet one.
 set -euo pipefail
@@ -51,6 +51,12 @@ wanted lit-3000ns && run lit-3000ns render --method all --frames 8 --motion --re
 wanted spheres && run spheres render --lights 16 --light-radius 0.25 --method all \
     --frames 8 --motion --reuse-m 8 --shadow-ray-ns 300 --out docs/render/spheres.png \
     --reference target/spheres-reference.png
+# docs/lighting.md: the scene of emissive meshes, 10 080 emitting triangles
+# in eight moving bulbs over a torus (docs/scenes.md), every method at
+# equal time per frame.
+wanted meshes && run meshes render --mesh-lights 10000 --method all --frames 8 --motion \
+    --reuse-m 8 --shadow-ray-ns 300 --out docs/render/meshes.png \
+    --reference target/meshes-reference.png
 # docs/lighting.md: MSE against seconds for every method.
 wanted convergence && run convergence render --convergence --frames 8 --motion --reuse-m 8 \
     --shadow-ray-ns 300 --out docs/render/lit.png --reference target/lit-reference.png

@@ -8,12 +8,15 @@
 //! (4.5σ, 1.0e-5 each with 255 degrees of freedom, 8.3e-5 together): a
 //! false alarm anywhere has probability at most 3.6e-3.
 
+mod binary;
+
 use std::f64::consts::PI;
 use std::fs;
-use std::path::PathBuf;
 
+use binary::scratch;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
+use ris::batch::Moments;
 use ris::mis::MisWeights;
 use ris::reuse::ReuseWeights;
 use ris_cli::lighting::{
@@ -24,19 +27,15 @@ use ris_cli::scene_file::SceneFile;
 /// The side of the per-pixel test images.
 const SIZE: usize = 10;
 
-/// A scratch folder of this process.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("ris-meshes-{}-{name}", std::process::id()));
-    fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-/// Mean and standard error of the mean of `xs`.
+/// Mean and standard error of the mean of `xs` (the library's
+/// `Moments`).
 fn mean_and_error(xs: &[f64]) -> (f64, f64) {
-    let n = xs.len() as f64;
-    let mean = xs.iter().sum::<f64>() / n;
-    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
-    (mean, (var / n).sqrt())
+    let mut m = Moments::new();
+    for &x in xs {
+        m.add(x);
+    }
+    let variance = m.sample_variance().expect("at least two values");
+    (m.mean(), (variance / m.count() as f64).sqrt())
 }
 
 /// The reference at pixel `p` of the test image: the mean of 16
@@ -115,7 +114,7 @@ fn estimators_converge_to_the_reference_with_triangle_lights() {
     ];
     let renders = 400;
     for (name, method) in methods {
-        let mut values = vec![Vec::with_capacity(renders); SIZE * SIZE];
+        let mut values = vec![Vec::new(); SIZE * SIZE];
         for seed in 0..renders as u64 {
             let image = first.render_frames(method, (SIZE, SIZE), 16, frames, seed, &|_, _| {});
             for (p, px) in image.pixels.iter().enumerate() {
@@ -152,7 +151,7 @@ fn estimators_converge_to_the_reference_with_triangle_lights() {
 /// ground, with `occluder` (a square's two triangles, in OBJ text) below
 /// it, read from a scene file.
 fn one_triangle_scene(occluder: bool) -> Scene {
-    let dir = scratch(if occluder { "one-occluded" } else { "one" });
+    let dir = scratch("meshes", if occluder { "one-occluded" } else { "one" });
     fs::write(
         dir.join("light.obj"),
         "v -0.5 -0.3 1.5\nv 0.7 -0.1 1.2\nv 0.1 0.6 1.6\nf 1 3 2\n",

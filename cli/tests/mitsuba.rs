@@ -51,7 +51,7 @@ const BLOCK: usize = 4;
 /// (and, squared, the samples per pixel of the triangle lights).
 const STRATA: usize = 4;
 /// Mitsuba's samples per pixel and pass of the emissive-mesh scene.
-const MESH_SPP: usize = 64;
+const MESH_SPP: usize = 256;
 
 /// `P(|T| ≥ t)` for Student's t with `df` degrees of freedom:
 /// `I_x(df/2, 1/2)` at `x = df / (df + t²)`, the regularised incomplete
@@ -321,7 +321,9 @@ fn mitsuba_agrees_on_one_sided_meshes() {
 /// exported with its OBJ files: Mitsuba's render and the demo's
 /// reference agree in every block and channel. Mitsuba picks one of the
 /// eight bulbs uniformly and a triangle in proportion to area, with BSDF
-/// samples under MIS; at 64 spp a pass the worst |t| was 2.74. The
+/// samples under MIS, so that its samples have heavy tails: at 64 spp a
+/// pass the worst |t| was 2.77, in a block whose two means differed by
+/// 28 %; at 256 it is 2.83, where they differ by 3 %. The
 /// demo's side takes 16 guided samples per pixel and pass. Shown to
 /// fail: the writer doubling the first bulb's radiance gave |t| = 24.5.
 #[test]

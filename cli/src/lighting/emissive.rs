@@ -109,11 +109,11 @@ impl Scene {
     /// The guide is each triangle's unshadowed contribution at its
     /// centroid, `A_i lum(L_i) cos θ_x cos θ_y / d²` (both cosines clamped
     /// at 0), close to the triangle's share of the light when triangles
-    /// are small; triangle i is drawn with probability `q_i = 0.9 ĝ_i/Σĝ
-    /// + 0.1 P(i)` (P the power sampling's, which is positive wherever a
-    /// triangle can light x), by one uniform per sample stratified in
-    /// `[k/N, (k + 1)/N)` over the cumulative `q`, and the point uniformly
-    /// on it. The estimate is `(1/N) Σ f(y_k) V(y_k) A_i / q_i`, one
+    /// are small; triangle i is drawn with probability
+    /// `q_i = 0.9 ĝ_i/Σĝ + 0.1 P(i)` (P the power sampling's, which is
+    /// positive wherever a triangle can light x), by one uniform per
+    /// sample stratified in `[k/N, (k + 1)/N)` over the cumulative `q`,
+    /// and the point uniformly on it. The estimate is `(1/N) Σ f(y_k) V(y_k) A_i / q_i`, one
     /// shadow ray per sample with a positive contribution (counted in
     /// `rays`), O(T + N log T) per point for T triangles. Its variance is
     /// at most that of N independent samples, `Var_q(f V A / q) / N`,

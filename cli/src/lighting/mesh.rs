@@ -149,10 +149,12 @@ impl Triangle {
 ///
 /// # Algorithm
 ///
-/// One [`Bvh`](super::bvh) over every triangle's box, padded by 1e-9 of
-/// its size (the edge slack lets a hit lie just outside the triangle), so
-/// that camera rays find the nearest triangle and shadow rays any
-/// blocker, and the triangle intersection of [`Triangle::hit`].
+/// One bounding volume hierarchy (binned surface-area heuristic, 16
+/// bins, leaves of at most 4, `cli/src/lighting/bvh.rs`; Wald 2007) over
+/// every triangle's box, padded by 1e-9 of its size (the edge slack lets
+/// a hit lie just outside the triangle), so that camera rays find the
+/// nearest triangle and shadow rays any blocker, and the triangle
+/// intersection of [`Triangle::hit`].
 ///
 /// # Performance
 ///
@@ -392,10 +394,10 @@ mod tests {
             .collect();
         let meshes = Meshes::new(Vec::new(), vec![fan]);
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
-        for k in 0..6 {
+        for corner in &corners {
             // Points on the spokes and at the centre, seen from anywhere above.
             for s in [0.0, 0.25, 0.5, 0.9] {
-                let target = add(centre, scale(sub(corners[k], centre), s));
+                let target = add(centre, scale(sub(*corner, centre), s));
                 let origin = [
                     rng.random_range(-3.0..3.0),
                     rng.random_range(-3.0..3.0),

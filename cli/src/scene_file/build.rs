@@ -220,10 +220,14 @@ impl SceneFile {
             }
         }
         // Kinds of light: point (radius 0), sphere (> 0), mesh (NaN).
-        let kind = |l: &Light| match l.radius {
-            r if r == 0.0 => 0,
-            r if r > 0.0 => 1,
-            _ => 2,
+        let kind = |l: &Light| {
+            if l.radius == 0.0 {
+                0
+            } else if l.radius > 0.0 {
+                1
+            } else {
+                2
+            }
         };
         if let Some(first) = lights.first()
             && let Some(other) = lights.iter().find(|l| kind(&l.2) != kind(&first.2))

@@ -400,9 +400,13 @@ pub(super) fn reference(
 }
 
 /// What a reference depends on besides its size: the lights' number,
-/// radius and placement, and the frame they moved to.
+/// radius and placement (or the mesh scene's triangles asked for), and
+/// the frame they moved to.
 fn scene_key(args: &Args) -> String {
     let frame = if args.motion { args.frames - 1 } else { 0 };
+    if let Some(triangles) = args.mesh_lights {
+        return format!("mesh-lights={triangles} seed={} frame={frame}", args.seed);
+    }
     format!(
         "lights={} light-radius={} seed={} frame={frame}",
         args.lights, args.light_radius, args.seed
