@@ -775,6 +775,22 @@ fn the_command_exports_the_mesh_scene() {
     let out = ris(&to_stdout);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("OBJ files"));
+    // BSDF candidates can hit emitting triangles: mis applies, to the
+    // built-in mesh scene and to a file's.
+    let mis = dir.join("mis.png");
+    let mut mis_args = vec!["render", "--method", "mis", "--out", path_str(&mis)];
+    mis_args.extend(flags);
+    assert!(ris(&mis_args).status.success());
+    let from_file = [
+        "render",
+        "--scene",
+        path_str(&xml),
+        "--method",
+        "mis",
+        "--out",
+        path_str(&mis),
+    ];
+    assert!(ris(&from_file).status.success());
     let with_lights = ris(&["render", "--mesh-lights", "200", "--lights", "5"]);
     assert_eq!(with_lights.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&with_lights.stderr).contains("--lights does not apply"));

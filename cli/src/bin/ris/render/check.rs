@@ -91,10 +91,11 @@ fn method_flag(args: &Args) -> String {
 }
 
 /// Refuses a flag given (`given`, clap ids) that the method does not use,
-/// and `mis` with point lights, which its BSDF candidates cannot hit.
+/// and `mis` with point lights, which its BSDF candidates cannot hit
+/// (spheres and emitting triangles they can).
 pub fn applies(args: &Args, given: &[String]) -> Result<(), CliError> {
     let method = effective(args);
-    let area = args.light_radius > 0.0 || args.mesh_lights.is_some();
+    let area = args.light_radius > 0.0 || args.triangle_lights;
     if method == MethodName::Mis && !area {
         return Err(CliError::usage(
             "--method mis needs spherical lights (--light-radius above 0): its BSDF candidates cannot hit point lights",

@@ -163,6 +163,10 @@ pub struct Args {
     /// do not apply. With --motion the bulbs move, each whole.
     #[arg(long, conflicts_with = "scene", value_parser = super::args::at_most::<{ check::MAX_LIGHTS }>, allow_negative_numbers = true)]
     mesh_lights: Option<usize>,
+    /// Whether the scene's lights are emitting triangles (of
+    /// --mesh-lights or of --scene's file): set by the scene's loading.
+    #[arg(skip)]
+    triangle_lights: bool,
     /// Write the scene this run would render, as a Mitsuba 3 scene file
     /// (a name ending in `.xml`, or `-`), and render nothing: the lights
     /// of the frame the image shows (the last of --frames with --motion,

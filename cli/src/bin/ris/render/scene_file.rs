@@ -39,6 +39,7 @@ pub fn scene_of(args: &Args, given: &[String]) -> Result<(Args, Scene), CliError
         let scene = Scene::with_mesh_lights(triangles, args.seed);
         let mut args = args.clone();
         args.lights = scene.light_count();
+        args.triangle_lights = true;
         return Ok((args, scene));
     }
     let Some(path) = &args.scene else {
@@ -62,6 +63,7 @@ pub fn scene_of(args: &Args, given: &[String]) -> Result<(Args, Scene), CliError
         args.spp = loaded.spp;
     }
     args.lights = loaded.scene.light_count();
+    args.triangle_lights = loaded.scene.triangle_light_count() > 0;
     let lights = loaded.scene.lights();
     args.light_radius = lights.iter().map(|l| l.radius).fold(0.0, f64::max);
     Ok((args, loaded.scene))
