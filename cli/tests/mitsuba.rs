@@ -1,10 +1,12 @@
 //! Agreement with Mitsuba 3: the demo's exact light and Mitsuba's own
 //! render of the same exported scene file, in linear radiance.
 //!
-//! Two scenes are written by `write_scene` and compared with the demo's
-//! scene itself, so that a fault of the writer fails the test; a third,
-//! `tests/mitsuba/handwritten.xml`, is read by `SceneFile`, and its
-//! demo's scene is what the reader makes of it. Each file is rendered by
+//! Three scenes are written by `write_scene` (or `scene_files`, with the
+//! OBJ files of the emissive-mesh scene) and compared with the demo's
+//! scene itself, so that a fault of the writer fails the test; two more,
+//! `tests/mitsuba/handwritten.xml` and `tests/mitsuba/panel.xml` (open
+//! meshes, one-sided), are read by `SceneFile`, and their demo's scene
+//! is what the reader makes of them. Each file is rendered by
 //! Mitsuba (`scalar_rgb`,
 //! the `direct` integrator, a box filter) in P = 32 independent passes of
 //! S spp each, by `tests/mitsuba/render.py`. The demo's reference takes
@@ -19,9 +21,10 @@
 //! samples and 16 demo points, close to normal, so that `t = D̄ /
 //! (s_D / √P)` follows Student's t with P − 1 = 31 degrees of freedom.
 //! Each |t| is held to the two-sided quantile at ALPHA = 1e-6. Tests in
-//! this file: 2 exported scenes × 64 blocks × 3 channels, and a
-//! hand-written file's 60 blocks × 3 channels, 564 t-tests, so that a
-//! false alarm anywhere has probability at most 5.64e-4 (Bonferroni).
+//! this file: 3 exported scenes × 64 blocks × 3 channels, a hand-written
+//! file's 60 blocks × 3 channels and the panel's 64 × 3, 948 t-tests, so
+//! that a false alarm anywhere has probability at most 9.48e-4
+//! (Bonferroni).
 //!
 //! The agreement tests need Mitsuba (`pip install -r
 //! cli/tests/mitsuba/requirements.txt`) and are ignored by default; run
@@ -35,7 +38,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use ris_cli::lighting::{Scene, Vec3};
-use ris_cli::scene_file::{SceneFile, write_scene};
+use ris_cli::scene_file::{SceneFile, scene_files, write_scene};
 
 /// P: independent passes of each side.
 const PASSES: usize = 32;
@@ -44,8 +47,11 @@ const PASSES: usize = 32;
 const SIZE: (usize, usize) = (32, 32);
 /// Pixels per side of a block.
 const BLOCK: usize = 4;
-/// Strata per side of a partially occluded spherical light, per pass.
+/// Strata per side of a partially occluded spherical light, per pass
+/// (and, squared, the samples per pixel of the triangle lights).
 const STRATA: usize = 4;
+/// Mitsuba's samples per pixel and pass of the emissive-mesh scene.
+const MESH_SPP: usize = 256;
 
 /// `P(|T| ≥ t)` for Student's t with `df` degrees of freedom:
 /// `I_x(df/2, 1/2)` at `x = df / (df + t²)`, the regularised incomplete
@@ -289,5 +295,49 @@ fn assert_exported_agrees(name: &str, scene: &Scene, spp: usize) {
     let path = folder.join("scene.xml");
     std::fs::write(&path, write_scene(scene, SIZE, spp, name).unwrap()).unwrap();
     assert_agrees(name, &path, scene, SIZE, spp);
+    std::fs::remove_dir_all(&folder).unwrap();
+}
+
+/// Open meshes, `tests/mitsuba/panel.xml`: an emitting square that faces
+/// the camera and a wall that turns its front away from it. Mitsuba's
+/// area emitter and diffuse BSDF are one-sided, so the ground behind the
+/// panel is dark and the camera sees the wall's back black; the demo's
+/// scene of the file, as the reader reads it, and Mitsuba's render agree
+/// in every block and channel. (In the closed bulbs of the mesh scene a
+/// back face is never seen, by the camera or by a lit point: the demo
+/// emitting from both sides passed the emissive-mesh test, and failed
+/// this one with |t| = 211; shading the wall's back as a diffuse surface
+/// failed it with |t| = 27.9.) Its worst |t| at 64 spp was 2.78.
+#[test]
+#[ignore = "needs Mitsuba 3: RIS_MITSUBA_PYTHON=<python> ... -- --ignored (docs/scenes.md)"]
+fn mitsuba_agrees_on_one_sided_meshes() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/mitsuba/panel.xml");
+    let read = SceneFile::read(&path).unwrap().to_scene().unwrap();
+    assert_agrees("panel", &path, &read.scene, read.size, read.spp);
+}
+
+/// The built-in scene of emissive meshes, 10 080 emitting triangles in
+/// eight bulbs over the ground and a torus of 2 304 occluding triangles,
+/// exported with its OBJ files: Mitsuba's render and the demo's
+/// reference agree in every block and channel. Mitsuba picks one of the
+/// eight bulbs uniformly and a triangle in proportion to area, with BSDF
+/// samples under MIS, so that its samples have heavy tails: at 64 spp a
+/// pass the worst |t| was 2.77, in a block whose two means differed by
+/// 28 %; at 256 it is 2.83, where they differ by 3 %. The
+/// demo's side takes 16 guided samples per pixel and pass. Shown to
+/// fail: the writer doubling the first bulb's radiance gave |t| = 24.5.
+#[test]
+#[ignore = "needs Mitsuba 3: RIS_MITSUBA_PYTHON=<python> ... -- --ignored (docs/scenes.md)"]
+fn mitsuba_agrees_on_emissive_meshes() {
+    let scene = Scene::with_mesh_lights(10_000, 1);
+    assert!(scene.light_count() >= 10_000);
+    let folder = folder("meshes");
+    let path = folder.join("meshes.xml");
+    let files = scene_files(&scene, SIZE, MESH_SPP, "meshes", "meshes").unwrap();
+    for (name, text) in &files.obj {
+        std::fs::write(folder.join(name), text).unwrap();
+    }
+    std::fs::write(&path, files.xml).unwrap();
+    assert_agrees("meshes", &path, &scene, SIZE, MESH_SPP);
     std::fs::remove_dir_all(&folder).unwrap();
 }

@@ -149,6 +149,19 @@ fn presample_and_profile_flags() {
             &["--method", "reuse", "--profile", "--reference", "r.png"][..],
             "--reference",
         ),
+        // Emitting triangles are not in the light list that presampling
+        // draws from.
+        (
+            &[
+                "--method",
+                "reuse",
+                "--mesh-lights",
+                "100",
+                "--presample",
+                "4,4",
+            ][..],
+            "emitting triangles",
+        ),
     ] {
         let run = binary::ris(&[&["render", "--out", out][..], args].concat());
         assert_eq!(run.status.code(), Some(2), "{args:?}");

@@ -4,6 +4,8 @@
 //! - [`Scene`]: a ground plane, sphere occluders and L lights, points or
 //!   small emitting spheres, and what the camera sees of them
 //!   ([`Seen`]): a [`Surface`] to shade, a light, or nothing;
+//! - [`Meshes`] of [`Triangle`]s: occluders, and emitting triangles as
+//!   lights ([`Scene::with_mesh_lights`]), met through a BVH;
 //! - [`Method`]: how a pixel estimates its direct light (light sampling,
 //!   RIS, RIS with K draws, spatial reuse, light + BSDF candidates under
 //!   MIS), and [`Scene::render`] (with a [`Progress`] report, or without);
@@ -14,10 +16,14 @@
 //!   and as [`Sources`](ris::mis::Sources), for the tuner and the estimators.
 
 mod boiling;
+mod bvh;
 mod camera;
 mod combine;
+mod emissive;
 mod image;
 mod light;
+mod mesh;
+mod mesh_scene;
 mod motion;
 mod passes;
 mod permutation;
@@ -33,6 +39,7 @@ pub use boiling::{BOILING_TILE, boiling_multiplier};
 pub use camera::{Camera, Seen, Surface};
 pub use image::Image;
 pub use light::{Light, LightPoint};
+pub use mesh::{Meshes, Triangle};
 pub use permutation::permuted;
 pub use point::ShadingPoint;
 pub use presample::{

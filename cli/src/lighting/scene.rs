@@ -2,12 +2,15 @@
 //! query.
 
 use std::f64::consts::PI;
+use std::sync::Arc;
 
 use rand::{Rng, RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
+use super::emissive::triangle_powers;
 use super::light::{Cone, cosine_direction, first_hit, frame};
-use super::{Camera, Light, LightPoint, Surface, Vec3, add, dot, luminance, scale, sub};
+use super::mesh::T_MIN;
+use super::{Camera, Light, LightPoint, Meshes, Surface, Vec3, add, dot, luminance, scale, sub};
 use ris::WeightError;
 use ris::cdf::AliasTable;
 
@@ -37,6 +40,13 @@ pub struct Sphere {
 /// - sphere: `f = (ρ/π) · L_i · cos θ_x cos θ_y / d² · V(x, y)`, θ_y at the
 ///   sphere's surface, `L_i = I_i / (π r²)`.
 ///
+/// - triangle light (an emitting mesh's triangle, [`Scene::with_mesh_lights`]
+///   or a scene file's): `f = (ρ/π) · L_i · cos θ_x cos θ_y / d² · V(x, y)`
+///   per unit area, θ_y about its front normal, 0 behind it.
+///
+/// Triangle meshes ([`Meshes`]) occlude as the spheres do, and are shaded
+/// with their face normals on their fronts.
+///
 /// The RIS target g is the luminance of the unshadowed part, cheap to
 /// evaluate; the visibility V is a shadow ray against the occluders (and
 /// the other lights, when they are spheres), traced only for selected
@@ -48,7 +58,9 @@ pub struct Sphere {
 ///
 /// - **light sampling** picks a light in proportion to its power with an
 ///   [`AliasTable`], then, for a sphere, a point uniform in the solid angle
-///   Ω it subtends: `p_L(y) = P(i) · cos θ_y / (Ω d²)`;
+///   Ω it subtends: `p_L(y) = P(i) · cos θ_y / (Ω d²)`; for a triangle, a
+///   point uniform in its area: `p_L(y) = P(i) / A_i` (its power being
+///   `π A_i L_i` in luminance);
 /// - **BSDF sampling** draws a cosine-distributed direction and takes the
 ///   first light it meets: `p_B(y) = (cos θ_x / π) · cos θ_y / d²`. It
 ///   never meets a point light.
@@ -68,6 +80,8 @@ pub struct Scene {
     pub(super) lights: Vec<Light>,
     pub(super) source: AliasTable,
     spheres: Vec<Sphere>,
+    /// Triangle meshes, occluders and lights, shared between the frames.
+    meshes: Option<Arc<Meshes>>,
     albedo: f64,
     camera: Camera,
     /// Busy-loop iterations per shadow ray: stands in for the cost of
@@ -128,6 +142,7 @@ impl Scene {
             lights,
             source,
             spheres,
+            meshes: None,
             albedo: 0.8,
             camera: Camera::default(),
             shadow_spins: 0,
@@ -136,8 +151,9 @@ impl Scene {
 
     /// A scene of given parts (a scene file's, [`crate::scene_file`]): the
     /// ground, `spheres` as occluders, `lights` (all points or all
-    /// spheres, each above the ground and with its `power` set), one
-    /// `albedo` for every surface, seen by `camera`. The caller checks
+    /// spheres, each above the ground and with its `power` set), `meshes`
+    /// (whose emitting triangles are the lights when `lights` is empty),
+    /// one `albedo` for every surface, seen by `camera`. The caller checks
     /// the parts; the lights' powers must be positive and finite, for
     /// light sampling's table.
     ///
@@ -147,15 +163,20 @@ impl Scene {
     pub(crate) fn from_parts(
         lights: Vec<Light>,
         spheres: Vec<Sphere>,
+        meshes: Option<Meshes>,
         albedo: f64,
         camera: Camera,
     ) -> Result<Scene, WeightError> {
-        let powers: Vec<f64> = lights.iter().map(|l| l.power).collect();
+        let powers: Vec<f64> = match &meshes {
+            Some(m) if lights.is_empty() => triangle_powers(m),
+            _ => lights.iter().map(|l| l.power).collect(),
+        };
         let source = AliasTable::new(&powers)?;
         Ok(Scene {
             lights,
             source,
             spheres,
+            meshes: meshes.map(Arc::new),
             albedo,
             camera,
             shadow_spins: 0,
@@ -211,14 +232,51 @@ impl Scene {
         self
     }
 
-    /// The lights.
+    /// The point and spherical lights; none when the lights are mesh
+    /// triangles ([`triangle_light_count`](Self::triangle_light_count)).
     pub fn lights(&self) -> &[Light] {
         &self.lights
     }
 
-    /// Whether the lights are spheres rather than points.
+    /// The number of lights: points, spheres or emitting triangles.
+    pub fn light_count(&self) -> usize {
+        self.lights.len() + self.triangle_light_count()
+    }
+
+    /// The number of emitting mesh triangles, each a light.
+    pub fn triangle_light_count(&self) -> usize {
+        self.meshes().map_or(0, Meshes::lights)
+    }
+
+    /// Whether the lights have area (spheres or triangles) rather than
+    /// being points.
     pub fn has_area_lights(&self) -> bool {
-        self.lights[0].radius > 0.0
+        self.triangle_light_count() > 0 || self.lights.first().is_some_and(|l| l.radius > 0.0)
+    }
+
+    /// The same scene with `meshes` in place of its own: the same lights
+    /// and table, for meshes whose triangle lights have the same areas
+    /// and radiances (moved ones, [`at_frame`](Self::at_frame)).
+    pub(super) fn with_meshes(self, meshes: Meshes) -> Scene {
+        Scene {
+            meshes: Some(Arc::new(meshes)),
+            ..self
+        }
+    }
+
+    /// The triangle meshes, occluders and lights, if the scene has any.
+    pub fn meshes(&self) -> Option<&Meshes> {
+        self.meshes.as_deref()
+    }
+
+    /// The radiance the camera sees of light `light` where it sees it
+    /// ([`Seen::Light`](super::Seen::Light)): a sphere's `I / (π r²)`, or
+    /// a triangle's on its front.
+    pub fn emitted(&self, light: usize) -> Vec3 {
+        match self.triangle_lights() {
+            Some(m) => m.radiance(light),
+            None => self.lights[light].radiance(),
+        }
     }
 
     /// The occluders.
@@ -248,6 +306,9 @@ impl Scene {
     /// Draws one alias-table sample, plus two uniforms for a sphere.
     #[inline]
     pub fn sample_light<R: Rng + ?Sized>(&self, x: Surface, rng: &mut R) -> LightPoint {
+        if let Some(meshes) = self.triangle_lights() {
+            return self.sample_triangle_light(meshes, rng);
+        }
         let i = self.source.sample(rng);
         point_of(x, i, &self.lights[i], rng)
     }
@@ -269,6 +330,9 @@ impl Scene {
             add(scale(e1, local[0]), scale(e2, local[1])),
             scale(x.normal, local[2]),
         );
+        if let Some(meshes) = self.triangle_lights() {
+            return Self::triangle_along(meshes, x, direction);
+        }
         let (light, t) = self
             .lights
             .iter()
@@ -285,6 +349,9 @@ impl Scene {
     /// point light; `P(i) · cos θ_y / (Ω d²)` per unit area for a sphere,
     /// 0 where `x` does not see `y`.
     pub fn light_pdf(&self, x: Surface, y: &LightPoint) -> f64 {
+        if let Some(meshes) = self.triangle_lights() {
+            return self.triangle_light_pdf(meshes, y.light);
+        }
         let p = self.source.probability(y.light);
         light_pdf_of(x, &self.lights[y.light], p, y.point)
     }
@@ -295,6 +362,9 @@ impl Scene {
     /// its ray: where another light hides it, the integrand is 0 (the
     /// lights occlude each other), which is all that the MIS weights need.
     pub fn bsdf_pdf(&self, x: Surface, y: &LightPoint) -> f64 {
+        if let Some(meshes) = self.triangle_lights() {
+            return Self::triangle_bsdf_pdf(meshes, x, y);
+        }
         let light = &self.lights[y.light];
         if light.radius == 0.0 {
             return 0.0;
@@ -317,6 +387,9 @@ impl Scene {
     /// The unshadowed contribution of `y` at `x`, RGB, per unit of the
     /// light's measure (see the type's docs).
     pub fn unshadowed(&self, x: Surface, y: &LightPoint) -> Vec3 {
+        if let Some(meshes) = self.triangle_lights() {
+            return self.triangle_unshadowed(meshes, x, y);
+        }
         self.unshadowed_by(x, &self.lights[y.light], y.point)
     }
 
@@ -374,6 +447,16 @@ impl Scene {
         {
             return false;
         }
+        if let Some(meshes) = self.meshes() {
+            // x's own triangle and y's (for a triangle light) cannot
+            // block; hits within 1e-9 of y's distance are y's neighbours
+            // through an edge y lies on (see `T_MIN`).
+            let own = x.triangle.unwrap_or(usize::MAX);
+            let light = self.triangle_lights().map_or(usize::MAX, |_| y.light);
+            if meshes.blocks(x.point, dir, length * (1.0 - T_MIN), [own, light]) {
+                return false;
+            }
+        }
         // Points cannot occlude; spheres occlude each other, but y's own
         // sphere does not, x seeing y (cos θ_y > 0) being what makes y a
         // point of its visible cap.
@@ -400,6 +483,9 @@ impl Scene {
         rays: &mut u64,
         rng: &mut R,
     ) -> Vec3 {
+        if let Some(meshes) = self.triangle_lights() {
+            return self.triangle_direct_light(meshes, x, strata * strata, rays, rng);
+        }
         let mut total = [0.0; 3];
         for (i, light) in self.lights.iter().enumerate() {
             if light.radius == 0.0 {
@@ -451,6 +537,10 @@ impl Scene {
     /// and [`direct_light`](Self::direct_light) asks only for lights
     /// wholly above it.
     fn may_block(&self, x: Surface, i: usize, cone: &Cone) -> bool {
+        // Meshes are not bounded here: any of them may.
+        if self.meshes.is_some() {
+            return true;
+        }
         let light_angle = cone.sin_max.asin();
         let overlaps = |centre: Vec3, radius: f64| {
             let to = sub(centre, x.point);
