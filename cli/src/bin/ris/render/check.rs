@@ -50,7 +50,7 @@ const PIXEL_BYTES: u128 = 128;
 const PIXEL_BYTES_ALL: u128 = 1024;
 /// Bytes per pixel and per frame that reuse keeps, at most: what the pixel
 /// sees and its surface per frame, and two reservoirs.
-const REUSE_PIXEL_BYTES: u128 = 256;
+const REUSE_PIXEL_BYTES: u128 = 320;
 
 /// The flags that only some methods use, by clap id, and those methods
 /// (`all` and `--convergence` use every one).
@@ -302,6 +302,6 @@ mod tests {
         assert!(size_of::<Light>() as u128 + 16 + 8 <= LIGHT_BYTES);
         let per_frame = size_of::<Seen>() + size_of::<Option<Surface>>();
         let reservoirs = 2 * size_of::<Option<Finished<LightPoint>>>();
-        assert!((per_frame + reservoirs) as u128 <= REUSE_PIXEL_BYTES);
+        assert!((per_frame + reservoirs) as u128 <= REUSE_PIXEL_BYTES, "{per_frame} + {reservoirs}");
     }
 }
