@@ -302,6 +302,9 @@ mod tests {
         assert!(size_of::<Light>() as u128 + 16 + 8 <= LIGHT_BYTES);
         let per_frame = size_of::<Seen>() + size_of::<Option<Surface>>();
         let reservoirs = 2 * size_of::<Option<Finished<LightPoint>>>();
-        assert!((per_frame + reservoirs) as u128 <= REUSE_PIXEL_BYTES, "{per_frame} + {reservoirs}");
+        assert!(
+            (per_frame + reservoirs) as u128 <= REUSE_PIXEL_BYTES,
+            "{per_frame} + {reservoirs}"
+        );
     }
 }
