@@ -15,11 +15,14 @@ const OVER_BUDGET: f64 = 0.25;
 /// An equal-time row is marked exactly when its seconds per frame exceed
 /// the budget (one spatiotemporal chain's) by more than 25%, in the JSON
 /// and in the table, whose footnote gives the budget and the reason; every
-/// column's header says "/frame". With M = 256 and K = 8, one spp of
-/// `ris-k` evaluates 256 targets and traces 8 rays, while the budget's
+/// column's header says "/frame". With M = 16 384 and K = 8, one spp of
+/// `ris-k` evaluates 16 384 targets and traces 8 rays, while the budget's
 /// chain, with `--reuse-m 1`, evaluates 1 + 2 + 2·6 = 15 targets and
-/// traces 1 ray: about 17 times less work, so `ris-k`'s row (1 spp, the
-/// fewest) is always marked; the budget's own row never is.
+/// traces 1 ray. Its combination bookkeeping costs several times its
+/// evaluations (`ris render --profile`), and at M = 256 a run on a loaded
+/// machine timed `ris-k` only 1.09 times the chain; at 1 000 times the
+/// evaluations `ris-k`'s row (1 spp, the fewest) is always marked, and
+/// the budget's own row never is.
 #[test]
 fn over_budget_rows_are_marked() {
     let dir = scratch("render-table", "over-budget");
@@ -35,7 +38,7 @@ fn over_budget_rows_are_marked() {
         "--spp",
         "1",
         "--m",
-        "256",
+        "16384",
         "--reuse-m",
         "1",
         "--draws",
