@@ -265,6 +265,10 @@ impl Ris {
     /// RIS estimator of the crate. Returns the estimate and the number of
     /// invalid weights. A vector value is scaled and summed component by
     /// component, each by the scalar steps.
+    ///
+    /// Inline into each estimator (one caller per candidate set), so that
+    /// a caller's constant problem reaches the candidate loop.
+    #[inline(always)]
     pub(crate) fn resample<C, R>(
         &self,
         set: &mut C,
@@ -278,9 +282,13 @@ impl Ris {
         match (self.resampler, self.draws) {
             (Resampler::Reservoir, 1) => {
                 let mut reservoir = Reservoir::new();
-                self.blocks(set, &mut workspace.block, rng, |weights, samples, rng| {
-                    reservoir.extend_with(weights, |j| samples[j].take().expect("filled"), rng);
-                });
+                self.blocks(
+                    set,
+                    &mut workspace.block,
+                    &mut workspace.weights,
+                    rng,
+                    |weights, samples, rng| take_block(&mut reservoir, weights, samples, rng),
+                );
                 let value = match reservoir.sample() {
                     Some((y, g)) => {
                         let w = reservoir.contribution_weight(*g);
@@ -295,9 +303,15 @@ impl Ris {
                 slots.clear();
                 slots.resize_with(draws, || Slot::EMPTY);
                 let mut state = Draws::with_slots(slots);
-                self.blocks(set, &mut workspace.block, rng, |weights, samples, rng| {
-                    state.extend_with(weights, |j| samples[j].clone().expect("filled"), rng);
-                });
+                self.blocks(
+                    set,
+                    &mut workspace.block,
+                    &mut workspace.weights,
+                    rng,
+                    |weights, samples, rng| {
+                        state.extend_with(weights, |j| samples[j].clone().expect("filled"), rng);
+                    },
+                );
                 let mut sum = zero();
                 for slot in &state.slots {
                     if let Some((y, g)) = &slot.sample {
@@ -339,9 +353,9 @@ impl Ris {
         }
     }
 
-    /// Draws the M candidates in blocks of [`CHUNK`] (their weights on the
-    /// stack, their `(sample, target)` pairs in `samples`, a workspace
-    /// buffer reused from estimate to estimate) and hands each block to
+    /// Draws the M candidates in blocks of [`CHUNK`] (their weights in
+    /// `weights`, their `(sample, target)` pairs in `samples`, workspace
+    /// buffers reused from estimate to estimate) and hands each block to
     /// `resample`: a reservoir takes the first block, all of M when
     /// M ≤ [`CHUNK`], by its two-pass slice path, and then skips whole
     /// sub-blocks that cannot reach its next acceptance, so resampling
@@ -351,6 +365,7 @@ impl Ris {
         &self,
         set: &mut C,
         samples: &mut Vec<Option<(C::Sample, f64)>>,
+        weights: &mut Vec<f64>,
         rng: &mut R,
         mut resample: F,
     ) where
@@ -358,14 +373,21 @@ impl Ris {
         R: Rng + ?Sized,
         F: FnMut(&[f64], &mut [Option<(C::Sample, f64)>], &mut R),
     {
+        // Both buffers kept from estimate to estimate: a block array on the
+        // stack would be zeroed on every estimate.
         if samples.len() < CHUNK {
             samples.resize_with(CHUNK, || None);
         }
-        let mut weights = [0.0; CHUNK];
+        weights.resize(CHUNK, 0.0);
         let mut done = 0;
         while done < self.candidates {
             let n = (self.candidates - done).min(CHUNK);
-            for (j, (sample, weight)) in samples.iter_mut().zip(&mut weights).take(n).enumerate() {
+            for (j, (sample, weight)) in samples
+                .iter_mut()
+                .zip(weights.iter_mut())
+                .take(n)
+                .enumerate()
+            {
                 let (x, target, pdf) = set.candidate(done + j, rng);
                 *sample = Some((x, target));
                 *weight = resampling_weight(target, pdf);
@@ -374,6 +396,18 @@ impl Ris {
             done += n;
         }
     }
+}
+
+/// One block into the reservoir, out of line: inline, the engine's
+/// registers would spill the candidate loop's around its calls.
+#[inline(never)]
+fn take_block<T, R: Rng + ?Sized>(
+    reservoir: &mut Reservoir<(T, f64)>,
+    weights: &[f64],
+    samples: &mut [Option<(T, f64)>],
+    rng: &mut R,
+) {
+    reservoir.extend_with(weights, |j| samples[j].take().expect("filled"), rng);
 }
 
 /// The M candidates of one estimate, however they are drawn: candidate `j`
@@ -433,6 +467,7 @@ impl<V: Value, P: Problem<V>> Estimator<P, V> for Ris {
         self.draws
     }
 
+    #[inline]
     fn estimate<R: Rng + ?Sized>(
         &self,
         problem: &P,
@@ -519,6 +554,43 @@ mod tests {
                 assert!(e.value > 0.0 && e.value <= 16.0, "{e:?}");
                 assert_eq!(e.invalid, 0);
             }
+        }
+    }
+
+    /// A workspace kept across estimators of either resampler, any M and
+    /// K (its buffers left at other lengths by the previous one) gives
+    /// every estimate bit for bit what a fresh workspace gives.
+    #[test]
+    fn a_shared_workspace_changes_no_estimate() {
+        let problem = Table {
+            pdf: [0.25; 4],
+            target: [0.5, 2.0, 0.0, 4.0],
+            integrand: [1.0, -2.0, 3.0, 5.0],
+        };
+        let mut configs = Vec::new();
+        for candidates in [200, 3, 64, 8, 100, 1, 65] {
+            for draws in [1, 3] {
+                for resampler in [Resampler::CdfScan, Resampler::Reservoir] {
+                    configs.push((candidates, draws, resampler));
+                }
+            }
+        }
+        // Forwards and backwards: each M follows both larger and smaller.
+        let mut shared = Workspace::new();
+        let order = configs.iter().chain(configs.iter().rev());
+        for (seed, &(candidates, draws, resampler)) in (0..).zip(order) {
+            let ris = Ris::new(candidates, draws)
+                .unwrap()
+                .with_resampler(resampler);
+            let mut r1 = Xoshiro256PlusPlus::seed_from_u64(seed);
+            let mut r2 = Xoshiro256PlusPlus::seed_from_u64(seed);
+            let a = ris.estimate(&problem, &mut shared, &mut r1);
+            let b = ris.estimate(&problem, &mut Workspace::new(), &mut r2);
+            assert_eq!(
+                (a.value.to_bits(), a.invalid),
+                (b.value.to_bits(), b.invalid),
+                "M = {candidates}, K = {draws}, {resampler:?}"
+            );
         }
     }
 

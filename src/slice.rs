@@ -84,34 +84,44 @@ pub(crate) struct Prefix {
     len: usize,
     /// The compensated sum, as [`slice_sum`] gives it.
     sum: WeightSum,
+    /// Every weight valid, and the sum within [`LIMIT`].
+    valid: bool,
 }
 
 impl Prefix {
-    /// No running sums yet; [`fill`](Self::fill) writes them in place.
-    pub(crate) const EMPTY: Prefix = Prefix {
-        sums: [0.0; SHORT],
-        len: 0,
-        sum: WeightSum::ZERO,
-    };
-
-    /// Writes the running sums of `weights` (fewer than [`BLOCK`]) into
-    /// an [`EMPTY`](Self::EMPTY) prefix; `false` if one is invalid or
-    /// their sum passes [`LIMIT`]: those take [`slice_sum`], which counts
-    /// the invalid ones and rescales.
+    /// The running sums of `weights` (fewer than [`BLOCK`]); the entries
+    /// past them are +inf, which no count reaches. Check
+    /// [`valid`](Self::valid) before using them.
     #[inline(always)]
-    pub(crate) fn fill<W: Weight>(&mut self, weights: &[W]) -> bool {
-        debug_assert!(weights.len() <= SHORT && self.sum == WeightSum::ZERO);
+    pub(crate) fn of<W: Weight>(weights: &[W]) -> Prefix {
+        debug_assert!(weights.len() <= SHORT);
         // The largest bit pattern of `w + 0`: every weight is valid when it
         // lies below +inf's (`is_valid_weight`, one compare at the end).
         let mut worst = 0;
-        self.len = weights.len();
-        for (s, w) in self.sums.iter_mut().zip(weights) {
+        let mut sum = WeightSum::ZERO;
+        // A splat of +inf is stored inline; a constant `Prefix` would be
+        // copied in by a call to `memcpy`, whose wide stores the loads of
+        // the sums and the sum then wait on.
+        let mut sums = [f64::INFINITY; SHORT];
+        for (s, w) in sums.iter_mut().zip(weights) {
             let w = w.to_f64();
             worst = worst.max((w + 0.0).to_bits());
-            self.sum = self.sum.plus(w);
-            *s = self.sum.plain();
+            sum = sum.plus(w);
+            *s = sum.plain();
         }
-        worst < f64::INFINITY.to_bits() && self.sum.scaled() <= LIMIT
+        Prefix {
+            sums,
+            len: weights.len(),
+            sum,
+            valid: worst < f64::INFINITY.to_bits() && sum.scaled() <= LIMIT,
+        }
+    }
+
+    /// `false` if a weight is invalid or the sum passes [`LIMIT`]: those
+    /// take [`slice_sum`], which counts the invalid ones and rescales.
+    #[inline(always)]
+    pub(crate) fn valid(&self) -> bool {
+        self.valid
     }
 
     /// The compensated sum of the slice.
@@ -489,8 +499,8 @@ mod tests {
 
     /// The prefix of `weights`, which must be valid.
     fn prefix(weights: &[f64]) -> Prefix {
-        let mut prefix = Prefix::EMPTY;
-        assert!(prefix.fill(weights), "{weights:?}");
+        let prefix = Prefix::of(weights);
+        assert!(prefix.valid(), "{weights:?}");
         prefix
     }
 
@@ -645,10 +655,10 @@ mod tests {
     #[test]
     fn the_prefix_takes_valid_weights_whose_sum_fits() {
         for bad in [f64::NAN, -1.0, f64::INFINITY, -f64::MIN_POSITIVE] {
-            assert!(!{ Prefix::EMPTY }.fill(&[1.0, bad, 2.0]), "{bad}");
+            assert!(!Prefix::of(&[1.0, bad, 2.0]).valid(), "{bad}");
         }
-        assert!(!{ Prefix::EMPTY }.fill(&[LIMIT, LIMIT]));
-        assert!({ Prefix::EMPTY }.fill(&[LIMIT, 0.0]));
+        assert!(!Prefix::of(&[LIMIT, LIMIT]).valid());
+        assert!(Prefix::of(&[LIMIT, 0.0]).valid());
         let prefix = prefix(&[-0.0, 2.0]);
         assert_eq!((prefix.sum().scaled(), prefix.select(1e-300)), (2.0, 1));
     }

@@ -82,9 +82,9 @@ fn reservoirs_never_allocate() {
 }
 
 /// One estimate with M = 10⁷ candidates into a fresh workspace makes the
-/// same allocations as one with M = 64, at most one (the block buffer):
-/// memory stays flat whatever M is; and repeated estimates that reuse a
-/// workspace make none.
+/// same allocations as one with M = 64, at most two (the block's buffers
+/// of samples and of weights): memory stays flat whatever M is; and
+/// repeated estimates that reuse a workspace make none.
 #[test]
 fn estimates_never_allocate_per_candidate() {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
@@ -97,7 +97,7 @@ fn estimates_never_allocate_per_candidate() {
         })
     };
     let small = fresh(64, &mut rng);
-    assert!(small <= 1, "{small} allocations");
+    assert!(small <= 2, "{small} allocations");
     assert_eq!(fresh(10_000_000, &mut rng), small);
     let mut workspace = Workspace::new();
     for ris in [

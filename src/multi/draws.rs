@@ -257,14 +257,12 @@ impl<S: Cells> Draws<S> {
         // A slice shorter than a block into draws that hold no weight yet,
         // inline too: its two passes cost about what a call does.
         let k = self.slots.cells().len();
-        let mut prefix = Prefix::EMPTY;
-        if k <= 64
-            && weights.len() <= SHORT
-            && two_pass(weights.len(), k, self.sum.scaled())
-            && prefix.fill(weights)
-        {
-            self.candidates += weights.len() as u64;
-            return self.extend_by_prefix(weights, &prefix, make, rng);
+        if k <= 64 && weights.len() <= SHORT && two_pass(weights.len(), k, self.sum.scaled()) {
+            let prefix = Prefix::of(weights);
+            if prefix.valid() {
+                self.candidates += weights.len() as u64;
+                return self.extend_by_prefix(weights, &prefix, make, rng);
+            }
         }
         self.extend_many(weights, make, rng)
     }
@@ -279,18 +277,21 @@ impl<S: Cells> Draws<S> {
     {
         let k = self.slots.cells().len();
         let two_pass = k <= 64 && two_pass(weights.len(), k, self.sum.scaled());
-        let mut sums = RunningSums::EMPTY;
-        if two_pass && k == 1 && sums.fill(weights) {
-            self.candidates += weights.len() as u64;
-            let part = sums.sum();
-            if part.scaled() == 0.0 {
-                return false;
+        if two_pass && k == 1 {
+            // Only here: the sums' buffer costs a `memset` per call.
+            let mut sums = RunningSums::EMPTY;
+            if sums.fill(weights) {
+                self.candidates += weights.len() as u64;
+                let part = sums.sum();
+                if part.scaled() == 0.0 {
+                    return false;
+                }
+                let index = sums.select(weights, open_closed(rng));
+                let slot = &mut self.slots.cells()[0];
+                slot.sample = make(index);
+                slot.weight = weights[index].to_f64();
+                return self.chosen_by_scan(part);
             }
-            let index = sums.select(weights, open_closed(rng));
-            let slot = &mut self.slots.cells()[0];
-            slot.sample = make(index);
-            slot.weight = weights[index].to_f64();
-            return self.chosen_by_scan(part);
         }
         if two_pass && let Some((part, invalid)) = slice_sum(weights) {
             self.candidates += weights.len() as u64;
