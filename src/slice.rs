@@ -77,9 +77,9 @@ pub(crate) const SHORT: usize = BLOCK - 1;
 /// One add per weight on the dependent chain (the compensation runs beside
 /// it), then per uniform one product and 15 compares without a branch:
 /// no mispredicted loop exit, where a scan for `u · Σ` has one.
-pub(crate) struct Prefix {
+pub(crate) struct Prefix<'a> {
     /// `s_0 … s_{n−1}`; the rest is never read.
-    sums: [f64; SHORT],
+    sums: &'a [f64; SHORT],
     /// n.
     len: usize,
     /// The compensated sum, as [`slice_sum`] gives it.
@@ -88,21 +88,21 @@ pub(crate) struct Prefix {
     valid: bool,
 }
 
-impl Prefix {
-    /// The running sums of `weights` (fewer than [`BLOCK`]); the entries
-    /// past them are +inf, which no count reaches. Check
-    /// [`valid`](Self::valid) before using them.
+impl<'a> Prefix<'a> {
+    /// The running sums of `weights` (fewer than [`BLOCK`]), written into
+    /// the caller's `sums`. Check [`valid`](Self::valid) before using them.
+    ///
+    /// The sums stay where they are stored, so that each later load is
+    /// forwarded from its store: a `Prefix` that owned them would be moved
+    /// by 16-byte loads across two 8-byte stores, which wait for both to
+    /// retire.
     #[inline(always)]
-    pub(crate) fn of<W: Weight>(weights: &[W]) -> Prefix {
+    pub(crate) fn of<W: Weight>(weights: &[W], sums: &'a mut [f64; SHORT]) -> Prefix<'a> {
         debug_assert!(weights.len() <= SHORT);
         // The largest bit pattern of `w + 0`: every weight is valid when it
         // lies below +inf's (`is_valid_weight`, one compare at the end).
         let mut worst = 0;
         let mut sum = WeightSum::ZERO;
-        // A splat of +inf is stored inline; a constant `Prefix` would be
-        // copied in by a call to `memcpy`, whose wide stores the loads of
-        // the sums and the sum then wait on.
-        let mut sums = [f64::INFINITY; SHORT];
         for (s, w) in sums.iter_mut().zip(weights) {
             let w = w.to_f64();
             worst = worst.max((w + 0.0).to_bits());
@@ -498,8 +498,8 @@ mod tests {
     use super::*;
 
     /// The prefix of `weights`, which must be valid.
-    fn prefix(weights: &[f64]) -> Prefix {
-        let prefix = Prefix::of(weights);
+    fn prefix<'a>(weights: &[f64], sums: &'a mut [f64; SHORT]) -> Prefix<'a> {
+        let prefix = Prefix::of(weights, sums);
         assert!(prefix.valid(), "{weights:?}");
         prefix
     }
@@ -525,7 +525,8 @@ mod tests {
                 5.0, 0.0, 0.0, 7.0, 1.0, 1.0, 2.0, 0.0, 9.0, 3.0, 3.0, 1.0, 0.0, 6.0, 1.0,
             ],
         ] {
-            let prefix = prefix(weights);
+            let mut sums = [0.0; SHORT];
+            let prefix = prefix(weights, &mut sums);
             let total: f64 = weights.iter().sum();
             assert_eq!(prefix.sum().scaled(), total);
             let mut running = 0.0;
@@ -561,14 +562,16 @@ mod tests {
     /// below s_0.
     #[test]
     fn a_rounded_tie_is_decided_by_the_exact_product() {
-        let prefix = prefix(&[1.0, 2.0]);
+        let mut sums = [0.0; SHORT];
+        let prefix = prefix(&[1.0, 2.0], &mut sums);
         let below: f64 = 1.0 / 3.0;
         assert!(below * 3.0 == 1.0 && product_exceeds(3.0, below.next_up(), 1.0));
         assert!(below.next_up() * 3.0 == 1.0 && !product_exceeds(3.0, below, 1.0));
         assert_eq!(prefix.select(below), 0);
         assert_eq!(prefix.select(below.next_up()), 1);
         // Past a zero weight's empty interval, equal to the tie too.
-        let prefix = self::prefix(&[1.0, 0.0, 2.0]);
+        let mut sums = [0.0; SHORT];
+        let prefix = self::prefix(&[1.0, 0.0, 2.0], &mut sums);
         assert_eq!(prefix.select(below.next_up()), 2);
     }
 
@@ -655,11 +658,15 @@ mod tests {
     #[test]
     fn the_prefix_takes_valid_weights_whose_sum_fits() {
         for bad in [f64::NAN, -1.0, f64::INFINITY, -f64::MIN_POSITIVE] {
-            assert!(!Prefix::of(&[1.0, bad, 2.0]).valid(), "{bad}");
+            assert!(
+                !Prefix::of(&[1.0, bad, 2.0], &mut [0.0; SHORT]).valid(),
+                "{bad}"
+            );
         }
-        assert!(!Prefix::of(&[LIMIT, LIMIT]).valid());
-        assert!(Prefix::of(&[LIMIT, 0.0]).valid());
-        let prefix = prefix(&[-0.0, 2.0]);
+        assert!(!Prefix::of(&[LIMIT, LIMIT], &mut [0.0; SHORT]).valid());
+        assert!(Prefix::of(&[LIMIT, 0.0], &mut [0.0; SHORT]).valid());
+        let mut sums = [0.0; SHORT];
+        let prefix = prefix(&[-0.0, 2.0], &mut sums);
         assert_eq!((prefix.sum().scaled(), prefix.select(1e-300)), (2.0, 1));
     }
 

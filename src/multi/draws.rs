@@ -258,7 +258,8 @@ impl<S: Cells> Draws<S> {
         // inline too: its two passes cost about what a call does.
         let k = self.slots.cells().len();
         if k <= 64 && weights.len() <= SHORT && two_pass(weights.len(), k, self.sum.scaled()) {
-            let prefix = Prefix::of(weights);
+            let mut sums = [0.0; SHORT];
+            let prefix = Prefix::of(weights, &mut sums);
             if prefix.valid() {
                 self.candidates += weights.len() as u64;
                 return self.extend_by_prefix(weights, &prefix, make, rng);
@@ -429,7 +430,7 @@ impl<S: Cells> Draws<S> {
     fn extend_by_prefix<F, W, R>(
         &mut self,
         weights: &[W],
-        prefix: &Prefix,
+        prefix: &Prefix<'_>,
         mut make: F,
         rng: &mut R,
     ) -> bool
