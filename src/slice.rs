@@ -154,9 +154,14 @@ impl<'a> Prefix<'a> {
     }
 }
 
-/// Entries of [`RunningSums`]: one per whole block of the longest
-/// one-slot two-pass slice, and one per weight of its tail.
-const ENDS: usize = SCAN_LIMIT / BLOCK + BLOCK - 1;
+/// Entries of [`RunningSums`] for `n` weights: one per whole block and
+/// one per weight of the tail.
+pub(crate) const fn ends_for(n: usize) -> usize {
+    n / BLOCK + BLOCK - 1
+}
+
+/// Entries of the [`RunningSums`] of the longest one-slot two-pass slice.
+pub(crate) const ENDS: usize = ends_for(SCAN_LIMIT);
 
 /// The running sums that [`slice_sum`] passes through, kept for one
 /// uniform: the sum after each whole block, and after each weight of the
@@ -179,29 +184,36 @@ const ENDS: usize = SCAN_LIMIT / BLOCK + BLOCK - 1;
 /// Pass one as [`slice_sum`], plus one store per block. Pass two reads
 /// the kept sums and one block, without a branch on where `u · Σ` lies:
 /// a scan has a mispredicted exit at the block and another inside it.
-pub(crate) struct RunningSums {
-    ends: [f64; ENDS],
+///
+/// `N` entries serve `(N + 1 − BLOCK) · BLOCK` weights; a shorter slice
+/// takes a smaller `N` (see [`ends_for`]), whose buffer costs less to set
+/// up.
+pub(crate) struct RunningSums<const N: usize> {
+    ends: [f64; N],
     /// Entries used: `blocks`, then the tail's.
     len: usize,
     blocks: usize,
     sum: WeightSum,
 }
 
-impl RunningSums {
+impl<const N: usize> RunningSums<N> {
+    /// The most weights that `N` entries serve.
+    pub(crate) const CAPACITY: usize = (N + 1 - BLOCK) * BLOCK;
+
     /// No sums yet; [`fill`](Self::fill) writes them in place.
-    pub(crate) const EMPTY: RunningSums = RunningSums {
-        ends: [0.0; ENDS],
+    pub(crate) const EMPTY: RunningSums<N> = RunningSums {
+        ends: [0.0; N],
         len: 0,
         blocks: 0,
         sum: WeightSum::ZERO,
     };
 
-    /// Writes the running sums of `weights` (at most [`SCAN_LIMIT`]) into
+    /// Writes the running sums of `weights` (at most [`CAPACITY`](Self::CAPACITY)) into
     /// an [`EMPTY`](Self::EMPTY) value; `false` if a weight is invalid or
     /// the sum passes [`LIMIT`]: those go to [`slice_sum`].
     #[inline(always)]
     pub(crate) fn fill<W: Weight>(&mut self, weights: &[W]) -> bool {
-        debug_assert!(weights.len() <= SCAN_LIMIT && self.len == 0);
+        debug_assert!(weights.len() <= Self::CAPACITY && self.len == 0);
         walk(self, weights).is_continue()
     }
 
@@ -261,7 +273,7 @@ impl RunningSums {
     }
 }
 
-impl<W: Weight> Walk<W> for RunningSums {
+impl<W: Weight, const N: usize> Walk<W> for RunningSums<N> {
     /// A weight is invalid, or the sum passed [`LIMIT`].
     type Stop = ();
 
@@ -575,11 +587,18 @@ mod tests {
         assert_eq!(prefix.select(below.next_up()), 2);
     }
 
-    /// The index of `u` by [`RunningSums`].
+    /// The index of `u` by [`RunningSums`], the same with the buffer for
+    /// 64 weights where the slice fits it.
     fn counted(weights: &[f64], u: f64) -> usize {
-        let mut sums = RunningSums::EMPTY;
+        let mut sums = RunningSums::<ENDS>::EMPTY;
         assert!(sums.fill(weights), "{weights:?}");
-        sums.select(weights, u)
+        let index = sums.select(weights, u);
+        if weights.len() <= 64 {
+            let mut small = RunningSums::<{ ends_for(64) }>::EMPTY;
+            assert!(small.fill(weights), "{weights:?}");
+            assert_eq!(small.select(weights, u), index, "{weights:?} at {u}");
+        }
+        index
     }
 
     /// Over blocks and tails (2 to 512 weights of small integers, a third
@@ -646,11 +665,11 @@ mod tests {
         for at in [3, BLOCK + 2] {
             let mut weights = vec![1.0; BLOCK + 4];
             weights[at] = f64::NAN;
-            assert!(!{ RunningSums::EMPTY }.fill(&weights), "{at}");
+            assert!(!{ RunningSums::<ENDS>::EMPTY }.fill(&weights), "{at}");
         }
-        assert!(!{ RunningSums::EMPTY }.fill(&[LIMIT; BLOCK + 1]));
-        assert!(!{ RunningSums::EMPTY }.fill(&[f64::MAX; BLOCK]));
-        assert!({ RunningSums::EMPTY }.fill(&[1.0; 2 * BLOCK + 3]));
+        assert!(!{ RunningSums::<ENDS>::EMPTY }.fill(&[LIMIT; BLOCK + 1]));
+        assert!(!{ RunningSums::<ENDS>::EMPTY }.fill(&[f64::MAX; BLOCK]));
+        assert!({ RunningSums::<ENDS>::EMPTY }.fill(&[1.0; 2 * BLOCK + 3]));
     }
 
     /// A slice with an invalid weight, or whose sum passes [`LIMIT`], is

@@ -225,6 +225,28 @@ proptest! {
     }
 }
 
+/// Every slice length from 2 to 512 weights (the two-pass limit; the
+/// one-slot path keeps its sums in a buffer for 64 weights or one for
+/// 512), into a fresh reservoir: `extend_with` selects the reference's
+/// index for
+/// words at the bottom, middle and top of the uniforms' range, and
+/// reports its sum, so that no length reaches a path whose buffer it
+/// overflows. Weights of 0 to 4, a fifth of them 0: every sum is exact.
+#[test]
+fn every_length_selects_the_reference() {
+    for len in 2..=512 {
+        let weights: Vec<f64> = (0..len).map(|i| ((i * 7 + 3) % 5) as f64).collect();
+        for word in [0, u64::MAX / 3, u64::MAX] {
+            let (expected, total) = reference(&weights, word);
+            let mut rng = Scripted::new(vec![word; 3]);
+            let mut r = Reservoir::new();
+            r.extend_with(&weights, |i| i, &mut rng);
+            assert_eq!(r.sample().copied(), expected, "{len} weights, word {word}");
+            assert_eq!(r.weight_sum(), total, "{len} weights");
+        }
+    }
+}
+
 /// Coupling at the boundaries: slot i of a fresh `MultiReservoir<_, K>`
 /// (K = 4 and 16) gets the reference's index for scripted words whose
 /// uniforms are the grid point at or below each running sum's share

@@ -11,7 +11,9 @@ use super::coins::{UNIT, coin, coin_mask};
 use super::threshold::{Crossing, Threshold, direct, within_limit};
 use crate::error::is_valid_weight;
 use crate::float::{product_exceeds, scaled_quotient};
-use crate::slice::{Prefix, RunningSums, SHORT, select_sorted, slice_sum, two_pass};
+use crate::slice::{
+    ENDS, Prefix, RunningSums, SHORT, ends_for, select_sorted, slice_sum, two_pass,
+};
 #[cfg(feature = "serde")]
 use crate::stored::draws::Next;
 use crate::sum::{BLOCK, LIMIT, Walk, WeightSum, walk};
@@ -279,19 +281,15 @@ impl<S: Cells> Draws<S> {
         let k = self.slots.cells().len();
         let two_pass = k <= 64 && two_pass(weights.len(), k, self.sum.scaled());
         if two_pass && k == 1 {
-            // Only here: the sums' buffer costs a `memset` per call.
-            let mut sums = RunningSums::EMPTY;
-            if sums.fill(weights) {
-                self.candidates += weights.len() as u64;
-                let part = sums.sum();
-                if part.scaled() == 0.0 {
-                    return false;
-                }
-                let index = sums.select(weights, open_closed(rng));
-                let slot = &mut self.slots.cells()[0];
-                slot.sample = make(index);
-                slot.weight = weights[index].to_f64();
-                return self.chosen_by_scan(part);
+            // The sums' buffer is zeroed on every call: a small one where
+            // the slice fits it.
+            let taken = if weights.len() <= RunningSums::<{ ends_for(64) }>::CAPACITY {
+                self.one_slot_by_sums::<{ ends_for(64) }, _, _, _>(weights, &mut make, rng)
+            } else {
+                self.one_slot_by_sums::<ENDS, _, _, _>(weights, &mut make, rng)
+            };
+            if let Some(taken) = taken {
+                return taken;
             }
         }
         if two_pass && let Some((part, invalid)) = slice_sum(weights) {
@@ -300,6 +298,38 @@ impl<S: Cells> Draws<S> {
             return self.extend_by_scan(weights, part, make, rng);
         }
         self.extend_streaming(weights, make, rng)
+    }
+
+    /// One slot over a slice of at most `RunningSums::<N>::CAPACITY`
+    /// weights by counts over its kept running sums ([`RunningSums`]):
+    /// whether the slot took a candidate, or `None`, nothing done, when
+    /// a weight is invalid or the sum needs rescaling.
+    #[inline(always)]
+    fn one_slot_by_sums<const N: usize, F, W, R>(
+        &mut self,
+        weights: &[W],
+        make: &mut F,
+        rng: &mut R,
+    ) -> Option<bool>
+    where
+        F: FnMut(usize) -> S::Sample,
+        W: Weight,
+        R: Rng + ?Sized,
+    {
+        let mut sums = RunningSums::<N>::EMPTY;
+        if !sums.fill(weights) {
+            return None;
+        }
+        self.candidates += weights.len() as u64;
+        let part = sums.sum();
+        if part.scaled() == 0.0 {
+            return Some(false);
+        }
+        let index = sums.select(weights, open_closed(rng));
+        let slot = &mut self.slots.cells()[0];
+        slot.sample = make(index);
+        slot.weight = weights[index].to_f64();
+        Some(self.chosen_by_scan(part))
     }
 
     /// The streaming path of [`extend_by`](Self::extend_by), out of line so
