@@ -289,9 +289,9 @@ impl Plain<'_> {
             "selected input {s} of weight 0"
         );
         assert!(
-            (c.log_weight_sum - log_sum).abs() <= TOLERANCE,
+            (c.log_weight_sum() - log_sum).abs() <= TOLERANCE,
             "ln Σw = {}, plain {log_sum}",
-            c.log_weight_sum
+            c.log_weight_sum()
         );
         let p = (weights[s] - log_sum).exp();
         assert!(
@@ -425,7 +425,7 @@ fn check(input: Input) {
     let w = c.reservoir.contribution_weight();
     assert!(valid(w), "W = {w}");
     assert!((0.0..=1.0).contains(&c.sample_probability));
-    assert!(!c.log_weight_sum.is_nan());
+    assert!(!c.log_weight_sum().is_nan());
     match c.selected {
         Some(i) => {
             let chosen = &inputs[i];
@@ -496,10 +496,10 @@ fn incremental(
     let close_log =
         |a: f64, b: f64| a == b || (a - b).abs() <= TOLERANCE * a.abs().max(b.abs()).max(1.0);
     assert!(
-        close_log(c.log_weight_sum, d.log_weight_sum),
+        close_log(c.log_weight_sum(), d.log_weight_sum()),
         "ln Σw {} and {}",
-        c.log_weight_sum,
-        d.log_weight_sum
+        c.log_weight_sum(),
+        d.log_weight_sum()
     );
     let selected = d
         .selected

@@ -448,7 +448,7 @@ mod tests {
             // The canonical's stand-in is kept.
             assert_eq!(*c.reservoir.stored(), 8);
             assert_eq!((c.selected, c.reservoir.target()), (None, 0.0));
-            assert_eq!(c.log_weight_sum, f64::NEG_INFINITY);
+            assert_eq!(c.log_weight_sum(), f64::NEG_INFINITY);
         }
     }
 
@@ -497,7 +497,7 @@ mod tests {
                     ReuseWeights::Z | ReuseWeights::Constant => log_sum,
                     _ => log_sum - 4f64.ln(),
                 };
-                assert!((c.log_weight_sum - log_weights).abs() < 1e-12);
+                assert!((c.log_weight_sum() - log_weights).abs() < 1e-12);
             }
         }
         // A true W beyond f64::MAX is counted and empties the result (an
@@ -572,7 +572,7 @@ mod tests {
         assert!(c.reservoir.is_empty());
         assert_eq!((c.reservoir.confidence(), c.invalid), (3, 0));
         assert_eq!(c.reservoir.target(), 0.0);
-        assert!((c.log_weight_sum - (4.0f64 * 2.0 * 0.5).ln()).abs() < 1e-15);
+        assert!((c.log_weight_sum() - (4.0f64 * 2.0 * 0.5).ln()).abs() < 1e-15);
     }
 
     #[test]

@@ -243,6 +243,8 @@ impl<T, F: Weight> Combiner<T, F> {
         let (m_c, total) = (f64::from(self.canonical.confidence()), self.total());
         let rest = total - m_c;
         let g_c = self.canonical.target().to_f64();
+        // M_n / M_Σ, the same quotient in both of pairwise's weights.
+        let fraction = m_n / total;
         if let (true, Some(y_c)) = (pairwise, self.canonical.sample()) {
             // q_n: the neighbour's target at the canonical sample, carried
             // into its domain; 0 where the inverse has no image.
@@ -255,7 +257,7 @@ impl<T, F: Weight> Combiner<T, F> {
                 }
                 None => 0.0,
             };
-            a.share = m_n / total * share(m_c, g_c, rest, q);
+            a.share = fraction * share(m_c, g_c, rest, q);
         }
         let Some(y) = neighbour.sample() else {
             return a;
@@ -269,16 +271,19 @@ impl<T, F: Weight> Combiner<T, F> {
         }
         let w = neighbour.contribution_weight().to_f64() * jacobian;
         let w = a.valid(w, ReuseError::InvalidContributionWeight);
-        let own = a.valid(
-            neighbour.target().to_f64() / jacobian,
-            ReuseError::InvalidTarget,
-        );
+        // p̂_n / |J|; a shift of Jacobian 1 (a translation, the identity)
+        // leaves it as it is, exactly, without the division.
+        let own = match jacobian == 1.0 {
+            true => neighbour.target().to_f64(),
+            false => neighbour.target().to_f64() / jacobian,
+        };
+        let own = a.valid(own, ReuseError::InvalidTarget);
         a.evaluations += 1;
         let g = a.valid(here(&moved), ReuseError::InvalidTarget);
         let mis = match self.weights {
             // M_n here; the 1/M_Σ comes with W.
             ReuseWeights::Constant => m_n,
-            _ => m_n / total * share(rest, own, m_c, g),
+            _ => fraction * share(rest, own, m_c, g),
         };
         a.offer = Some((moved, (mis, g, w)));
         a
@@ -588,7 +593,7 @@ mod tests {
             // W = Σw / (p̂(y) · M_Σ) = 5 / 7.
             assert_eq!(out.reservoir.contribution_weight(), 5.0 / 7.0);
             assert_eq!((out.reservoir.confidence(), out.evaluations), (7, 2));
-            assert!((out.log_weight_sum - 5f64.ln()).abs() < 1e-15);
+            assert!((out.log_weight_sum() - 5f64.ln()).abs() < 1e-15);
         }
     }
 

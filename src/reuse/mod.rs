@@ -59,13 +59,35 @@ pub struct Combined<T, F: Weight = f64> {
     /// `w_y / Σw`, the probability with which it was selected; 0 when
     /// nothing was.
     pub sample_probability: f64,
-    /// `ln Σw`, finite even when Σw exceeds `f64::MAX`; `-inf` when no
-    /// input had a positive weight.
-    pub log_weight_sum: f64,
+    /// Σw, whose logarithm [`log_weight_sum`](Self::log_weight_sum)
+    /// takes when asked, not at every combination.
+    log_weight_sum: selection::LogWeightSum,
     /// Calls of the target functions.
     pub evaluations: u64,
     /// Values that were invalid and counted as 0: targets, Jacobians and
     /// shifted W that were NaN, negative or infinite, and a result's W
     /// lost in `F`.
     pub invalid: u32,
+}
+
+impl<T, F: Weight> Combined<T, F> {
+    /// `ln Σw`, the logarithm of the inputs' resampling weights' sum:
+    /// finite even when Σw exceeds `f64::MAX`; `-inf` when no input had a
+    /// positive weight. Computed when called (one `ln`), not at every
+    /// combination.
+    ///
+    /// ```
+    /// use ris::reuse::{Combiner, Finished, Identity};
+    ///
+    /// // Weights m · p̂ · W: 2 · 1 · 0.5 for the canonical, 2 · 3 · 1 for
+    /// // the neighbour (constant MIS: m = M).
+    /// let mut combiner = Combiner::constant(Finished::new(0u32, 0.5, 1.0, 2));
+    /// let neighbour = Finished::new(1u32, 1.0, 3.0, 2);
+    /// combiner.add_with_uniform(neighbour, &Identity, |_| 3.0, |_| 3.0, 0.5);
+    /// let combined = combiner.finish_with_uniform(0.5);
+    /// assert!((combined.log_weight_sum() - 7f64.ln()).abs() < 1e-15);
+    /// ```
+    pub fn log_weight_sum(&self) -> f64 {
+        self.log_weight_sum.value()
+    }
 }

@@ -7,6 +7,7 @@ use super::{Combined, Finished};
 use crate::Reservoir;
 use crate::error::ReuseError;
 use crate::float::{ldexp, scaled_product, scaled_quotient};
+use crate::sum::WeightSum;
 use crate::weight::Weight;
 
 /// How far above the anchor a weight may lie before the reservoir is
@@ -54,8 +55,9 @@ pub(super) struct Selected<S> {
     pub(super) chosen: Option<(S, Chosen)>,
     /// `w_y / Σw`; 0 when nothing was selected.
     pub(super) probability: f64,
-    /// `ln Σw`; `-inf` when no weight was positive.
-    pub(super) log_weight_sum: f64,
+    /// Σw as the reservoir summed it, scaled by `2^-anchor`: its
+    /// logarithm is taken only when asked ([`LogWeightSum`]).
+    pub(super) log_weight_sum: LogWeightSum,
     /// `Σw / (p̂(y) · divisor)` is [`Selected::contribution_weight`].
     sum: f64,
     anchor: i32,
@@ -109,6 +111,24 @@ impl<S> Selected<S> {
             invalid: invalid + u32::from(lost),
         };
         (combined, error)
+    }
+}
+
+/// `ln Σw` of a selection, computed when read: Σw is kept as the
+/// reservoir's [`WeightSum`] scaled by `2^-anchor`, so that the logarithm,
+/// `ln(Σw · 2^-anchor) + anchor · ln 2`, costs nothing in a combination
+/// whose caller never reads it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct LogWeightSum {
+    sum: WeightSum,
+    anchor: i32,
+}
+
+impl LogWeightSum {
+    /// `ln Σw`, finite even when Σw exceeds `f64::MAX`; `-inf` when no
+    /// weight was positive.
+    pub(super) fn value(&self) -> f64 {
+        self.sum.ln() + f64::from(self.anchor) * core::f64::consts::LN_2
     }
 }
 
@@ -186,12 +206,15 @@ impl<S> Selection<S> {
         }
     }
 
-    /// The selected sample, its probability and `ln Σw`.
+    /// The selected sample, its probability and Σw, whose `ln` is taken
+    /// only when asked.
     pub(super) fn finish(self) -> Selected<S> {
         let anchor = self.anchor.unwrap_or(0);
         let sum = self.reservoir.weight_sum();
-        let log_weight_sum =
-            self.reservoir.log_weight_sum() + f64::from(anchor) * core::f64::consts::LN_2;
+        let log_weight_sum = LogWeightSum {
+            sum: self.reservoir.draws.sum,
+            anchor,
+        };
         let chosen = match (self.reservoir.into_sample(), self.chosen) {
             (Some(sample), Some(chosen)) => Some((sample, chosen)),
             _ => None,
@@ -233,7 +256,7 @@ mod tests {
         assert_eq!(chosen.input, usize::from(sample));
         assert_eq!(out.probability, 0.5);
         let expected = 2f64.ln() + 1500.0 * 2f64.ln();
-        assert!((out.log_weight_sum - expected).abs() < 1e-12);
+        assert!((out.log_weight_sum.value() - expected).abs() < 1e-12);
         // W = 2 · 2^1500 / (2^750 · 1) = 2^751.
         assert_eq!(out.contribution_weight(1.0), 2f64.powi(751));
     }
@@ -266,7 +289,7 @@ mod tests {
         let out = s.finish();
         assert!(out.chosen.is_none());
         assert_eq!(
-            (out.probability, out.log_weight_sum),
+            (out.probability, out.log_weight_sum.value()),
             (0.0, f64::NEG_INFINITY)
         );
         assert_eq!(out.contribution_weight(1.0), 0.0);

@@ -130,12 +130,17 @@ impl ReuseWeights {
 /// `α a / (α a + β b)` for finite `a, b ≥ 0` and confidences `α, β ≥ 0`,
 /// 0 when the denominator is: `a` and `b` are divided by the larger first,
 /// so that targets near `f64::MAX` times a confidence cannot overflow.
+/// The larger divided by itself is exactly 1, so only the smaller is
+/// divided: two divisions, not three, and the same bits.
 pub(super) fn share(alpha: f64, a: f64, beta: f64, b: f64) -> f64 {
-    let top = a.max(b);
-    if !(top > 0.0) {
-        return 0.0;
-    }
-    let (a, b) = (alpha * (a / top), beta * (b / top));
+    let (a, b) = if a >= b {
+        if !(a > 0.0) {
+            return 0.0;
+        }
+        (alpha, beta * (b / a))
+    } else {
+        (alpha * (a / b), beta)
+    };
     if a + b > 0.0 { a / (a + b) } else { 0.0 }
 }
 
@@ -171,6 +176,49 @@ mod tests {
         assert_eq!(share(1.0, 1.0, 1.0, 3.0), 0.25);
         assert_eq!(share(3.0, 1.0, 1.0, 1.0), 0.75);
         assert_eq!(share(1.0, f64::MAX, 1.0, f64::MAX), 0.5);
+    }
+
+    /// The three-division form that `share` replaces.
+    fn share_by_the_larger(alpha: f64, a: f64, beta: f64, b: f64) -> f64 {
+        let top = a.max(b);
+        if !(top > 0.0) {
+            return 0.0;
+        }
+        let (a, b) = (alpha * (a / top), beta * (b / top));
+        if a + b > 0.0 { a / (a + b) } else { 0.0 }
+    }
+
+    #[test]
+    fn share_is_bit_identical_to_dividing_both_by_the_larger() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(25);
+        let special = [0.0, 5e-324, 1e-300, 0.5, 1.0, 3.0, 1e300, f64::MAX];
+        let mut cases = 0;
+        for i in 0..20_000 {
+            // Targets over the whole range, special values included, and
+            // equal pairs; confidences 0 to 2³².
+            let mut value = |k: usize| match (i + k) % 5 {
+                0 => special[rng.random_range(0..special.len())],
+                _ => f64::from_bits(rng.random_range(0..f64::MAX.to_bits())),
+            };
+            let (a, mut b) = (value(0), value(1));
+            if i % 7 == 0 {
+                b = a;
+            }
+            let (alpha, beta) = (
+                f64::from(rng.random_range(0..=u32::MAX)),
+                f64::from(rng.random::<u8>()),
+            );
+            for (alpha, a, beta, b) in [(alpha, a, beta, b), (beta, b, alpha, a)] {
+                let (new, old) = (
+                    share(alpha, a, beta, b),
+                    share_by_the_larger(alpha, a, beta, b),
+                );
+                assert_eq!(new.to_bits(), old.to_bits(), "{alpha} {a} {beta} {b}");
+                cases += 1;
+            }
+        }
+        assert_eq!(cases, 40_000);
     }
 
     #[test]

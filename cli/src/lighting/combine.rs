@@ -74,14 +74,15 @@ pub(super) fn no_light(x: Surface) -> LightPoint {
 pub(super) struct Neighbour<'a> {
     pub(super) reservoir: Finished<LightPoint>,
     pub(super) scene: &'a Scene,
-    pub(super) surface: Surface,
+    /// Borrowed from the frame's surfaces, not copied per neighbour.
+    pub(super) surface: &'a Surface,
 }
 
 impl<'a> Neighbour<'a> {
     /// The neighbour's target at `y`, a light point of its own scene, as
     /// the MIS weights see it under `visibility`.
     fn target(&self, y: &LightPoint, visibility: Visibility, rays: &Cell<u64>) -> f64 {
-        (self.scene).weighed_target(self.surface, y, visibility, rays)
+        (self.scene).weighed_target(*self.surface, y, visibility, rays)
     }
 
     /// The shift from this neighbour's scene to `to`: every light point
@@ -102,13 +103,25 @@ struct Motion<'a> {
     to: &'a Scene,
 }
 
+impl Motion<'_> {
+    /// `y` of scene `from` in scene `to`: itself within one scene (spatial
+    /// reuse), where every light's step is 0, with no light read (the sum
+    /// `y + 0` would give the same bits, but for a coordinate -0.0).
+    fn moved(from: &Scene, to: &Scene, y: &LightPoint) -> LightPoint {
+        match core::ptr::eq(from, to) {
+            true => *y,
+            false => to.follow(from, y),
+        }
+    }
+}
+
 impl Shift<LightPoint> for Motion<'_> {
     fn shift(&self, y: &LightPoint) -> Option<(LightPoint, f64)> {
-        Some((self.to.follow(self.from, y), 1.0))
+        Some((Motion::moved(self.from, self.to, y), 1.0))
     }
 
     fn inverse(&self, x: &LightPoint) -> Option<(LightPoint, f64)> {
-        Some((self.from.follow(self.to, x), 1.0))
+        Some((Motion::moved(self.to, self.from, x), 1.0))
     }
 }
 
@@ -124,11 +137,47 @@ pub(super) fn neighbour<R: rand::Rng + ?Sized>(
         radius * rng.random::<f64>().sqrt(),
         rng.random::<f64>() * std::f64::consts::TAU,
     );
-    let qx = (px as f64 + r * a.cos())
-        .round()
-        .clamp(0.0, (width - 1) as f64) as usize;
-    let qy = (py as f64 + r * a.sin())
-        .round()
-        .clamp(0.0, (height - 1) as f64) as usize;
+    let (sin, cos) = a.sin_cos();
+    let qx = round(px as f64 + r * cos).clamp(0.0, (width - 1) as f64) as usize;
+    let qy = round(py as f64 + r * sin).clamp(0.0, (height - 1) as f64) as usize;
     qy * width + qx
+}
+
+/// `x.round()` (half away from zero) for `|x| < 2⁵²`, where the pixels
+/// lie, without a call to libm's `round`: `t = trunc(x)` by the integer
+/// cast, and `x − t` is exact (t is x with its fraction bits cleared),
+/// so comparing it with ±0.5 decides as `round` does.
+fn round(x: f64) -> f64 {
+    debug_assert!(x.abs() < 4_503_599_627_370_496.0);
+    let t = x as i64 as f64;
+    let f = x - t;
+    if f >= 0.5 {
+        t + 1.0
+    } else if f <= -0.5 {
+        t - 1.0
+    } else {
+        // round keeps x's sign on a zero: -0.0 for x in (-0.5, 0].
+        t.copysign(x)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_is_libm_round_on_pixels() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(25);
+        let halves = (-40..40).map(|i| f64::from(i) * 0.5);
+        // Each half, its neighbours a bit apart, and random offsets.
+        let near = halves.flat_map(|h: f64| [h, h.next_up(), h.next_down(), h + 1e-9, h - 1e-9]);
+        let random = (0..10_000).map(|_| rng.random_range(-9000.0..9000.0));
+        let mut checked = 0;
+        for x in near.chain(random).chain([0.0, -0.0, 0.49999999999999994]) {
+            assert_eq!(round(x).to_bits(), x.round().to_bits(), "{x}");
+            checked += 1;
+        }
+        assert_eq!(checked, 10_403);
+    }
 }
