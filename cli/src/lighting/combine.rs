@@ -74,15 +74,14 @@ pub(super) fn no_light(x: Surface) -> LightPoint {
 pub(super) struct Neighbour<'a> {
     pub(super) reservoir: Finished<LightPoint>,
     pub(super) scene: &'a Scene,
-    /// Borrowed from the frame's surfaces, not copied per neighbour.
-    pub(super) surface: &'a Surface,
+    pub(super) surface: Surface,
 }
 
 impl<'a> Neighbour<'a> {
     /// The neighbour's target at `y`, a light point of its own scene, as
     /// the MIS weights see it under `visibility`.
     fn target(&self, y: &LightPoint, visibility: Visibility, rays: &Cell<u64>) -> f64 {
-        (self.scene).weighed_target(*self.surface, y, visibility, rays)
+        (self.scene).weighed_target(self.surface, y, visibility, rays)
     }
 
     /// The shift from this neighbour's scene to `to`: every light point
@@ -137,10 +136,73 @@ pub(super) fn neighbour<R: rand::Rng + ?Sized>(
         radius * rng.random::<f64>().sqrt(),
         rng.random::<f64>() * std::f64::consts::TAU,
     );
-    let (sin, cos) = a.sin_cos();
-    let qx = round(px as f64 + r * cos).clamp(0.0, (width - 1) as f64) as usize;
-    let qy = round(py as f64 + r * sin).clamp(0.0, (height - 1) as f64) as usize;
+    let (qx, qy) = rounded_polar((px as f64, py as f64), r, a);
+    let qx = qx.clamp(0.0, (width - 1) as f64) as usize;
+    let qy = qy.clamp(0.0, (height - 1) as f64) as usize;
     qy * width + qx
+}
+
+/// A bound on `|sin_cos(a) − libm's|` over [0, 2π): the polynomials'
+/// truncation (below 5e-17 on [−π/4, π/4]), the reduction's
+/// `n · fl(π/2)` (below 1e-15) and their roundings, 1 000 times over
+/// (`rounded_polar_is_libm_s` measures the largest difference).
+const SIN_COS_ERROR: f64 = 1e-12;
+
+/// `(round(x + r cos a), round(y + r sin a))` exactly as with libm's sine
+/// and cosine, for `a` in [0, 2π) and `|x|, |y|, r ≤ 2¹⁴`, at the cost of
+/// two short polynomials: only the rounded pixel matters, and the
+/// polynomials' point lies within `r · SIN_COS_ERROR` (plus a few ulps of
+/// 2¹⁴ for the roundings, below 1e-11) of libm's. Where either coordinate
+/// lies that close to a half-integer, libm's `sin_cos` decides, about
+/// once in 10⁸ draws.
+fn rounded_polar((x, y): (f64, f64), r: f64, a: f64) -> (f64, f64) {
+    let (sin, cos) = sin_cos(a);
+    let (qx, qy) = (x + r * cos, y + r * sin);
+    let margin = r * SIN_COS_ERROR + 1e-9;
+    // A coordinate's distance to the nearest half-integer, by its
+    // fraction f = q − trunc(q) in (−1, 1): | |f| − 1/2 |.
+    let near_half = |q: f64| ((q - q as i64 as f64).abs() - 0.5).abs() <= margin;
+    if near_half(qx) || near_half(qy) {
+        let (sin, cos) = a.sin_cos();
+        return (round(x + r * cos), round(y + r * sin));
+    }
+    (round(qx), round(qy))
+}
+
+/// `(sin a, cos a)` for `a` in [0, 2π), within [`SIN_COS_ERROR`]: `a`
+/// reduced by the nearest multiple n of π/2 to t in [−π/4, π/4], then
+/// Taylor series to t¹⁵ and t¹⁶ (truncation below t¹⁷/17! < 5e-17), and
+/// the quadrant's signs.
+fn sin_cos(a: f64) -> (f64, f64) {
+    use std::f64::consts::FRAC_PI_2;
+    let n = round(a / FRAC_PI_2);
+    let t = a - n * FRAC_PI_2;
+    let t2 = t * t;
+    // 1/k! for the odd (sine) and even (cosine) terms, by Horner.
+    let s = t
+        * (1.0
+            + t2 * (-1.0 / 6.0
+                + t2 * (1.0 / 120.0
+                    + t2 * (-1.0 / 5_040.0
+                        + t2 * (1.0 / 362_880.0
+                            + t2 * (-1.0 / 39_916_800.0
+                                + t2 * (1.0 / 6_227_020_800.0
+                                    + t2 * (-1.0 / 1_307_674_368_000.0))))))));
+    let c = 1.0
+        + t2 * (-0.5
+            + t2 * (1.0 / 24.0
+                + t2 * (-1.0 / 720.0
+                    + t2 * (1.0 / 40_320.0
+                        + t2 * (-1.0 / 3_628_800.0
+                            + t2 * (1.0 / 479_001_600.0
+                                + t2 * (-1.0 / 87_178_291_200.0
+                                    + t2 * (1.0 / 20_922_789_888_000.0))))))));
+    match n as i64 & 3 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
 }
 
 /// `x.round()` (half away from zero) for `|x| < 2⁵²`, where the pixels
@@ -164,10 +226,52 @@ fn round(x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    #[test]
+    fn rounded_polar_is_libm_s() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(25);
+        let mut largest: f64 = 0.0;
+        let (mut draws, mut near) = (0, 0);
+        for i in 0..200_000 {
+            let a = rng.random::<f64>() * std::f64::consts::TAU;
+            let (s, c) = sin_cos(a);
+            let (sin, cos) = a.sin_cos();
+            largest = largest.max((s - sin).abs()).max((c - cos).abs());
+            // The demo's draw, and points built a hair from a half-integer
+            // (where the fallback must decide), radii up to 2¹⁴.
+            let r = [10.0, 8192.0, 16384.0][i % 3] * rng.random::<f64>().sqrt();
+            let mut p = (
+                rng.random_range(0..256) as f64,
+                rng.random_range(0..256) as f64,
+            );
+            if i % 2 == 1 {
+                // Move p so that p.0 + r cos a lies at 7.5 but for its
+                // roundings: there the polynomials' last bits alone would
+                // round some points the other way.
+                p.0 = 7.5 - r * cos;
+                near += 1;
+            }
+            let exact = (round(p.0 + r * cos), round(p.1 + r * sin));
+            assert_eq!(rounded_polar(p, r, a), exact, "{a} {r} {p:?}");
+            draws += 1;
+        }
+        assert_eq!((draws, near), (200_000, 100_000));
+        assert!(largest < SIN_COS_ERROR / 100.0, "{largest}");
+        // The quadrant boundaries and the ends of the range.
+        for a in [
+            0.0,
+            std::f64::consts::FRAC_PI_4,
+            std::f64::consts::PI,
+            6.283185307179586,
+        ] {
+            let ((s, c), (sin, cos)) = (sin_cos(a), a.sin_cos());
+            assert!((s - sin).abs() < 1e-15 && (c - cos).abs() < 1e-15, "{a}");
+        }
+    }
 
     #[test]
     fn round_is_libm_round_on_pixels() {
-        use rand::{RngExt, SeedableRng};
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(25);
         let halves = (-40..40).map(|i| f64::from(i) * 0.5);
         // Each half, its neighbours a bit apart, and random offsets.

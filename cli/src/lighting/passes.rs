@@ -131,7 +131,7 @@ impl Scene {
                         false => p,
                     };
                     let Some(old) = history[q].and_then(|old| {
-                        seen_before[q].as_ref().map(|surface| Neighbour {
+                        seen_before[q].map(|surface| Neighbour {
                             reservoir: old.capped(pass.cap),
                             scene: before,
                             surface,
@@ -189,10 +189,9 @@ impl Scene {
                     neighbours.clear();
                     for _ in 0..params.neighbours {
                         let q = neighbour((px, py), (width, height), params.radius, rng);
-                        if let (Some(surface), Some(reservoir)) = (&pass.points[q], &reservoirs[q])
-                        {
+                        if let (Some(surface), Some(reservoir)) = (pass.points[q], reservoirs[q]) {
                             neighbours.push(Neighbour {
-                                reservoir: *reservoir,
+                                reservoir,
                                 scene: self,
                                 surface,
                             });
