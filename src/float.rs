@@ -4,6 +4,12 @@
 //! overflow, and decide acceptances by exact comparisons, so that no
 //! rounding of `S / u` biases a selection.
 
+/// 2⁻¹⁰⁰⁰ and 2¹⁰⁰⁰: between them a value is normal, and so is its
+/// product or quotient with a number in [0.125, 8].
+pub(crate) const SAFE_LOW: f64 = f64::from_bits(((1023 - 1000) as u64) << 52);
+/// See [`SAFE_LOW`].
+pub(crate) const SAFE_HIGH: f64 = f64::from_bits(((1023 + 1000) as u64) << 52);
+
 /// 2^k for `k` in −1022..=1023, built from its bits.
 #[inline]
 fn power_of_two(k: i32) -> f64 {
@@ -59,6 +65,18 @@ pub(crate) fn frexp(x: f64) -> (f64, i32) {
 /// add, so only the last `ldexp` rounds (to 0 or `+inf` only when the true
 /// quotient lies beyond `f64`'s range).
 pub(crate) fn scaled_quotient(n: f64, e: i32, a: f64, b: f64) -> f64 {
+    // The common case in plain arithmetic, the same bits: where a·b and
+    // n/(a·b) are normal, each rounds as its mantissas' quotient does
+    // (scaling by 2^k moves no rounding), and one product by 2^e rounds
+    // correctly as the last ldexp does. The bounds 2^±1000 keep both far
+    // from the subnormals and from overflow.
+    let d = a * b;
+    if (SAFE_LOW..=SAFE_HIGH).contains(&d) && (-1022..=1023).contains(&e) {
+        let q = n / d;
+        if (SAFE_LOW..=SAFE_HIGH).contains(&q) {
+            return q * power_of_two(e);
+        }
+    }
     let (nm, ne) = frexp(n);
     let (am, ae) = frexp(a);
     let (bm, be) = frexp(b);
@@ -154,6 +172,62 @@ mod tests {
         assert_eq!(ldexp(5e-324, 2000), ldexp(1.0, 2000 - 1074));
         assert_eq!(ldexp(f64::MAX, -1024), 1.0 - f64::EPSILON / 2.0);
         assert_eq!(ldexp(3.0, -1075), 1e-323, "1.5 units round to 2");
+    }
+
+    /// `scaled_quotient` without its plain-arithmetic path.
+    fn scaled_quotient_by_mantissas(n: f64, e: i32, a: f64, b: f64) -> f64 {
+        let (nm, ne) = frexp(n);
+        let (am, ae) = frexp(a);
+        let (bm, be) = frexp(b);
+        ldexp(nm / (am * bm), ne + e - ae - be)
+    }
+
+    #[test]
+    fn scaled_quotient_is_bit_identical_to_its_mantissas_form() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(25);
+        assert_eq!((SAFE_LOW, SAFE_HIGH), (2f64.powi(-1000), 2f64.powi(1000)));
+        let special = [
+            5e-324,
+            1e-310,
+            f64::MIN_POSITIVE,
+            0.5,
+            1.0,
+            3.0,
+            1e300,
+            f64::MAX,
+        ];
+        let (mut cases, mut plain) = (0, 0);
+        for i in 0..100_000 {
+            // Any finite positive value, or one near 1, or a special one;
+            // the numerator 0 too; exponents over and past ±1022.
+            let mut value = |k: usize| match (i + k) % 4 {
+                0 => special[rng.random_range(0..special.len())],
+                1 => rng.random_range(1e-3..1e3),
+                _ => f64::from_bits(rng.random_range(1..f64::MAX.to_bits())),
+            };
+            let (n, a, b) = (if i % 50 == 0 { 0.0 } else { value(0) }, value(1), value(2));
+            let e = match i % 3 {
+                0 => rng.random_range(-64..64),
+                1 => rng.random_range(-1100..1100),
+                _ => rng.random_range(-3000..3000),
+            };
+            let (new, old) = (
+                scaled_quotient(n, e, a, b),
+                scaled_quotient_by_mantissas(n, e, a, b),
+            );
+            assert_eq!(new.to_bits(), old.to_bits(), "{n} 2^{e} / ({a} {b})");
+            let d = a * b;
+            plain += usize::from(
+                (SAFE_LOW..=SAFE_HIGH).contains(&d)
+                    && (-1022..=1023).contains(&e)
+                    && (SAFE_LOW..=SAFE_HIGH).contains(&(n / d)),
+            );
+            cases += 1;
+        }
+        // Both paths taken often.
+        assert_eq!(cases, 100_000);
+        assert!(plain > 10_000 && plain < 90_000, "{plain}");
     }
 
     #[test]

@@ -6,7 +6,7 @@ use rand::Rng;
 use super::{Combined, Finished};
 use crate::Reservoir;
 use crate::error::ReuseError;
-use crate::float::{ldexp, scaled_product, scaled_quotient};
+use crate::float::{SAFE_HIGH, SAFE_LOW, ldexp, scaled_product, scaled_quotient};
 use crate::sum::WeightSum;
 use crate::weight::Weight;
 
@@ -36,9 +36,32 @@ pub(super) struct Selection<S> {
     chosen: Option<Chosen>,
 }
 
+/// `(m · g · w, e)` in plain arithmetic where it rounds as
+/// [`scaled_product`]'s mantissas do, with `e` its exponent (the sum of
+/// the factors' `frexp` exponents); `None` elsewhere. For normal factors
+/// whose products `m · g` and `m · g · w` lie within 2^±1000, each product
+/// rounds as its mantissas' does, scaled by a power of two; and a normal
+/// factor's `frexp` exponent is its biased exponent less 1022.
+fn plain_product(m: f64, g: f64, w: f64) -> Option<(f64, i32)> {
+    let normal = |x: f64| x >= f64::MIN_POSITIVE && x <= f64::MAX;
+    if !(normal(m) && normal(g) && normal(w)) {
+        return None;
+    }
+    let mg = m * g;
+    let product = mg * w;
+    let safe = |x: f64| (SAFE_LOW..=SAFE_HIGH).contains(&x);
+    if !(safe(mg) && safe(product)) {
+        return None;
+    }
+    let biased = |x: f64| ((x.to_bits() >> 52) & 0x7ff) as i32;
+    Some((product, biased(m) + biased(g) + biased(w) - 3 * 1022))
+}
+
 /// What the selection keeps of the selected input besides its sample.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Chosen {
+    /// The weight is `mantissa · 2^exponent` (the mantissa need not lie
+    /// in [0.5, 1)).
     mantissa: f64,
     exponent: i32,
     /// This domain's target at the selected sample.
@@ -148,7 +171,11 @@ impl<S> Selection<S> {
         if !(m > 0.0 && g > 0.0 && w > 0.0) {
             return None;
         }
-        let (mantissa, exponent) = scaled_product(m, g, w);
+        let plain = plain_product(m, g, w);
+        let (mantissa, exponent) = match plain {
+            Some((_, exponent)) => (0.0, exponent),
+            None => scaled_product(m, g, w),
+        };
         let anchor = *self.anchor.get_or_insert(exponent);
         if exponent - anchor > HEADROOM {
             let before = core::mem::take(&mut self.reservoir);
@@ -162,16 +189,29 @@ impl<S> Selection<S> {
             }
             self.anchor = Some(exponent);
         }
+        let anchor = self.anchor.unwrap_or(exponent);
+        if let (Some((product, _)), true) = (plain, (-1023..=1022).contains(&anchor)) {
+            // product · 2^-anchor in one correctly rounded step, as ldexp
+            // rounds mantissa · 2^(exponent − anchor), the same number.
+            let chosen = Chosen {
+                mantissa: product,
+                exponent: 0,
+                target: g,
+                input: 0,
+            };
+            return Some((ldexp(product, -anchor), chosen));
+        }
+        let (mantissa, exponent) = match plain {
+            Some(_) => scaled_product(m, g, w),
+            None => (mantissa, exponent),
+        };
         let chosen = Chosen {
             mantissa,
             exponent,
             target: g,
             input: 0,
         };
-        Some((
-            ldexp(mantissa, exponent - self.anchor.unwrap_or(exponent)),
-            chosen,
-        ))
+        Some((ldexp(mantissa, exponent - anchor), chosen))
     }
 
     /// Offers input `input`'s sample with weight `m · g · w` (its MIS
@@ -278,6 +318,71 @@ mod tests {
         // u = 0.4: 0.4 · (2^600 + 1 + 2^600) ≤ 2^600, so input 2.
         assert_eq!(out.chosen.unwrap().1.input, 2);
         assert!((out.probability - 0.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn plain_products_are_bit_identical_to_the_mantissas() {
+        use rand::RngExt;
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(25);
+        let special = [
+            5e-324,
+            1e-310,
+            f64::MIN_POSITIVE,
+            0.5,
+            1.0,
+            3.0,
+            1e300,
+            f64::MAX,
+        ];
+        let (mut cases, mut plain) = (0, 0);
+        for i in 0..100_000 {
+            let mut value = |k: usize| match (i + k) % 4 {
+                0 => special[rng.random_range(0..special.len())],
+                1 => rng.random_range(1e-3..1e3),
+                _ => f64::from_bits(rng.random_range(1..f64::MAX.to_bits())),
+            };
+            let (m, g, w) = (value(0), value(1), value(2));
+            let (mantissa, exponent) = scaled_product(m, g, w);
+            if let Some((product, e)) = plain_product(m, g, w) {
+                assert_eq!(e, exponent, "{m} {g} {w}");
+                assert_eq!(product.to_bits(), ldexp(mantissa, exponent).to_bits());
+                // And so the weight at any anchor the plain path serves.
+                let anchor = rng.random_range(-1023..=1022);
+                let weight = ldexp(mantissa, exponent - anchor);
+                assert_eq!(ldexp(product, -anchor).to_bits(), weight.to_bits());
+                plain += 1;
+            }
+            cases += 1;
+        }
+        assert_eq!(cases, 100_000);
+        assert!(plain > 10_000 && plain < 90_000, "{plain}");
+    }
+
+    #[test]
+    fn both_paths_select_alike() {
+        // The same weights offered by the plain path (anchor in range)
+        // and, scaled by 2^±1100, by the mantissas: the same choices and
+        // probability.
+        let weights = [(2.0, 0.3, 1.5), (1.0, 7.0, 0.25), (0.5, 0.5, 3.0)];
+        let uniforms = [0.0, 0.6, 0.2];
+        // 2^±1100 as two factors 2^±550, each finite.
+        for half in [1.0, 2f64.powi(550), 2f64.powi(-550)] {
+            let mut s = Selection::new();
+            for (i, ((m, g, w), u)) in weights.iter().zip(uniforms).enumerate() {
+                let weight = (m * half, *g, w * half);
+                assert_eq!(
+                    plain_product(weight.0, weight.1, weight.2).is_some(),
+                    half == 1.0
+                );
+                s.offer_with_uniform(i as u8, weight, i, u);
+            }
+            let scale = half * half;
+            let out = s.finish();
+            let (sample, chosen) = out.chosen.unwrap();
+            assert_eq!((sample, chosen.input), (2, 2), "{scale}");
+            // w_2 = 0.75 of Σw = 0.9 + 1.75 + 0.75 = 3.4.
+            assert_eq!(out.probability, 0.75 / 3.4, "{scale}");
+        }
     }
 
     #[test]
