@@ -143,10 +143,10 @@ pub(super) fn neighbour<R: rand::Rng + ?Sized>(
 }
 
 /// A bound on `|sin_cos(a) − libm's|` over [0, 2π): the polynomials'
-/// truncation (below 5e-17 on [−π/4, π/4]), the reduction's
-/// `n · fl(π/2)` (below 1e-15) and their roundings, 1 000 times over
+/// truncation (below t¹³/13! < 7e-12 on [−π/4, π/4]), the reduction's
+/// `n · fl(π/2)` (below 1e-15) and their roundings, ten times over
 /// (`rounded_polar_is_libm_s` measures the largest difference).
-const SIN_COS_ERROR: f64 = 1e-12;
+const SIN_COS_ERROR: f64 = 1e-10;
 
 /// `(round(x + r cos a), round(y + r sin a))` exactly as with libm's sine
 /// and cosine, for `a` in [0, 2π) and `|x|, |y|, r ≤ 2¹⁴`, at the cost of
@@ -171,32 +171,24 @@ fn rounded_polar((x, y): (f64, f64), r: f64, a: f64) -> (f64, f64) {
 
 /// `(sin a, cos a)` for `a` in [0, 2π), within [`SIN_COS_ERROR`]: `a`
 /// reduced by the nearest multiple n of π/2 to t in [−π/4, π/4], then
-/// Taylor series to t¹⁵ and t¹⁶ (truncation below t¹⁷/17! < 5e-17), and
-/// the quadrant's signs.
+/// Taylor series to t¹¹ and t¹² in powers of t² = u, each summed in pairs
+/// (Estrin's scheme, so that the terms do not wait on each other), and the
+/// quadrant's signs.
 fn sin_cos(a: f64) -> (f64, f64) {
     use std::f64::consts::FRAC_PI_2;
-    let n = round(a / FRAC_PI_2);
+    let n = round(a * (1.0 / FRAC_PI_2));
     let t = a - n * FRAC_PI_2;
-    let t2 = t * t;
-    // 1/k! for the odd (sine) and even (cosine) terms, by Horner.
+    let u = t * t;
+    let (u2, u4) = (u * u, u * u * (u * u));
+    // sin t = t (1 − u/3! + u²/5! − u³/7! + u⁴/9! − u⁵/11!).
     let s = t
-        * (1.0
-            + t2 * (-1.0 / 6.0
-                + t2 * (1.0 / 120.0
-                    + t2 * (-1.0 / 5_040.0
-                        + t2 * (1.0 / 362_880.0
-                            + t2 * (-1.0 / 39_916_800.0
-                                + t2 * (1.0 / 6_227_020_800.0
-                                    + t2 * (-1.0 / 1_307_674_368_000.0))))))));
-    let c = 1.0
-        + t2 * (-0.5
-            + t2 * (1.0 / 24.0
-                + t2 * (-1.0 / 720.0
-                    + t2 * (1.0 / 40_320.0
-                        + t2 * (-1.0 / 3_628_800.0
-                            + t2 * (1.0 / 479_001_600.0
-                                + t2 * (-1.0 / 87_178_291_200.0
-                                    + t2 * (1.0 / 20_922_789_888_000.0))))))));
+        * ((1.0 - u * (1.0 / 6.0))
+            + u2 * (1.0 / 120.0 - u * (1.0 / 5_040.0))
+            + u4 * (1.0 / 362_880.0 - u * (1.0 / 39_916_800.0)));
+    // cos t = 1 − u/2! + u²/4! − u³/6! + u⁴/8! − u⁵/10! + u⁶/12!.
+    let c = (1.0 - u * 0.5)
+        + u2 * (1.0 / 24.0 - u * (1.0 / 720.0))
+        + u4 * ((1.0 / 40_320.0 - u * (1.0 / 3_628_800.0)) + u2 * (1.0 / 479_001_600.0));
     match n as i64 & 3 {
         0 => (s, c),
         1 => (c, -s),
@@ -257,7 +249,7 @@ mod tests {
             draws += 1;
         }
         assert_eq!((draws, near), (200_000, 100_000));
-        assert!(largest < SIN_COS_ERROR / 100.0, "{largest}");
+        assert!(largest < SIN_COS_ERROR / 10.0, "{largest}");
         // The quadrant boundaries and the ends of the range.
         for a in [
             0.0,
@@ -266,7 +258,8 @@ mod tests {
             6.283185307179586,
         ] {
             let ((s, c), (sin, cos)) = (sin_cos(a), a.sin_cos());
-            assert!((s - sin).abs() < 1e-15 && (c - cos).abs() < 1e-15, "{a}");
+            let close = |x: f64, y: f64| (x - y).abs() < SIN_COS_ERROR / 10.0;
+            assert!(close(s, sin) && close(c, cos), "{a}");
         }
     }
 

@@ -69,7 +69,14 @@ impl Pass<'_> {
             (row, tally)
         });
         let tally = rows.iter().fold(Tally::default(), |t, r| t.add(r.1));
-        (rows.into_iter().flat_map(|r| r.0).collect(), tally)
+        // One allocation of the image's size, each row moved in once: a
+        // flat_map's collect would grow by doubling, copying the image
+        // again at each step.
+        let mut image = Vec::with_capacity(rows.iter().map(|r| r.0.len()).sum());
+        for (row, _) in rows {
+            image.extend(row);
+        }
+        (image, tally)
     }
 }
 
