@@ -153,6 +153,29 @@ fn two_product(a: f64, b: f64) -> (f64, f64) {
     (p, e)
 }
 
+/// A finite positive `f64` for the bit-identity tests of the plain paths,
+/// by `i mod 4`: one of the extremes (subnormals, `MIN_POSITIVE`, `MAX`)
+/// or a value near 1, or any finite positive bit pattern.
+#[cfg(test)]
+pub(crate) fn any_positive<R: rand::Rng>(rng: &mut R, i: usize) -> f64 {
+    use rand::RngExt;
+    let special = [
+        5e-324,
+        1e-310,
+        f64::MIN_POSITIVE,
+        0.5,
+        1.0,
+        3.0,
+        1e300,
+        f64::MAX,
+    ];
+    match i % 4 {
+        0 => special[rng.random_range(0..special.len())],
+        1 => rng.random_range(1e-3..1e3),
+        _ => f64::from_bits(rng.random_range(1..f64::MAX.to_bits())),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -187,25 +210,10 @@ mod tests {
         use rand::{RngExt, SeedableRng};
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(25);
         assert_eq!((SAFE_LOW, SAFE_HIGH), (2f64.powi(-1000), 2f64.powi(1000)));
-        let special = [
-            5e-324,
-            1e-310,
-            f64::MIN_POSITIVE,
-            0.5,
-            1.0,
-            3.0,
-            1e300,
-            f64::MAX,
-        ];
         let (mut cases, mut plain) = (0, 0);
         for i in 0..100_000 {
-            // Any finite positive value, or one near 1, or a special one;
-            // the numerator 0 too; exponents over and past ±1022.
-            let mut value = |k: usize| match (i + k) % 4 {
-                0 => special[rng.random_range(0..special.len())],
-                1 => rng.random_range(1e-3..1e3),
-                _ => f64::from_bits(rng.random_range(1..f64::MAX.to_bits())),
-            };
+            // The numerator 0 too; exponents over and past ±1022.
+            let mut value = |k: usize| any_positive(&mut rng, i + k);
             let (n, a, b) = (if i % 50 == 0 { 0.0 } else { value(0) }, value(1), value(2));
             let e = match i % 3 {
                 0 => rng.random_range(-64..64),

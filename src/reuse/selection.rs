@@ -43,7 +43,7 @@ pub(super) struct Selection<S> {
 /// rounds as its mantissas' does, scaled by a power of two; and a normal
 /// factor's `frexp` exponent is its biased exponent less 1022.
 fn plain_product(m: f64, g: f64, w: f64) -> Option<(f64, i32)> {
-    let normal = |x: f64| x >= f64::MIN_POSITIVE && x <= f64::MAX;
+    let normal = |x: f64| (f64::MIN_POSITIVE..=f64::MAX).contains(&x);
     if !(normal(m) && normal(g) && normal(w)) {
         return None;
     }
@@ -324,23 +324,9 @@ mod tests {
     fn plain_products_are_bit_identical_to_the_mantissas() {
         use rand::RngExt;
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(25);
-        let special = [
-            5e-324,
-            1e-310,
-            f64::MIN_POSITIVE,
-            0.5,
-            1.0,
-            3.0,
-            1e300,
-            f64::MAX,
-        ];
         let (mut cases, mut plain) = (0, 0);
         for i in 0..100_000 {
-            let mut value = |k: usize| match (i + k) % 4 {
-                0 => special[rng.random_range(0..special.len())],
-                1 => rng.random_range(1e-3..1e3),
-                _ => f64::from_bits(rng.random_range(1..f64::MAX.to_bits())),
-            };
+            let mut value = |k: usize| crate::float::any_positive(&mut rng, i + k);
             let (m, g, w) = (value(0), value(1), value(2));
             let (mantissa, exponent) = scaled_product(m, g, w);
             if let Some((product, e)) = plain_product(m, g, w) {

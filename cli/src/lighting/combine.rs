@@ -255,7 +255,7 @@ mod tests {
             0.0,
             std::f64::consts::FRAC_PI_4,
             std::f64::consts::PI,
-            6.283185307179586,
+            std::f64::consts::TAU.next_down(),
         ] {
             let ((s, c), (sin, cos)) = (sin_cos(a), a.sin_cos());
             let close = |x: f64, y: f64| (x - y).abs() < SIN_COS_ERROR / 10.0;
