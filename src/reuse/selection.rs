@@ -6,7 +6,8 @@ use rand::Rng;
 use super::{Combined, Finished};
 use crate::Reservoir;
 use crate::error::ReuseError;
-use crate::float::{ldexp, scaled_product, scaled_quotient};
+use crate::float::{SAFE_HIGH, SAFE_LOW, ldexp, scaled_product, scaled_quotient};
+use crate::sum::WeightSum;
 use crate::weight::Weight;
 
 /// How far above the anchor a weight may lie before the reservoir is
@@ -35,9 +36,32 @@ pub(super) struct Selection<S> {
     chosen: Option<Chosen>,
 }
 
+/// `(m · g · w, e)` in plain arithmetic where it rounds as
+/// [`scaled_product`]'s mantissas do, with `e` its exponent (the sum of
+/// the factors' `frexp` exponents); `None` elsewhere. For normal factors
+/// whose products `m · g` and `m · g · w` lie within 2^±1000, each product
+/// rounds as its mantissas' does, scaled by a power of two; and a normal
+/// factor's `frexp` exponent is its biased exponent less 1022.
+fn plain_product(m: f64, g: f64, w: f64) -> Option<(f64, i32)> {
+    let normal = |x: f64| (f64::MIN_POSITIVE..=f64::MAX).contains(&x);
+    if !(normal(m) && normal(g) && normal(w)) {
+        return None;
+    }
+    let mg = m * g;
+    let product = mg * w;
+    let safe = |x: f64| (SAFE_LOW..=SAFE_HIGH).contains(&x);
+    if !(safe(mg) && safe(product)) {
+        return None;
+    }
+    let biased = |x: f64| ((x.to_bits() >> 52) & 0x7ff) as i32;
+    Some((product, biased(m) + biased(g) + biased(w) - 3 * 1022))
+}
+
 /// What the selection keeps of the selected input besides its sample.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Chosen {
+    /// The weight is `mantissa · 2^exponent` (the mantissa need not lie
+    /// in [0.5, 1)).
     mantissa: f64,
     exponent: i32,
     /// This domain's target at the selected sample.
@@ -54,8 +78,9 @@ pub(super) struct Selected<S> {
     pub(super) chosen: Option<(S, Chosen)>,
     /// `w_y / Σw`; 0 when nothing was selected.
     pub(super) probability: f64,
-    /// `ln Σw`; `-inf` when no weight was positive.
-    pub(super) log_weight_sum: f64,
+    /// Σw as the reservoir summed it, scaled by `2^-anchor`: its
+    /// logarithm is taken only when asked ([`LogWeightSum`]).
+    pub(super) log_weight_sum: LogWeightSum,
     /// `Σw / (p̂(y) · divisor)` is [`Selected::contribution_weight`].
     sum: f64,
     anchor: i32,
@@ -112,6 +137,24 @@ impl<S> Selected<S> {
     }
 }
 
+/// `ln Σw` of a selection, computed when read: Σw is kept as the
+/// reservoir's [`WeightSum`] scaled by `2^-anchor`, so that the logarithm,
+/// `ln(Σw · 2^-anchor) + anchor · ln 2`, costs nothing in a combination
+/// whose caller never reads it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct LogWeightSum {
+    sum: WeightSum,
+    anchor: i32,
+}
+
+impl LogWeightSum {
+    /// `ln Σw`, finite even when Σw exceeds `f64::MAX`; `-inf` when no
+    /// weight was positive.
+    pub(super) fn value(&self) -> f64 {
+        self.sum.ln() + f64::from(self.anchor) * core::f64::consts::LN_2
+    }
+}
+
 impl<S> Selection<S> {
     pub(super) const fn new() -> Self {
         Selection {
@@ -128,7 +171,11 @@ impl<S> Selection<S> {
         if !(m > 0.0 && g > 0.0 && w > 0.0) {
             return None;
         }
-        let (mantissa, exponent) = scaled_product(m, g, w);
+        let plain = plain_product(m, g, w);
+        let (mantissa, exponent) = match plain {
+            Some((_, exponent)) => (0.0, exponent),
+            None => scaled_product(m, g, w),
+        };
         let anchor = *self.anchor.get_or_insert(exponent);
         if exponent - anchor > HEADROOM {
             let before = core::mem::take(&mut self.reservoir);
@@ -142,16 +189,29 @@ impl<S> Selection<S> {
             }
             self.anchor = Some(exponent);
         }
+        let anchor = self.anchor.unwrap_or(exponent);
+        if let (Some((product, _)), true) = (plain, (-1023..=1022).contains(&anchor)) {
+            // product · 2^-anchor in one correctly rounded step, as ldexp
+            // rounds mantissa · 2^(exponent − anchor), the same number.
+            let chosen = Chosen {
+                mantissa: product,
+                exponent: 0,
+                target: g,
+                input: 0,
+            };
+            return Some((ldexp(product, -anchor), chosen));
+        }
+        let (mantissa, exponent) = match plain {
+            Some(_) => scaled_product(m, g, w),
+            None => (mantissa, exponent),
+        };
         let chosen = Chosen {
             mantissa,
             exponent,
             target: g,
             input: 0,
         };
-        Some((
-            ldexp(mantissa, exponent - self.anchor.unwrap_or(exponent)),
-            chosen,
-        ))
+        Some((ldexp(mantissa, exponent - anchor), chosen))
     }
 
     /// Offers input `input`'s sample with weight `m · g · w` (its MIS
@@ -186,12 +246,15 @@ impl<S> Selection<S> {
         }
     }
 
-    /// The selected sample, its probability and `ln Σw`.
+    /// The selected sample, its probability and Σw, whose `ln` is taken
+    /// only when asked.
     pub(super) fn finish(self) -> Selected<S> {
         let anchor = self.anchor.unwrap_or(0);
         let sum = self.reservoir.weight_sum();
-        let log_weight_sum =
-            self.reservoir.log_weight_sum() + f64::from(anchor) * core::f64::consts::LN_2;
+        let log_weight_sum = LogWeightSum {
+            sum: self.reservoir.draws.sum,
+            anchor,
+        };
         let chosen = match (self.reservoir.into_sample(), self.chosen) {
             (Some(sample), Some(chosen)) => Some((sample, chosen)),
             _ => None,
@@ -233,7 +296,7 @@ mod tests {
         assert_eq!(chosen.input, usize::from(sample));
         assert_eq!(out.probability, 0.5);
         let expected = 2f64.ln() + 1500.0 * 2f64.ln();
-        assert!((out.log_weight_sum - expected).abs() < 1e-12);
+        assert!((out.log_weight_sum.value() - expected).abs() < 1e-12);
         // W = 2 · 2^1500 / (2^750 · 1) = 2^751.
         assert_eq!(out.contribution_weight(1.0), 2f64.powi(751));
     }
@@ -258,6 +321,57 @@ mod tests {
     }
 
     #[test]
+    fn plain_products_are_bit_identical_to_the_mantissas() {
+        use rand::RngExt;
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(25);
+        let (mut cases, mut plain) = (0, 0);
+        for i in 0..100_000 {
+            let mut value = |k: usize| crate::float::any_positive(&mut rng, i + k);
+            let (m, g, w) = (value(0), value(1), value(2));
+            let (mantissa, exponent) = scaled_product(m, g, w);
+            if let Some((product, e)) = plain_product(m, g, w) {
+                assert_eq!(e, exponent, "{m} {g} {w}");
+                assert_eq!(product.to_bits(), ldexp(mantissa, exponent).to_bits());
+                // And so the weight at any anchor the plain path serves.
+                let anchor = rng.random_range(-1023..=1022);
+                let weight = ldexp(mantissa, exponent - anchor);
+                assert_eq!(ldexp(product, -anchor).to_bits(), weight.to_bits());
+                plain += 1;
+            }
+            cases += 1;
+        }
+        assert_eq!(cases, 100_000);
+        assert!(plain > 10_000 && plain < 90_000, "{plain}");
+    }
+
+    #[test]
+    fn both_paths_select_alike() {
+        // The same weights offered by the plain path (anchor in range)
+        // and, scaled by 2^±1100, by the mantissas: the same choices and
+        // probability.
+        let weights = [(2.0, 0.3, 1.5), (1.0, 7.0, 0.25), (0.5, 0.5, 3.0)];
+        let uniforms = [0.0, 0.6, 0.2];
+        // 2^±1100 as two factors 2^±550, each finite.
+        for half in [1.0, 2f64.powi(550), 2f64.powi(-550)] {
+            let mut s = Selection::new();
+            for (i, ((m, g, w), u)) in weights.iter().zip(uniforms).enumerate() {
+                let weight = (m * half, *g, w * half);
+                assert_eq!(
+                    plain_product(weight.0, weight.1, weight.2).is_some(),
+                    half == 1.0
+                );
+                s.offer_with_uniform(i as u8, weight, i, u);
+            }
+            let scale = half * half;
+            let out = s.finish();
+            let (sample, chosen) = out.chosen.unwrap();
+            assert_eq!((sample, chosen.input), (2, 2), "{scale}");
+            // w_2 = 0.75 of Σw = 0.9 + 1.75 + 0.75 = 3.4.
+            assert_eq!(out.probability, 0.75 / 3.4, "{scale}");
+        }
+    }
+
+    #[test]
     fn nothing_positive_selects_nothing() {
         let mut s = Selection::<u8>::new();
         s.offer_with_uniform(0, (0.0, 1.0, 1.0), 0, 0.5);
@@ -266,7 +380,7 @@ mod tests {
         let out = s.finish();
         assert!(out.chosen.is_none());
         assert_eq!(
-            (out.probability, out.log_weight_sum),
+            (out.probability, out.log_weight_sum.value()),
             (0.0, f64::NEG_INFINITY)
         );
         assert_eq!(out.contribution_weight(1.0), 0.0);
