@@ -35,6 +35,8 @@ pub struct Workspace<T> {
     /// The reservoirs' block of candidates, [`CHUNK`](crate::ris) long once used.
     pub(crate) block: Vec<Option<(T, f64)>>,
     pub(crate) stored: Vec<(T, f64)>,
+    /// The weights: all M for the CDF scan, one block of [`CHUNK`](crate::ris)
+    /// for the reservoirs.
     pub(crate) weights: Vec<f64>,
 }
 

@@ -156,12 +156,16 @@ impl<'a> Prefix<'a> {
 
 /// Entries of [`RunningSums`] for `n` weights: one per whole block and
 /// one per weight of the tail.
-pub(crate) const fn ends_for(n: usize) -> usize {
+const fn ends_for(n: usize) -> usize {
     n / BLOCK + BLOCK - 1
 }
 
 /// Entries of the [`RunningSums`] of the longest one-slot two-pass slice.
 pub(crate) const ENDS: usize = ends_for(SCAN_LIMIT);
+
+/// Entries of the smaller [`RunningSums`], for slices of up to 64 weights,
+/// whose buffer costs less to zero.
+pub(crate) const ENDS_64: usize = ends_for(64);
 
 /// The running sums that [`slice_sum`] passes through, kept for one
 /// uniform: the sum after each whole block, and after each weight of the
@@ -593,8 +597,8 @@ mod tests {
         let mut sums = RunningSums::<ENDS>::EMPTY;
         assert!(sums.fill(weights), "{weights:?}");
         let index = sums.select(weights, u);
-        if weights.len() <= 64 {
-            let mut small = RunningSums::<{ ends_for(64) }>::EMPTY;
+        if weights.len() <= RunningSums::<ENDS_64>::CAPACITY {
+            let mut small = RunningSums::<ENDS_64>::EMPTY;
             assert!(small.fill(weights), "{weights:?}");
             assert_eq!(small.select(weights, u), index, "{weights:?} at {u}");
         }

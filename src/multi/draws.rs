@@ -11,9 +11,7 @@ use super::coins::{UNIT, coin, coin_mask};
 use super::threshold::{Crossing, Threshold, direct, within_limit};
 use crate::error::is_valid_weight;
 use crate::float::{product_exceeds, scaled_quotient};
-use crate::slice::{
-    ENDS, Prefix, RunningSums, SHORT, ends_for, select_sorted, slice_sum, two_pass,
-};
+use crate::slice::{ENDS, ENDS_64, Prefix, RunningSums, SHORT, select_sorted, slice_sum, two_pass};
 #[cfg(feature = "serde")]
 use crate::stored::draws::Next;
 use crate::sum::{BLOCK, LIMIT, Walk, WeightSum, walk};
@@ -283,8 +281,8 @@ impl<S: Cells> Draws<S> {
         if two_pass && k == 1 {
             // The sums' buffer is zeroed on every call: a small one where
             // the slice fits it.
-            let taken = if weights.len() <= RunningSums::<{ ends_for(64) }>::CAPACITY {
-                self.one_slot_by_sums::<{ ends_for(64) }, _, _, _>(weights, &mut make, rng)
+            let taken = if weights.len() <= RunningSums::<ENDS_64>::CAPACITY {
+                self.one_slot_by_sums::<ENDS_64, _, _, _>(weights, &mut make, rng)
             } else {
                 self.one_slot_by_sums::<ENDS, _, _, _>(weights, &mut make, rng)
             };
