@@ -231,8 +231,76 @@ impl<const N: usize> RunningSums<N> {
     /// give it. The sum must be positive.
     #[inline(always)]
     pub(crate) fn select<W: Weight>(&self, weights: &[W], u: f64) -> usize {
+        let (total, target) = self.target(u);
+        let at = self.reached(total, u, target);
+        if at >= self.blocks {
+            return self.blocks * BLOCK + (at - self.blocks);
+        }
+        let mut sums = [0.0; BLOCK];
+        self.block_sums(weights, at, &mut sums);
+        in_block(weights, at, &sums, total, u, target)
+    }
+
+    /// As [`select`](Self::select), with the running sums inside every
+    /// whole block read from `inner`, as [`inner`](Self::inner) wrote
+    /// them: for many uniforms over the same sums, each then costs counts
+    /// only, where `select` adds one block's weights in a dependent chain.
+    #[inline(always)]
+    pub(crate) fn select_in<W: Weight>(
+        &self,
+        weights: &[W],
+        (inner, raised): (&[f64], &[f64; N]),
+        u: f64,
+    ) -> usize {
+        let (total, target) = self.target(u);
+        // The count of raised sums below the target, each compare on its
+        // own: no chain of maxima as in `reached`.
+        let mut at = raised[..self.len]
+            .iter()
+            .map(|&high| usize::from(high < target))
+            .sum::<usize>();
+        while raised[..self.len].get(at) == Some(&target) && product_exceeds(total, u, target) {
+            at += 1;
+        }
+        if at >= self.blocks {
+            return self.blocks * BLOCK + (at - self.blocks);
+        }
+        let sums = inner[at * BLOCK..][..BLOCK]
+            .try_into()
+            .expect("a whole block");
+        in_block(weights, at, sums, total, u, target)
+    }
+
+    /// The running sums inside each whole block, written into
+    /// `inner[..blocks · BLOCK]` (see [`block_sums`](Self::block_sums)),
+    /// and each kept sum raised to the largest before it, into `raised`:
+    /// what [`select_in`](Self::select_in) reads.
+    #[inline(always)]
+    pub(crate) fn inner<W: Weight>(&self, weights: &[W], inner: &mut [f64], raised: &mut [f64; N]) {
+        let mut high = 0.0;
+        for (r, &end) in raised.iter_mut().zip(&self.ends[..self.len]) {
+            high = if end > high { end } else { high };
+            *r = high;
+        }
+        for (b, sums) in inner[..self.blocks * BLOCK]
+            .chunks_exact_mut(BLOCK)
+            .enumerate()
+        {
+            self.block_sums(weights, b, sums.try_into().expect("a whole block"));
+        }
+    }
+
+    /// `Σ` and `fl(u · Σ)`.
+    #[inline(always)]
+    fn target(&self, u: f64) -> (f64, f64) {
         let total = self.sum.scaled();
-        let target = total * u;
+        (total, total * u)
+    }
+
+    /// The kept sum that first reaches `u · Σ`: a whole block's end (its
+    /// index is the block's) or a tail weight's (`blocks` and on).
+    #[inline(always)]
+    fn reached(&self, total: f64, u: f64, target: f64) -> usize {
         let ends = self.ends.iter().take(self.len);
         // The first kept sum reaching u·Σ: the count of those below it,
         // each raised to the largest before it.
@@ -248,33 +316,50 @@ impl<const N: usize> RunningSums<N> {
             at += 1;
             high = self.ends.get(at).map(|&end| end.max(target));
         }
-        if at >= self.blocks {
-            // A tail weight, which reached u·Σ: positive.
-            return self.blocks * BLOCK + (at - self.blocks);
-        }
-        // Inside block `at`, whose running sums are `start + partial`.
-        let first = at * BLOCK;
-        let start = if at == 0 { 0.0 } else { self.ends[at - 1] };
-        let mut sums = [0.0; BLOCK];
-        let (mut partial, mut below, mut last) = (0.0, 0, 0);
-        for (j, (w, q)) in weights[first..first + BLOCK]
-            .iter()
-            .zip(&mut sums)
-            .enumerate()
-        {
-            let w = w.to_f64();
+        at
+    }
+
+    /// The running sums inside whole block `b`: `start + partial`, with
+    /// `start` the kept sum before it and `partial` its weights' plain
+    /// running sum.
+    #[inline(always)]
+    fn block_sums<W: Weight>(&self, weights: &[W], b: usize, sums: &mut [f64; BLOCK]) {
+        let start = if b == 0 { 0.0 } else { self.ends[b - 1] };
+        let mut partial = 0.0;
+        for (w, q) in weights[b * BLOCK..][..BLOCK].iter().zip(sums) {
             // Adding ±0 leaves the partial sum as the walk's, which adds
             // the positive weights only.
-            partial += w;
+            partial += w.to_f64();
             *q = start + partial;
-            below += usize::from(*q < target);
-            last = if w > 0.0 { j } else { last };
         }
-        while sums.get(below) == Some(&target) && product_exceeds(total, u, target) {
-            below += 1;
-        }
-        first + if below < BLOCK { below } else { last }
     }
+}
+
+/// The index inside whole block `b` (its running sums `sums`) that holds
+/// `u · Σ`: the count of sums below `target = fl(u · Σ)`, moved past sums
+/// equal to it only when the exact product exceeds them, with what
+/// rounding leaves short of the block's end to its last positive weight.
+#[inline(always)]
+fn in_block<W: Weight>(
+    weights: &[W],
+    b: usize,
+    sums: &[f64; BLOCK],
+    total: f64,
+    u: f64,
+    target: f64,
+) -> usize {
+    let first = b * BLOCK;
+    let mut below = sums.iter().map(|&q| usize::from(q < target)).sum::<usize>();
+    while sums.get(below) == Some(&target) && product_exceeds(total, u, target) {
+        below += 1;
+    }
+    if below < BLOCK {
+        return first + below;
+    }
+    // Rounding left u·Σ short of the block's end (rare): its last positive
+    // weight, which the end's sum reached.
+    let block = &weights[first..][..BLOCK];
+    first + block.iter().rposition(|w| w.to_f64() > 0.0).unwrap_or(0)
 }
 
 impl<W: Weight, const N: usize> Walk<W> for RunningSums<N> {

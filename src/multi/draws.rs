@@ -18,6 +18,62 @@ use crate::sum::{BLOCK, LIMIT, Walk, WeightSum, walk};
 use crate::uniform::open_closed;
 use crate::weight::Weight;
 
+/// Whether K ≥ 2 slots take their indices from counts over the kept
+/// running sums ([`Draws::many_slots_by_sums`]) for a two-pass slice of
+/// `len` weights, rather than from the merge of [`select_sorted`]: a
+/// whole block at least, and a weight per slot, chosen by measurement
+/// (`docs/performance.md`, "K draws from a short slice": the counts take
+/// 0.5–0.8 of the merge's time at K = 16 from M = 16 to 512, but at
+/// M = 16 to 32 they lose at K = 64).
+#[inline]
+fn by_sums(len: usize, draws: usize) -> bool {
+    (2..=64).contains(&draws) && len >= BLOCK.max(draws) && len <= RunningSums::<ENDS>::CAPACITY
+}
+
+/// `keys` (at most 64, distinct) in ascending order, by rank: each key's
+/// place is the count of keys below it, K² compares without a branch,
+/// which cost less than a sort's mispredictions at these K.
+#[inline(always)]
+fn sorted_by_rank(keys: &[u64]) -> [u64; 64] {
+    debug_assert!(keys.len() <= 64);
+    let mut sorted = [0u64; 64];
+    for &key in keys {
+        let rank = keys
+            .iter()
+            .map(|&other| usize::from(other < key))
+            .sum::<usize>();
+        sorted[rank] = key;
+    }
+    sorted
+}
+
+/// The samples of indices chosen in ascending order, each built once by
+/// `make` and cloned for the slots that chose it after the first.
+struct BuiltOnce<'m, F, T> {
+    make: &'m mut F,
+    last: Option<(usize, T)>,
+}
+
+impl<'m, F: FnMut(usize) -> T, T: Clone> BuiltOnce<'m, F, T> {
+    #[inline(always)]
+    fn new(make: &'m mut F) -> Self {
+        BuiltOnce { make, last: None }
+    }
+
+    /// The sample of `index`, no smaller than the last index asked for.
+    #[inline(always)]
+    fn sample(&mut self, index: usize) -> T {
+        match &self.last {
+            Some((i, sample)) if *i == index => sample.clone(),
+            _ => {
+                let sample = (self.make)(index);
+                self.last = Some((index, sample.clone()));
+                sample
+            }
+        }
+    }
+}
+
 /// One draw of the engine: what it holds (`P`), the weight of its sample
 /// as pushed, and its entry of the slot permutation (`O`).
 ///
@@ -290,6 +346,20 @@ impl<S: Cells> Draws<S> {
                 return taken;
             }
         }
+        if two_pass && by_sums(weights.len(), k) {
+            // The running sums inside the blocks, in a buffer that fits
+            // the slice where a small one does (it is zeroed on every call).
+            let taken = if weights.len() <= RunningSums::<ENDS_64>::CAPACITY {
+                let mut inner = [0.0; RunningSums::<ENDS_64>::CAPACITY];
+                self.many_slots_by_sums::<ENDS_64, _, _, _>(weights, &mut inner, &mut make, rng)
+            } else {
+                let mut inner = [0.0; RunningSums::<ENDS>::CAPACITY];
+                self.many_slots_by_sums::<ENDS, _, _, _>(weights, &mut inner, &mut make, rng)
+            };
+            if let Some(taken) = taken {
+                return taken;
+            }
+        }
         if two_pass && let Some((part, invalid)) = slice_sum(weights) {
             self.candidates += weights.len() as u64;
             self.invalid += invalid;
@@ -412,40 +482,82 @@ impl<S: Cells> Draws<S> {
                 slot.weight = weights[index].to_f64();
             });
         } else {
-            // Each slot's uniform (the 53 bits of `open_closed`) above its index
-            // (K ≤ 64: six bits), so that keys are distinct and their order is
-            // that of the uniforms; sorted by rank, K² branch-free compares.
+            // Each slot's uniform (the 53 bits of `open_closed`) above its
+            // slot (K ≤ 64: six bits), so that keys are distinct and their
+            // order is that of the uniforms.
             let mut keys = [0u64; 64];
             for (i, key) in keys[..k].iter_mut().enumerate() {
                 *key = (rng.next_u64() >> 11) << 6 | i as u64;
             }
-            let keys = &keys[..k];
-            let mut sorted = [0u64; 64];
-            for &key in keys {
-                let rank = keys
-                    .iter()
-                    .map(|&other| usize::from(other < key))
-                    .sum::<usize>();
-                sorted[rank] = key;
-            }
+            let sorted = sorted_by_rank(&keys[..k]);
             // The uniform of rank t, as `open_closed` makes it from its bits.
             let u = |t: usize| ((sorted[t] >> 6) + 1) as f64 * UNIT;
-            let mut built: Option<(usize, S::Sample)> = None;
+            let mut built = BuiltOnce::new(&mut make);
             select_sorted(weights, total, (k, u), |t, index| {
-                let sample = match &built {
-                    Some((i, sample)) if *i == index => sample.clone(),
-                    _ => {
-                        let sample = make(index);
-                        built = Some((index, sample.clone()));
-                        sample
-                    }
-                };
                 let slot = &mut slots[(sorted[t] & 63) as usize];
-                slot.sample = sample;
+                slot.sample = built.sample(index);
                 slot.weight = weights[index].to_f64();
             });
         }
         self.chosen_by_scan(part)
+    }
+
+    /// K = 2 to 64 slots ([`by_sums`]) over a slice of at most
+    /// `RunningSums::<N>::CAPACITY` weights into draws that hold no weight
+    /// yet: each slot's index counted from the kept running sums, as
+    /// [`one_slot_by_sums`](Self::one_slot_by_sums) counts one, from its
+    /// own uniform in slot order. These are the uniforms, the sums and the
+    /// exact compares of [`extend_by_scan`](Self::extend_by_scan), so each
+    /// slot gets the index it would, without the merge's second pass over
+    /// the slice. The running sums inside the blocks are written once into
+    /// `inner` (at least the slice's length), and the kept sums raised
+    /// once, so that each slot's index costs counts without a dependent
+    /// chain ([`RunningSums::select_in`]). Whether some slot took a
+    /// candidate, or `None`, nothing done, when a weight is invalid or the
+    /// sum needs rescaling.
+    #[inline(always)]
+    fn many_slots_by_sums<const N: usize, F, W, R>(
+        &mut self,
+        weights: &[W],
+        inner: &mut [f64],
+        make: &mut F,
+        rng: &mut R,
+    ) -> Option<bool>
+    where
+        F: FnMut(usize) -> S::Sample,
+        W: Weight,
+        R: Rng + ?Sized,
+    {
+        let mut sums = RunningSums::<N>::EMPTY;
+        if !sums.fill(weights) {
+            return None;
+        }
+        self.candidates += weights.len() as u64;
+        let part = sums.sum();
+        if part.scaled() == 0.0 {
+            return Some(false);
+        }
+        let mut raised = [0.0; N];
+        sums.inner(weights, inner, &mut raised);
+        let slots = self.slots.cells();
+        let k = slots.len();
+        debug_assert!(by_sums(weights.len(), k) && weights.len() <= RunningSums::<N>::CAPACITY);
+        // Each slot's index above its slot (six bits), so that the keys in
+        // ascending order visit the indices in ascending order and each
+        // index chosen is built once, in the order the scan builds them.
+        let mut keys = [0u64; 64];
+        for (t, key) in keys[..k].iter_mut().enumerate() {
+            let index = sums.select_in(weights, (inner, &raised), open_closed(rng));
+            *key = (index as u64) << 6 | t as u64;
+        }
+        let mut built = BuiltOnce::new(make);
+        for &key in &sorted_by_rank(&keys[..k])[..k] {
+            let index = (key >> 6) as usize;
+            let slot = &mut slots[(key & 63) as usize];
+            slot.sample = built.sample(index);
+            slot.weight = weights[index].to_f64();
+        }
+        Some(self.chosen_by_scan(part))
     }
 
     /// The two-pass path of [`extend_by`](Self::extend_by) for a slice
