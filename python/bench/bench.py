@@ -13,6 +13,15 @@ Run from the repository root, pinned to one core:
 
 (`--n`, `--k` and `--repeat` change the sizes; the defaults are the
 issue's 10^8 float64 weights and k = 10^4.)
+
+With ``--file DIR`` it measures weights read from files instead, the data
+that does not fit a worker's memory limit: it writes the weights once as
+one ``.npy`` file and as a stack of ``.npy`` blocks (``dask.array``'s
+``to_npy_stack``, blocks of ``--block`` weights) under DIR, then times
+``ris.sample`` over a fresh memory map of the one file in one process
+against ``ris.dask.reservoir`` over the memory-mapped stack on 1 and 2
+worker processes (600 MiB memory limit each), every run reading the
+files from the page cache. DIR is removed afterwards.
 """
 
 import argparse
@@ -44,6 +53,65 @@ def best(run, repeat: int) -> float:
         run()
         times.append(time.perf_counter() - t)
     return min(times)
+
+
+def file_backed(method: str, n: int, k: int, repeat: int, folder: str, block: int) -> dict:
+    """One measurement over the weights in files under ``folder``."""
+    import os
+
+    import numpy as np
+
+    out = {"method": method, "n": n, "k": k, "block": block}
+    if method == "ris-file":
+        import ris
+
+        path = os.path.join(folder, "weights.npy")
+
+        def run():
+            # A fresh map on every run: its page faults are part of the read.
+            ris.sample(np.load(path, mmap_mode="r"), k, seed=0)
+
+        run()
+        out["seconds"] = best(run, repeat)
+        out["peak_bytes"] = status("VmHWM")
+    else:
+        import dask.array as da
+        from distributed import Client, LocalCluster
+
+        import ris.dask as rd
+
+        workers = int(method.split("-")[2])
+        with LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=":0",
+            memory_limit="600MiB",
+            silence_logs=40,
+        ) as cluster, Client(cluster) as client:
+            x = da.from_npy_stack(os.path.join(folder, "stack"), mmap_mode="r")
+            job = rd.reservoir(x, k, seed=0, block=block)
+            job.compute()
+            out["seconds"] = best(lambda: job.compute(), repeat)
+            peaks = client.run(lambda: status("VmHWM"))
+            out["worker_peak_bytes"] = max(peaks.values())
+            out["memory_limit_bytes"] = 600 << 20
+    out["ns_per_weight"] = out["seconds"] * 1e9 / n
+    return out
+
+
+def write_files(folder: str, n: int, block: int) -> None:
+    """The weights of ``weights(n)`` as one ``.npy`` file and as a stack
+    of blocks, under ``folder``."""
+    import os
+
+    import dask.array as da
+    import numpy as np
+
+    os.makedirs(folder)
+    w = weights(n)
+    np.save(os.path.join(folder, "weights.npy"), w)
+    da.to_npy_stack(os.path.join(folder, "stack"), da.from_array(w, chunks=block), axis=0)
 
 
 def one(method: str, n: int, k: int, repeat: int) -> dict:
@@ -105,10 +173,19 @@ def main() -> None:
     parser.add_argument("--n", type=int, default=10**8)
     parser.add_argument("--k", type=int, default=10**4)
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--file", help="measure weights read from files in this new folder")
+    parser.add_argument("--block", type=int, default=5 * 10**7,
+                        help="weights per block of the file stack (with --file)")
     parser.add_argument("--one", help=argparse.SUPPRESS)
     a = parser.parse_args()
+    if a.one and a.file:
+        print(json.dumps(file_backed(a.one, a.n, a.k, a.repeat, a.file, a.block)))
+        return
     if a.one:
         print(json.dumps(one(a.one, a.n, a.k, a.repeat)))
+        return
+    if a.file:
+        files(a)
         return
     rows = []
     for method in ("ris", "numpy", "numpy-given-p", "dask-1", "dask-2"):
@@ -130,6 +207,34 @@ def main() -> None:
           f"making the weights alone takes {d1['generate_only_seconds']:.3f} s (1) and "
           f"{d2['generate_only_seconds']:.3f} s (2); worker peaks {d1['worker_peak_bytes'] / 2**20:.0f} "
           f"and {d2['worker_peak_bytes'] / 2**20:.0f} MiB under a 600 MiB limit")
+    print(json.dumps(rows))
+
+
+def files(a) -> None:
+    """The file-backed measurements of ``--file``, each in a fresh process."""
+    import shutil
+
+    write_files(a.file, a.n, a.block)
+    try:
+        rows = []
+        for method in ("ris-file", "dask-file-1", "dask-file-2"):
+            cmd = [sys.executable, __file__, "--one", method, "--n", str(a.n), "--k", str(a.k),
+                   "--repeat", str(a.repeat), "--file", a.file, "--block", str(a.block)]
+            r = subprocess.run(cmd, capture_output=True, text=True, check=True)
+            rows.append(json.loads(r.stdout.strip().splitlines()[-1]))
+    finally:
+        shutil.rmtree(a.file)
+    by = {r["method"]: r for r in rows}
+    print(f"n = {a.n:.0e} float64 weights read from files, k = {a.k}, blocks of {a.block}, "
+          f"best of {a.repeat}")
+    print("peak: the process's whole peak, the mapped file pages included")
+    print(f"{'method':<16}{'seconds':>10}{'ns/weight':>12}{'peak MiB':>12}")
+    for r in rows:
+        peak = r.get("peak_bytes", r.get("worker_peak_bytes", 0)) / 2**20
+        print(f"{r['method']:<16}{r['seconds']:>10.3f}{r['ns_per_weight']:>12.3f}{peak:>12.1f}")
+    one_process, d1, d2 = by["ris-file"], by["dask-file-1"], by["dask-file-2"]
+    print(f"dask on 2 workers: {one_process['seconds'] / d2['seconds']:.2f}x one process's "
+          f"throughput, {d1['seconds'] / d2['seconds']:.2f}x 1 worker's")
     print(json.dumps(rows))
 
 
