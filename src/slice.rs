@@ -163,6 +163,9 @@ const fn ends_for(n: usize) -> usize {
 /// Entries of the [`RunningSums`] of the longest one-slot two-pass slice.
 pub(crate) const ENDS: usize = ends_for(SCAN_LIMIT);
 
+/// Entries of the [`RunningSums`] of K ≥ 2 slots over up to 1 024 weights.
+pub(crate) const ENDS_1024: usize = ends_for(1024);
+
 /// Entries of the smaller [`RunningSums`], for slices of up to 64 weights,
 /// whose buffer costs less to zero.
 pub(crate) const ENDS_64: usize = ends_for(64);

@@ -247,10 +247,11 @@ fn every_length_selects_the_reference() {
     }
 }
 
-/// Every slice length from 2 to 520 weights into a fresh
+/// Every slice length from 2 to 1 040 weights into a fresh
 /// `MultiReservoir<_, K>` for K = 2, 8 and 16 (each side of the counts
-/// over kept running sums: at least 4 weights per slot, at most 512 or 64
-/// weights per buffer): slot i selects the reference's index for its own
+/// over kept running sums: at least a block and a weight per slot, at
+/// most 256 weights per slot and 64, 512 or 1 024 weights per buffer):
+/// slot i selects the reference's index for its own
 /// word, spread over the uniforms' range, and each index chosen is built
 /// once. Weights of 0 to 4, a fifth of them 0: every sum is exact.
 #[test]
@@ -260,7 +261,7 @@ fn every_length_selects_the_reference_in_every_slot() {
             .map(|i| (u64::MAX / 16).wrapping_mul(i * 5 + len as u64 % 7) | i)
             .collect()
     }
-    for len in 2..=520 {
+    for len in 2..=1040 {
         let weights: Vec<f64> = (0..len).map(|i| ((i * 7 + 3) % 5) as f64).collect();
         assert_multi_slice::<2>(&weights, &words(2, len)).unwrap();
         assert_multi_slice::<8>(&weights, &words(8, len)).unwrap();

@@ -1,6 +1,6 @@
 //! K draws from one short slice into a fresh `DynMultiReservoir`: ns per
 //! `extend_with` call (the reservoir's allocation included), the best of
-//! five rounds, over a grid of K = 2 to 64 slots and M = 16 to 512
+//! five rounds, over a grid of K = 2 to 64 slots and M = 16 to 1 024
 //! weights, the range where the engine chooses between counts over kept
 //! running sums and the merge of sorted uniforms:
 //!
@@ -27,7 +27,7 @@ fn main() {
         [k, m] => (vec![k], vec![m], 200),
         [] => (
             vec![2, 4, 8, 16, 32, 64],
-            vec![16, 24, 32, 48, 64, 96, 128, 192, 256, 384, 512],
+            vec![16, 24, 32, 48, 64, 96, 128, 192, 256, 384, 512, 768, 1024],
             5,
         ),
         _ => {

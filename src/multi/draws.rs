@@ -11,7 +11,9 @@ use super::coins::{UNIT, coin, coin_mask};
 use super::threshold::{Crossing, Threshold, direct, within_limit};
 use crate::error::is_valid_weight;
 use crate::float::{product_exceeds, scaled_quotient};
-use crate::slice::{ENDS, ENDS_64, Prefix, RunningSums, SHORT, select_sorted, slice_sum, two_pass};
+use crate::slice::{
+    ENDS, ENDS_64, ENDS_1024, Prefix, RunningSums, SHORT, select_sorted, slice_sum, two_pass,
+};
 #[cfg(feature = "serde")]
 use crate::stored::draws::Next;
 use crate::sum::{BLOCK, LIMIT, Walk, WeightSum, walk};
@@ -21,13 +23,16 @@ use crate::weight::Weight;
 /// Whether K ≥ 2 slots take their indices from counts over the kept
 /// running sums ([`Draws::many_slots_by_sums`]) for a two-pass slice of
 /// `len` weights, rather than from the merge of [`select_sorted`]: a
-/// whole block at least, and a weight per slot, chosen by measurement
+/// whole block at least, a weight per slot, and at most 256 weights per
+/// slot up to 1 024 (the buffers on the stack). Chosen by measurement
 /// (`docs/performance.md`, "K draws from a short slice": the counts take
-/// 0.5–0.8 of the merge's time at K = 16 from M = 16 to 512, but at
-/// M = 16 to 32 they lose at K = 64).
+/// 0.5–0.8 of the merge's time at K = 16 from M = 16 to 1 024, but lose
+/// at K = 64 below M = 64 and at K = 2 beyond M = 512).
 #[inline]
 fn by_sums(len: usize, draws: usize) -> bool {
-    (2..=64).contains(&draws) && len >= BLOCK.max(draws) && len <= RunningSums::<ENDS>::CAPACITY
+    (2..=64).contains(&draws)
+        && len >= BLOCK.max(draws)
+        && len <= (256 * draws).min(RunningSums::<ENDS_1024>::CAPACITY)
 }
 
 /// `keys` (at most 64, distinct) in ascending order, by rank: each key's
@@ -347,14 +352,17 @@ impl<S: Cells> Draws<S> {
             }
         }
         if two_pass && by_sums(weights.len(), k) {
-            // The running sums inside the blocks, in a buffer that fits
-            // the slice where a small one does (it is zeroed on every call).
+            // The running sums inside the blocks, in the smallest buffer
+            // that fits the slice (it is zeroed on every call).
             let taken = if weights.len() <= RunningSums::<ENDS_64>::CAPACITY {
                 let mut inner = [0.0; RunningSums::<ENDS_64>::CAPACITY];
                 self.many_slots_by_sums::<ENDS_64, _, _, _>(weights, &mut inner, &mut make, rng)
-            } else {
+            } else if weights.len() <= RunningSums::<ENDS>::CAPACITY {
                 let mut inner = [0.0; RunningSums::<ENDS>::CAPACITY];
                 self.many_slots_by_sums::<ENDS, _, _, _>(weights, &mut inner, &mut make, rng)
+            } else {
+                let mut inner = [0.0; RunningSums::<ENDS_1024>::CAPACITY];
+                self.many_slots_by_sums::<ENDS_1024, _, _, _>(weights, &mut inner, &mut make, rng)
             };
             if let Some(taken) = taken {
                 return taken;
@@ -502,7 +510,7 @@ impl<S: Cells> Draws<S> {
         self.chosen_by_scan(part)
     }
 
-    /// K = 2 to 64 slots ([`by_sums`]) over a slice of at most
+    /// 2 to 64 slots ([`by_sums`]) over a slice of at most
     /// `RunningSums::<N>::CAPACITY` weights into draws that hold no weight
     /// yet: each slot's index counted from the kept running sums, as
     /// [`one_slot_by_sums`](Self::one_slot_by_sums) counts one, from its
