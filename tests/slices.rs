@@ -248,7 +248,7 @@ fn every_length_selects_the_reference() {
 }
 
 /// Every slice length from 2 to 1 040 weights into a fresh
-/// `MultiReservoir<_, K>` for K = 2, 8 and 16 (each side of the counts
+/// `MultiReservoir<_, K>` for K = 2, 8, 16 and 40 (each side of the counts
 /// over kept running sums: at least a block and a weight per slot, at
 /// most 256 weights per slot and 64, 512 or 1 024 weights per buffer):
 /// slot i selects the reference's index for its own
@@ -266,7 +266,32 @@ fn every_length_selects_the_reference_in_every_slot() {
         assert_multi_slice::<2>(&weights, &words(2, len)).unwrap();
         assert_multi_slice::<8>(&weights, &words(8, len)).unwrap();
         assert_multi_slice::<16>(&weights, &words(16, len)).unwrap();
+        assert_multi_slice::<40>(&weights, &words(40, len)).unwrap();
     }
+}
+
+/// The largest key of the counts' 16-bit sort: 64 slots over 1 024
+/// weights, all of them 0 but the last, which every slot takes (index
+/// 1 023 above slot 63 is 2¹⁶ − 1, the unused keys' value); it is built
+/// once, and the sum is the last weight.
+#[test]
+fn the_last_of_1024_weights_in_all_64_slots() {
+    let mut weights = vec![0.0; 1024];
+    weights[1023] = 3.0;
+    let words: Vec<u64> = (0..64).map(|i| (i as u64) << 58 | 12345).collect();
+    assert_multi_slice::<64>(&weights, &words).unwrap();
+    let mut r = MultiReservoir::<usize, 64>::new();
+    let mut built = 0;
+    r.extend_with(
+        &weights,
+        |i| {
+            built += 1;
+            i
+        },
+        &mut Scripted::new(words),
+    );
+    assert!(r.samples().all(|&i| i == 1023));
+    assert_eq!((built, r.weight_sum()), (1, 3.0));
 }
 
 /// Coupling at the boundaries: slot i of a fresh `MultiReservoir<_, K>`

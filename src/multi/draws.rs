@@ -52,6 +52,30 @@ fn sorted_by_rank(keys: &[u64]) -> [u64; 64] {
     sorted
 }
 
+/// The first `k` of `keys`, each below 2¹⁶, in ascending order, as
+/// [`sorted_by_rank`] gives them, but ranked in 16 bits over all 64 keys,
+/// the unused ones at `u16::MAX` (which the largest real key may equal:
+/// it still ranks last): a fixed count of compares, eight to a vector
+/// (SSE2), which costs less than K² scalar ones from 17 keys on
+/// (`docs/performance.md`, "K draws from a short slice").
+#[inline(always)]
+fn sorted_by_rank_of_64(keys: &[u64; 64], k: usize) -> [u64; 64] {
+    debug_assert!(keys[..k].iter().all(|&key| key <= u64::from(u16::MAX)));
+    let mut narrow = [u16::MAX; 64];
+    for (n, &key) in narrow.iter_mut().zip(&keys[..k]) {
+        *n = key as u16;
+    }
+    let mut sorted = [0u64; 64];
+    for &key in &narrow[..k] {
+        let rank = narrow
+            .iter()
+            .map(|&other| u16::from(other < key))
+            .sum::<u16>();
+        sorted[usize::from(rank)] = u64::from(key);
+    }
+    sorted
+}
+
 /// The samples of indices chosen in ascending order, each built once by
 /// `make` and cloned for the slots that chose it after the first.
 struct BuiltOnce<'m, F, T> {
@@ -550,16 +574,22 @@ impl<S: Cells> Draws<S> {
         let slots = self.slots.cells();
         let k = slots.len();
         debug_assert!(by_sums(weights.len(), k) && weights.len() <= RunningSums::<N>::CAPACITY);
-        // Each slot's index above its slot (six bits), so that the keys in
-        // ascending order visit the indices in ascending order and each
-        // index chosen is built once, in the order the scan builds them.
+        // Each slot's index (< 1 024) above its slot (six bits), so that
+        // the keys in ascending order visit the indices in ascending order
+        // and each index chosen is built once, in the order the scan builds
+        // them.
         let mut keys = [0u64; 64];
         for (t, key) in keys[..k].iter_mut().enumerate() {
             let index = sums.select_in(weights, (inner, &raised), open_closed(rng));
             *key = (index as u64) << 6 | t as u64;
         }
+        let sorted = if k <= 16 {
+            sorted_by_rank(&keys[..k])
+        } else {
+            sorted_by_rank_of_64(&keys, k)
+        };
         let mut built = BuiltOnce::new(make);
-        for &key in &sorted_by_rank(&keys[..k])[..k] {
+        for &key in &sorted[..k] {
             let index = (key >> 6) as usize;
             let slot = &mut slots[(key & 63) as usize];
             slot.sample = built.sample(index);
