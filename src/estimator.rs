@@ -11,8 +11,8 @@ use crate::value::Value;
 /// Reusable buffers, so that repeated estimates do not allocate.
 ///
 /// The CDF resampler stores the candidates in it, the reservoirs their
-/// blocks of 64 candidates and, for K > 1, the K slots; it grows to its
-/// largest use and stays there.
+/// candidates (all of them up to M = 512, else blocks of 64) and, for
+/// K > 1, the K slots; it grows to its largest use and stays there.
 ///
 /// # Example
 ///
@@ -32,11 +32,11 @@ use crate::value::Value;
 #[derive(Debug, Clone)]
 pub struct Workspace<T> {
     pub(crate) slots: Vec<Slot<(T, f64)>>,
-    /// The reservoirs' block of candidates, [`CHUNK`](crate::ris) long once used.
+    /// The reservoirs' block of candidates: M long for M ≤ 512, else
+    /// [`CHUNK`](crate::ris).
     pub(crate) block: Vec<Option<(T, f64)>>,
     pub(crate) stored: Vec<(T, f64)>,
-    /// The weights: all M for the CDF scan, one block of [`CHUNK`](crate::ris)
-    /// for the reservoirs.
+    /// The weights: all M for the CDF scan, one block for the reservoirs.
     pub(crate) weights: Vec<f64>,
 }
 

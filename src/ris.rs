@@ -11,6 +11,7 @@ use crate::estimator::{Estimator, Workspace};
 use crate::multi::{Draws, Slot};
 use crate::problem::{Candidate, Problem};
 use crate::reservoir::Reservoir;
+use crate::slice::SCAN_LIMIT;
 use crate::sum::BLOCK;
 use crate::summary::Estimate;
 use crate::uniform::closed_open;
@@ -353,13 +354,17 @@ impl Ris {
         }
     }
 
-    /// Draws the M candidates in blocks of [`CHUNK`] (their weights in
-    /// `weights`, their `(sample, target)` pairs in `samples`, workspace
-    /// buffers reused from estimate to estimate) and hands each block to
-    /// `resample`: a reservoir takes the first block, all of M when
-    /// M ≤ [`CHUNK`], by its two-pass slice path, and then skips whole
-    /// sub-blocks that cannot reach its next acceptance, so resampling
-    /// costs about a vector add per candidate.
+    /// Draws the M candidates, all at once when M ≤ [`SCAN_LIMIT`] and
+    /// else in blocks of [`CHUNK`] (their weights in `weights`, their
+    /// `(sample, target)` pairs in `samples`, workspace buffers reused from
+    /// estimate to estimate) and hands each block to `resample`: a
+    /// reservoir takes the first block, all of M when M ≤ [`SCAN_LIMIT`],
+    /// by its two-pass slice path, and then skips whole sub-blocks that
+    /// cannot reach its next acceptance, so resampling costs about a
+    /// vector add per candidate. (At M = 100, one block took 0.78–0.95 of
+    /// the time of a block of 64 and one of 36 in `ris compare`, K = 1 to
+    /// 16; past the two-pass limit the small block keeps the workspace in
+    /// cache.)
     #[inline]
     fn blocks<C, R, F>(
         &self,
@@ -375,13 +380,18 @@ impl Ris {
     {
         // Both buffers kept from estimate to estimate: a block array on the
         // stack would be zeroed on every estimate.
-        if samples.len() < CHUNK {
-            samples.resize_with(CHUNK, || None);
+        let chunk = if self.candidates <= SCAN_LIMIT {
+            self.candidates
+        } else {
+            CHUNK
+        };
+        if samples.len() < chunk {
+            samples.resize_with(chunk, || None);
         }
-        weights.resize(CHUNK, 0.0);
+        weights.resize(chunk, 0.0);
         let mut done = 0;
         while done < self.candidates {
-            let n = (self.candidates - done).min(CHUNK);
+            let n = (self.candidates - done).min(chunk);
             for (j, (sample, weight)) in samples
                 .iter_mut()
                 .zip(weights.iter_mut())

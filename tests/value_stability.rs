@@ -139,6 +139,25 @@ fn ris_estimate_values() {
     );
 }
 
+/// `Ris` estimates past one 64-candidate block, bit for bit: M = 100 and
+/// 512 (one block, through the two-pass path), and M = 513 (blocks of
+/// 64, the first by the two-pass path, the rest streamed), K = 1 and 4.
+#[test]
+fn ris_estimate_values_past_one_block() {
+    let mut workspace = Workspace::new();
+    let mut rng = rng(301);
+    let mut bits = Vec::new();
+    for m in [100, 512, 513] {
+        for k in [1, 4] {
+            let estimate = Ris::new(m, k)
+                .unwrap()
+                .estimate(&Cubic, &mut workspace, &mut rng);
+            bits.push(estimate.value.to_bits());
+        }
+    }
+    assert_eq!(bits, RIS_LONG, "{bits:?}");
+}
+
 /// The pinned values, as the code of this commit computes them.
 const RESERVOIR: [[usize; 3]; 8] = [
     [18, 30, 39],
@@ -169,6 +188,14 @@ const MULTI_SIXTEEN: [[usize; 16]; 4] = [
 const CDF: [usize; 12] = [1, 19, 30, 27, 24, 27, 30, 30, 30, 36, 30, 3];
 const ALIAS: [usize; 12] = [32, 41, 24, 48, 30, 37, 47, 13, 40, 8, 19, 30];
 const RIS: [u64; 2] = [4607121864964212105, 4608768952349078480];
+const RIS_LONG: [u64; 6] = [
+    4603443016402369781,
+    4607177520662426683,
+    4601526322388796507,
+    4607816991963264114,
+    4606606997237552610,
+    4607855317237278578,
+];
 
 /// `Reuse::combine` under each MIS weighting: the selected input and W's
 /// bits over eight seeds, for seven inputs of three domains (two empty:
