@@ -4,6 +4,7 @@ mod binomial;
 mod coins;
 mod draws;
 mod dynamic;
+mod short;
 mod threshold;
 #[cfg(test)]
 mod words;
