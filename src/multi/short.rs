@@ -20,7 +20,7 @@ use crate::weight::Weight;
 /// whole block at least, a weight per slot, and at most 256 weights per
 /// slot up to 1 024 (the buffers on the stack). Chosen by measurement
 /// (`docs/performance.md`, "K draws from a short slice": the counts take
-/// 0.5–0.8 of the merge's time at K = 16 from M = 16 to 1 024, but lose
+/// 0.50–0.67 of the merge's time at K = 16 from M = 32 to 1 024, but lose
 /// at K = 64 below M = 64 and at K = 2 beyond M = 512).
 #[inline]
 pub(super) fn by_sums(len: usize, draws: usize) -> bool {
