@@ -25,6 +25,7 @@ files from the page cache. DIR is removed afterwards.
 """
 
 import argparse
+import contextlib
 import json
 import subprocess
 import sys
@@ -55,6 +56,36 @@ def best(run, repeat: int) -> float:
     return min(times)
 
 
+@contextlib.contextmanager
+def cluster(workers: int):
+    """A client of a fresh local cluster of ``workers`` worker processes,
+    one thread and a 600 MiB memory limit each."""
+    from distributed import Client, LocalCluster
+
+    with LocalCluster(
+        n_workers=workers,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=":0",
+        memory_limit="600MiB",
+        silence_logs=40,
+    ) as local, Client(local) as client:
+        yield client
+
+
+def time_reservoir(job, repeat: int) -> float:
+    """The best of ``repeat`` computes of a lazy ``ris.dask.reservoir``,
+    after one that warms the workers."""
+    job.compute()
+    return best(lambda: job.compute(), repeat)
+
+
+def worker_peak(client) -> dict:
+    """The largest worker's memory peak (VmHWM), and the limit."""
+    peaks = client.run(lambda: status("VmHWM"))
+    return {"worker_peak_bytes": max(peaks.values()), "memory_limit_bytes": 600 << 20}
+
+
 def file_backed(method: str, n: int, k: int, repeat: int, folder: str, block: int) -> dict:
     """One measurement over the weights in files under ``folder``."""
     import os
@@ -76,26 +107,14 @@ def file_backed(method: str, n: int, k: int, repeat: int, folder: str, block: in
         out["peak_bytes"] = status("VmHWM")
     else:
         import dask.array as da
-        from distributed import Client, LocalCluster
 
         import ris.dask as rd
 
         workers = int(method.split("-")[2])
-        with LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=":0",
-            memory_limit="600MiB",
-            silence_logs=40,
-        ) as cluster, Client(cluster) as client:
+        with cluster(workers) as client:
             x = da.from_npy_stack(os.path.join(folder, "stack"), mmap_mode="r")
-            job = rd.reservoir(x, k, seed=0, block=block)
-            job.compute()
-            out["seconds"] = best(lambda: job.compute(), repeat)
-            peaks = client.run(lambda: status("VmHWM"))
-            out["worker_peak_bytes"] = max(peaks.values())
-            out["memory_limit_bytes"] = 600 << 20
+            out["seconds"] = time_reservoir(rd.reservoir(x, k, seed=0, block=block), repeat)
+            out.update(worker_peak(client))
     out["ns_per_weight"] = out["seconds"] * 1e9 / n
     return out
 
@@ -141,29 +160,17 @@ def one(method: str, n: int, k: int, repeat: int) -> dict:
         # The Dask runs: the weights are made on the workers, block by block
         # (a seeded generator per block), never whole in one process.
         import dask.array as da
-        from distributed import Client, LocalCluster
 
         import ris.dask as rd
 
         workers = int(method.split("-")[1])
         block = 1 << 24  # 128 MiB of float64 per task, within the 600 MiB limit
-        with LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=":0",
-            memory_limit="600MiB",
-            silence_logs=40,
-        ) as cluster, Client(cluster) as client:
+        with cluster(workers) as client:
             x = da.random.default_rng(1).random(n, chunks=block)
-            job = rd.reservoir(x, k, seed=0, block=block)
-            job.compute()
-            out["seconds"] = best(lambda: job.compute(), repeat)
+            out["seconds"] = time_reservoir(rd.reservoir(x, k, seed=0, block=block), repeat)
             made = da.random.default_rng(1).random(n, chunks=block).sum()
             out["generate_only_seconds"] = best(lambda: made.compute(), repeat)
-            peaks = client.run(lambda: status("VmHWM"))
-            out["worker_peak_bytes"] = max(peaks.values())
-            out["memory_limit_bytes"] = 600 << 20
+            out.update(worker_peak(client))
     out["ns_per_weight"] = out["seconds"] * 1e9 / n
     return out
 

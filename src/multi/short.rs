@@ -98,6 +98,22 @@ impl<'m, F: FnMut(usize) -> T, T: Clone> BuiltOnce<'m, F, T> {
 }
 
 impl<S: Cells> Draws<S> {
+    /// Fills the [`EMPTY`](RunningSums::EMPTY) `sums` from `weights` and
+    /// counts them as candidates: their compensated sum, or `None`, nothing
+    /// counted, when a weight is invalid or the sum needs rescaling.
+    #[inline(always)]
+    fn fill_fresh<const N: usize, W: Weight>(
+        &mut self,
+        sums: &mut RunningSums<N>,
+        weights: &[W],
+    ) -> Option<WeightSum> {
+        if !sums.fill(weights) {
+            return None;
+        }
+        self.candidates += weights.len() as u64;
+        Some(sums.sum())
+    }
+
     /// One slot over a slice of at most `RunningSums::<N>::CAPACITY`
     /// weights by counts over its kept running sums ([`RunningSums`]):
     /// whether the slot took a candidate, or `None`, nothing done, when
@@ -115,11 +131,7 @@ impl<S: Cells> Draws<S> {
         R: Rng + ?Sized,
     {
         let mut sums = RunningSums::<N>::EMPTY;
-        if !sums.fill(weights) {
-            return None;
-        }
-        self.candidates += weights.len() as u64;
-        let part = sums.sum();
+        let part = self.fill_fresh(&mut sums, weights)?;
         if part.scaled() == 0.0 {
             return Some(false);
         }
@@ -217,11 +229,7 @@ impl<S: Cells> Draws<S> {
         R: Rng + ?Sized,
     {
         let mut sums = RunningSums::<N>::EMPTY;
-        if !sums.fill(weights) {
-            return None;
-        }
-        self.candidates += weights.len() as u64;
-        let part = sums.sum();
+        let part = self.fill_fresh(&mut sums, weights)?;
         if part.scaled() == 0.0 {
             return Some(false);
         }
