@@ -156,9 +156,12 @@ impl<V: Value, P: Problem<V>> Estimator<P, V> for ImportanceSampling {
 ///
 /// Per estimate: M candidates sampled and their targets evaluated, K integrand evaluations
 /// (and K multiply-adds per component of their value),
-/// and about `K ln M` random numbers for the reservoir (K for the CDF scan,
-/// which reads the M weights again per draw). Repeated estimates reuse a
-/// [`Workspace`] and do not allocate.
+/// and random numbers: K for the CDF scan, which reads the M weights again
+/// per draw; for the reservoir K up to M = 512, which it takes in one
+/// block by its two-pass path, and about `K ln(M/64)` more past it, where
+/// it streams blocks of 64 after the first. Memory: the workspace's
+/// candidates (all M for the CDF scan; up to 512 for the reservoir).
+/// Repeated estimates reuse a [`Workspace`] and do not allocate.
 ///
 /// # Example
 ///
