@@ -175,6 +175,28 @@ def one(method: str, n: int, k: int, repeat: int) -> dict:
     return out
 
 
+def fresh_runs(methods, a, extra: list) -> list:
+    """Each of ``methods`` measured by ``--one`` in a fresh process (so that
+    its memory peak is its own), with the sizes of ``a`` and ``extra``
+    arguments: their rows."""
+    rows = []
+    for method in methods:
+        cmd = [sys.executable, __file__, "--one", method, "--n", str(a.n), "--k", str(a.k),
+               "--repeat", str(a.repeat)] + extra
+        r = subprocess.run(cmd, capture_output=True, text=True, check=True)
+        rows.append(json.loads(r.stdout.strip().splitlines()[-1]))
+    return rows
+
+
+def table(rows: list, peak: str) -> None:
+    """The rows' seconds, ns per weight and memory peak (the row's ``peak``
+    field, or a worker's)."""
+    print(f"{'method':<16}{'seconds':>10}{'ns/weight':>12}{'peak MiB':>12}")
+    for r in rows:
+        mib = r.get(peak, r.get("worker_peak_bytes", 0)) / 2**20
+        print(f"{r['method']:<16}{r['seconds']:>10.3f}{r['ns_per_weight']:>12.3f}{mib:>12.1f}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=10**8)
@@ -194,19 +216,11 @@ def main() -> None:
     if a.file:
         files(a)
         return
-    rows = []
-    for method in ("ris", "numpy", "numpy-given-p", "dask-1", "dask-2"):
-        cmd = [sys.executable, __file__, "--one", method, "--n", str(a.n), "--k", str(a.k),
-               "--repeat", str(a.repeat)]
-        r = subprocess.run(cmd, capture_output=True, text=True, check=True)
-        rows.append(json.loads(r.stdout.strip().splitlines()[-1]))
+    rows = fresh_runs(("ris", "numpy", "numpy-given-p", "dask-1", "dask-2"), a, [])
     by = {r["method"]: r for r in rows}
     print(f"n = {a.n:.0e} float64 weights, k = {a.k}, best of {a.repeat}")
     print("peak: above the weights in memory (ris, numpy); a worker's whole peak (dask)")
-    print(f"{'method':<16}{'seconds':>10}{'ns/weight':>12}{'peak MiB':>12}")
-    for r in rows:
-        peak = r.get("extra_peak_bytes", r.get("worker_peak_bytes", 0)) / 2**20
-        print(f"{r['method']:<16}{r['seconds']:>10.3f}{r['ns_per_weight']:>12.3f}{peak:>12.1f}")
+    table(rows, "extra_peak_bytes")
     print(f"ris.sample is {by['numpy']['seconds'] / by['ris']['seconds']:.1f}x numpy choice(p=w/sum(w)), "
           f"{by['numpy-given-p']['seconds'] / by['ris']['seconds']:.1f}x choice with p given")
     d1, d2 = by["dask-1"], by["dask-2"]
@@ -223,22 +237,15 @@ def files(a) -> None:
 
     write_files(a.file, a.n, a.block)
     try:
-        rows = []
-        for method in ("ris-file", "dask-file-1", "dask-file-2"):
-            cmd = [sys.executable, __file__, "--one", method, "--n", str(a.n), "--k", str(a.k),
-                   "--repeat", str(a.repeat), "--file", a.file, "--block", str(a.block)]
-            r = subprocess.run(cmd, capture_output=True, text=True, check=True)
-            rows.append(json.loads(r.stdout.strip().splitlines()[-1]))
+        rows = fresh_runs(("ris-file", "dask-file-1", "dask-file-2"), a,
+                          ["--file", a.file, "--block", str(a.block)])
     finally:
         shutil.rmtree(a.file)
     by = {r["method"]: r for r in rows}
     print(f"n = {a.n:.0e} float64 weights read from files, k = {a.k}, blocks of {a.block}, "
           f"best of {a.repeat}")
     print("peak: the process's whole peak, the mapped file pages included")
-    print(f"{'method':<16}{'seconds':>10}{'ns/weight':>12}{'peak MiB':>12}")
-    for r in rows:
-        peak = r.get("peak_bytes", r.get("worker_peak_bytes", 0)) / 2**20
-        print(f"{r['method']:<16}{r['seconds']:>10.3f}{r['ns_per_weight']:>12.3f}{peak:>12.1f}")
+    table(rows, "peak_bytes")
     one_process, d1, d2 = by["ris-file"], by["dask-file-1"], by["dask-file-2"]
     print(f"dask on 2 workers: {one_process['seconds'] / d2['seconds']:.2f}x one process's "
           f"throughput, {d1['seconds'] / d2['seconds']:.2f}x 1 worker's")
