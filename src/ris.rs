@@ -395,10 +395,13 @@ impl Ris {
         let mut done = 0;
         while done < self.candidates {
             let n = (self.candidates - done).min(chunk);
-            for (j, (sample, weight)) in samples
+            // Both sliced to the block first: one counted loop, where
+            // `take(n)` over the longer buffer added an exit test and kept
+            // the loop's state on the stack (1.2–1.3× the bare candidate
+            // loop at M = 10⁴ in `ris compare`, 1.15–1.17× now).
+            for (j, (sample, weight)) in samples[..n]
                 .iter_mut()
-                .zip(weights.iter_mut())
-                .take(n)
+                .zip(weights[..n].iter_mut())
                 .enumerate()
             {
                 let (x, target, pdf) = set.candidate(done + j, rng);

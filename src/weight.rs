@@ -92,11 +92,15 @@ mod sealed {
 }
 
 /// Whether `p` is a density a candidate may carry: positive and finite.
-/// `p > 0.0` is false for NaN too.
 #[cfg(any(feature = "estimators", test))]
 #[inline]
 pub(crate) fn is_valid_density(pdf: f64) -> bool {
-    pdf > 0.0 && pdf < f64::INFINITY
+    // The positive finite values are exactly the bit patterns 1 to
+    // inf − 1; one subtraction maps them to 0 to inf − 2 and wraps +0 to
+    // the top, above which lie the negatives, −0, +inf and NaN. One integer
+    // compare, where `p > 0 && p < inf` compiled to a class test of about
+    // ten instructions, on the path of every candidate.
+    pdf.to_bits().wrapping_sub(1) < f64::INFINITY.to_bits() - 1
 }
 
 /// Whether `w` is a valid weight: finite and `>= 0`, `-0.0` included.
@@ -140,6 +144,28 @@ pub fn resampling_weight(target: f64, pdf: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::WeightError;
+
+    #[test]
+    fn a_density_is_positive_and_finite() {
+        for pdf in [5e-324, f64::MIN_POSITIVE, 0.5, 1.0, f64::MAX] {
+            assert!(is_valid_density(pdf), "{pdf:e}");
+        }
+        let nan_bits = [f64::NAN, -f64::NAN, f64::from_bits(0x7ff0_0000_0000_0001)];
+        for pdf in [
+            0.0,
+            -0.0,
+            -5e-324,
+            -1.0,
+            f64::MIN,
+            f64::INFINITY,
+            -f64::INFINITY,
+        ]
+        .into_iter()
+        .chain(nan_bits)
+        {
+            assert!(!is_valid_density(pdf), "{pdf:e} ({:#x})", pdf.to_bits());
+        }
+    }
 
     #[test]
     fn resampling_weight_rejects_wrong_signs() {
