@@ -388,15 +388,20 @@ impl<W: Weight, const N: usize> Walk<W> for RunningSums<N> {
         if total.is_some() || weights.len() == BLOCK {
             return ControlFlow::Break(());
         }
+        // The sum and the count in locals: stored through `self` beside
+        // `ends`, each tail weight would load them back after its store
+        // into `ends`, which might alias them (a chain through memory).
+        let (mut sum, mut len) = (self.sum, self.len);
         for w in weights {
             let w = w.to_f64();
             if !is_valid_weight(w) {
                 return ControlFlow::Break(());
             }
-            self.sum = self.sum.plus(w);
-            self.ends[self.len] = self.sum.scaled();
-            self.len += 1;
+            sum = sum.plus(w);
+            self.ends[len] = sum.scaled();
+            len += 1;
         }
+        (self.sum, self.len) = (sum, len);
         if self.sum.scaled() <= LIMIT {
             ControlFlow::Continue(())
         } else {
