@@ -221,7 +221,15 @@ impl<const N: usize> RunningSums<N> {
     #[inline(always)]
     pub(crate) fn fill<W: Weight>(&mut self, weights: &[W]) -> bool {
         debug_assert!(weights.len() <= Self::CAPACITY && self.len == 0);
-        walk(self, weights).is_continue()
+        let mut pass = Filling {
+            ends: &mut self.ends,
+            len: 0,
+            blocks: 0,
+            sum: WeightSum::ZERO,
+        };
+        let filled = walk(&mut pass, weights).is_continue();
+        (self.len, self.blocks, self.sum) = (pass.len, pass.blocks, pass.sum);
+        filled
     }
 
     /// The compensated sum, as [`slice_sum`] gives it.
@@ -365,7 +373,19 @@ fn in_block<W: Weight>(
     first + block.iter().rposition(|w| w.to_f64() > 0.0).unwrap_or(0)
 }
 
-impl<W: Weight, const N: usize> Walk<W> for RunningSums<N> {
+/// [`RunningSums::fill`]'s pass: the sums' buffer by reference and the
+/// scalar state by value, so that the state stays in registers while the
+/// kept sums are stored (stored beside the buffer, each store at a dynamic
+/// index might alias the sum and the count, which every block and every
+/// tail weight would then load back: a chain through memory).
+struct Filling<'a, const N: usize> {
+    ends: &'a mut [f64; N],
+    len: usize,
+    blocks: usize,
+    sum: WeightSum,
+}
+
+impl<W: Weight, const N: usize> Walk<W> for Filling<'_, N> {
     /// A weight is invalid, or the sum passed [`LIMIT`].
     type Stop = ();
 
@@ -388,20 +408,15 @@ impl<W: Weight, const N: usize> Walk<W> for RunningSums<N> {
         if total.is_some() || weights.len() == BLOCK {
             return ControlFlow::Break(());
         }
-        // The sum and the count in locals: stored through `self` beside
-        // `ends`, each tail weight would load them back after its store
-        // into `ends`, which might alias them (a chain through memory).
-        let (mut sum, mut len) = (self.sum, self.len);
         for w in weights {
             let w = w.to_f64();
             if !is_valid_weight(w) {
                 return ControlFlow::Break(());
             }
-            sum = sum.plus(w);
-            self.ends[len] = sum.scaled();
-            len += 1;
+            self.sum = self.sum.plus(w);
+            self.ends[self.len] = self.sum.scaled();
+            self.len += 1;
         }
-        (self.sum, self.len) = (sum, len);
         if self.sum.scaled() <= LIMIT {
             ControlFlow::Continue(())
         } else {
