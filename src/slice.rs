@@ -207,16 +207,22 @@ impl<const N: usize> RunningSums<N> {
     /// The most weights that `N` entries serve.
     pub(crate) const CAPACITY: usize = (N + 1 - BLOCK) * BLOCK;
 
-    /// No sums yet; [`fill`](Self::fill) writes them in place.
-    pub(crate) const EMPTY: RunningSums<N> = RunningSums {
-        ends: [0.0; N],
-        len: 0,
-        blocks: 0,
-        sum: WeightSum::ZERO,
-    };
+    /// No sums yet; [`fill`](Self::fill) writes them in place. A function,
+    /// not a constant: a constant's buffer was copied from read-only data
+    /// by a call to `memcpy` on every slice, where zeroing it is a few
+    /// vector stores.
+    #[inline(always)]
+    pub(crate) fn empty() -> RunningSums<N> {
+        RunningSums {
+            ends: [0.0; N],
+            len: 0,
+            blocks: 0,
+            sum: WeightSum::ZERO,
+        }
+    }
 
     /// Writes the running sums of `weights` (at most [`CAPACITY`](Self::CAPACITY)) into
-    /// an [`EMPTY`](Self::EMPTY) value; `false` if a weight is invalid or
+    /// an [`empty`](Self::empty) value; `false` if a weight is invalid or
     /// the sum passes [`LIMIT`]: those go to [`slice_sum`].
     #[inline(always)]
     pub(crate) fn fill<W: Weight>(&mut self, weights: &[W]) -> bool {
@@ -702,11 +708,11 @@ mod tests {
     /// The index of `u` by [`RunningSums`], the same with the buffer for
     /// 64 weights where the slice fits it.
     fn counted(weights: &[f64], u: f64) -> usize {
-        let mut sums = RunningSums::<ENDS>::EMPTY;
+        let mut sums = RunningSums::<ENDS>::empty();
         assert!(sums.fill(weights), "{weights:?}");
         let index = sums.select(weights, u);
         if weights.len() <= RunningSums::<ENDS_64>::CAPACITY {
-            let mut small = RunningSums::<ENDS_64>::EMPTY;
+            let mut small = RunningSums::<ENDS_64>::empty();
             assert!(small.fill(weights), "{weights:?}");
             assert_eq!(small.select(weights, u), index, "{weights:?} at {u}");
         }
@@ -777,11 +783,11 @@ mod tests {
         for at in [3, BLOCK + 2] {
             let mut weights = vec![1.0; BLOCK + 4];
             weights[at] = f64::NAN;
-            assert!(!{ RunningSums::<ENDS>::EMPTY }.fill(&weights), "{at}");
+            assert!(!{ RunningSums::<ENDS>::empty() }.fill(&weights), "{at}");
         }
-        assert!(!{ RunningSums::<ENDS>::EMPTY }.fill(&[LIMIT; BLOCK + 1]));
-        assert!(!{ RunningSums::<ENDS>::EMPTY }.fill(&[f64::MAX; BLOCK]));
-        assert!({ RunningSums::<ENDS>::EMPTY }.fill(&[1.0; 2 * BLOCK + 3]));
+        assert!(!{ RunningSums::<ENDS>::empty() }.fill(&[LIMIT; BLOCK + 1]));
+        assert!(!{ RunningSums::<ENDS>::empty() }.fill(&[f64::MAX; BLOCK]));
+        assert!({ RunningSums::<ENDS>::empty() }.fill(&[1.0; 2 * BLOCK + 3]));
     }
 
     /// A slice with an invalid weight, or whose sum passes [`LIMIT`], is

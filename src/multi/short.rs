@@ -98,7 +98,7 @@ impl<'m, F: FnMut(usize) -> T, T: Clone> BuiltOnce<'m, F, T> {
 }
 
 impl<S: Cells> Draws<S> {
-    /// Fills the [`EMPTY`](RunningSums::EMPTY) `sums` from `weights` and
+    /// Fills the [`empty`](RunningSums::empty) `sums` from `weights` and
     /// counts them as candidates: their compensated sum, or `None`, nothing
     /// counted, when a weight is invalid or the sum needs rescaling.
     #[inline(always)]
@@ -130,7 +130,7 @@ impl<S: Cells> Draws<S> {
         W: Weight,
         R: Rng + ?Sized,
     {
-        let mut sums = RunningSums::<N>::EMPTY;
+        let mut sums = RunningSums::<N>::empty();
         let part = self.fill_fresh(&mut sums, weights)?;
         if part.scaled() == 0.0 {
             return Some(false);
@@ -228,7 +228,7 @@ impl<S: Cells> Draws<S> {
         W: Weight,
         R: Rng + ?Sized,
     {
-        let mut sums = RunningSums::<N>::EMPTY;
+        let mut sums = RunningSums::<N>::empty();
         let part = self.fill_fresh(&mut sums, weights)?;
         if part.scaled() == 0.0 {
             return Some(false);
