@@ -397,8 +397,8 @@ impl Ris {
             let n = (self.candidates - done).min(chunk);
             // Both sliced to the block first: one counted loop, where
             // `take(n)` over the longer buffer added an exit test and kept
-            // the loop's state on the stack (1.2–1.3× the bare candidate
-            // loop at M = 10⁴ in `ris compare`, 1.15–1.17× now).
+            // the loop's state on the stack (docs/performance.md, "The
+            // estimate's candidate loop").
             for (j, (sample, weight)) in samples[..n]
                 .iter_mut()
                 .zip(weights[..n].iter_mut())

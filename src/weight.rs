@@ -96,10 +96,11 @@ mod sealed {
 #[inline]
 pub(crate) fn is_valid_density(pdf: f64) -> bool {
     // The positive finite values are exactly the bit patterns 1 to
-    // inf − 1; one subtraction maps them to 0 to inf − 2 and wraps +0 to
-    // the top, above which lie the negatives, −0, +inf and NaN. One integer
-    // compare, where `p > 0 && p < inf` compiled to a class test of about
-    // ten instructions, on the path of every candidate.
+    // bits(inf) − 1, which one subtraction maps to 0 to bits(inf) − 2;
+    // +0 wraps to 2⁶⁴ − 1, and +inf, the NaNs, −0 and the negatives land
+    // at bits(inf) − 1 or above. One integer compare, where
+    // `p > 0 && p < inf` compiled to a class test of about ten
+    // instructions, on the path of every candidate.
     pdf.to_bits().wrapping_sub(1) < f64::INFINITY.to_bits() - 1
 }
 
