@@ -229,9 +229,9 @@ impl<const N: usize> RunningSums<N> {
         debug_assert!(weights.len() <= Self::CAPACITY && self.len == 0);
         let mut pass = Filling {
             ends: &mut self.ends,
-            len: 0,
-            blocks: 0,
-            sum: WeightSum::ZERO,
+            len: self.len,
+            blocks: self.blocks,
+            sum: self.sum,
         };
         let filled = walk(&mut pass, weights).is_continue();
         (self.len, self.blocks, self.sum) = (pass.len, pass.blocks, pass.sum);
